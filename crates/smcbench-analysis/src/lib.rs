@@ -1,0 +1,1 @@
+//! Design formulas (work in progress).

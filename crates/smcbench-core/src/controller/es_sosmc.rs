@@ -1,0 +1,181 @@
+//! Energy-saving sub-optimal SM control (eq:2:1:6).
+//!
+//! ũ = −½U·sign(σ − β₁σ_M) − ½U·sign(σ − β₂σ_M), with the initializing phase eq:2:1:7 as an
+//! option. The output is in {−U, 0, U}: a σ exactly on a threshold (one sign zero) belongs to
+//! the zero band, where the printed formula would give ±U/2 on a set of measure zero.
+
+use super::{check_amplitude, sigma_of, Branch, Controller, Extremum, Step};
+use crate::detector::DetectorKind;
+use crate::error::{check, ParamError};
+use crate::math::sign;
+use crate::surface::Surface;
+
+/// ES-SOSMC parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct EsSosmcParams {
+    /// Switching amplitude U [V], > 0. Default 0.8 (paper, Sec. IV).
+    pub amplitude: f64,
+    /// Upper threshold β₁ ∈ [0, 1) [-]. Default 0.85 (paper, Sec. IV).
+    pub beta1: f64,
+    /// Lower threshold β₂ ∈ (−1, β₁] [-]. Default 0.1 (paper, Sec. IV). β₂ = β₁ is SOSMC.
+    pub beta2: f64,
+    /// σ_M detector. Default `Sample`.
+    pub detector: DetectorKind,
+    /// Run the initializing phase eq:2:1:7 until the first extremum. Default off.
+    pub init_phase: bool,
+}
+
+impl Default for EsSosmcParams {
+    fn default() -> Self {
+        Self {
+            amplitude: 0.8,
+            beta1: 0.85,
+            beta2: 0.1,
+            detector: DetectorKind::Sample,
+            init_phase: false,
+        }
+    }
+}
+
+/// The running ES-SOSMC controller.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EsSosmc {
+    u: f64,
+    beta1: f64,
+    beta2: f64,
+    surface: Surface,
+    extremum: Extremum,
+    started: bool,
+}
+
+impl EsSosmc {
+    /// Validates the parameters (β₁ ∈ [0, 1), β₂ ∈ (−1, β₁]) and builds the controller.
+    ///
+    /// Admissibility for a disturbance bound (eq:2:1:8) is a separate question:
+    /// see [`crate::admissible`].
+    pub fn new(params: EsSosmcParams, surface: Surface) -> Result<Self, ParamError> {
+        let beta1 = check("beta1", params.beta1, "[0, 1)", |v| (0.0..1.0).contains(&v))?;
+        let beta2 = check("beta2", params.beta2, "(-1, beta1]", |v| {
+            v > -1.0 && v <= beta1
+        })?;
+        Ok(Self {
+            u: check_amplitude(params.amplitude)?,
+            beta1,
+            beta2,
+            surface,
+            extremum: Extremum::new(params.detector, params.init_phase)?,
+            started: false,
+        })
+    }
+}
+
+impl Controller for EsSosmc {
+    #[inline(always)]
+    fn update(&mut self, e: f64, w: f64) -> Step {
+        let Some(sigma) = sigma_of(&self.surface, e, w) else {
+            return Step::invalid(e, w, self.extremum.sigma_m());
+        };
+        let x = self.extremum.update(sigma, !self.started);
+        self.started = true;
+        let (u_sm, branch) = if let Some(s0) = x.init {
+            (-self.u * s0, Branch::Init)
+        } else {
+            let s1 = sign(sigma - self.beta1 * x.sigma_m);
+            let s2 = sign(sigma - self.beta2 * x.sigma_m);
+            if s1 == s2 && s1 != 0.0 {
+                (-self.u * s1, Branch::On)
+            } else {
+                (0.0, Branch::Off)
+            }
+        };
+        Step {
+            u_sm,
+            e,
+            w,
+            sigma,
+            sigma_m: x.sigma_m,
+            branch,
+            sigma_m_updated: x.updated,
+            valid: true,
+        }
+    }
+
+    fn reset(&mut self) {
+        self.extremum.reset();
+        self.started = false;
+    }
+
+    fn amplitude(&self) -> f64 {
+        self.u
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn c() -> EsSosmc {
+        EsSosmc::new(EsSosmcParams::default(), Surface::Position).unwrap()
+    }
+
+    #[test]
+    fn three_regions_of_one_cycle() {
+        let mut c = c();
+        // σ_M = σ(0) = 1: above β₁σ_M → −U
+        assert_eq!(c.update(1.0, 0.0).u_sm, -0.8);
+        assert_eq!(c.update(0.9, 0.0).u_sm, -0.8);
+        // inside (β₂σ_M, β₁σ_M) = (0.1, 0.85) → 0
+        let s = c.update(0.5, 0.0);
+        assert_eq!((s.u_sm, s.branch), (0.0, Branch::Off));
+        // below β₂σ_M → +U
+        assert_eq!(c.update(0.05, 0.0).u_sm, 0.8);
+        // exactly on a threshold: zero band
+        let mut d = EsSosmc::new(EsSosmcParams::default(), Surface::Position).unwrap();
+        d.update(1.0, 0.0);
+        assert_eq!(d.update(0.85, 0.0).u_sm, 0.0);
+        assert_eq!(d.update(0.1, 0.0).u_sm, 0.0);
+    }
+
+    #[test]
+    fn validation_of_every_parameter() {
+        let mk = |p: EsSosmcParams| EsSosmc::new(p, Surface::Position).unwrap_err();
+        let d = EsSosmcParams::default();
+        assert_eq!(mk(EsSosmcParams { beta1: 1.5, ..d }).param, "beta1");
+        assert_eq!(mk(EsSosmcParams { beta1: -0.1, ..d }).param, "beta1");
+        assert_eq!(
+            mk(EsSosmcParams {
+                beta1: f64::NAN,
+                ..d
+            })
+            .allowed,
+            "a finite number"
+        );
+        assert_eq!(mk(EsSosmcParams { beta2: 0.9, ..d }).param, "beta2");
+        assert_eq!(mk(EsSosmcParams { beta2: -1.0, ..d }).param, "beta2");
+        assert_eq!(
+            mk(EsSosmcParams {
+                beta2: f64::INFINITY,
+                ..d
+            })
+            .param,
+            "beta2"
+        );
+        assert_eq!(
+            mk(EsSosmcParams {
+                amplitude: 0.0,
+                ..d
+            })
+            .param,
+            "amplitude"
+        );
+        assert_eq!(
+            mk(EsSosmcParams {
+                detector: DetectorKind::Hysteresis { epsilon: f64::NAN },
+                ..d
+            })
+            .param,
+            "hysteresis"
+        );
+    }
+}

@@ -1,0 +1,393 @@
+//! Controllers behind one interface (SPEC §7).
+//!
+//! A [`Controller`] takes one sample of the regulation error e [m] and the velocity estimate
+//! w [m/s] and returns a [`Step`]. [`ControlLoop`] puts the [`VelocityEstimator`] in front, so
+//! a rig (or the simulation) feeds only the measured error. [`AnyController`] is the closed set
+//! of controllers as an enum: static dispatch, no allocation, `Copy`.
+
+mod es_sosmc;
+mod sosmc;
+mod tsm;
+
+pub use es_sosmc::{EsSosmc, EsSosmcParams};
+pub use sosmc::{Sosmc, SosmcParams};
+pub use tsm::{Tsm, TsmParams};
+
+use crate::detector::{Detector, DetectorKind};
+use crate::error::{check, ParamError};
+use crate::estimator::{EstimatorParams, VelocityEstimator};
+use crate::math::sign;
+use crate::surface::Surface;
+
+/// Which part of a control law produced the output.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum Branch {
+    /// Full amplitude, |u_sm| = U (γ = 1 for SOSMC).
+    On,
+    /// SOSMC's modulated branch, γ = γ*.
+    Modulated,
+    /// Control off, u_sm = 0 (ES-SOSMC's zero band, or σ exactly on the switching line).
+    Off,
+    /// The initializing phase (eq:2:1:7) before the first extremum.
+    Init,
+    /// The sample was rejected (non-finite input or overflow): u_sm = 0, states kept.
+    Invalid,
+}
+
+impl Branch {
+    /// A short lower-case name, for traces and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::On => "on",
+            Self::Modulated => "modulated",
+            Self::Off => "off",
+            Self::Init => "init",
+            Self::Invalid => "invalid",
+        }
+    }
+}
+
+/// What one controller step did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Step {
+    /// The sliding-mode control u_sm [V]; always finite with |u_sm| ≤ U.
+    pub u_sm: f64,
+    /// The error used, e [m].
+    pub e: f64,
+    /// The velocity estimate used, w [m/s] (NaN on an invalid sample).
+    pub w: f64,
+    /// The sliding variable σ [m] (NaN on an invalid sample).
+    pub sigma: f64,
+    /// The last extreme value σ_M [m] (0 for controllers that do not use it).
+    pub sigma_m: f64,
+    /// Which branch fired.
+    pub branch: Branch,
+    /// `true` when an extremum of σ was detected at this sample.
+    pub sigma_m_updated: bool,
+    /// `false` when the sample was rejected.
+    pub valid: bool,
+}
+
+impl Step {
+    /// The record of a rejected sample: u_sm = 0, σ_M kept.
+    #[inline(always)]
+    pub fn invalid(e: f64, w: f64, sigma_m: f64) -> Self {
+        Self {
+            u_sm: 0.0,
+            e,
+            w,
+            sigma: f64::NAN,
+            sigma_m,
+            branch: Branch::Invalid,
+            sigma_m_updated: false,
+            valid: false,
+        }
+    }
+}
+
+/// The interface every controller implements; the simulation and bindings drive it.
+pub trait Controller {
+    /// One control step from the error e [m] and the velocity estimate w [m/s].
+    /// Never panics, never allocates; any input, finite or not, gives a finite |u_sm| ≤ U.
+    fn update(&mut self, e: f64, w: f64) -> Step;
+    /// Back to the state before the first sample.
+    fn reset(&mut self);
+    /// The maximal output amplitude U [V].
+    fn amplitude(&self) -> f64;
+}
+
+/// Validates an amplitude U > 0 [V].
+pub(crate) fn check_amplitude(u: f64) -> Result<f64, ParamError> {
+    check("amplitude", u, "(0, inf)", |v| v > 0.0)
+}
+
+/// σ from (e, w), or `None` when the inputs or σ are non-finite.
+#[inline(always)]
+pub(crate) fn sigma_of(surface: &Surface, e: f64, w: f64) -> Option<f64> {
+    let s = surface.eval(e, w);
+    if e.is_finite() && w.is_finite() && s.is_finite() {
+        Some(s)
+    } else {
+        None
+    }
+}
+
+/// σ_M tracking and the initializing phase shared by SOSMC and ES-SOSMC.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Extremum {
+    detector: Detector,
+    init_phase: bool,
+    in_init: bool,
+    sigma0: f64,
+}
+
+/// What [`Extremum::update`] returns: σ_M, updated, and the init-phase output if active.
+pub(crate) struct ExtremumStep {
+    pub sigma_m: f64,
+    pub updated: bool,
+    /// `Some(sign(σ − σ(0)))` while the initializing phase is active.
+    pub init: Option<f64>,
+}
+
+impl Extremum {
+    pub(crate) fn new(kind: DetectorKind, init_phase: bool) -> Result<Self, ParamError> {
+        Ok(Self {
+            detector: Detector::new(kind)?,
+            init_phase,
+            in_init: init_phase,
+            sigma0: 0.0,
+        })
+    }
+
+    #[inline(always)]
+    pub(crate) fn update(&mut self, sigma: f64, first: bool) -> ExtremumStep {
+        if first {
+            self.sigma0 = sigma;
+        }
+        let d = self.detector.update(sigma);
+        if d.updated {
+            self.in_init = false;
+        }
+        ExtremumStep {
+            sigma_m: d.sigma_m,
+            updated: d.updated,
+            init: if self.in_init {
+                Some(sign(sigma - self.sigma0))
+            } else {
+                None
+            },
+        }
+    }
+
+    pub(crate) fn sigma_m(&self) -> f64 {
+        self.detector.sigma_m()
+    }
+
+    pub(crate) fn reset(&mut self) {
+        self.detector.reset();
+        self.in_init = self.init_phase;
+        self.sigma0 = 0.0;
+    }
+}
+
+/// The closed set of controllers, statically dispatched.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AnyController {
+    /// Terminal SM control.
+    Tsm(Tsm),
+    /// Sub-optimal SM control.
+    Sosmc(Sosmc),
+    /// Energy-saving sub-optimal SM control.
+    EsSosmc(EsSosmc),
+}
+
+impl Controller for AnyController {
+    #[inline(always)]
+    fn update(&mut self, e: f64, w: f64) -> Step {
+        match self {
+            Self::Tsm(c) => c.update(e, w),
+            Self::Sosmc(c) => c.update(e, w),
+            Self::EsSosmc(c) => c.update(e, w),
+        }
+    }
+
+    fn reset(&mut self) {
+        match self {
+            Self::Tsm(c) => c.reset(),
+            Self::Sosmc(c) => c.reset(),
+            Self::EsSosmc(c) => c.reset(),
+        }
+    }
+
+    fn amplitude(&self) -> f64 {
+        match self {
+            Self::Tsm(c) => c.amplitude(),
+            Self::Sosmc(c) => c.amplitude(),
+            Self::EsSosmc(c) => c.amplitude(),
+        }
+    }
+}
+
+/// Estimator + controller: feed the measured error, get the step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControlLoop<C> {
+    estimator: VelocityEstimator,
+    controller: C,
+}
+
+impl<C: Controller> ControlLoop<C> {
+    /// Builds the loop; the estimator parameters are validated.
+    pub fn new(estimator: EstimatorParams, controller: C) -> Result<Self, ParamError> {
+        Ok(Self {
+            estimator: VelocityEstimator::new(estimator)?,
+            controller,
+        })
+    }
+
+    /// One sample of the measured error e_meas = x_meas − x_r [m].
+    ///
+    /// A non-finite measurement is rejected by the estimator; the controller then sees a NaN
+    /// velocity and returns its invalid record (u_sm = 0, σ_M kept).
+    #[inline(always)]
+    pub fn update(&mut self, e_meas: f64) -> Step {
+        let w = self.estimator.update(e_meas).unwrap_or(f64::NAN);
+        self.controller.update(e_meas, w)
+    }
+
+    /// Resets the estimator and the controller.
+    pub fn reset(&mut self) {
+        self.estimator.reset();
+        self.controller.reset();
+    }
+
+    /// The controller.
+    pub fn controller(&self) -> &C {
+        &self.controller
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    const U: f64 = 0.8;
+
+    fn surface() -> Surface {
+        Surface::terminal(1.2, 0.538, 3.28, U).unwrap()
+    }
+
+    fn es(b1: f64, b2: f64, s: Surface) -> EsSosmc {
+        EsSosmc::new(
+            EsSosmcParams {
+                amplitude: U,
+                beta1: b1,
+                beta2: b2,
+                detector: DetectorKind::Sample,
+                init_phase: false,
+            },
+            s,
+        )
+        .unwrap()
+    }
+
+    fn any_f64() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            4 => -1.0f64..1.0,
+            1 => any::<f64>(),
+            1 => Just(f64::NAN),
+            1 => Just(f64::INFINITY),
+            1 => Just(f64::NEG_INFINITY),
+            1 => Just(0.0),
+        ]
+    }
+
+    proptest! {
+        #[test]
+        fn es_sosmc_output_is_ternary_for_any_input(
+            xs in proptest::collection::vec((any_f64(), any_f64()), 1..300),
+            init in any::<bool>())
+        {
+            let mut c = EsSosmc::new(EsSosmcParams { init_phase: init, ..EsSosmcParams::default() },
+                                     surface()).unwrap();
+            for (e, w) in xs {
+                let s = c.update(e, w);
+                prop_assert!(s.u_sm == -U || s.u_sm == 0.0 || s.u_sm == U, "u_sm = {}", s.u_sm);
+                prop_assert!(s.sigma_m.is_finite());
+            }
+        }
+
+        #[test]
+        fn every_controller_is_bounded_for_any_measurement(
+            xs in proptest::collection::vec(any_f64(), 1..300), gamma in 1.0f64..10.0)
+        {
+            let params = EstimatorParams::default();
+            let mut loops = [
+                ControlLoop::new(params, AnyController::Tsm(Tsm::new(TsmParams { amplitude: U }, surface()).unwrap())).unwrap(),
+                ControlLoop::new(params, AnyController::Sosmc(Sosmc::new(SosmcParams { amplitude: U, beta: 0.6, gamma, ..SosmcParams::default() }, surface()).unwrap())).unwrap(),
+                ControlLoop::new(params, AnyController::EsSosmc(es(0.85, 0.1, surface()))).unwrap(),
+            ];
+            for x in xs {
+                for l in loops.iter_mut() {
+                    let s = l.update(x);
+                    prop_assert!(s.u_sm.is_finite() && s.u_sm.abs() <= U, "u_sm = {}", s.u_sm);
+                    prop_assert_eq!(s.valid, s.branch != Branch::Invalid);
+                }
+            }
+        }
+
+        #[test]
+        fn es_sosmc_with_equal_betas_is_sosmc(
+            sigmas in proptest::collection::vec(-1.0f64..1.0, 1..400),
+            beta in 0.0f64..0.99,
+            hold in proptest::collection::vec(any::<bool>(), 400),
+            init in any::<bool>())
+        {
+            let mut a = EsSosmc::new(EsSosmcParams { amplitude: U, beta1: beta, beta2: beta,
+                detector: DetectorKind::Sample, init_phase: init }, Surface::Position).unwrap();
+            let mut b = Sosmc::new(SosmcParams { amplitude: U, beta, gamma: 1.0,
+                detector: DetectorKind::Sample, init_phase: init }, Surface::Position).unwrap();
+            for (i, &s) in sigmas.iter().enumerate() {
+                // repeated samples exercise sign(0) and plateaus
+                let s = if hold[i] && i > 0 { sigmas[i - 1] } else { s };
+                let (x, y) = (a.update(s, 0.0), b.update(s, 0.0));
+                prop_assert_eq!(x.u_sm, y.u_sm);
+                prop_assert_eq!(x.sigma_m, y.sigma_m);
+                prop_assert_eq!(x.sigma_m_updated, y.sigma_m_updated);
+            }
+        }
+    }
+
+    #[test]
+    fn invalid_sample_keeps_sigma_m_and_outputs_zero() {
+        let mut c = es(0.85, 0.1, Surface::Position);
+        c.update(1.0, 0.0);
+        c.update(2.0, 0.0);
+        c.update(1.5, 0.0); // extremum 2.0 detected
+        assert_eq!(c.update(1.4, 0.0).sigma_m, 2.0);
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let s = c.update(bad, 0.0);
+            assert_eq!(
+                (s.u_sm, s.sigma_m, s.valid, s.branch),
+                (0.0, 2.0, false, Branch::Invalid)
+            );
+            let s = c.update(1.0, bad);
+            assert_eq!((s.u_sm, s.sigma_m, s.valid), (0.0, 2.0, false));
+        }
+        // σ overflow from finite inputs on the terminal surface is rejected too
+        let mut t = es(0.85, 0.1, surface());
+        let s = t.update(0.0, 1e200);
+        assert!(!s.valid);
+        assert_eq!(s.u_sm, 0.0);
+        assert_eq!(c.update(1.3, 0.0).sigma_m, 2.0);
+    }
+
+    #[test]
+    fn control_loop_uses_estimated_velocity() {
+        let mut l = ControlLoop::new(
+            EstimatorParams::default(),
+            AnyController::Tsm(Tsm::new(TsmParams { amplitude: U }, surface()).unwrap()),
+        )
+        .unwrap();
+        let s0 = l.update(-0.015);
+        assert_eq!((s0.w, s0.sigma, s0.u_sm), (0.0, -0.015, U));
+        let s1 = l.update(-0.014);
+        assert!(s1.w > 0.0);
+        let s = l.update(f64::NAN);
+        assert_eq!((s.u_sm, s.valid), (0.0, false));
+        l.reset();
+        assert_eq!(l.update(-0.015), s0);
+        assert_eq!(l.controller().amplitude(), U);
+    }
+
+    #[test]
+    fn amplitude_validation() {
+        assert_eq!(check_amplitude(0.0).unwrap_err().param, "amplitude");
+        assert_eq!(
+            check_amplitude(f64::NAN).unwrap_err().allowed,
+            "a finite number"
+        );
+        assert_eq!(Branch::Modulated.name(), "modulated");
+    }
+}

@@ -1,0 +1,249 @@
+//! Velocity estimation (SPEC §5, eq:3:2): backward difference at f_s followed by the critically
+//! damped second-order low-pass ẅ + 2ω_c ẇ + ω_c² w = ω_c² y, discretized exactly (ZOH).
+//!
+//! With z = (w, ẇ), A = [[0, 1], [−ω², −2ω]], B = (0, ω²). A has the double eigenvalue −ω and
+//! N = A + ωI is nilpotent (N² = 0), so
+//!
+//! ```text
+//! e^{AT} = e^{−ωT} (I + T·N) = e^{−ωT} [[1 + ωT, T], [−ω²T, 1 − ωT]]
+//! Γ = ∫₀ᵀ e^{Aτ} B dτ = ( 1 − e^{−ωT}(1 + ωT),  ω² T e^{−ωT} )
+//! ```
+//!
+//! The update at sample k is z_k = e^{AT} z_{k−1} + Γ y_k, w_k = z_k[0]: the input y_k is held
+//! over one period and the controller at k uses the output after y_k was applied. The DC gain
+//! is exactly one: (I − e^{AT})⁻¹Γ = (1, 0).
+
+use crate::error::{check, ParamError};
+
+/// Parameters of the velocity estimator.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct EstimatorParams {
+    /// Sampling rate f_s [Hz], > 0. Default 10 000 (paper, Sec. III-A).
+    pub rate: f64,
+    /// Low-pass cut-off f_c [Hz], 0 < f_c < f_s/2. Default 1000 (paper, Sec. III-B).
+    pub cutoff: f64,
+}
+
+impl Default for EstimatorParams {
+    fn default() -> Self {
+        Self {
+            rate: 10_000.0,
+            cutoff: 1_000.0,
+        }
+    }
+}
+
+/// The running estimator: difference + exact-ZOH critically damped low-pass.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VelocityEstimator {
+    rate: f64,
+    phi: [[f64; 2]; 2],
+    gamma: [f64; 2],
+    z: [f64; 2],
+    prev: f64,
+    started: bool,
+}
+
+impl VelocityEstimator {
+    /// Builds the estimator after validating `rate` > 0 and 0 < `cutoff` < rate/2.
+    pub fn new(params: EstimatorParams) -> Result<Self, ParamError> {
+        let rate = check("rate", params.rate, "(0, inf)", |v| v > 0.0)?;
+        let cutoff = check("cutoff", params.cutoff, "(0, rate/2)", |v| {
+            v > 0.0 && v < rate / 2.0
+        })?;
+        let t = 1.0 / rate;
+        let omega = 2.0 * core::f64::consts::PI * cutoff;
+        let ex = libm::exp(-omega * t);
+        let wt = omega * t;
+        let phi = [
+            [ex * (1.0 + wt), ex * t],
+            [-ex * omega * omega * t, ex * (1.0 - wt)],
+        ];
+        let gamma = [1.0 - ex * (1.0 + wt), omega * omega * t * ex];
+        Ok(Self {
+            rate,
+            phi,
+            gamma,
+            z: [0.0; 2],
+            prev: 0.0,
+            started: false,
+        })
+    }
+
+    /// Feeds the measurement x_k [m] and returns w_k [m/s], or `None` when the sample is
+    /// rejected (non-finite input, or a difference that overflows); a rejected sample leaves
+    /// the state untouched.
+    #[inline(always)]
+    pub fn update(&mut self, x: f64) -> Option<f64> {
+        if !x.is_finite() {
+            return None;
+        }
+        let y = if self.started {
+            self.rate * (x - self.prev)
+        } else {
+            0.0
+        };
+        let w = self.phi[0][0] * self.z[0] + self.phi[0][1] * self.z[1] + self.gamma[0] * y;
+        let wd = self.phi[1][0] * self.z[0] + self.phi[1][1] * self.z[1] + self.gamma[1] * y;
+        if !(w.is_finite() && wd.is_finite()) {
+            return None;
+        }
+        self.z = [w, wd];
+        self.prev = x;
+        self.started = true;
+        Some(w)
+    }
+
+    /// The last output w [m/s].
+    pub fn output(&self) -> f64 {
+        self.z[0]
+    }
+
+    /// Back to the initial state (filter at rest, no previous sample).
+    pub fn reset(&mut self) {
+        self.z = [0.0; 2];
+        self.prev = 0.0;
+        self.started = false;
+    }
+
+    /// The discrete transition matrix e^{AT} (row-major).
+    pub fn transition(&self) -> [[f64; 2]; 2] {
+        self.phi
+    }
+
+    /// The discrete input vector Γ.
+    pub fn input_vector(&self) -> [f64; 2] {
+        self.gamma
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn est(rate: f64, cutoff: f64) -> VelocityEstimator {
+        VelocityEstimator::new(EstimatorParams { rate, cutoff }).unwrap()
+    }
+
+    /// Continuous step response of the critically damped filter to a unit step of y:
+    /// w(t) = 1 − e^{−ωt}(1 + ωt).
+    fn step_response(omega: f64, t: f64) -> f64 {
+        1.0 - (-omega * t).exp() * (1.0 + omega * t)
+    }
+
+    #[test]
+    fn filter_matches_closed_form_step_response_at_samples() {
+        // Drive the filter directly with y = 1 from sample 1 on: x ramps with slope 1/rate·rate.
+        // x_k = k / rate gives y_k = 1 for k ≥ 1 (y_0 = 0), so w_k = step_response(k·T).
+        let (rate, cutoff) = (10_000.0, 1_000.0);
+        let mut f = est(rate, cutoff);
+        let omega = 2.0 * core::f64::consts::PI * cutoff;
+        let mut worst: f64 = 0.0;
+        for k in 0..2000 {
+            let x = k as f64 / rate;
+            let w = f.update(x).unwrap();
+            let exact = if k == 0 {
+                0.0
+            } else {
+                step_response(omega, k as f64 / rate)
+            };
+            worst = worst.max((w - exact).abs());
+        }
+        // Exact ZOH: only rounding remains (2000 steps of a 2×2 product, ~1e-15 each).
+        assert!(worst < 1e-12, "max deviation {worst}");
+    }
+
+    #[test]
+    fn dc_gain_is_one() {
+        let f = est(10_000.0, 1_000.0);
+        let p = f.transition();
+        let g = f.input_vector();
+        // Solve (I − Φ) z = Γ for the fixed point.
+        let a = [[1.0 - p[0][0], -p[0][1]], [-p[1][0], 1.0 - p[1][1]]];
+        let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
+        let z0 = (g[0] * a[1][1] - a[0][1] * g[1]) / det;
+        let z1 = (a[0][0] * g[1] - a[1][0] * g[0]) / det;
+        assert!((z0 - 1.0).abs() < 1e-12, "DC gain {z0}");
+        assert!(z1.abs() < 1e-9, "derivative at DC {z1}");
+    }
+
+    #[test]
+    fn difference_on_a_ramp_converges_to_slope() {
+        let mut f = est(10_000.0, 1_000.0);
+        let slope = -0.37; // m/s
+        let mut w = 0.0;
+        for k in 0..500 {
+            w = f.update(0.002 + slope * k as f64 / 10_000.0).unwrap();
+        }
+        // After 50 ms ≫ 4.6/ω_c = 0.73 ms the filter has settled: only rounding of x remains,
+        // amplified by f_s: |Δx| ~ 1e-18 · 1e4.
+        assert!((w - slope).abs() < 1e-10, "w = {w}");
+    }
+
+    #[test]
+    fn first_sample_has_zero_difference() {
+        let mut f = est(10_000.0, 1_000.0);
+        assert_eq!(f.update(0.5), Some(0.0));
+    }
+
+    #[test]
+    fn non_finite_samples_are_rejected_without_touching_state() {
+        let mut f = est(10_000.0, 1_000.0);
+        f.update(0.0).unwrap();
+        let w1 = f.update(1e-4).unwrap();
+        let before = f;
+        assert_eq!(f.update(f64::NAN), None);
+        assert_eq!(f.update(f64::INFINITY), None);
+        assert_eq!(f, before);
+        // The overflow case: a huge jump whose difference overflows is rejected.
+        let mut g = before;
+        assert_eq!(g.update(f64::MAX), None);
+        assert_eq!(g, before);
+        assert_eq!(before.output(), w1);
+    }
+
+    #[test]
+    fn validation() {
+        let e = VelocityEstimator::new(EstimatorParams {
+            rate: 0.0,
+            cutoff: 1.0,
+        })
+        .unwrap_err();
+        assert_eq!((e.param, e.value), ("rate", 0.0));
+        let e = VelocityEstimator::new(EstimatorParams {
+            rate: -1.0,
+            cutoff: 1.0,
+        })
+        .unwrap_err();
+        assert_eq!(e.param, "rate");
+        let e = VelocityEstimator::new(EstimatorParams {
+            rate: 1e4,
+            cutoff: 5e3,
+        })
+        .unwrap_err();
+        assert_eq!((e.param, e.allowed), ("cutoff", "(0, rate/2)"));
+        let e = VelocityEstimator::new(EstimatorParams {
+            rate: 1e4,
+            cutoff: 0.0,
+        })
+        .unwrap_err();
+        assert_eq!(e.param, "cutoff");
+        let e = VelocityEstimator::new(EstimatorParams {
+            rate: 1e4,
+            cutoff: f64::NAN,
+        })
+        .unwrap_err();
+        assert_eq!((e.param, e.allowed), ("cutoff", "a finite number"));
+    }
+
+    #[test]
+    fn reset_restores_initial_state() {
+        let mut f = est(10_000.0, 1_000.0);
+        let fresh = f;
+        f.update(1.0);
+        f.update(2.0);
+        f.reset();
+        assert_eq!(f, fresh);
+    }
+}

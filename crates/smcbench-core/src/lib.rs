@@ -1,0 +1,41 @@
+//! # smcbench-core
+//!
+//! The code that would run on the rig: sliding surfaces, the velocity estimator, the σ_M
+//! extremum detectors and the second-order sliding-mode controllers of the benchmark
+//! (TSM, SOSMC, ES-SOSMC), all `no_std`, allocation-free and panic-free.
+//!
+//! Design rules:
+//! - **Config → validated → runtime.** Every parameter struct is checked where a runtime object
+//!   is built (`new`/`try_build`): finite first, then range. The hot path (`update`) never sees
+//!   an unchecked value and never returns a `Result`.
+//! - **One step that cannot fail.** `update` takes one sample and returns a small `Copy`
+//!   record ([`controller::Step`]) with the control, σ, σ_M, the branch that fired and whether
+//!   σ_M was updated.
+//! - **Non-finite input is a missing sample.** A NaN or ±∞ measurement (or one whose velocity
+//!   or σ overflows) produces `u_sm = 0`, leaves every internal state untouched (σ_M is kept,
+//!   the estimator does not advance) and is flagged with `valid = false` and
+//!   [`controller::Branch::Invalid`]. All internal states therefore stay finite forever.
+//! - SI units throughout: e [m], w [m/s], u [V], f [Hz], t [s].
+//!
+//! Equation labels (eq:2:1:6, …) refer to M. Ruderman, "Experimental Benchmarking of
+//! Energy-saving Sub-Optimal Sliding Mode Control", IEEE VSS 2024.
+#![cfg_attr(not(any(feature = "std", test)), no_std)]
+
+pub mod admissible;
+pub mod controller;
+pub mod detector;
+pub mod error;
+pub mod estimator;
+pub mod math;
+pub mod surface;
+
+pub use admissible::{admissible, Inadmissible};
+pub use controller::{
+    AnyController, Branch, ControlLoop, Controller, EsSosmc, EsSosmcParams, Sosmc, SosmcParams,
+    Step, Tsm, TsmParams,
+};
+pub use detector::{Detection, Detector, DetectorKind};
+pub use error::ParamError;
+pub use estimator::{EstimatorParams, VelocityEstimator};
+pub use math::sign;
+pub use surface::Surface;

@@ -1,0 +1,45 @@
+//! Float primitives used everywhere in the controllers.
+
+/// The signum with `sign(0) = 0`, as sliding-mode theory needs it.
+///
+/// `f64::signum` returns `1.0` for `+0.0`, which is wrong for a relay law. Here
+/// - `sign(x) = 1` for `x > 0` (including `+∞`),
+/// - `sign(x) = −1` for `x < 0` (including `−∞`),
+/// - `sign(±0) = 0`,
+/// - `sign(NaN) = 0`: an undefined argument switches the relay off rather than on.
+///
+/// ```
+/// use smcbench_core::sign;
+/// assert_eq!(sign(-0.0), 0.0);
+/// assert_eq!(sign(f64::NAN), 0.0);
+/// assert_eq!(sign(f64::INFINITY), 1.0);
+/// ```
+#[inline(always)]
+pub fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sign_of_zeros_nan_and_infinities() {
+        assert_eq!(sign(0.0), 0.0);
+        assert_eq!(sign(-0.0), 0.0);
+        assert_eq!(sign(f64::NAN), 0.0);
+        assert_eq!(sign(-f64::NAN), 0.0);
+        assert_eq!(sign(f64::INFINITY), 1.0);
+        assert_eq!(sign(f64::NEG_INFINITY), -1.0);
+        assert_eq!(sign(f64::MIN_POSITIVE), 1.0);
+        assert_eq!(sign(-5e-324), -1.0);
+        assert_eq!(sign(3.0), 1.0);
+        assert_eq!(sign(-3.0), -1.0);
+    }
+}

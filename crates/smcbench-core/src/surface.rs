@@ -1,0 +1,109 @@
+//! Sliding surfaces σ(e, w) (SPEC §6).
+
+use crate::error::{check, ParamError};
+
+/// A sliding surface on the regulation error e [m] and the velocity estimate w [m/s].
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum Surface {
+    /// Terminal quadratic surface σ = e + δ·w·|w| (eq:2:2:4 with inertia and gain folded in).
+    Terminal {
+        /// δ [s²/m] = α·m/(K·U).
+        delta: f64,
+    },
+    /// Position only, σ = e (relative degree two; the setting of the design formulas).
+    Position,
+    /// Linear surface σ = e + c·w.
+    Linear {
+        /// Slope c [s].
+        slope: f64,
+    },
+}
+
+impl Surface {
+    /// The terminal surface from its physical parameters: δ = α·m/(K·U).
+    ///
+    /// - `alpha` α > 0 [-] (0.5 is the time-optimal switching curve; the paper uses 1.2),
+    /// - `mass` m > 0 [kg], `gain` K > 0 [N/V], `amplitude` U > 0 [V].
+    pub fn terminal(alpha: f64, mass: f64, gain: f64, amplitude: f64) -> Result<Self, ParamError> {
+        let alpha = check("alpha", alpha, "(0, inf)", |v| v > 0.0)?;
+        let mass = check("mass", mass, "(0, inf)", |v| v > 0.0)?;
+        let gain = check("gain", gain, "(0, inf)", |v| v > 0.0)?;
+        let amplitude = check("amplitude", amplitude, "(0, inf)", |v| v > 0.0)?;
+        Self::terminal_delta(alpha * mass / (gain * amplitude))
+    }
+
+    /// The terminal surface from δ [s²/m] directly, δ > 0.
+    pub fn terminal_delta(delta: f64) -> Result<Self, ParamError> {
+        let delta = check("delta", delta, "(0, inf)", |v| v > 0.0)?;
+        Ok(Self::Terminal { delta })
+    }
+
+    /// The linear surface σ = e + c·w with slope c [s] ≥ 0.
+    pub fn linear(slope: f64) -> Result<Self, ParamError> {
+        let slope = check("slope", slope, "[0, inf)", |v| v >= 0.0)?;
+        Ok(Self::Linear { slope })
+    }
+
+    /// σ(e, w). Non-finite input gives a non-finite σ (the controllers check it).
+    #[inline(always)]
+    pub fn eval(&self, e: f64, w: f64) -> f64 {
+        match *self {
+            Self::Terminal { delta } => e + delta * w * libm::fabs(w),
+            Self::Position => e,
+            Self::Linear { slope } => e + slope * w,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn terminal_delta_from_physical_parameters() {
+        // δ = 1.2·0.538/(3.28·0.8) = 0.246036585…
+        let s = Surface::terminal(1.2, 0.538, 3.28, 0.8).unwrap();
+        let Surface::Terminal { delta } = s else {
+            panic!("not terminal")
+        };
+        assert!((delta - 1.2 * 0.538 / (3.28 * 0.8)).abs() < 1e-16);
+        // σ = e + δ w|w| is odd in w
+        assert_eq!(s.eval(0.0, 0.1), -s.eval(0.0, -0.1));
+        assert!((s.eval(-0.01, 0.2) - (-0.01 + delta * 0.04)).abs() < 1e-17);
+    }
+
+    #[test]
+    fn position_and_linear() {
+        assert_eq!(Surface::Position.eval(0.3, 100.0), 0.3);
+        let l = Surface::linear(0.01).unwrap();
+        assert!((l.eval(0.3, 2.0) - 0.32).abs() < 1e-15);
+    }
+
+    #[test]
+    fn validation_names_each_parameter() {
+        assert_eq!(
+            Surface::terminal(0.0, 1.0, 1.0, 1.0).unwrap_err().param,
+            "alpha"
+        );
+        assert_eq!(
+            Surface::terminal(1.0, -1.0, 1.0, 1.0).unwrap_err().param,
+            "mass"
+        );
+        assert_eq!(
+            Surface::terminal(1.0, 1.0, f64::NAN, 1.0)
+                .unwrap_err()
+                .param,
+            "gain"
+        );
+        assert_eq!(
+            Surface::terminal(1.0, 1.0, 1.0, 0.0).unwrap_err().param,
+            "amplitude"
+        );
+        assert_eq!(
+            Surface::terminal_delta(f64::INFINITY).unwrap_err().param,
+            "delta"
+        );
+        assert_eq!(Surface::linear(-1.0).unwrap_err().param, "slope");
+    }
+}

@@ -1,0 +1,164 @@
+//! The disturbance d(x, ẋ, t) of SPEC §3 and its worst-case bound over a state range.
+//!
+//! d = −F_c·tanh(ẋ/v_s) − b·ẋ + F_cog·sin(2πx/p_cog) + F_0 + f_r(t), plus the input-gain
+//! ripple K(x) = K(1 + κ·sin(2πx/p_K)), which acts on the force as the matched term
+//! K·κ·sin(2πx/p_K)·u. Every component is off when its amplitude is 0.
+
+use std::f64::consts::PI;
+
+use serde::Serialize;
+
+use crate::scenario::Scenario;
+
+/// The deterministic part of the disturbance, with precomputed constants.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Disturbance {
+    /// F_c [N].
+    pub coulomb: f64,
+    /// 1/v_s [s/m].
+    pub inv_coulomb_velocity: f64,
+    /// b [N·s/m].
+    pub viscous: f64,
+    /// F_cog [N].
+    pub cogging: f64,
+    /// 2π/p_cog [1/m].
+    pub cogging_wavenumber: f64,
+    /// κ [-].
+    pub gain_ripple: f64,
+    /// 2π/p_K [1/m].
+    pub ripple_wavenumber: f64,
+    /// F_0 [N].
+    pub constant: f64,
+}
+
+impl Disturbance {
+    /// From a validated scenario.
+    pub fn new(s: &Scenario) -> Self {
+        let d = &s.disturbance;
+        Self {
+            coulomb: d.coulomb,
+            inv_coulomb_velocity: 1.0 / d.coulomb_velocity,
+            viscous: d.viscous,
+            cogging: d.cogging,
+            cogging_wavenumber: 2.0 * PI / d.cogging_period,
+            gain_ripple: d.gain_ripple,
+            ripple_wavenumber: 2.0 * PI / d.gain_ripple_period,
+            constant: d.constant,
+        }
+    }
+
+    /// The force d(x, ẋ) [N] without the random part and the gain ripple.
+    #[inline(always)]
+    pub fn force(&self, x: f64, xdot: f64) -> f64 {
+        let mut f = self.constant - self.viscous * xdot;
+        if self.coulomb != 0.0 {
+            f -= self.coulomb * (xdot * self.inv_coulomb_velocity).tanh();
+        }
+        if self.cogging != 0.0 {
+            f += self.cogging * (self.cogging_wavenumber * x).sin();
+        }
+        f
+    }
+
+    /// The relative gain K(x)/K [-].
+    #[inline(always)]
+    pub fn gain_factor(&self, x: f64) -> f64 {
+        if self.gain_ripple == 0.0 {
+            1.0
+        } else {
+            1.0 + self.gain_ripple * (self.ripple_wavenumber * x).sin()
+        }
+    }
+}
+
+/// max |sin(k·x)| over x ∈ [lo, hi].
+fn max_abs_sin(k: f64, lo: f64, hi: f64) -> f64 {
+    let (a, b) = (k * lo, k * hi);
+    // |sin| = 1 at π/2 + nπ: is one inside [a, b]?
+    let n = ((a - PI / 2.0) / PI).ceil();
+    if PI / 2.0 + n * PI <= b {
+        1.0
+    } else {
+        a.sin().abs().max(b.sin().abs())
+    }
+}
+
+/// The worst case of each disturbance component over a run's state range, and their sum.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct DisturbanceBound {
+    /// Coulomb friction F_c·tanh(max|ẋ|/v_s) [N].
+    pub coulomb: f64,
+    /// Viscous friction b·max|ẋ| [N].
+    pub viscous: f64,
+    /// Cogging F_cog·max|sin(2πx/p_cog)| over [x_min, x_max] [N].
+    pub cogging: f64,
+    /// |F_0| [N].
+    pub constant: f64,
+    /// The random-force bound [N].
+    pub random: f64,
+    /// Gain ripple K·κ·max|sin|·max|u| [N].
+    pub gain_ripple: f64,
+    /// The gravity residual |K·u_gr − G| left by the compensation [N].
+    pub gravity_residual: f64,
+    /// The sum [N]: a bound of |d| (as a force) over the run.
+    pub total: f64,
+}
+
+impl DisturbanceBound {
+    /// The bound over x ∈ [x_min, x_max], |ẋ| ≤ v_max, |u| ≤ u_max.
+    pub fn over(s: &Scenario, x_min: f64, x_max: f64, v_max: f64, u_max: f64) -> Self {
+        let d = Disturbance::new(s);
+        let coulomb = d.coulomb * (v_max * d.inv_coulomb_velocity).tanh();
+        let viscous = d.viscous * v_max;
+        let cogging = d.cogging * max_abs_sin(d.cogging_wavenumber, x_min, x_max);
+        let constant = d.constant.abs();
+        let random = s.disturbance.random;
+        let gain_ripple =
+            s.plant.gain * d.gain_ripple * max_abs_sin(d.ripple_wavenumber, x_min, x_max) * u_max;
+        let gravity_residual =
+            (s.plant.gain * s.plant.gravity_compensation - s.plant.gravity).abs();
+        Self {
+            coulomb,
+            viscous,
+            cogging,
+            constant,
+            random,
+            gain_ripple,
+            gravity_residual,
+            total: coulomb + viscous + cogging + constant + random + gain_ripple + gravity_residual,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn max_abs_sin_cases() {
+        assert_eq!(max_abs_sin(1.0, 0.0, 2.0), 1.0); // contains π/2
+        assert!((max_abs_sin(1.0, 0.0, 1.0) - 1f64.sin()).abs() < 1e-15);
+        assert!((max_abs_sin(1.0, -0.5, 0.2) - 0.5f64.sin()).abs() < 1e-15);
+        assert_eq!(max_abs_sin(1.0, 4.0, 5.0), 1.0); // contains 3π/2
+                                                     // the default scenario: x ∈ [0, 0.015] with p_cog = 0.01 spans a crest at 2.5 mm
+        assert_eq!(max_abs_sin(2.0 * PI / 0.01, 0.0, 0.015), 1.0);
+    }
+
+    #[test]
+    fn bound_of_the_default_components() {
+        let s = Scenario::paper_default();
+        let b = DisturbanceBound::over(&s, 0.0, 0.015, 0.3, 2.41);
+        assert!((b.coulomb - 0.25 * (300.0f64).tanh()).abs() < 1e-15);
+        assert!((b.viscous - 0.3).abs() < 1e-15);
+        assert_eq!(b.cogging, 0.2);
+        assert_eq!(b.gain_ripple, 0.0);
+        assert!((b.gravity_residual - (3.28 * 1.61 - 5.27f64).abs()).abs() < 1e-12);
+        assert!((b.total - (0.25 + 0.3 + 0.2 + b.gravity_residual)).abs() < 1e-12);
+        // a point force: d at rest at the target is the cogging there (sin(3π) ≈ 0)
+        let d = Disturbance::new(&s);
+        assert!(d.force(0.015, 0.0).abs() < 1e-15);
+        assert!((d.force(0.0025, 0.0) - 0.2).abs() < 1e-15);
+        assert!((d.force(0.0, 1.0) + 0.25 * 1000f64.tanh() + 1.0).abs() < 1e-15);
+        assert_eq!(d.gain_factor(0.3), 1.0);
+    }
+}

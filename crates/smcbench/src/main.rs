@@ -1,0 +1,2 @@
+//! smcbench command line (work in progress).
+fn main() {}
