@@ -1,1 +1,49 @@
-//! Design formulas (work in progress).
+//! # smcbench-analysis
+//!
+//! Design formulas and evaluation: harmonic balance of the chattering (theory.md §4), the
+//! paper's findings check (SPEC §13) and statistics over seeds. Everything here returns data;
+//! nothing prints. Formulas marked "derived bound" are this project's derivations
+//! (`theory.md`), not numbers published in the paper.
+
+pub mod findings;
+pub mod harmonic;
+pub mod stats;
+
+pub use findings::{evaluate_findings, Finding};
+pub use harmonic::{harmonic_balance, HarmonicBalance};
+pub use stats::Stats;
+
+/// An analysis input out of range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{name} = {value} is out of range: allowed {allowed}")]
+pub struct AnalysisError {
+    /// The input's name as on the command line (`beta1`, `lag`, …).
+    pub name: &'static str,
+    /// The rejected value.
+    pub value: f64,
+    /// The allowed range.
+    pub allowed: &'static str,
+}
+
+pub(crate) fn check(
+    name: &'static str,
+    value: f64,
+    allowed: &'static str,
+    ok: bool,
+) -> Result<f64, AnalysisError> {
+    if !value.is_finite() {
+        return Err(AnalysisError {
+            name,
+            value,
+            allowed: "a finite number",
+        });
+    }
+    if !ok {
+        return Err(AnalysisError {
+            name,
+            value,
+            allowed,
+        });
+    }
+    Ok(value)
+}

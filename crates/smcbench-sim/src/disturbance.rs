@@ -6,7 +6,7 @@
 
 use std::f64::consts::PI;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::scenario::Scenario;
 
@@ -50,12 +50,20 @@ impl Disturbance {
     /// The force d(x, ẋ) [N] without the random part and the gain ripple.
     #[inline(always)]
     pub fn force(&self, x: f64, xdot: f64) -> f64 {
-        let mut f = self.constant - self.viscous * xdot;
+        let cog = if self.cogging != 0.0 {
+            libm::sin(self.cogging_wavenumber * x)
+        } else {
+            0.0
+        };
+        self.force_with_cogging_sine(cog, xdot)
+    }
+
+    /// d(x, ẋ) given s = sin(2πx/p_cog) (the integrator computes it incrementally).
+    #[inline(always)]
+    pub fn force_with_cogging_sine(&self, sine: f64, xdot: f64) -> f64 {
+        let mut f = self.constant - self.viscous * xdot + self.cogging * sine;
         if self.coulomb != 0.0 {
-            f -= self.coulomb * (xdot * self.inv_coulomb_velocity).tanh();
-        }
-        if self.cogging != 0.0 {
-            f += self.cogging * (self.cogging_wavenumber * x).sin();
+            f -= self.coulomb * tanh(xdot * self.inv_coulomb_velocity);
         }
         f
     }
@@ -66,8 +74,64 @@ impl Disturbance {
         if self.gain_ripple == 0.0 {
             1.0
         } else {
-            1.0 + self.gain_ripple * (self.ripple_wavenumber * x).sin()
+            1.0 + self.gain_ripple * libm::sin(self.ripple_wavenumber * x)
         }
+    }
+}
+
+/// tanh(z) = 1 − 2/(e^{2|z|} + 1) (sign restored), exact ±1 beyond |z| > 19.1, where tanh
+/// rounds to ±1 in double precision. The absolute error is below 4e-16 everywhere (the
+/// friction force F_c·tanh is then exact to 1e-16 N); about twice as fast as `libm::tanh`,
+/// which matters: the Coulomb term is evaluated four times per step on the critical path.
+#[inline(always)]
+pub fn tanh(z: f64) -> f64 {
+    let a = z.abs();
+    if a > 19.1 {
+        return z.signum();
+    }
+    let r = 1.0 - 2.0 / (libm::exp(2.0 * a) + 1.0);
+    if z < 0.0 {
+        -r
+    } else {
+        r
+    }
+}
+
+/// Incremental sine: sin(θ₀ + δ) = sin θ₀·cos δ + cos θ₀·sin δ with Taylor series for a small
+/// δ (|δ| ≤ 0.05: truncation below 1e-17), `libm::sin` otherwise. The RK stages of one step sit
+/// within |δ| ≈ 0.02 rad of the step's start on the cogging wave.
+#[derive(Clone, Copy, Debug)]
+pub struct SineAt {
+    theta: f64,
+    s: f64,
+    c: f64,
+}
+
+impl SineAt {
+    /// Anchors at θ₀.
+    #[inline(always)]
+    pub fn new(theta: f64) -> Self {
+        let (s, c) = libm::sincos(theta);
+        Self { theta, s, c }
+    }
+
+    /// sin θ₀.
+    #[inline(always)]
+    pub fn sin0(&self) -> f64 {
+        self.s
+    }
+
+    /// sin θ.
+    #[inline(always)]
+    pub fn sin(&self, theta: f64) -> f64 {
+        let d = theta - self.theta;
+        if d.abs() > 0.05 {
+            return libm::sin(theta);
+        }
+        let d2 = d * d;
+        let sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))));
+        let cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)));
+        self.s * cd + self.c * sd
     }
 }
 
@@ -84,7 +148,7 @@ fn max_abs_sin(k: f64, lo: f64, hi: f64) -> f64 {
 }
 
 /// The worst case of each disturbance component over a run's state range, and their sum.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DisturbanceBound {
     /// Coulomb friction F_c·tanh(max|ẋ|/v_s) [N].
     pub coulomb: f64,
@@ -108,7 +172,7 @@ impl DisturbanceBound {
     /// The bound over x ∈ [x_min, x_max], |ẋ| ≤ v_max, |u| ≤ u_max.
     pub fn over(s: &Scenario, x_min: f64, x_max: f64, v_max: f64, u_max: f64) -> Self {
         let d = Disturbance::new(s);
-        let coulomb = d.coulomb * (v_max * d.inv_coulomb_velocity).tanh();
+        let coulomb = d.coulomb * tanh(v_max * d.inv_coulomb_velocity);
         let viscous = d.viscous * v_max;
         let cogging = d.cogging * max_abs_sin(d.cogging_wavenumber, x_min, x_max);
         let constant = d.constant.abs();
@@ -142,6 +206,36 @@ mod tests {
         assert_eq!(max_abs_sin(1.0, 4.0, 5.0), 1.0); // contains 3π/2
                                                      // the default scenario: x ∈ [0, 0.015] with p_cog = 0.01 spans a crest at 2.5 mm
         assert_eq!(max_abs_sin(2.0 * PI / 0.01, 0.0, 0.015), 1.0);
+    }
+
+    #[test]
+    fn fast_tanh_matches_libm() {
+        let mut worst: f64 = 0.0;
+        for i in -40_000..=40_000 {
+            let z = i as f64 * 5e-4 + 1e-7;
+            let (a, b) = (tanh(z), libm::tanh(z));
+            worst = worst.max((a - b).abs());
+        }
+        // absolute: a couple of ulps of 1 (ulp(1) = 2.2e-16)
+        assert!(worst < 4e-16, "max absolute deviation {worst:e}");
+        assert_eq!(tanh(0.0), 0.0);
+        assert_eq!(tanh(25.0), 1.0);
+        assert_eq!(tanh(-25.0), -1.0);
+    }
+
+    #[test]
+    fn incremental_sine_matches_libm() {
+        let mut worst: f64 = 0.0;
+        for i in 0..2000 {
+            let t0 = i as f64 * 0.0137 - 10.0;
+            let s = SineAt::new(t0);
+            for j in -30..=30 {
+                let t = t0 + j as f64 * 0.0021; // up to ±0.063: both branches
+                worst = worst.max((s.sin(t) - libm::sin(t)).abs());
+            }
+        }
+        // absolute error of a unit sine: a few ulps of 1
+        assert!(worst < 1e-15, "max deviation {worst:e}");
     }
 
     #[test]

@@ -10,3 +10,9 @@ pub mod scenario;
 pub mod setup;
 
 pub use scenario::{ControllerKind, Scenario, ScenarioError, DEFAULT_SCENARIO};
+pub mod engine;
+pub mod metrics;
+pub mod sensor;
+
+pub use engine::{integrator_accuracy, Engine, Observer, RunSummary, Sample};
+pub use metrics::Metrics;

@@ -25,7 +25,7 @@
 //! order in the step for the full plant, and the lag's stiffness (1/μ = 833 s⁻¹) costs nothing.
 //! The input u is held over each control period (ZOH), so one period is a smooth problem.
 
-use crate::disturbance::Disturbance;
+use crate::disturbance::{Disturbance, SineAt};
 use crate::scenario::Scenario;
 
 /// The plant state.
@@ -58,7 +58,7 @@ fn phi(z: f64) -> [f64; 3] {
         }
         out
     } else {
-        let e = z.exp_m1();
+        let e = libm::expm1(z);
         let p1 = e / z;
         let p2 = (e - z) / (z * z);
         let p3 = (e - z - 0.5 * z * z) / (z * z * z);
@@ -101,7 +101,7 @@ impl Flow {
             t,
             e02: t * t * p2 / mass,
             e12: t * p1 / mass,
-            e22: z.exp(),
+            e22: libm::exp(z),
             cx2: 0.5 * t * t,
             cx3: t * t * t * p3 / mass,
             cv2: t,
@@ -196,10 +196,16 @@ impl Plant {
         &self.disturbance
     }
 
-    /// n(y): the disturbance part of the right-hand side, (n₂, n₃).
+    /// n(y): the disturbance part of the right-hand side, (n₂, n₃); `cog` anchors the
+    /// cogging sine at the step's start.
     #[inline(always)]
-    fn n(&self, y: [f64; 3], u: f64, fr: f64) -> (f64, f64) {
-        let d = self.disturbance.force(y[0], y[1]) + fr;
+    fn n(&self, y: [f64; 3], u: f64, fr: f64, cog: &SineAt) -> (f64, f64) {
+        let sine = if self.disturbance.cogging != 0.0 {
+            cog.sin(self.disturbance.cogging_wavenumber * y[0])
+        } else {
+            0.0
+        };
+        let d = self.disturbance.force_with_cogging_sine(sine, y[1]) + fr;
         let ripple = if self.disturbance.gain_ripple == 0.0 {
             0.0
         } else {
@@ -223,17 +229,18 @@ impl Plant {
         let mut y = [state.x, state.xdot, state.v];
         let h = self.h;
         for _ in 0..self.substeps {
-            let k1 = self.n(y, u, fr);
+            let cog = SineAt::new(self.disturbance.cogging_wavenumber * y[0]);
+            let k1 = self.n(y, u, fr, &cog);
             let yh = self.half.flow(y, b2, b3);
             let a1 = self.half.apply(k1.0, k1.1);
             let y2 = add(yh, a1, 0.5 * h);
-            let k2 = self.n(y2, u, fr);
+            let k2 = self.n(y2, u, fr, &cog);
             let y3 = add(yh, [0.0, k2.0, k2.1], 0.5 * h);
-            let k3 = self.n(y3, u, fr);
+            let k3 = self.n(y3, u, fr, &cog);
             let yf = self.full.flow(y, b2, b3);
             let a3 = self.half.apply(k3.0, k3.1);
             let y4 = add(yf, a3, h);
-            let k4 = self.n(y4, u, fr);
+            let k4 = self.n(y4, u, fr, &cog);
             let f1 = self.full.apply(k1.0, k1.1);
             let m23 = self.half.apply(k2.0 + k3.0, k2.1 + k3.1);
             for i in 0..3 {

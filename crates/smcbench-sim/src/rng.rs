@@ -1,6 +1,8 @@
 //! Seeded random streams. Every stream of a run derives from the run's seed and a stream id
 //! through SplitMix64 mixing, then feeds a Xoshiro256++ generator (a named, stable PRNG: the
-//! same seed gives the same numbers on every platform and version of this crate).
+//! same seed gives the same numbers on every platform and version of this crate). The plant's
+//! transcendental functions come from the pure-Rust `libm`, not the system C library, so a
+//! run does not change with the platform's libm either.
 
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;

@@ -187,6 +187,13 @@ pub struct MetricsSection {
     pub band: f64,
     /// Start t_ss of the steady-state window [s]. Default 0.6.
     pub steady_from: f64,
+    /// Lowest frequency searched for chattering [Hz]. Default 10.
+    #[serde(default = "default_chatter_min_freq")]
+    pub chatter_min_freq: f64,
+}
+
+fn default_chatter_min_freq() -> f64 {
+    10.0
 }
 
 /// `[integrator]`: the plant integrator between samples.
@@ -345,8 +352,17 @@ fn parse_error(origin: &str, text: &str, e: &toml::de::Error) -> ScenarioError {
     ScenarioError::Parse {
         origin: origin.into(),
         line: e.span().map(|s| line_of(text, s.start)),
-        message: e.message().trim().to_string(),
+        message: one_line(e.message()),
     }
+}
+
+/// A parser message folded onto one line.
+fn one_line(m: &str) -> String {
+    m.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 /// Parses one `--set section.key=value`. The value is read as a TOML value; a bare word that
@@ -431,7 +447,7 @@ impl Scenario {
             Scenario::deserialize(table).map_err(|e| ScenarioError::Parse {
                 origin: "--set".into(),
                 line: None,
-                message: e.message().trim().to_string(),
+                message: one_line(e.message()),
             })?
         };
         let lines = key_lines(text);
@@ -620,6 +636,12 @@ impl Scenario {
             "[0, duration)",
             m.steady_from >= 0.0 && m.steady_from < s.duration,
         )?;
+        num(
+            "metrics.chatter_min_freq",
+            m.chatter_min_freq,
+            "[0, sensor.rate/2)",
+            m.chatter_min_freq >= 0.0 && m.chatter_min_freq < rate / 2.0,
+        )?;
         if s.step_size() == 0.0 {
             return Err(ScenarioError::invalid(
                 "reference",
@@ -797,6 +819,7 @@ mod tests {
             ("integrator.substeps=0", "integrator.substeps"),
             ("reference=0", "reference"),
             ("surface.slope=-1", "surface.slope"),
+            ("metrics.chatter_min_freq=-1", "metrics.chatter_min_freq"),
         ];
         for (arg, key) in cases {
             match with(&[arg]) {

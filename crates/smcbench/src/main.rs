@@ -1,2 +1,61 @@
-//! smcbench command line (work in progress).
-fn main() {}
+//! `smcbench`: design, simulate and benchmark second-order sliding-mode controllers.
+//!
+//! Exit codes: 0 success, 2 bad input (flags, scenario values, files), 1 other failures.
+
+mod cli;
+mod commands;
+mod error;
+mod figures;
+mod output;
+mod plot;
+mod report;
+mod table;
+mod trace;
+
+use std::process::ExitCode;
+
+use clap::Parser;
+
+fn main() -> ExitCode {
+    std::panic::set_hook(Box::new(|info| {
+        let msg = info
+            .payload()
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| info.payload().downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown panic".into());
+        let at = info
+            .location()
+            .map(|l| format!(" at {}:{}", l.file(), l.line()))
+            .unwrap_or_default();
+        eprintln!("smcbench: internal error: {msg}{at} (please report this)");
+    }));
+    let cli = match cli::Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            return match e.kind() {
+                ErrorKind::DisplayHelp
+                | ErrorKind::DisplayVersion
+                | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+                    let _ = e.print();
+                    ExitCode::SUCCESS
+                }
+                _ => {
+                    let text = e.render().to_string();
+                    let line = text.lines().next().unwrap_or("invalid arguments");
+                    let line = line.strip_prefix("error: ").unwrap_or(line);
+                    eprintln!("smcbench: error: {line}");
+                    ExitCode::from(2)
+                }
+            };
+        }
+    };
+    match commands::dispatch(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("smcbench: error: {e}");
+            ExitCode::from(e.code())
+        }
+    }
+}

@@ -1,0 +1,150 @@
+//! Chattering of ES-SOSMC with a first-order actuator lag, by harmonic balance (theory.md §4).
+//!
+//! Each half-relay −½U·sign(σ − β_iσ_M) on σ ≈ A·sin ωt switches at ±β_iA and leads by
+//! arcsin β_i, so the describing function is N(A) = (2U/(πA))·(e^{j·asin β₁} + e^{j·asin β₂}).
+//! With the linear part W(s) = g/(s²(μs + 1)), 1 + N·W = 0 gives
+//! - ω̃ = μ⁻¹(β₁ + β₂)/(√(1 − β₁²) + √(1 − β₂²)) (eq:2:3:5);
+//! - A = (2gU/π)·√((c₁ + c₂)² + (β₁ + β₂)²)·|W(jω̃)|/g, c_i = √(1 − β_i²) (derived bound);
+//! - the paper's eq:2:3:6 value is the last factor |W(jω̃)|/g = 1/(ω̃²√(1 + μ²ω̃²));
+//! - on-fraction in steady chattering 1 − (asin β₁ − asin β₂)/π (derived).
+
+use serde::Serialize;
+
+use crate::{check, AnalysisError};
+
+/// The predicted steady chattering.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct HarmonicBalance {
+    /// ω̃ [rad/s] (eq:2:3:5).
+    pub omega: f64,
+    /// ω̃/(2π) [Hz].
+    pub freq_hz: f64,
+    /// The paper's eq:2:3:6 value: |W(jω̃)|/g = 1/(ω̃²√(1 + μ²ω̃²)), per unit of the relay's
+    /// describing-function gain [s²] (3.1e-6 for the paper's values).
+    pub amplitude_paper: f64,
+    /// The amplitude of σ (≈ x − x_r near the origin) [m] with gain g and amplitude U
+    /// (derived bound).
+    pub amplitude: f64,
+    /// The share of time with u ≠ 0 in steady chattering [-] (derived).
+    pub on_fraction: f64,
+}
+
+/// Harmonic balance for thresholds β₁, β₂ (each in (−1, 1), β₁ + β₂ > 0), lag μ > 0 [s],
+/// plant gain g > 0 [(m/s²)/V] (g = K/m for the voice coil, 1 for σ̈ = u + d) and relay
+/// amplitude U > 0 [V].
+pub fn harmonic_balance(
+    beta1: f64,
+    beta2: f64,
+    lag: f64,
+    gain: f64,
+    amplitude: f64,
+) -> Result<HarmonicBalance, AnalysisError> {
+    let b1 = check("beta1", beta1, "(-1, 1)", beta1.abs() < 1.0)?;
+    let b2 = check(
+        "beta2",
+        beta2,
+        "(-1, 1) with beta1 + beta2 > 0",
+        beta2.abs() < 1.0 && beta1 + beta2 > 0.0,
+    )?;
+    let mu = check("lag", lag, "(0, inf)", lag > 0.0)?;
+    let g = check("gain", gain, "(0, inf)", gain > 0.0)?;
+    let u = check("amplitude", amplitude, "(0, inf)", amplitude > 0.0)?;
+    let (c1, c2) = ((1.0 - b1 * b1).sqrt(), (1.0 - b2 * b2).sqrt());
+    let omega = (b1 + b2) / (c1 + c2) / mu;
+    let mw = mu * omega;
+    let w_over_g = 1.0 / (omega * omega * (1.0 + mw * mw).sqrt());
+    let amplitude = 2.0 * g * u / std::f64::consts::PI
+        * ((c1 + c2).powi(2) + (b1 + b2).powi(2)).sqrt()
+        * w_over_g;
+    Ok(HarmonicBalance {
+        omega,
+        freq_hz: omega / (2.0 * std::f64::consts::PI),
+        amplitude_paper: w_over_g,
+        amplitude,
+        on_fraction: 1.0 - (b1.asin() - b2.asin()) / std::f64::consts::PI,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reproduces_the_papers_numbers() {
+        // Sec. IV: ω̃ = 520.2 rad/s, A_x ≈ 3.1e-6 for β₁ = 0.85, β₂ = 0.1, μ = 1.2 ms.
+        let h = harmonic_balance(0.85, 0.1, 0.0012, 1.0, 1.0).unwrap();
+        assert!((h.omega - 520.2).abs() < 0.05, "{}", h.omega);
+        assert!(
+            (h.amplitude_paper - 3.1e-6).abs() < 0.05e-6,
+            "{}",
+            h.amplitude_paper
+        );
+    }
+
+    #[test]
+    fn the_balance_equation_holds() {
+        // 1 + N(A)·W(jω̃) = 0 with the computed A and ω̃, as complex arithmetic.
+        let (b1, b2, mu, g, u) = (0.7, 0.2, 0.002, 6.1, 0.8);
+        let h = harmonic_balance(b1, b2, mu, g, u).unwrap();
+        let (w, a) = (h.omega, h.amplitude);
+        // N = (2U/(πA))·(c1 + c2 + j(b1 + b2))
+        let k = 2.0 * u / (std::f64::consts::PI * a);
+        let (nr, ni) = (
+            k * ((1.0 - b1 * b1).sqrt() + (1.0 - b2 * b2).sqrt()),
+            k * (b1 + b2),
+        );
+        // W(jω) = g / ((jω)²(jμω + 1)) = −g / (ω²(1 + jμω))
+        let den = w * w * (1.0 + (mu * w).powi(2));
+        let (wr, wi) = (-g / den, g * mu * w / den);
+        let (re, im) = (1.0 + nr * wr - ni * wi, nr * wi + ni * wr);
+        assert!(re.abs() < 1e-12 && im.abs() < 1e-12, "{re} {im}");
+    }
+
+    #[test]
+    fn on_fraction_limits() {
+        // β₁ = β₂: no zero band, always on
+        assert!(
+            (harmonic_balance(0.5, 0.5, 1e-3, 1.0, 1.0)
+                .unwrap()
+                .on_fraction
+                - 1.0)
+                .abs()
+                < 1e-15
+        );
+        let h = harmonic_balance(0.85, 0.1, 1e-3, 1.0, 1.0).unwrap();
+        assert!(
+            (h.on_fraction - (1.0 - (0.85f64.asin() - 0.1f64.asin()) / std::f64::consts::PI)).abs()
+                < 1e-15
+        );
+    }
+
+    #[test]
+    fn bad_inputs() {
+        assert_eq!(
+            harmonic_balance(1.0, 0.1, 1e-3, 1.0, 1.0).unwrap_err().name,
+            "beta1"
+        );
+        assert_eq!(
+            harmonic_balance(0.5, -0.6, 1e-3, 1.0, 1.0)
+                .unwrap_err()
+                .name,
+            "beta2"
+        );
+        assert_eq!(
+            harmonic_balance(0.5, 0.1, 0.0, 1.0, 1.0).unwrap_err().name,
+            "lag"
+        );
+        assert_eq!(
+            harmonic_balance(0.5, 0.1, 1e-3, f64::NAN, 1.0)
+                .unwrap_err()
+                .allowed,
+            "a finite number"
+        );
+        assert_eq!(
+            harmonic_balance(0.5, 0.1, 1e-3, 1.0, -1.0)
+                .unwrap_err()
+                .name,
+            "amplitude"
+        );
+    }
+}

@@ -1,0 +1,77 @@
+//! Statistics of a metric over seeds: mean, sample standard deviation, min, max and the
+//! 95 % confidence interval of the mean (Student t with N − 1 degrees of freedom).
+
+use serde::Serialize;
+use statrs::distribution::{ContinuousCDF, StudentsT};
+
+/// Summary statistics of a sample.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Stats {
+    /// Number of values (non-finite values and missing ones are not counted).
+    pub n: usize,
+    /// Mean.
+    pub mean: f64,
+    /// Sample standard deviation (N − 1); 0 for one value.
+    pub std: f64,
+    /// Minimum.
+    pub min: f64,
+    /// Maximum.
+    pub max: f64,
+    /// Lower end of the 95 % CI of the mean (= mean for one value).
+    pub ci95_lo: f64,
+    /// Upper end.
+    pub ci95_hi: f64,
+}
+
+impl Stats {
+    /// Statistics of the finite values of `xs`; `None` when there is none.
+    pub fn of(xs: impl IntoIterator<Item = f64>) -> Option<Self> {
+        let v: Vec<f64> = xs.into_iter().filter(|x| x.is_finite()).collect();
+        if v.is_empty() {
+            return None;
+        }
+        let n = v.len();
+        let mean = v.iter().sum::<f64>() / n as f64;
+        let std = if n > 1 {
+            (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
+        } else {
+            0.0
+        };
+        let half = if n > 1 {
+            let t = StudentsT::new(0.0, 1.0, (n - 1) as f64)
+                .map(|d| d.inverse_cdf(0.975))
+                .unwrap_or(f64::NAN);
+            t * std / (n as f64).sqrt()
+        } else {
+            0.0
+        };
+        Some(Self {
+            n,
+            mean,
+            std,
+            min: v.iter().copied().fold(f64::INFINITY, f64::min),
+            max: v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            ci95_lo: mean - half,
+            ci95_hi: mean + half,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn known_sample() {
+        let s = Stats::of([1.0, 2.0, 3.0, 4.0, f64::NAN]).unwrap();
+        assert_eq!((s.n, s.mean, s.min, s.max), (4, 2.5, 1.0, 4.0));
+        assert!((s.std - (5.0f64 / 3.0).sqrt()).abs() < 1e-15);
+        // t_{0.975, 3} = 3.182446305 (standard tables)
+        let half = 3.182446305 * s.std / 2.0;
+        assert!((s.ci95_hi - 2.5 - half).abs() < 1e-8);
+        assert!((2.5 - s.ci95_lo - half).abs() < 1e-8);
+        assert!(Stats::of([]).is_none());
+        let one = Stats::of([7.0]).unwrap();
+        assert_eq!((one.std, one.ci95_lo, one.ci95_hi), (0.0, 7.0, 7.0));
+    }
+}

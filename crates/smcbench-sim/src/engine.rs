@@ -1,0 +1,386 @@
+//! The fixed-rate closed loop (SPEC §4): at each sample k the sensor reads x(kT_s), the
+//! controller computes u_sm from the measured error, u = u_sm + u_gr is held over
+//! [kT_s, (k+1)T_s] (ZOH), and the plant is integrated over the period.
+
+use serde::{Deserialize, Serialize};
+use smcbench_core::{AnyController, Branch, ControlLoop};
+
+use crate::disturbance::DisturbanceBound;
+use crate::metrics::{Accumulator, Metrics};
+use crate::plant::{Plant, State};
+use crate::scenario::{ControllerKind, Scenario, ScenarioError};
+use crate::sensor::{RandomForce, Sensor};
+use crate::setup;
+
+/// One sample of a run: the row of `trace.csv`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample {
+    /// Sample index k.
+    pub k: u64,
+    /// Time t = k·T_s [s].
+    pub t: f64,
+    /// True position x [m].
+    pub x: f64,
+    /// True velocity ẋ [m/s].
+    pub xdot: f64,
+    /// Coil force v [N].
+    pub force: f64,
+    /// Measured position [m].
+    pub x_meas: f64,
+    /// Velocity estimate w [m/s].
+    pub w: f64,
+    /// Sliding variable σ [m].
+    pub sigma: f64,
+    /// Last extreme value σ_M [m].
+    pub sigma_m: f64,
+    /// SM control u_sm [V].
+    pub u_sm: f64,
+    /// Total input u = u_sm + u_gr [V].
+    pub u: f64,
+    /// E = T_s·Σ_{j≤k}|u_sm[j]| [V·s]: the energy up to the end of this sample's period.
+    pub energy: f64,
+    /// Which branch of the law fired.
+    pub branch: Branch,
+    /// σ_M updated at this sample.
+    pub sigma_m_updated: bool,
+}
+
+/// Receives every sample of a run as it is computed.
+pub trait Observer {
+    /// One sample.
+    fn sample(&mut self, s: &Sample);
+}
+
+/// No observer: metrics only.
+impl Observer for () {
+    #[inline(always)]
+    fn sample(&mut self, _: &Sample) {}
+}
+
+/// Keep every sample (for plots; mind the memory for long runs).
+impl Observer for Vec<Sample> {
+    fn sample(&mut self, s: &Sample) {
+        self.push(*s);
+    }
+}
+
+/// A validated, ready-to-run closed loop.
+#[derive(Clone, Debug)]
+pub struct Engine {
+    scenario: Scenario,
+    kind: ControllerKind,
+    plant: Plant,
+    control: ControlLoop<AnyController>,
+}
+
+impl Engine {
+    /// Validates the scenario and builds the loop for `kind`.
+    pub fn new(scenario: &Scenario, kind: ControllerKind) -> Result<Self, ScenarioError> {
+        scenario.validate()?;
+        Ok(Self {
+            plant: Plant::new(scenario),
+            control: setup::control_loop(scenario, kind).map_err(ScenarioError::from_param)?,
+            scenario: scenario.clone(),
+            kind,
+        })
+    }
+
+    /// The scenario.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The controller kind.
+    pub fn kind(&self) -> ControllerKind {
+        self.kind
+    }
+
+    /// One run with `seed`; every sample goes to `observer`.
+    pub fn run(&self, seed: u64, observer: &mut impl Observer) -> Metrics {
+        let s = &self.scenario;
+        let n = s.samples();
+        let rate = s.sensor.rate;
+        let ts = 1.0 / rate;
+        let x_r = s.reference;
+        let u_gr = s.plant.gravity_compensation;
+        let mut control = self.control;
+        control.reset();
+        let mut sensor = Sensor::new(s, seed);
+        let mut random = RandomForce::new(s, seed);
+        let mut state: State = Plant::initial_state(s);
+        let band = s.metrics.band * s.step_size();
+        let mut acc = Accumulator::new(
+            n,
+            rate,
+            x_r,
+            band,
+            s.metrics.steady_from,
+            s.metrics.chatter_min_freq,
+        );
+        for k in 0..n {
+            let x_meas = sensor.measure(state.x);
+            let step = control.update(x_meas - x_r);
+            let u = step.u_sm + u_gr;
+            acc.push(
+                k,
+                state.x,
+                state.xdot,
+                x_meas,
+                step.u_sm,
+                u,
+                step.sigma_m_updated,
+                step.valid,
+            );
+            observer.sample(&Sample {
+                k,
+                t: k as f64 * ts,
+                x: state.x,
+                xdot: state.xdot,
+                force: state.v,
+                x_meas,
+                w: step.w,
+                sigma: step.sigma,
+                sigma_m: step.sigma_m,
+                u_sm: step.u_sm,
+                u,
+                energy: acc.energy(),
+                branch: step.branch,
+                sigma_m_updated: step.sigma_m_updated,
+            });
+            self.plant.step(&mut state, u, random.next_force());
+        }
+        acc.finish(rate)
+    }
+
+    /// One run with `seed` and its JSON summary.
+    pub fn summarize(&self, seed: u64, observer: &mut impl Observer) -> RunSummary {
+        let m = self.run(seed, observer);
+        RunSummary::new(&self.scenario, self.kind, seed, &m)
+    }
+}
+
+/// The summary of one run (SPEC §12): `smcbench run --json` prints exactly this object.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunSummary {
+    /// Controller name.
+    pub controller: String,
+    /// Seed of every random stream of the run.
+    pub seed: u64,
+    /// Simulated time T [s].
+    pub duration: f64,
+    /// Control samples N.
+    pub samples: u64,
+    /// E = ∫|u_sm| dt [V·s] (eq:4:2).
+    pub energy: f64,
+    /// ∫|u| dt of the total input u = u_sm + u_gr [V·s].
+    pub energy_total: f64,
+    /// Share of samples with u_sm ≠ 0 [-].
+    pub on_fraction: f64,
+    /// Number of changes of u_sm.
+    pub commutations: u64,
+    /// Settling time into the band [s]; null if never.
+    pub settling_time: Option<f64>,
+    /// Steady-state RMS of x − x_r (true position) [m].
+    pub ss_rms: f64,
+    /// Steady-state max |x − x_r| [m].
+    pub ss_max: f64,
+    /// Steady-state RMS of the measured error [m].
+    pub ss_rms_measured: f64,
+    /// Steady-state max of the measured error [m].
+    pub ss_max_measured: f64,
+    /// x − x_r at the end [m].
+    pub final_error: f64,
+    /// Dominant steady-state frequency of x [rad/s].
+    pub chatter_freq: Option<f64>,
+    /// The same in Hz.
+    pub chatter_freq_hz: Option<f64>,
+    /// Its amplitude [m].
+    pub chatter_amp: Option<f64>,
+    /// Worst-case |d| over the run's state range [N] (computed; see `disturbance_components`).
+    pub disturbance_bound: f64,
+    /// The design bound D of the scenario [N].
+    pub disturbance_design_bound: f64,
+    /// The control authority K·U [N].
+    pub authority: f64,
+    /// `true` when the computed bound exceeds K·U: the paper's condition U > D is violated.
+    pub disturbance_exceeds_authority: bool,
+    /// `true` when the computed bound exceeds the design bound D.
+    pub disturbance_exceeds_design_bound: bool,
+    /// Each component's worst case [N].
+    pub disturbance_components: DisturbanceBound,
+    /// Number of σ_M updates.
+    pub sigma_m_updates: u64,
+    /// Number of rejected samples.
+    pub invalid_samples: u64,
+    /// Largest |ẋ| [m/s].
+    pub speed_max: f64,
+    /// The tool version that made the run.
+    pub version: String,
+    /// The whole scenario (with the seed), so that the run can be reproduced from this file.
+    pub scenario: Scenario,
+}
+
+impl RunSummary {
+    /// The summary of metrics `m` of a run of `kind` with `seed` on `s`.
+    pub fn new(s: &Scenario, kind: ControllerKind, seed: u64, m: &Metrics) -> Self {
+        let bound = DisturbanceBound::over(s, m.x_min, m.x_max, m.speed_max, m.u_max);
+        let authority = s.plant.gain * s.controller.amplitude;
+        let mut scenario = s.clone();
+        scenario.seed = seed;
+        scenario.controller.kind = kind;
+        Self {
+            controller: kind.name().into(),
+            seed,
+            duration: s.duration,
+            samples: m.samples,
+            energy: m.energy,
+            energy_total: m.energy_total,
+            on_fraction: m.on_fraction,
+            commutations: m.commutations,
+            settling_time: m.settling_time,
+            ss_rms: m.ss_rms,
+            ss_max: m.ss_max,
+            ss_rms_measured: m.ss_rms_measured,
+            ss_max_measured: m.ss_max_measured,
+            final_error: m.final_error,
+            chatter_freq: m.chatter_freq,
+            chatter_freq_hz: m.chatter_freq.map(|w| w / (2.0 * std::f64::consts::PI)),
+            chatter_amp: m.chatter_amp,
+            disturbance_bound: bound.total,
+            disturbance_design_bound: s.disturbance.bound,
+            authority,
+            disturbance_exceeds_authority: bound.total > authority,
+            disturbance_exceeds_design_bound: bound.total > s.disturbance.bound,
+            disturbance_components: bound,
+            sigma_m_updates: m.sigma_m_updates,
+            invalid_samples: m.invalid_samples,
+            speed_max: m.speed_max,
+            version: env!("CARGO_PKG_VERSION").into(),
+            scenario,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn energy_equals_ts_sum_of_abs_u_sm() {
+        let s = Scenario::paper_default();
+        let e = Engine::new(&s, ControllerKind::EsSosmc).unwrap();
+        let mut trace = Vec::new();
+        let m = e.run(1, &mut trace);
+        let sum: f64 = trace.iter().map(|x| x.u_sm.abs()).sum::<f64>() * 1e-4;
+        // The same sum in the same order: equal to rounding of the final scaling.
+        assert!(
+            (m.energy - sum).abs() <= 1e-12 * sum,
+            "{} vs {sum}",
+            m.energy
+        );
+        assert_eq!(trace.last().unwrap().energy, m.energy);
+        assert_eq!(trace.len(), 10_000);
+        // u_sm ∈ {−U, 0, U} along the whole run
+        assert!(trace.iter().all(|x| [0.0, 0.8, -0.8].contains(&x.u_sm)));
+    }
+
+    #[test]
+    fn same_seed_same_run_bit_for_bit_and_seeds_differ() {
+        let s = Scenario::paper_default();
+        let e = Engine::new(&s, ControllerKind::Tsm).unwrap();
+        let (mut a, mut b, mut c) = (Vec::new(), Vec::new(), Vec::new());
+        e.run(3, &mut a);
+        e.run(3, &mut b);
+        e.run(4, &mut c);
+        assert!(a == b);
+        assert!(a != c);
+    }
+
+    #[test]
+    fn both_controllers_reach_the_reference() {
+        let s = Scenario::paper_default();
+        for kind in [ControllerKind::Tsm, ControllerKind::EsSosmc] {
+            let m = Engine::new(&s, kind).unwrap().run(1, &mut ());
+            let ts = m.settling_time.unwrap_or(f64::NAN);
+            assert!(ts > 0.05 && ts < 0.6, "{kind:?} settling {ts}");
+            // steady-state accuracy well inside the 150 µm band
+            assert!(m.ss_max < 1.5e-4, "{kind:?} ss_max {}", m.ss_max);
+        }
+    }
+}
+
+/// The integrator's accuracy on a run: the closed loop's input sequence (u and the random
+/// force, per sample) is recorded once, then replayed open loop through the plant at each
+/// `substeps` setting and at `reference` substeps; the result is max_k |x_k − x_k,ref| [m]
+/// per setting.
+///
+/// Replaying the inputs measures the integration error alone: in closed loop, a relay
+/// decision flipped by a 1e-15 m difference changes the trajectory by far more than the
+/// integration error, so comparing closed-loop runs would measure the loop's sensitivity.
+pub fn integrator_accuracy(
+    engine: &Engine,
+    seed: u64,
+    substeps: &[u32],
+    reference: u32,
+) -> Vec<(u32, f64)> {
+    struct Inputs(Vec<f64>);
+    impl Observer for Inputs {
+        fn sample(&mut self, s: &Sample) {
+            self.0.push(s.u);
+        }
+    }
+    let s = &engine.scenario;
+    let mut inputs = Inputs(Vec::with_capacity(s.samples() as usize));
+    engine.run(seed, &mut inputs);
+    let mut random = RandomForce::new(s, seed);
+    let forces: Vec<f64> = (0..inputs.0.len()).map(|_| random.next_force()).collect();
+    let replay = |sub: u32| -> Vec<f64> {
+        let plant = Plant::with_substeps(s, sub);
+        let mut y = Plant::initial_state(s);
+        inputs
+            .0
+            .iter()
+            .zip(&forces)
+            .map(|(&u, &f)| {
+                plant.step(&mut y, u, f);
+                y.x
+            })
+            .collect()
+    };
+    let xref = replay(reference);
+    substeps
+        .iter()
+        .map(|&sub| {
+            let err = replay(sub)
+                .iter()
+                .zip(&xref)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            (sub, err)
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod accuracy_tests {
+    use super::*;
+
+    #[test]
+    fn step_halving_on_the_default_scenario_without_noise() {
+        let mut s = Scenario::paper_default();
+        s.sensor.noise_std = 0.0;
+        for kind in [ControllerKind::EsSosmc, ControllerKind::Tsm] {
+            let e = Engine::new(&s, kind).unwrap();
+            let r = integrator_accuracy(&e, 1, &[1, 2, 4], 64);
+            let (e1, e2, e4) = (r[0].1, r[1].1, r[2].1);
+            // fourth order: each halving divides the error by ~16 (accept > 10: the error
+            // is a max over a switching input sequence, not a smooth asymptotic constant)
+            assert!(
+                e1 / e2 > 10.0 && e2 / e4 > 10.0,
+                "{kind:?}: {e1:e} {e2:e} {e4:e}"
+            );
+            // the default setting (1 substep) is accurate to 1e-9 m
+            assert!(e1 <= 1e-9, "{kind:?}: max |dx| = {e1:e}");
+        }
+    }
+}

@@ -1,0 +1,421 @@
+//! Metrics of a run (SPEC §8), accumulated while the run streams (no trace is kept).
+//!
+//! - E = T_s·Σ|u_sm[k]| [V·s] (eq:4:2), and ∫|u| of the total input.
+//! - on-fraction: share of samples with u_sm ≠ 0; commutations: k with u_sm[k] ≠ u_sm[k−1].
+//! - settling time: the first sample time after which |x − x_r| ≤ band·|x_r − x0| for the
+//!   rest of the run; `None` when the last sample is outside the band.
+//! - steady state over [t_ss, T]: RMS and max of |x − x_r| (true) and of the measured error.
+//! - chattering: the dominant frequency [rad/s] and amplitude [m] of x in the steady-state
+//!   window, measured as the Hann-windowed spectral peak of the linearly detrended x, with
+//!   zero padding to at least twice the window and parabolic interpolation of the peak; the amplitude is the peak
+//!   magnitude over half the window sum (exact for a sinusoid on a bin, < 1 % scalloping off
+//!   bin). Frequencies below `metrics.chatter_min_freq` (default 10 Hz) or below two cycles
+//!   per window are not searched: slower motion is drift or noise-driven wander, not
+//!   chattering (with the paper's noise the position spectrum rises towards 0 Hz).
+//!   At most the last [`CHATTER_WINDOW_MAX`] samples are analysed.
+
+use rustfft::{num_complex::Complex, FftPlanner};
+
+thread_local! {
+    /// One FFT planner per thread: plans are cached across runs (planning a 2¹³-point FFT
+    /// costs more than executing it).
+    static PLANNER: std::cell::RefCell<FftPlanner<f64>> = std::cell::RefCell::new(FftPlanner::new());
+}
+
+/// The largest steady-state window analysed for chattering, in samples (2¹⁸: 26 s at 10 kHz).
+pub const CHATTER_WINDOW_MAX: usize = 1 << 18;
+
+/// The largest number of points of the stored energy series E(t).
+pub const ENERGY_SERIES_MAX: usize = 100_000;
+
+/// The dominant oscillation of a signal.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpectralPeak {
+    /// Frequency [rad/s].
+    pub omega: f64,
+    /// Amplitude [signal unit].
+    pub amplitude: f64,
+}
+
+/// The Hann-windowed spectral peak above `min_freq` [Hz] of the linearly detrended `xs`
+/// sampled at `rate` [Hz]. `None` for fewer than 16 samples or no bin in the search band.
+pub fn spectral_peak(xs: &[f64], rate: f64, min_freq: f64) -> Option<SpectralPeak> {
+    let n = xs.len();
+    if n < 16 {
+        return None;
+    }
+    // least-squares line through (k, x_k)
+    let nf = n as f64;
+    let kbar = (nf - 1.0) / 2.0;
+    let xbar = xs.iter().sum::<f64>() / nf;
+    let (mut sxy, mut sxx) = (0.0, 0.0);
+    for (k, &x) in xs.iter().enumerate() {
+        let dk = k as f64 - kbar;
+        sxy += dk * (x - xbar);
+        sxx += dk * dk;
+    }
+    let slope = sxy / sxx;
+    let len = (2 * n).next_power_of_two();
+    let mut buf = vec![Complex::new(0.0, 0.0); len];
+    let mut wsum = 0.0;
+    for (k, &x) in xs.iter().enumerate() {
+        let w = 0.5 - 0.5 * (2.0 * std::f64::consts::PI * k as f64 / (nf - 1.0)).cos();
+        wsum += w;
+        buf[k].re = w * (x - xbar - slope * (k as f64 - kbar));
+    }
+    PLANNER
+        .with(|p| p.borrow_mut().plan_fft_forward(len))
+        .process(&mut buf);
+    // squared magnitudes for the search (no square root per bin), magnitudes at the peak
+    let pow: Vec<f64> = buf[..len / 2].iter().map(|c| c.norm_sqr()).collect();
+    // two cycles per window (bin 2·len/n), and at least min_freq
+    let first = (2 * len)
+        .div_ceil(n)
+        .max((min_freq * len as f64 / rate).ceil() as usize)
+        .max(1);
+    if first + 1 >= len / 2 - 1 {
+        return None;
+    }
+    let (mut best, mut bi) = (-1.0, first);
+    for (i, &m) in pow.iter().enumerate().take(len / 2 - 1).skip(first) {
+        if m > best {
+            best = m;
+            bi = i;
+        }
+    }
+    let (a, b, c) = (pow[bi - 1].sqrt(), pow[bi].sqrt(), pow[bi + 1].sqrt());
+    let denom = a - 2.0 * b + c;
+    let (delta, peak) = if denom < 0.0 && b >= a && b >= c {
+        let d = (0.5 * (a - c) / denom).clamp(-0.5, 0.5);
+        (d, b - 0.25 * (a - c) * d)
+    } else {
+        (0.0, b)
+    };
+    let freq = (bi as f64 + delta) * rate / len as f64;
+    Some(SpectralPeak {
+        omega: 2.0 * std::f64::consts::PI * freq,
+        amplitude: 2.0 * peak / wsum,
+    })
+}
+
+/// The metrics of one run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Metrics {
+    /// Samples N.
+    pub samples: u64,
+    /// E = T_s·Σ|u_sm| [V·s].
+    pub energy: f64,
+    /// T_s·Σ|u| of the total input u = u_sm + u_gr [V·s].
+    pub energy_total: f64,
+    /// Share of samples with u_sm ≠ 0 [-].
+    pub on_fraction: f64,
+    /// Number of k with u_sm[k] ≠ u_sm[k−1].
+    pub commutations: u64,
+    /// Settling time [s], `None` if the last sample is outside the band.
+    pub settling_time: Option<f64>,
+    /// Steady-state RMS of x − x_r [m].
+    pub ss_rms: f64,
+    /// Steady-state max of |x − x_r| [m].
+    pub ss_max: f64,
+    /// Steady-state RMS of the measured error x_meas − x_r [m].
+    pub ss_rms_measured: f64,
+    /// Steady-state max of |x_meas − x_r| [m].
+    pub ss_max_measured: f64,
+    /// x − x_r at the last sample [m].
+    pub final_error: f64,
+    /// Dominant steady-state frequency of x [rad/s] (`None`: window too short).
+    pub chatter_freq: Option<f64>,
+    /// Its amplitude [m].
+    pub chatter_amp: Option<f64>,
+    /// Number of σ_M updates (detected extrema).
+    pub sigma_m_updates: u64,
+    /// Number of rejected (non-finite) samples.
+    pub invalid_samples: u64,
+    /// Position range [m] and max speed [m/s] over the run (for the disturbance bound).
+    pub x_min: f64,
+    /// See `x_min`.
+    pub x_max: f64,
+    /// See `x_min`.
+    pub speed_max: f64,
+    /// Largest |u| applied [V].
+    pub u_max: f64,
+    /// E(t): (t [s], E [V·s]) after each stored sample, at most [`ENERGY_SERIES_MAX`] points,
+    /// starting with (0, 0).
+    pub energy_series: Vec<(f64, f64)>,
+}
+
+impl Metrics {
+    /// E(t) by linear interpolation of the stored series (exact between stored samples, as
+    /// E is piecewise linear in t).
+    pub fn energy_at(&self, t: f64) -> f64 {
+        let s = &self.energy_series;
+        let i = s.partition_point(|&(ti, _)| ti <= t);
+        if i == 0 {
+            return 0.0;
+        }
+        if i >= s.len() {
+            return s[s.len() - 1].1;
+        }
+        let ((t0, e0), (t1, e1)) = (s[i - 1], s[i]);
+        e0 + (e1 - e0) * (t - t0) / (t1 - t0)
+    }
+}
+
+/// Streaming accumulator of [`Metrics`].
+#[derive(Clone, Debug)]
+pub struct Accumulator {
+    ts: f64,
+    n: u64,
+    reference: f64,
+    band: f64,
+    k_ss: u64,
+    k_chatter: u64,
+    chatter_min_freq: f64,
+    stride: u64,
+    until_store: u64,
+    sum_abs_u_sm: f64,
+    sum_abs_u: f64,
+    on: u64,
+    commutations: u64,
+    last_u_sm: f64,
+    last_out: Option<u64>,
+    ss_n: u64,
+    ss_sq: f64,
+    ss_max: f64,
+    ss_sq_m: f64,
+    ss_max_m: f64,
+    final_error: f64,
+    chatter: Vec<f64>,
+    updates: u64,
+    invalid: u64,
+    x_min: f64,
+    x_max: f64,
+    speed_max: f64,
+    u_max: f64,
+    series: Vec<(f64, f64)>,
+}
+
+impl Accumulator {
+    /// For a run of `n` samples at `rate`, reference x_r, absolute settling band [m] and
+    /// steady-state start t_ss [s] and lowest chattering frequency searched [Hz].
+    pub fn new(
+        n: u64,
+        rate: f64,
+        reference: f64,
+        band: f64,
+        steady_from: f64,
+        chatter_min_freq: f64,
+    ) -> Self {
+        let k_ss = (steady_from * rate).ceil() as u64;
+        let k_chatter = k_ss.max(n.saturating_sub(CHATTER_WINDOW_MAX as u64));
+        let stride = n.div_ceil(ENERGY_SERIES_MAX as u64).max(1);
+        let mut series = Vec::with_capacity((n / stride + 2) as usize);
+        series.push((0.0, 0.0));
+        Self {
+            ts: 1.0 / rate,
+            n,
+            reference,
+            band,
+            k_ss,
+            k_chatter,
+            chatter_min_freq,
+            stride,
+            until_store: stride,
+            sum_abs_u_sm: 0.0,
+            sum_abs_u: 0.0,
+            on: 0,
+            commutations: 0,
+            last_u_sm: 0.0,
+            last_out: None,
+            ss_n: 0,
+            ss_sq: 0.0,
+            ss_max: 0.0,
+            ss_sq_m: 0.0,
+            ss_max_m: 0.0,
+            final_error: 0.0,
+            chatter: Vec::with_capacity(n.saturating_sub(k_chatter) as usize),
+            updates: 0,
+            invalid: 0,
+            x_min: f64::INFINITY,
+            x_max: f64::NEG_INFINITY,
+            speed_max: 0.0,
+            u_max: 0.0,
+            series,
+        }
+    }
+
+    /// E after sample k [V·s] = T_s·Σ_{j≤k}|u_sm[j]|.
+    #[inline(always)]
+    pub fn energy(&self) -> f64 {
+        self.ts * self.sum_abs_u_sm
+    }
+
+    /// Adds sample k: true x and ẋ, measured x, the controller output and the total input.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub fn push(
+        &mut self,
+        k: u64,
+        x: f64,
+        xdot: f64,
+        x_meas: f64,
+        u_sm: f64,
+        u: f64,
+        updated: bool,
+        valid: bool,
+    ) {
+        self.sum_abs_u_sm += u_sm.abs();
+        self.sum_abs_u += u.abs();
+        self.on += (u_sm != 0.0) as u64;
+        if k > 0 && u_sm != self.last_u_sm {
+            self.commutations += 1;
+        }
+        self.last_u_sm = u_sm;
+        let e = x - self.reference;
+        if e.abs() > self.band {
+            self.last_out = Some(k);
+        }
+        if k >= self.k_ss {
+            let em = x_meas - self.reference;
+            self.ss_n += 1;
+            self.ss_sq += e * e;
+            self.ss_max = self.ss_max.max(e.abs());
+            self.ss_sq_m += em * em;
+            self.ss_max_m = self.ss_max_m.max(em.abs());
+        }
+        if k >= self.k_chatter {
+            self.chatter.push(x);
+        }
+        self.final_error = e;
+        self.updates += updated as u64;
+        self.invalid += (!valid) as u64;
+        self.x_min = self.x_min.min(x);
+        self.x_max = self.x_max.max(x);
+        self.speed_max = self.speed_max.max(xdot.abs());
+        self.u_max = self.u_max.max(u.abs());
+        self.until_store -= 1;
+        if self.until_store == 0 || k + 1 == self.n {
+            self.until_store = self.stride;
+            self.series.push(((k + 1) as f64 * self.ts, self.energy()));
+        }
+    }
+
+    /// The finished metrics.
+    pub fn finish(self, rate: f64) -> Metrics {
+        let n = self.n.max(1) as f64;
+        let settling_time = match self.last_out {
+            None => Some(0.0),
+            Some(k) if k + 1 < self.n => Some((k + 1) as f64 * self.ts),
+            Some(_) => None,
+        };
+        let ss = self.ss_n.max(1) as f64;
+        let peak = spectral_peak(&self.chatter, rate, self.chatter_min_freq);
+        Metrics {
+            samples: self.n,
+            energy: self.ts * self.sum_abs_u_sm,
+            energy_total: self.ts * self.sum_abs_u,
+            on_fraction: self.on as f64 / n,
+            commutations: self.commutations,
+            settling_time,
+            ss_rms: (self.ss_sq / ss).sqrt(),
+            ss_max: self.ss_max,
+            ss_rms_measured: (self.ss_sq_m / ss).sqrt(),
+            ss_max_measured: self.ss_max_m,
+            final_error: self.final_error,
+            chatter_freq: peak.map(|p| p.omega),
+            chatter_amp: peak.map(|p| p.amplitude),
+            sigma_m_updates: self.updates,
+            invalid_samples: self.invalid,
+            x_min: self.x_min,
+            x_max: self.x_max,
+            speed_max: self.speed_max,
+            u_max: self.u_max,
+            energy_series: self.series,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spectral_peak_of_a_sinusoid_on_a_ramp() {
+        // 520.2 rad/s, 3.1 µm on a drifting line, 0.4 s at 10 kHz: off-bin on purpose
+        let rate = 10_000.0;
+        let xs: Vec<f64> = (0..4000)
+            .map(|k| {
+                let t = k as f64 / rate;
+                0.015 + 1e-4 * t + 3.1e-6 * (520.2 * t + 0.3).sin()
+            })
+            .collect();
+        let p = spectral_peak(&xs, rate, 10.0).unwrap();
+        // resolution: one zero-padded bin is 2π·10⁴/8192 = 7.7 rad/s; interpolation gets
+        // well inside it. Amplitude: Hann scalloping after ×2 padding + interpolation < 1 %.
+        assert!((p.omega - 520.2).abs() < 1.0, "omega {}", p.omega);
+        assert!(
+            (p.amplitude / 3.1e-6 - 1.0).abs() < 0.01,
+            "amp {}",
+            p.amplitude
+        );
+        assert!(spectral_peak(&xs[..10], rate, 10.0).is_none());
+        // a search band above the line finds something else, never a negative frequency
+        let q = spectral_peak(&xs, rate, 200.0).unwrap();
+        assert!(q.omega >= 2.0 * std::f64::consts::PI * 200.0 - 4.0);
+        assert!(spectral_peak(&xs, rate, 6000.0).is_none());
+    }
+
+    #[test]
+    fn accumulator_counts() {
+        // 10 samples at 10 Hz, reference 1, band 0.1, steady from 0.5 s
+        let mut a = Accumulator::new(10, 10.0, 1.0, 0.1, 0.5, 1.0);
+        let xs = [0.0, 0.5, 0.95, 1.2, 1.05, 1.0, 0.98, 1.01, 1.0, 1.0];
+        let us = [1.0, 1.0, 0.0, -1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0];
+        for k in 0..10 {
+            a.push(
+                k as u64,
+                xs[k],
+                0.0,
+                xs[k] + 0.01,
+                us[k],
+                us[k] + 2.0,
+                k == 3,
+                k != 9,
+            );
+        }
+        let m = a.finish(10.0);
+        assert!((m.energy - 0.1 * 4.0).abs() < 1e-15);
+        assert!(
+            (m.energy_total - 0.1 * (3.0 + 3.0 + 2.0 + 1.0 + 2.0 + 2.0 + 3.0 + 2.0 + 2.0 + 2.0))
+                .abs()
+                < 1e-12
+        );
+        assert_eq!(m.on_fraction, 0.4);
+        assert_eq!(m.commutations, 5);
+        assert_eq!(m.settling_time, Some(0.4)); // last outside: k = 3
+        let ss: [f64; 5] = [0.0, 0.02, 0.01, 0.0, 0.0];
+        let rms = (ss.iter().map(|e| e * e).sum::<f64>() / 5.0).sqrt();
+        assert!((m.ss_rms - rms).abs() < 1e-15);
+        assert!((m.ss_max - 0.02).abs() < 1e-15);
+        assert_eq!((m.sigma_m_updates, m.invalid_samples), (1, 1));
+        assert_eq!(m.final_error, 0.0);
+        assert_eq!(m.energy_series.len(), 11);
+        assert!((m.energy_at(0.15) - 0.15).abs() < 1e-12); // halfway between 0.1 and 0.2
+        assert!((m.energy_at(0.25) - 0.2).abs() < 1e-12); // u_sm = 0 over the third period
+        assert!((m.energy_at(5.0) - m.energy).abs() < 1e-15);
+    }
+
+    #[test]
+    fn never_settling_and_always_settled() {
+        let mut a = Accumulator::new(3, 10.0, 1.0, 0.1, 0.0, 1.0);
+        for k in 0..3 {
+            a.push(k, 0.0, 0.0, 0.0, 0.0, 0.0, false, true);
+        }
+        assert_eq!(a.finish(10.0).settling_time, None);
+        let mut a = Accumulator::new(3, 10.0, 1.0, 0.1, 0.0, 1.0);
+        for k in 0..3 {
+            a.push(k, 1.0, 0.0, 1.0, 0.0, 0.0, false, true);
+        }
+        assert_eq!(a.finish(10.0).settling_time, Some(0.0));
+    }
+}

@@ -1,0 +1,226 @@
+//! `report.html`: one self-contained page (inline CSS and SVG, no external resources) with the
+//! scenario, the metrics side by side, the findings with their numbers, the robustness table
+//! and the figures.
+
+use std::fmt::Write;
+
+use crate::commands::compare::{CompareSummary, STAT_METRICS};
+use crate::table::{num, opt};
+
+/// HTML-escapes text.
+pub fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+const STYLE: &str = "body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;max-width:1180px;margin:2em auto;padding:0 1em;color:#222;line-height:1.45}\
+h1{font-size:1.7em;margin-bottom:.2em}h2{border-bottom:2px solid #ddd;padding-bottom:.2em;margin-top:2em}\
+table{border-collapse:collapse;margin:1em 0;font-size:.93em}th,td{border:1px solid #ccc;padding:.3em .6em;text-align:left;vertical-align:top}\
+th{background:#f3f3f3}td.num{text-align:right;font-variant-numeric:tabular-nums}\
+.holds{color:#1a7f37;font-weight:600}.fails{color:#c62828;font-weight:600}\
+figure{margin:1.5em 0}figure svg{width:100%;height:auto;border:1px solid #eee}figcaption{color:#555;font-size:.92em}\
+.muted{color:#666}code{background:#f5f5f5;padding:0 .2em}";
+
+fn caption(name: &str) -> &'static str {
+    match name {
+        "position" => "Position response x(t) of both controllers with the reference x_r, and the steady-state error with ±σ_n (cf. the paper's Fig. 5a).",
+        "energy" => "Control energy E(t) = ∫|u_sm| dt (eq:4:2; cf. the paper's Fig. 5b).",
+        "control" => "The sliding-mode control u_sm over a short window: TSM switches between ±U, ES-SOSMC between −U, 0 and U.",
+        "phase" => "The true state (x − x_r, ẋ) of both runs and the switching surface σ = 0.",
+        _ => "",
+    }
+}
+
+fn flatten(prefix: &str, v: &serde_json::Value, out: &mut Vec<(String, String)>) {
+    match v {
+        serde_json::Value::Object(m) => {
+            for (k, x) in m {
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                flatten(&key, x, out);
+            }
+        }
+        other => out.push((
+            prefix.to_string(),
+            other.to_string().trim_matches('"').to_string(),
+        )),
+    }
+}
+
+/// The report page for `summary`, with `(name, svg)` figures inlined.
+pub fn html(summary: &CompareSummary, figures: &[(&str, &str)]) -> String {
+    let s = &summary.scenario;
+    let names = &summary.controllers;
+    let mut h = String::with_capacity(1 << 20);
+    let _ = write!(
+        h,
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><meta name=\"viewport\" content=\"width=device-width,initial-scale=1\">\
+<title>smcbench report: {}</title><style>{STYLE}</style></head><body>\n",
+        esc(&s.name)
+    );
+    let _ = writeln!(
+        h,
+        "<header><h1>smcbench benchmark report</h1><p class=\"muted\">scenario <b>{}</b> · controllers {} · {} seed(s) from {} · smcbench {}</p>\
+<p>The paper's benchmark (Ruderman, IEEE VSS 2024) in simulation: {} on the same scenario and the same noise realization.</p></header>",
+        esc(&s.name),
+        esc(&names.join(", ")),
+        summary.seeds.len(),
+        summary.seed,
+        esc(&summary.version),
+        esc(&names.join(" vs "))
+    );
+    // findings
+    h.push_str("<section><h2>Findings</h2><table id=\"findings\"><thead><tr><th>#</th><th>finding</th><th>verdict (first seed)</th><th>share of seeds</th><th>numbers</th></tr></thead><tbody>\n");
+    for f in &summary.findings {
+        let vals: Vec<String> = f
+            .values
+            .iter()
+            .map(|(k, v)| format!("{} = {}", esc(k), opt(*v)))
+            .collect();
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td><td>{}</td><td class=\"{}\">{}</td><td class=\"num\">{:.0} %</td><td>{}</td></tr>",
+            f.id,
+            esc(&f.title),
+            if f.holds { "holds" } else { "fails" },
+            if f.holds { "holds" } else { "does not hold" },
+            100.0 * f.share,
+            vals.join("<br>")
+        );
+    }
+    h.push_str("</tbody></table>");
+    if let Some(p) = &summary.prediction {
+        let _ = write!(
+            h,
+            "<p>Harmonic balance (derived bound, theory.md §4): ω̃ = {} rad/s ({} Hz), the paper's eq:2:3:6 value {}, amplitude {} m, on-fraction {}.</p>",
+            num(p.omega),
+            num(p.freq_hz),
+            num(p.amplitude_paper),
+            num(p.amplitude),
+            num(p.on_fraction)
+        );
+    }
+    h.push_str("</section>\n");
+    // metrics
+    let _ = write!(h, "<section><h2>Metrics (seed {})</h2><table id=\"metrics\"><thead><tr><th>metric</th><th>unit</th>", summary.seed);
+    for n in names {
+        let _ = write!(h, "<th>{}</th>", esc(n));
+    }
+    h.push_str("</tr></thead><tbody>\n");
+    for (key, unit) in STAT_METRICS {
+        let _ = write!(h, "<tr><td>{key}</td><td>{}</td>", esc(unit));
+        for n in names {
+            let v = serde_json::to_value(&summary.runs[n])
+                .ok()
+                .and_then(|v| v.get(key).cloned());
+            let cell = match v {
+                Some(serde_json::Value::Number(x)) => num(x.as_f64().unwrap_or(f64::NAN)),
+                _ => opt(None),
+            };
+            let _ = write!(h, "<td class=\"num\">{cell}</td>");
+        }
+        h.push_str("</tr>\n");
+    }
+    h.push_str("</tbody></table>\n");
+    if summary.seeds.len() > 1 {
+        let _ = write!(h, "<h3>Over {} seeds</h3><p class=\"muted\">mean ± standard deviation, [min, max], 95 % confidence interval of the mean (Student t).</p><table id=\"statistics\"><thead><tr><th>metric</th>", summary.seeds.len());
+        for n in names {
+            let _ = write!(h, "<th>{}</th>", esc(n));
+        }
+        h.push_str("</tr></thead><tbody>\n");
+        for (key, _) in STAT_METRICS {
+            let _ = write!(h, "<tr><td>{key}</td>");
+            for n in names {
+                let cell = match summary.statistics[n].get(key).cloned().flatten() {
+                    Some(st) => format!(
+                        "{} ± {}<br>[{}, {}]<br>CI [{}, {}] (n = {})",
+                        num(st.mean),
+                        num(st.std),
+                        num(st.min),
+                        num(st.max),
+                        num(st.ci95_lo),
+                        num(st.ci95_hi),
+                        st.n
+                    ),
+                    None => "–".into(),
+                };
+                let _ = write!(h, "<td class=\"num\">{cell}</td>");
+            }
+            h.push_str("</tr>\n");
+        }
+        h.push_str("</tbody></table>\n");
+    }
+    h.push_str("</section>\n");
+    // robustness
+    if !summary.robustness.is_empty() {
+        h.push_str("<section><h2>Robustness</h2><p>The findings re-evaluated under variants of the scenario (same seeds): which conclusions depend on what.</p><table id=\"robustness\"><thead><tr><th>variant</th><th>change</th>");
+        for f in &summary.findings {
+            let _ = write!(h, "<th>finding {}</th>", f.id);
+        }
+        h.push_str("</tr></thead><tbody>\n<tr><td>default</td><td>none</td>");
+        for f in &summary.findings {
+            let _ = write!(
+                h,
+                "<td class=\"num {}\">{:.0} %</td>",
+                if f.share >= 0.5 { "holds" } else { "fails" },
+                100.0 * f.share
+            );
+        }
+        h.push_str("</tr>\n");
+        for v in &summary.robustness {
+            let _ = write!(
+                h,
+                "<tr><td>{}</td><td>{} (<code>{}</code>)</td>",
+                esc(&v.id),
+                esc(&v.description),
+                esc(&v.set.join(" "))
+            );
+            for f in &v.findings {
+                let _ = write!(
+                    h,
+                    "<td class=\"num {}\">{:.0} %</td>",
+                    if f.share >= 0.5 { "holds" } else { "fails" },
+                    100.0 * f.share
+                );
+            }
+            h.push_str("</tr>\n");
+        }
+        h.push_str("</tbody></table><p class=\"muted\">Cells give the share of seeds for which the finding holds.</p></section>\n");
+    }
+    // figures
+    h.push_str("<section><h2>Figures</h2>\n");
+    for (name, svg) in figures {
+        let _ = writeln!(
+            h,
+            "<figure id=\"fig-{name}\">{svg}<figcaption>{}</figcaption></figure>",
+            esc(caption(name))
+        );
+    }
+    h.push_str("</section>\n");
+    // scenario
+    h.push_str("<section><h2>Scenario</h2><p class=\"muted\">Every parameter of the run (SI units); <code>smcbench compare --scenario FILE</code> with these values reproduces it.</p><table id=\"scenario\"><thead><tr><th>key</th><th>value</th></tr></thead><tbody>\n");
+    let mut rows = Vec::new();
+    if let Ok(v) = serde_json::to_value(s) {
+        flatten("", &v, &mut rows);
+    }
+    for (k, v) in rows {
+        let _ = writeln!(h, "<tr><td>{}</td><td>{}</td></tr>", esc(&k), esc(&v));
+    }
+    h.push_str("</tbody></table></section>\n</body></html>\n");
+    h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn escaping() {
+        assert_eq!(esc("a<b & \"c\">"), "a&lt;b &amp; &quot;c&quot;&gt;");
+    }
+}
