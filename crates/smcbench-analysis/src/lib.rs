@@ -5,9 +5,11 @@
 //! nothing prints. Formulas marked "derived bound" are this project's derivations
 //! (`theory.md`), not numbers published in the paper.
 
+pub mod design;
 pub mod findings;
 pub mod harmonic;
 pub mod stats;
+pub mod validate;
 
 pub use findings::{evaluate_findings, Finding};
 pub use harmonic::{harmonic_balance, HarmonicBalance};

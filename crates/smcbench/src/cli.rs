@@ -22,6 +22,10 @@ pub enum Command {
     Run(RunArgs),
     /// The paper's benchmark: TSM vs ES-SOSMC on the same noise, with figures and a report.
     Compare(CompareArgs),
+    /// Design numbers: admissibility, cycle bounds, costs J and Ĵ, the optimal β₂ (derived bounds).
+    Design(DesignArgs),
+    /// Chattering by harmonic balance (eq:2:3:5–6), optionally checked by simulation.
+    Chatter(ChatterArgs),
 }
 
 /// Where a scenario comes from and how it is changed.
@@ -81,4 +85,59 @@ pub struct CompareArgs {
     /// Skip the robustness variants of the report (noise off, load, 100 Hz filter).
     #[arg(long)]
     pub no_robustness: bool,
+}
+
+/// `smcbench design`.
+#[derive(Debug, Args)]
+pub struct DesignArgs {
+    /// The disturbance-to-control ratio D/U in (0, 1) (normalized U = 1).
+    #[arg(long, conflicts_with = "scenario")]
+    pub ratio: Option<f64>,
+    /// Take R = D/(K·U), U, D and the thresholds from a scenario file (default: the embedded one).
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
+    /// Override scenario keys: `--set section.key=value` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
+    /// β₁ to evaluate (default: from --jhat-max, else the scenario's, else the paper's 0.85).
+    #[arg(long)]
+    pub beta1: Option<f64>,
+    /// β₂ to evaluate (default: the scenario's, else the optimum).
+    #[arg(long)]
+    pub beta2: Option<f64>,
+    /// Bound Ĵ_max of eq:2:1:12: β₁ is the largest with Ĵ(β₁) ≤ Ĵ_max (normalized U = 1).
+    #[arg(long = "jhat-max")]
+    pub jhat_max: Option<f64>,
+    /// Write the figures (admissible region, Ĵ over β₁, map of J − Ĵ) to DIR as SVG and PNG.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Print exactly one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `smcbench chatter`.
+#[derive(Debug, Args)]
+pub struct ChatterArgs {
+    /// Upper threshold β₁ ∈ (−1, 1).
+    #[arg(long, allow_hyphen_values = true)]
+    pub beta1: f64,
+    /// Lower threshold β₂ ∈ (−1, 1), β₁ + β₂ > 0.
+    #[arg(long, allow_hyphen_values = true)]
+    pub beta2: f64,
+    /// Actuator lag μ [s] > 0.
+    #[arg(long, allow_hyphen_values = true)]
+    pub lag: f64,
+    /// Plant gain g [(m/s²)/V] of σ̈ = g·v (default K/m of the voice coil, 3.28/0.538).
+    #[arg(long, allow_hyphen_values = true, default_value_t = 3.28 / 0.538)]
+    pub gain: f64,
+    /// Relay amplitude U [V] (default 0.8).
+    #[arg(long, allow_hyphen_values = true, default_value_t = 0.8)]
+    pub amplitude: f64,
+    /// Also simulate the loop σ̈ = g·v, μ·v̇ = u − v at 1 MHz and report the relative errors.
+    #[arg(long)]
+    pub simulate: bool,
+    /// Print exactly one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
 }

@@ -42,9 +42,18 @@ fn main() -> ExitCode {
                     ExitCode::SUCCESS
                 }
                 _ => {
+                    // fold clap's message (up to its usage block) onto one line
                     let text = e.render().to_string();
-                    let line = text.lines().next().unwrap_or("invalid arguments");
-                    let line = line.strip_prefix("error: ").unwrap_or(line);
+                    let parts: Vec<&str> = text
+                        .lines()
+                        .map(str::trim)
+                        .take_while(|l| {
+                            !l.starts_with("Usage:") && !l.starts_with("For more information")
+                        })
+                        .filter(|l| !l.is_empty())
+                        .collect();
+                    let line = parts.join(" ");
+                    let line = line.strip_prefix("error: ").unwrap_or(&line);
                     eprintln!("smcbench: error: {line}");
                     ExitCode::from(2)
                 }

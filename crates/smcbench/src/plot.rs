@@ -35,6 +35,8 @@ pub struct Series {
     pub dashed: bool,
     /// Draw as a step function (hold each value until the next x).
     pub step: bool,
+    /// Draw as a filled polygon (translucent) instead of a line.
+    pub fill: bool,
 }
 
 impl Series {
@@ -46,6 +48,15 @@ impl Series {
             points,
             dashed: false,
             step: false,
+            fill: false,
+        }
+    }
+
+    /// A filled, translucent polygon.
+    pub fn polygon(name: &str, color: RGBColor, points: Vec<(f64, f64)>) -> Self {
+        Self {
+            fill: true,
+            ..Self::line(name, color, points)
         }
     }
 
@@ -227,6 +238,20 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
                 .collect()
         };
         let color = s.color;
+        if s.fill {
+            let anno = chart
+                .draw_series(std::iter::once(Polygon::new(
+                    clipped,
+                    color.mix(0.3).filled(),
+                )))
+                .map_err(err)?;
+            if !s.name.is_empty() {
+                anno.label(&s.name).legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 20, y + 5)], color.mix(0.3).filled())
+                });
+            }
+            continue;
+        }
         let anno = if s.dashed {
             chart
                 .draw_series(DashedLineSeries::new(clipped, 8, 5, style))
@@ -253,6 +278,252 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
     Ok(())
 }
 
+/// A heat map of values on a regular grid, with masked (NaN) cells drawn grey, a colour bar
+/// and optional overlay lines.
+#[derive(Clone, Debug)]
+pub struct Heatmap {
+    /// Title.
+    pub title: String,
+    /// X-axis label with unit.
+    pub x_label: String,
+    /// Y-axis label with unit.
+    pub y_label: String,
+    /// Colour-bar label with unit.
+    pub z_label: String,
+    /// Cell centres along x (ascending, uniform).
+    pub xs: Vec<f64>,
+    /// Cell centres along y (ascending, uniform).
+    pub ys: Vec<f64>,
+    /// Values z[iy][ix]; NaN marks a masked cell (e.g. inadmissible).
+    pub z: Vec<Vec<f64>>,
+    /// Legend text for masked cells.
+    pub masked_label: String,
+    /// Diverging colour map centred on 0 (blue negative, red positive) instead of sequential.
+    pub diverging: bool,
+    /// Lines drawn on top.
+    pub overlay: Vec<Series>,
+    /// Pixel size.
+    pub size: (u32, u32),
+}
+
+/// Sequential colour map (dark blue → yellow, perceptually ordered) at t ∈ [0, 1].
+fn sequential(t: f64) -> RGBColor {
+    let stops = [
+        (68.0, 1.0, 84.0),
+        (59.0, 82.0, 139.0),
+        (33.0, 145.0, 140.0),
+        (94.0, 201.0, 98.0),
+        (253.0, 231.0, 37.0),
+    ];
+    lerp_stops(&stops, t)
+}
+
+/// Diverging colour map (blue → white → red) at t ∈ [0, 1], white at 0.5.
+fn diverging(t: f64) -> RGBColor {
+    let stops = [
+        (33.0, 102.0, 172.0),
+        (146.0, 197.0, 222.0),
+        (247.0, 247.0, 247.0),
+        (244.0, 165.0, 130.0),
+        (178.0, 24.0, 43.0),
+    ];
+    lerp_stops(&stops, t)
+}
+
+fn lerp_stops(stops: &[(f64, f64, f64)], t: f64) -> RGBColor {
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let x = t * (stops.len() - 1) as f64;
+    let i = (x.floor() as usize).min(stops.len() - 2);
+    let f = x - i as f64;
+    let (a, b) = (stops[i], stops[i + 1]);
+    let c = |p: f64, q: f64| (p + (q - p) * f).round().clamp(0.0, 255.0) as u8;
+    RGBColor(c(a.0, b.0), c(a.1, b.1), c(a.2, b.2))
+}
+
+fn draw_heatmap<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    h: &Heatmap,
+) -> Result<(), String> {
+    root.fill(&WHITE).map_err(err)?;
+    let (main, bar) = root.split_horizontally(h.size.0.saturating_sub(150));
+    let dx = if h.xs.len() > 1 {
+        h.xs[1] - h.xs[0]
+    } else {
+        1.0
+    };
+    let dy = if h.ys.len() > 1 {
+        h.ys[1] - h.ys[0]
+    } else {
+        1.0
+    };
+    let (x0, x1) = (h.xs[0] - dx / 2.0, h.xs[h.xs.len() - 1] + dx / 2.0);
+    let (y0, y1) = (h.ys[0] - dy / 2.0, h.ys[h.ys.len() - 1] + dy / 2.0);
+    let finite: Vec<f64> =
+        h.z.iter()
+            .flatten()
+            .copied()
+            .filter(|v| v.is_finite())
+            .collect();
+    let (mut lo, mut hi) = (
+        finite.iter().copied().fold(f64::INFINITY, f64::min),
+        finite.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    );
+    if finite.is_empty() {
+        (lo, hi) = (0.0, 1.0);
+    }
+    if h.diverging {
+        let m = lo.abs().max(hi.abs()).max(f64::MIN_POSITIVE);
+        (lo, hi) = (-m, m);
+    }
+    if hi <= lo {
+        hi = lo + 1.0;
+    }
+    let color = |v: f64| {
+        if h.diverging {
+            diverging((v - lo) / (hi - lo))
+        } else {
+            sequential((v - lo) / (hi - lo))
+        }
+    };
+    let mut chart = ChartBuilder::on(&main)
+        .caption(&h.title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(44)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(&h.x_label)
+        .y_desc(&h.y_label)
+        .label_style(("sans-serif", 15))
+        .axis_desc_style(("sans-serif", 16))
+        .x_label_formatter(&|v| tick(*v))
+        .y_label_formatter(&|v| tick(*v))
+        .draw()
+        .map_err(err)?;
+    let grey = RGBColor(200, 200, 200);
+    let mut cells = Vec::with_capacity(h.xs.len() * h.ys.len());
+    for (iy, &y) in h.ys.iter().enumerate() {
+        for (ix, &x) in h.xs.iter().enumerate() {
+            let v =
+                h.z.get(iy)
+                    .and_then(|r| r.get(ix))
+                    .copied()
+                    .unwrap_or(f64::NAN);
+            let c = if v.is_finite() { color(v) } else { grey };
+            cells.push(Rectangle::new(
+                [(x - dx / 2.0, y - dy / 2.0), (x + dx / 2.0, y + dy / 2.0)],
+                c.filled(),
+            ));
+        }
+    }
+    chart.draw_series(cells).map_err(err)?;
+    chart
+        .draw_series(std::iter::once(Rectangle::new(
+            [(x0, y0), (x0, y0)],
+            grey.filled(),
+        )))
+        .map_err(err)?
+        .label(&h.masked_label)
+        .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 16, y + 5)], grey.filled()));
+    for s in &h.overlay {
+        let c = s.color;
+        let pts: Vec<(f64, f64)> = s
+            .points
+            .iter()
+            .copied()
+            .filter(|q| q.0.is_finite() && q.1.is_finite())
+            .collect();
+        let anno = if s.dashed {
+            chart
+                .draw_series(DashedLineSeries::new(pts, 8, 5, c.stroke_width(3)))
+                .map_err(err)?
+        } else {
+            chart
+                .draw_series(LineSeries::new(pts, c.stroke_width(3)))
+                .map_err(err)?
+        };
+        if !s.name.is_empty() {
+            anno.label(&s.name).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3))
+            });
+        }
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.9))
+        .border_style(RGBColor(160, 160, 160))
+        .label_font(("sans-serif", 15))
+        .position(SeriesLabelPosition::UpperLeft)
+        .draw()
+        .map_err(err)?;
+    // colour bar
+    let mut cb = ChartBuilder::on(&bar)
+        .margin_top(50)
+        .margin_bottom(56)
+        .margin_right(10)
+        .y_label_area_size(80)
+        .caption(&h.z_label, ("sans-serif", 15))
+        .build_cartesian_2d(0.0..1.0, lo..hi)
+        .map_err(err)?;
+    cb.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .label_style(("sans-serif", 14))
+        .y_label_formatter(&|v| tick(*v))
+        .draw()
+        .map_err(err)?;
+    let n = 100;
+    cb.draw_series((0..n).map(|i| {
+        let a = lo + (hi - lo) * i as f64 / n as f64;
+        let b = lo + (hi - lo) * (i + 1) as f64 / n as f64;
+        Rectangle::new([(0.0, a), (1.0, b)], color(0.5 * (a + b)).filled())
+    }))
+    .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// Something that can be drawn as SVG and PNG.
+pub trait Drawable {
+    /// Pixel size.
+    fn size(&self) -> (u32, u32);
+    /// Title, for error messages.
+    fn title(&self) -> &str;
+    /// Draws onto a backend's root area.
+    fn draw_on<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String>;
+}
+
+impl Drawable for Figure {
+    fn size(&self) -> (u32, u32) {
+        self.size
+    }
+    fn title(&self) -> &str {
+        &self.title
+    }
+    fn draw_on<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String> {
+        draw(root, self)
+    }
+}
+
+impl Drawable for Heatmap {
+    fn size(&self) -> (u32, u32) {
+        self.size
+    }
+    fn title(&self) -> &str {
+        &self.title
+    }
+    fn draw_on<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String> {
+        draw_heatmap(root, self)
+    }
+}
+
 fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Figure) -> Result<(), String> {
     root.fill(&WHITE).map_err(err)?;
     let root = root.titled(&f.title, ("sans-serif", 22)).map_err(err)?;
@@ -266,27 +537,21 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Figure) -> Result<
 }
 
 /// Renders `f` to SVG text.
-pub fn svg(f: &Figure) -> anyhow::Result<String> {
+pub fn svg(f: &impl Drawable) -> anyhow::Result<String> {
     register_font();
     let mut s = String::new();
-    draw(
-        SVGBackend::with_string(&mut s, f.size).into_drawing_area(),
-        f,
-    )
-    .map_err(|e| anyhow::anyhow!("cannot draw {}: {e}", f.title))?;
+    f.draw_on(SVGBackend::with_string(&mut s, f.size()).into_drawing_area())
+        .map_err(|e| anyhow::anyhow!("cannot draw {}: {e}", f.title()))?;
     Ok(s)
 }
 
 /// Renders `f` to PNG bytes.
-pub fn png(f: &Figure) -> anyhow::Result<Vec<u8>> {
+pub fn png(f: &impl Drawable) -> anyhow::Result<Vec<u8>> {
     register_font();
-    let (w, h) = f.size;
+    let (w, h) = f.size();
     let mut buf = vec![255u8; (w * h * 3) as usize];
-    draw(
-        BitMapBackend::with_buffer(&mut buf, f.size).into_drawing_area(),
-        f,
-    )
-    .map_err(|e| anyhow::anyhow!("cannot draw {}: {e}", f.title))?;
+    f.draw_on(BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area())
+        .map_err(|e| anyhow::anyhow!("cannot draw {}: {e}", f.title()))?;
     let mut out = Vec::new();
     {
         let mut enc = ::png::Encoder::new(&mut out, w, h);
@@ -315,6 +580,14 @@ mod tests {
         let min = d.iter().map(|p| p.1).fold(f64::MAX, f64::min);
         assert_eq!((max, min), (9998.0, -9999.0));
         assert!(d.windows(2).all(|w| w[0].0 <= w[1].0));
+    }
+
+    #[test]
+    fn colour_maps_hit_their_ends() {
+        assert_eq!(sequential(0.0), RGBColor(68, 1, 84));
+        assert_eq!(sequential(1.0), RGBColor(253, 231, 37));
+        assert_eq!(diverging(0.5), RGBColor(247, 247, 247));
+        assert_eq!(diverging(f64::NAN), diverging(0.0));
     }
 
     #[test]

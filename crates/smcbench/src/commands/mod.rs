@@ -1,7 +1,9 @@
 //! The commands, one module each.
 
+mod chatter;
 pub mod compare;
 mod config;
+mod design;
 mod run;
 
 use smcbench_sim::{ControllerKind, Scenario};
@@ -15,6 +17,8 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Config(a) => config::run(a),
         Command::Run(a) => run::run(a),
         Command::Compare(a) => compare::run(a),
+        Command::Design(a) => design::run(a),
+        Command::Chatter(a) => chatter::run(a),
     }
 }
 
