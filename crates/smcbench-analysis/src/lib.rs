@@ -13,7 +13,7 @@ pub mod validate;
 
 pub use findings::{evaluate_findings, Finding};
 pub use harmonic::{harmonic_balance, HarmonicBalance};
-pub use stats::Stats;
+pub use stats::{Moments, Stats};
 
 /// An analysis input out of range.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

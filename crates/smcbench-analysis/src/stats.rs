@@ -38,10 +38,7 @@ impl Stats {
             0.0
         };
         let half = if n > 1 {
-            let t = StudentsT::new(0.0, 1.0, (n - 1) as f64)
-                .map(|d| d.inverse_cdf(0.975))
-                .unwrap_or(f64::NAN);
-            t * std / (n as f64).sqrt()
+            t975(n - 1) * std / (n as f64).sqrt()
         } else {
             0.0
         };
@@ -55,6 +52,67 @@ impl Stats {
             ci95_hi: mean + half,
         })
     }
+}
+
+/// Streaming moments (Welford) of one metric, for aggregates that never hold the values.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Moments {
+    n: usize,
+    mean: f64,
+    m2: f64,
+    min: f64,
+    max: f64,
+}
+
+impl Moments {
+    /// Adds a value (non-finite values are skipped).
+    pub fn push(&mut self, x: f64) {
+        if !x.is_finite() {
+            return;
+        }
+        if self.n == 0 {
+            (self.min, self.max) = (x, x);
+        }
+        self.n += 1;
+        let d = x - self.mean;
+        self.mean += d / self.n as f64;
+        self.m2 += d * (x - self.mean);
+        self.min = self.min.min(x);
+        self.max = self.max.max(x);
+    }
+
+    /// The statistics so far; `None` before the first value.
+    pub fn stats(&self) -> Option<Stats> {
+        if self.n == 0 {
+            return None;
+        }
+        let std = if self.n > 1 {
+            (self.m2 / (self.n - 1) as f64).sqrt()
+        } else {
+            0.0
+        };
+        let half = if self.n > 1 {
+            t975(self.n - 1) * std / (self.n as f64).sqrt()
+        } else {
+            0.0
+        };
+        Some(Stats {
+            n: self.n,
+            mean: self.mean,
+            std,
+            min: self.min,
+            max: self.max,
+            ci95_lo: self.mean - half,
+            ci95_hi: self.mean + half,
+        })
+    }
+}
+
+/// The 0.975 quantile of Student's t with `dof` degrees of freedom.
+pub fn t975(dof: usize) -> f64 {
+    StudentsT::new(0.0, 1.0, dof as f64)
+        .map(|d| d.inverse_cdf(0.975))
+        .unwrap_or(f64::NAN)
 }
 
 #[cfg(test)]
@@ -71,6 +129,15 @@ mod tests {
         assert!((s.ci95_hi - 2.5 - half).abs() < 1e-8);
         assert!((2.5 - s.ci95_lo - half).abs() < 1e-8);
         assert!(Stats::of([]).is_none());
+        // the streaming moments agree with the two-pass statistics
+        let mut m = Moments::default();
+        assert_eq!(m.stats(), None);
+        for x in [1.0, 2.0, 3.0, 4.0, f64::NAN] {
+            m.push(x);
+        }
+        let w = m.stats().unwrap();
+        assert_eq!((w.n, w.mean, w.min, w.max), (s.n, s.mean, s.min, s.max));
+        assert!((w.std - s.std).abs() < 1e-15 && (w.ci95_hi - s.ci95_hi).abs() < 1e-14);
         let one = Stats::of([7.0]).unwrap();
         assert_eq!((one.std, one.ci95_lo, one.ci95_hi), (0.0, 7.0, 7.0));
     }

@@ -8,6 +8,7 @@ pub mod plant;
 pub mod rng;
 pub mod scenario;
 pub mod setup;
+pub mod sweep;
 
 pub use scenario::{ControllerKind, Scenario, ScenarioError, DEFAULT_SCENARIO};
 pub mod engine;

@@ -476,6 +476,55 @@ impl Scenario {
         Ok(scenario)
     }
 
+    /// This scenario with `values` set (`section.key` paths), deserialized and validated;
+    /// errors name the key with origin `origin` (e.g. `--param`).
+    pub fn with_values(
+        &self,
+        values: &[(Vec<String>, toml::Value)],
+        origin: &str,
+    ) -> Result<Self, ScenarioError> {
+        let mut table = toml::Table::try_from(self).expect("a scenario always serializes");
+        for (path, value) in values {
+            let slot = match path.as_slice() {
+                [_] => Some(&mut table),
+                [section, _] => match table.get_mut(section) {
+                    Some(toml::Value::Table(t)) => Some(t),
+                    _ => None,
+                },
+                _ => None,
+            };
+            let Some(t) = slot else {
+                return Err(ScenarioError::Override {
+                    arg: path.join("."),
+                    message: "not a scenario key".into(),
+                });
+            };
+            let key = path.last().expect("one or two parts").clone();
+            t.insert(key, value.clone());
+        }
+        let s = Scenario::deserialize(table).map_err(|e| ScenarioError::Parse {
+            origin: origin.into(),
+            line: None,
+            message: one_line(e.message()),
+        })?;
+        s.validate().map_err(|e| match e {
+            ScenarioError::Invalid {
+                key,
+                value,
+                allowed,
+                ..
+            } => ScenarioError::Invalid {
+                origin: origin.into(),
+                line: None,
+                key,
+                value,
+                allowed,
+            },
+            other => other,
+        })?;
+        Ok(s)
+    }
+
     /// The scenario as TOML (every key; loading it gives the same scenario).
     pub fn to_toml(&self) -> String {
         toml::to_string(self).expect("a scenario always serializes")
@@ -860,6 +909,35 @@ mod tests {
             with(&["sensor.delay=-1"]),
             Err(ScenarioError::Parse { .. })
         ));
+    }
+
+    #[test]
+    fn with_values_sets_and_validates() {
+        let s = Scenario::paper_default();
+        let v = |k: &str, x: toml::Value| (k.split('.').map(String::from).collect::<Vec<_>>(), x);
+        let t = s
+            .with_values(
+                &[
+                    v("controller.beta1", toml::Value::Float(0.9)),
+                    v("seed", toml::Value::Integer(4)),
+                ],
+                "--param",
+            )
+            .unwrap();
+        assert_eq!((t.controller.beta1, t.seed), (0.9, 4));
+        let e = s
+            .with_values(&[v("controller.beta1", toml::Value::Float(1.5))], "--param")
+            .unwrap_err();
+        assert!(
+            matches!(e, ScenarioError::Invalid { ref key, ref origin, .. } if key == "controller.beta1" && origin == "--param"),
+            "{e:?}"
+        );
+        assert!(s
+            .with_values(&[v("controller.nope", toml::Value::Float(1.0))], "--param")
+            .is_err());
+        assert!(s
+            .with_values(&[v("nosection.x", toml::Value::Float(1.0))], "--param")
+            .is_err());
     }
 
     #[test]

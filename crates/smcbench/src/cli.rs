@@ -26,6 +26,12 @@ pub enum Command {
     Design(DesignArgs),
     /// Chattering by harmonic balance (eq:2:3:5–6), optionally checked by simulation.
     Chatter(ChatterArgs),
+    /// A grid over scenario keys × seeds, in parallel, resumable and shardable.
+    Sweep(SweepArgs),
+    /// Combine the outputs of sharded sweeps, checking that nothing is missing or doubled.
+    Merge(MergeArgs),
+    /// Measure run time, Monte Carlo throughput, controller step time and integrator accuracy.
+    Bench(BenchArgs),
 }
 
 /// Where a scenario comes from and how it is changed.
@@ -137,6 +143,54 @@ pub struct ChatterArgs {
     /// Also simulate the loop σ̈ = g·v, μ·v̇ = u − v at 1 MHz and report the relative errors.
     #[arg(long)]
     pub simulate: bool,
+    /// Print exactly one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `smcbench sweep`.
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// The base scenario.
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// A swept key: `key=start:stop:n` or `key=v1,v2,…` (repeatable; the first varies slowest).
+    #[arg(long = "param", value_name = "KEY=SPEC", required = true)]
+    pub params: Vec<String>,
+    /// Seeds per cell: seed, seed+1, …
+    #[arg(long, default_value_t = 1)]
+    pub seeds: u64,
+    /// Output directory: manifest.json, results.csv, cells.csv and heat maps.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Finish an interrupted sweep in DIR (same definition), without duplicates or gaps.
+    #[arg(long)]
+    pub resume: bool,
+    /// Run only the I-th of N disjoint parts (1 ≤ I ≤ N), e.g. `--shard 2/8`.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+/// `smcbench merge`.
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// The shard output directories.
+    #[arg(required = true, value_name = "DIR")]
+    pub dirs: Vec<PathBuf>,
+    /// Where the merged sweep goes.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+}
+
+/// `smcbench bench`.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// Fewer repetitions (for a quick look; the figures are noisier).
+    #[arg(long)]
+    pub quick: bool,
     /// Print exactly one JSON object on stdout.
     #[arg(long)]
     pub json: bool,

@@ -298,6 +298,10 @@ pub struct Heatmap {
     pub z: Vec<Vec<f64>>,
     /// Legend text for masked cells.
     pub masked_label: String,
+    /// Cells to mark with a cross (drawn over their colour), `marked[iy][ix]`; may be empty.
+    pub marked: Vec<Vec<bool>>,
+    /// Legend text for marked cells.
+    pub marked_label: String,
     /// Diverging colour map centred on 0 (blue negative, red positive) instead of sequential.
     pub diverging: bool,
     /// Lines drawn on top.
@@ -424,6 +428,36 @@ fn draw_heatmap<DB: DrawingBackend>(
         }
     }
     chart.draw_series(cells).map_err(err)?;
+    let mut crosses = Vec::new();
+    for (iy, &y) in h.ys.iter().enumerate() {
+        for (ix, &x) in h.xs.iter().enumerate() {
+            if h.marked
+                .get(iy)
+                .and_then(|r| r.get(ix))
+                .copied()
+                .unwrap_or(false)
+            {
+                let (a, b) = (dx * 0.3, dy * 0.3);
+                crosses.push(PathElement::new(
+                    vec![(x - a, y - b), (x + a, y + b)],
+                    BLACK.stroke_width(1),
+                ));
+                crosses.push(PathElement::new(
+                    vec![(x - a, y + b), (x + a, y - b)],
+                    BLACK.stroke_width(1),
+                ));
+            }
+        }
+    }
+    if !crosses.is_empty() {
+        chart
+            .draw_series(crosses)
+            .map_err(err)?
+            .label(&h.marked_label)
+            .legend(|(x, y)| {
+                PathElement::new(vec![(x + 2, y - 5), (x + 14, y + 5)], BLACK.stroke_width(1))
+            });
+    }
     chart
         .draw_series(std::iter::once(Rectangle::new(
             [(x0, y0), (x0, y0)],

@@ -459,6 +459,8 @@ fn figures(o: &DesignOutput, dir: &Path) -> Result<()> {
         ys,
         z,
         masked_label: "inadmissible".into(),
+        marked: Vec::new(),
+        marked_label: String::new(),
         diverging: true,
         overlay: vec![Series::line("optimal beta2", black, optimum)],
         size: (1000, 760),

@@ -1,10 +1,12 @@
 //! The commands, one module each.
 
+mod bench;
 mod chatter;
 pub mod compare;
 mod config;
 mod design;
 mod run;
+mod sweep;
 
 use smcbench_sim::{ControllerKind, Scenario};
 
@@ -19,6 +21,9 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Compare(a) => compare::run(a),
         Command::Design(a) => design::run(a),
         Command::Chatter(a) => chatter::run(a),
+        Command::Sweep(a) => sweep::run(a),
+        Command::Merge(a) => sweep::merge(a),
+        Command::Bench(a) => bench::run(a),
     }
 }
 

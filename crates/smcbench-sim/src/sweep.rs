@@ -1,0 +1,403 @@
+//! Sweeps: the full grid over scenario keys × seeds, as deterministic work items.
+//!
+//! A parameter is `key=start:stop:n` (n evenly spaced values, both ends included; integers
+//! when both ends are integers and the step is whole) or `key=v1,v2,…` (a list of TOML
+//! values; bare words are strings). Cells are the cartesian product, the first parameter
+//! varying slowest. Item `id = cell·seeds + j` runs cell `cell` with seed `base + j`; its row
+//! depends on nothing else, so rows are identical whatever the thread count, shard or order.
+
+use serde::{Deserialize, Serialize};
+
+use crate::engine::{Engine, RunSummary};
+use crate::scenario::{parse_override, Scenario, ScenarioError};
+
+/// One swept key and its values.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Param {
+    /// The key path, e.g. `controller.beta1`.
+    pub key: String,
+    /// The spec as given.
+    pub spec: String,
+    /// The values, as TOML values.
+    pub values: Vec<toml::Value>,
+}
+
+/// The largest number of values of one parameter.
+pub const MAX_VALUES: usize = 1_000_000;
+
+fn value_text(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+impl Param {
+    /// Parses `key=start:stop:n` or `key=v1,v2,…`.
+    pub fn parse(spec: &str) -> Result<Self, ScenarioError> {
+        let err = |m: String| ScenarioError::Override {
+            arg: format!("--param {spec}"),
+            message: m,
+        };
+        let (key, rhs) = spec
+            .split_once('=')
+            .ok_or_else(|| err("expected key=start:stop:n or key=v1,v2,…".into()))?;
+        let key = key.trim().to_string();
+        let rhs = rhs.trim();
+        let parts: Vec<&str> = rhs.split(':').collect();
+        let values = if parts.len() == 3 {
+            let num = |s: &str, what: &str| {
+                s.trim()
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| err(format!("{what} = {s} is not a finite number")))
+            };
+            let (a, b) = (num(parts[0], "start")?, num(parts[1], "stop")?);
+            let n: usize = parts[2]
+                .trim()
+                .parse()
+                .ok()
+                .filter(|&n| (1..=MAX_VALUES).contains(&n))
+                .ok_or_else(|| {
+                    err(format!(
+                        "n = {} is out of range: allowed 1 ..= {MAX_VALUES}",
+                        parts[2]
+                    ))
+                })?;
+            let ints = parts[0]
+                .trim()
+                .parse::<i64>()
+                .ok()
+                .zip(parts[1].trim().parse::<i64>().ok());
+            match ints {
+                Some((ia, ib)) if n == 1 || (ib - ia) % (n as i64 - 1) == 0 => {
+                    let step = if n == 1 {
+                        0
+                    } else {
+                        (ib - ia) / (n as i64 - 1)
+                    };
+                    (0..n as i64)
+                        .map(|i| toml::Value::Integer(ia + i * step))
+                        .collect()
+                }
+                _ => (0..n)
+                    .map(|i| {
+                        let v = if n == 1 {
+                            a
+                        } else if i == n - 1 {
+                            b
+                        } else {
+                            a + (b - a) * i as f64 / (n - 1) as f64
+                        };
+                        toml::Value::Float(v)
+                    })
+                    .collect(),
+            }
+        } else {
+            let mut out = Vec::new();
+            for item in rhs.split(',') {
+                let (_, v) = parse_override(&format!("{key}={}", item.trim()))?;
+                out.push(v);
+            }
+            out
+        };
+        if values.is_empty() {
+            return Err(err("no values".into()));
+        }
+        // the key must be a scenario key
+        let (path, _) = parse_override(&format!("{key}=0"))?;
+        let _ = path;
+        Ok(Self {
+            key,
+            spec: spec.to_string(),
+            values,
+        })
+    }
+
+    /// The key as a path.
+    pub fn path(&self) -> Vec<String> {
+        self.key.split('.').map(String::from).collect()
+    }
+
+    /// The i-th value as text (for CSV cells and labels).
+    pub fn text(&self, i: usize) -> String {
+        value_text(&self.values[i])
+    }
+
+    /// The i-th value as a number, when it is one.
+    pub fn number(&self, i: usize) -> Option<f64> {
+        match self.values[i] {
+            toml::Value::Float(v) => Some(v),
+            toml::Value::Integer(v) => Some(v as f64),
+            _ => None,
+        }
+    }
+}
+
+/// A sweep: parameters, seeds and the base scenario.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepDef {
+    /// The parameters, slowest first.
+    pub params: Vec<Param>,
+    /// Seeds per cell.
+    pub seeds: u64,
+    /// The first seed (the scenario's).
+    pub base_seed: u64,
+    /// The base scenario.
+    pub scenario: Scenario,
+}
+
+/// The metrics columns of `results.csv`, after cell, seed, the parameters, controller,
+/// admissible and error.
+pub const METRICS: [&str; 15] = [
+    "energy",
+    "energy_total",
+    "on_fraction",
+    "commutations",
+    "settling_time",
+    "ss_rms",
+    "ss_max",
+    "ss_rms_measured",
+    "ss_max_measured",
+    "final_error",
+    "chatter_freq",
+    "chatter_amp",
+    "disturbance_bound",
+    "sigma_m_updates",
+    "invalid_samples",
+];
+
+/// One row: an item's outcome.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Row {
+    /// Cell index.
+    pub cell: u64,
+    /// Seed.
+    pub seed: u64,
+    /// Parameter values as text.
+    pub values: Vec<String>,
+    /// The cell's controller.
+    pub controller: String,
+    /// (β₁, β₂) against eq:2:1:8–10 with D/(K·U) (always true for TSM).
+    pub admissible: bool,
+    /// Why the cell could not run (invalid value), empty otherwise.
+    pub error: String,
+    /// The metrics in [`METRICS`] order; `None` where undefined (no settling, or an error).
+    pub metrics: Vec<Option<f64>>,
+}
+
+impl Row {
+    /// The CSV header for `params`.
+    pub fn header(params: &[Param]) -> Vec<String> {
+        let mut h = vec!["cell".to_string(), "seed".into()];
+        h.extend(params.iter().map(|p| p.key.clone()));
+        h.extend(["controller", "admissible", "error"].map(String::from));
+        h.extend(METRICS.iter().map(|m| m.to_string()));
+        h
+    }
+
+    /// The CSV fields (numbers in their shortest round-trip form; empty for `None`).
+    pub fn fields(&self) -> Vec<String> {
+        let mut f = vec![self.cell.to_string(), self.seed.to_string()];
+        f.extend(self.values.iter().cloned());
+        f.push(self.controller.clone());
+        f.push(self.admissible.to_string());
+        f.push(self.error.clone());
+        f.extend(
+            self.metrics
+                .iter()
+                .map(|m| m.map(|v| format!("{v}")).unwrap_or_default()),
+        );
+        f
+    }
+}
+
+impl SweepDef {
+    /// Number of cells.
+    pub fn cells(&self) -> u64 {
+        self.params.iter().map(|p| p.values.len() as u64).product()
+    }
+
+    /// Number of items (cells × seeds).
+    pub fn items(&self) -> u64 {
+        self.cells() * self.seeds
+    }
+
+    /// The value index of each parameter for `cell`.
+    pub fn indices(&self, cell: u64) -> Vec<usize> {
+        let mut rem = cell;
+        let mut idx = vec![0; self.params.len()];
+        for (i, p) in self.params.iter().enumerate().rev() {
+            let n = p.values.len() as u64;
+            idx[i] = (rem % n) as usize;
+            rem /= n;
+        }
+        idx
+    }
+
+    /// The scenario of `cell` (validated).
+    pub fn cell_scenario(&self, cell: u64) -> Result<Scenario, ScenarioError> {
+        let idx = self.indices(cell);
+        let values: Vec<(Vec<String>, toml::Value)> = self
+            .params
+            .iter()
+            .zip(&idx)
+            .map(|(p, &i)| (p.path(), p.values[i].clone()))
+            .collect();
+        self.scenario.with_values(&values, "--param")
+    }
+
+    /// Runs item `id` and returns its row.
+    pub fn run_item(&self, id: u64) -> Row {
+        let (cell, j) = (id / self.seeds, id % self.seeds);
+        let seed = self.base_seed.wrapping_add(j);
+        let idx = self.indices(cell);
+        let values: Vec<String> = self
+            .params
+            .iter()
+            .zip(&idx)
+            .map(|(p, &i)| p.text(i))
+            .collect();
+        let empty = |controller: String, admissible: bool, error: String| Row {
+            cell,
+            seed,
+            values: values.clone(),
+            controller,
+            admissible,
+            error,
+            metrics: vec![None; METRICS.len()],
+        };
+        let s = match self.cell_scenario(cell) {
+            Ok(s) => s,
+            Err(e) => return empty(String::new(), false, e.to_string()),
+        };
+        let kind = s.controller.kind;
+        let admissible = match kind {
+            crate::ControllerKind::EsSosmc => {
+                smcbench_core::admissible(s.controller.beta1, s.controller.beta2, s.ratio()).is_ok()
+            }
+            crate::ControllerKind::Sosmc => s.controller.beta > s.ratio(),
+            crate::ControllerKind::Tsm => true,
+        };
+        let engine = match Engine::new(&s, kind) {
+            Ok(e) => e,
+            Err(e) => return empty(kind.name().into(), admissible, e.to_string()),
+        };
+        let m = engine.run(seed, &mut ());
+        let r = RunSummary::new(&s, kind, seed, &m);
+        let metrics = vec![
+            Some(r.energy),
+            Some(r.energy_total),
+            Some(r.on_fraction),
+            Some(r.commutations as f64),
+            r.settling_time,
+            Some(r.ss_rms),
+            Some(r.ss_max),
+            Some(r.ss_rms_measured),
+            Some(r.ss_max_measured),
+            Some(r.final_error),
+            r.chatter_freq,
+            r.chatter_amp,
+            Some(r.disturbance_bound),
+            Some(r.sigma_m_updates as f64),
+            Some(r.invalid_samples as f64),
+        ];
+        Row {
+            cell,
+            seed,
+            values,
+            controller: kind.name().into(),
+            admissible,
+            error: String::new(),
+            metrics,
+        }
+    }
+}
+
+/// The items of shard `index` (1-based) of `count`: ids with id mod count = index − 1.
+pub fn shard_items(total: u64, index: u64, count: u64) -> impl Iterator<Item = u64> {
+    (index.saturating_sub(1)..total).step_by(count.max(1) as usize)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn def(params: &[&str], seeds: u64) -> SweepDef {
+        SweepDef {
+            params: params.iter().map(|p| Param::parse(p).unwrap()).collect(),
+            seeds,
+            base_seed: 1,
+            scenario: Scenario::paper_default(),
+        }
+    }
+
+    #[test]
+    fn ranges_and_lists() {
+        let p = Param::parse("controller.beta1=0.5:0.9:5").unwrap();
+        assert_eq!(p.values.len(), 5);
+        assert_eq!(p.number(0), Some(0.5));
+        assert_eq!(p.number(4), Some(0.9));
+        assert!((p.number(2).unwrap() - 0.7).abs() < 1e-15);
+        let q = Param::parse("sensor.delay=0:4:3").unwrap();
+        assert_eq!(
+            q.values,
+            vec![
+                toml::Value::Integer(0),
+                toml::Value::Integer(2),
+                toml::Value::Integer(4)
+            ]
+        );
+        let r = Param::parse("controller.detector=sample,hysteresis").unwrap();
+        assert_eq!(r.text(1), "hysteresis");
+        let one = Param::parse("duration=0.5:0.5:1").unwrap();
+        assert_eq!(one.values, vec![toml::Value::Float(0.5)]);
+        assert!(Param::parse("controller.beta1").is_err());
+        assert!(Param::parse("controller.beta1=0:1:0").is_err());
+        assert!(Param::parse("controller.beta1=a:1:3").is_err());
+        assert!(Param::parse("a.b.c=1").is_err());
+    }
+
+    #[test]
+    fn cells_enumerate_the_grid_slowest_first() {
+        let d = def(
+            &["controller.beta1=0.6:0.9:4", "controller.beta2=0:0.3:3"],
+            2,
+        );
+        assert_eq!((d.cells(), d.items()), (12, 24));
+        assert_eq!(d.indices(0), vec![0, 0]);
+        assert_eq!(d.indices(1), vec![0, 1]);
+        assert_eq!(d.indices(3), vec![1, 0]);
+        assert_eq!(d.indices(11), vec![3, 2]);
+        let s = d.cell_scenario(5).unwrap();
+        assert!(
+            (s.controller.beta1 - 0.7).abs() < 1e-15 && (s.controller.beta2 - 0.3).abs() < 1e-15
+        );
+    }
+
+    #[test]
+    fn rows_are_deterministic_and_invalid_cells_say_why() {
+        let mut d = def(&["controller.beta2=0.1,0.95"], 2);
+        d.scenario.duration = 0.1;
+        d.scenario.metrics.steady_from = 0.05;
+        let a = d.run_item(1);
+        let b = d.run_item(1);
+        assert_eq!(a, b);
+        assert_eq!(a.seed, 2);
+        assert!(a.error.is_empty() && a.admissible && a.metrics[0].is_some());
+        // β₂ = 0.95 > β₁ = 0.85: rejected by validation, the row says why
+        let bad = d.run_item(2);
+        assert!(bad.error.contains("controller.beta2"), "{}", bad.error);
+        assert!(bad.metrics.iter().all(Option::is_none));
+        assert_eq!(Row::header(&d.params).len(), bad.fields().len());
+    }
+
+    #[test]
+    fn shards_partition_the_items() {
+        let mut all: Vec<u64> = (1..=3).flat_map(|i| shard_items(10, i, 3)).collect();
+        all.sort();
+        assert_eq!(all, (0..10).collect::<Vec<_>>());
+        assert_eq!(shard_items(10, 2, 3).collect::<Vec<_>>(), vec![1, 4, 7]);
+    }
+}
