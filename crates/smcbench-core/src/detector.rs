@@ -8,6 +8,15 @@
 //! - [`DetectorKind::Hysteresis`]: the running peak (maximum while rising, minimum while falling)
 //!   since the last extremum is confirmed as σ_M once σ has retreated from it by more than ε.
 //!   With ε = 0 it detects exactly what `Sample` detects.
+//! - [`DetectorKind::Stall`]: `Sample`, plus a stall rule (theory.md §1: a stall is an
+//!   extremum, σ̇ = 0). When no extremum was detected and σ stayed within ±`band` of an anchor
+//!   for `window` samples, the current σ is taken as the extremum. This ends the creep that
+//!   friction causes when it stops the coasting motion inside the zero band.
+//! - [`DetectorKind::Adaptive`]: `Hysteresis` with ε = `gain`·ŝ, ŝ an online estimate of the
+//!   σ noise (ŝ² = EWMA of (σ[k] − σ[k−1])²/2 over about 64 samples, a running mean over the
+//!   first ones, no confirmation before 16 differences), plus the stall rule.
+//!   Extrema are confirmed only once σ retreats beyond the noise, so noise alone does not
+//!   overwrite σ_M.
 //!
 //! The detector is fed finite σ only (the controllers reject non-finite samples before), so its
 //! state is always finite.
@@ -26,13 +35,56 @@ pub enum DetectorKind {
         /// Retreat threshold ε ≥ 0.
         epsilon: f64,
     },
+    /// `Sample` plus the stall rule.
+    Stall {
+        /// Samples without an extremum and without leaving ±band, ≥ 1.
+        window: u32,
+        /// Band [m] ≥ 0 that σ must leave to count as moving.
+        band: f64,
+    },
+    /// Noise-scaled hysteresis plus the stall rule.
+    Adaptive {
+        /// ε = gain·ŝ, gain ≥ 0 [-].
+        gain: f64,
+        /// Stall window [samples] ≥ 1.
+        window: u32,
+        /// Stall band [m] ≥ 0.
+        band: f64,
+    },
 }
 
 impl DetectorKind {
     /// Validates the parameters (ε finite and ≥ 0).
     pub fn validate(self) -> Result<Self, ParamError> {
-        if let Self::Hysteresis { epsilon } = self {
-            check("hysteresis", epsilon, "[0, inf)", |v| v >= 0.0)?;
+        let window = |w: u32| {
+            if w == 0 {
+                Err(ParamError::new(
+                    "stall_time",
+                    0.0,
+                    "at least one sample period",
+                ))
+            } else {
+                Ok(())
+            }
+        };
+        match self {
+            Self::Sample => {}
+            Self::Hysteresis { epsilon } => {
+                check("hysteresis", epsilon, "[0, inf)", |v| v >= 0.0)?;
+            }
+            Self::Stall { window: w, band } => {
+                window(w)?;
+                check("stall_band", band, "[0, inf)", |v| v >= 0.0)?;
+            }
+            Self::Adaptive {
+                gain,
+                window: w,
+                band,
+            } => {
+                check("noise_gain", gain, "[0, inf)", |v| v >= 0.0)?;
+                window(w)?;
+                check("stall_band", band, "[0, inf)", |v| v >= 0.0)?;
+            }
         }
         Ok(self)
     }
@@ -58,7 +110,19 @@ pub struct Detector {
     trend: f64,
     /// Hysteresis: running peak since the last extremum.
     peak: f64,
+    /// Stall rule: anchor value and samples spent within ±band of it.
+    anchor: f64,
+    still: u32,
+    /// Adaptive: EWMA of Δσ²/2 and the number of differences seen.
+    noise_var: f64,
+    diffs: u32,
 }
+
+/// Differences the adaptive detector sees before it confirms an extremum.
+const NOISE_WARMUP: u32 = 16;
+
+/// EWMA weight of the noise estimate (time constant ≈ 64 samples).
+const NOISE_ALPHA: f64 = 1.0 / 64.0;
 
 impl Detector {
     /// A detector of `kind`, validated.
@@ -70,6 +134,10 @@ impl Detector {
             prev: 0.0,
             trend: 0.0,
             peak: 0.0,
+            anchor: 0.0,
+            still: 0,
+            noise_var: 0.0,
+            diffs: 0,
         })
     }
 
@@ -91,6 +159,7 @@ impl Detector {
             self.sigma_m = sigma;
             self.prev = sigma;
             self.peak = sigma;
+            self.anchor = sigma;
             self.trend = 0.0;
             return Detection {
                 sigma_m: sigma,
@@ -98,24 +167,72 @@ impl Detector {
             };
         }
         let updated = match self.kind {
-            DetectorKind::Sample => {
-                let ds = sigma - self.prev;
-                let hit = ds * self.trend < 0.0;
-                if hit {
-                    self.sigma_m = self.prev;
-                }
-                if ds != 0.0 {
-                    self.trend = ds;
-                }
-                hit
-            }
+            DetectorKind::Sample => self.sample(sigma),
             DetectorKind::Hysteresis { epsilon } => self.hysteresis(sigma, epsilon),
+            DetectorKind::Stall { window, band } => {
+                let hit = self.sample(sigma);
+                self.stall(sigma, hit, window, band)
+            }
+            DetectorKind::Adaptive { gain, window, band } => {
+                let d = sigma - self.prev;
+                // running mean while warming up, then the EWMA
+                self.diffs = self.diffs.saturating_add(1);
+                let alpha = (1.0 / self.diffs as f64).max(NOISE_ALPHA);
+                let v = self.noise_var + alpha * (0.5 * d * d - self.noise_var);
+                // keep the estimate finite even if a difference overflows
+                if v.is_finite() {
+                    self.noise_var = v;
+                }
+                // no confirmation before the estimate has seen NOISE_WARMUP differences
+                let eps = if self.diffs < NOISE_WARMUP {
+                    f64::INFINITY
+                } else {
+                    gain * libm::sqrt(self.noise_var)
+                };
+                let hit = self.hysteresis(sigma, eps);
+                self.stall(sigma, hit, window, band)
+            }
         };
         self.prev = sigma;
         Detection {
             sigma_m: self.sigma_m,
             updated,
         }
+    }
+
+    #[inline(always)]
+    fn sample(&mut self, sigma: f64) -> bool {
+        let ds = sigma - self.prev;
+        let hit = ds * self.trend < 0.0;
+        if hit {
+            self.sigma_m = self.prev;
+        }
+        if ds != 0.0 {
+            self.trend = ds;
+        }
+        hit
+    }
+
+    /// The stall rule after the base detector (`hit`): σ within ±band of the anchor for
+    /// `window` samples without an extremum is an extremum at the current σ.
+    #[inline(always)]
+    fn stall(&mut self, sigma: f64, hit: bool, window: u32, band: f64) -> bool {
+        if hit || libm::fabs(sigma - self.anchor) > band {
+            self.anchor = sigma;
+            self.still = 0;
+            return hit;
+        }
+        self.still += 1;
+        if self.still < window {
+            return false;
+        }
+        self.sigma_m = sigma;
+        self.anchor = sigma;
+        self.still = 0;
+        // the base detector starts afresh from the stall point
+        self.trend = 0.0;
+        self.peak = sigma;
+        true
     }
 
     #[inline(always)]
@@ -154,6 +271,10 @@ impl Detector {
             prev: 0.0,
             trend: 0.0,
             peak: 0.0,
+            anchor: 0.0,
+            still: 0,
+            noise_var: 0.0,
+            diffs: 0,
         };
     }
 }
@@ -169,8 +290,10 @@ mod tests {
         let mut n = 0;
         for x in xs {
             let r = d.update(x);
-            if r.updated && n < 64 {
-                found[n] = r.sigma_m;
+            if r.updated {
+                if n < 64 {
+                    found[n] = r.sigma_m;
+                }
                 n += 1;
             }
         }
@@ -245,7 +368,133 @@ mod tests {
         assert_eq!(e.param, "hysteresis");
     }
 
+    #[test]
+    fn stall_rule_takes_a_plateau_as_an_extremum() {
+        // rise, then a plateau at 1.0 with a creep of 1e-7 per sample (inside band 1e-5)
+        let mut d = Detector::new(DetectorKind::Stall {
+            window: 20,
+            band: 1e-5,
+        })
+        .unwrap();
+        let mut events = std::vec::Vec::new();
+        for k in 0..200 {
+            let x = if k < 50 {
+                k as f64 / 50.0
+            } else {
+                1.0 + (k - 50) as f64 * 1e-7
+            };
+            let r = d.update(x);
+            if r.updated {
+                events.push((k, r.sigma_m));
+            }
+        }
+        // the plateau starts at k = 50 (σ = 1.0); the anchor is set at k = 50, so the first
+        // stall extremum is confirmed at k = 70, then every 20 samples while it lasts; the
+        // creep stays inside the band: anchors move, but each value is the plateau's
+        assert_eq!(events[0].0, 70, "{events:?}");
+        assert!(
+            events.iter().all(|&(_, v)| (v - 1.0).abs() < 2e-5),
+            "{events:?}"
+        );
+        assert_eq!(events.len(), 7);
+        // `Sample` sees no extremum at all in the same signal (monotone)
+        let (_, n, _) = run(
+            DetectorKind::Sample,
+            (0..200).map(|k| {
+                if k < 50 {
+                    k as f64 / 50.0
+                } else {
+                    1.0 + (k - 50) as f64 * 1e-7
+                }
+            }),
+        );
+        assert_eq!(n, 0);
+    }
+
+    #[test]
+    fn adaptive_detector_finds_the_extrema_of_a_noisy_sine() {
+        // a sine (amplitude 1, 400 samples per period) plus uniform noise of ±0.05 from a
+        // fixed LCG: `Sample` fires on the noise, `Adaptive` finds the 2 extrema per period
+        let mut state = 12345u64;
+        let mut noise = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 0.1
+        };
+        let xs: std::vec::Vec<f64> = (0..4000)
+            .map(|k| (2.0 * core::f64::consts::PI * k as f64 / 400.0).sin() + noise())
+            .collect();
+        let (_, n_sample, _) = run(DetectorKind::Sample, xs.iter().copied());
+        assert!(n_sample > 500, "sample fired {n_sample} times");
+        let (found, n, _) = run(
+            DetectorKind::Adaptive {
+                gain: 4.0,
+                window: 1000,
+                band: 0.0,
+            },
+            xs.iter().copied(),
+        );
+        // 10 periods: extrema at k = 100, 300, …, 3900 → 20, the last confirmed before the end
+        assert_eq!(n, 20, "{:?}", &found[..n.min(64)]);
+        for (i, v) in found[..n].iter().enumerate() {
+            let expected = if i % 2 == 0 { 1.0 } else { -1.0 };
+            assert!((v - expected).abs() < 0.06, "extremum {i}: {v}");
+        }
+    }
+
+    #[test]
+    fn stall_and_adaptive_validation() {
+        assert_eq!(
+            Detector::new(DetectorKind::Stall {
+                window: 0,
+                band: 1.0
+            })
+            .unwrap_err()
+            .param,
+            "stall_time"
+        );
+        assert_eq!(
+            Detector::new(DetectorKind::Stall {
+                window: 5,
+                band: -1.0
+            })
+            .unwrap_err()
+            .param,
+            "stall_band"
+        );
+        assert_eq!(
+            Detector::new(DetectorKind::Adaptive {
+                gain: f64::NAN,
+                window: 5,
+                band: 1.0
+            })
+            .unwrap_err()
+            .param,
+            "noise_gain"
+        );
+        assert_eq!(
+            Detector::new(DetectorKind::Adaptive {
+                gain: 1.0,
+                window: 5,
+                band: f64::INFINITY
+            })
+            .unwrap_err()
+            .param,
+            "stall_band"
+        );
+    }
+
     proptest! {
+        #[test]
+        fn stall_with_an_unreachable_window_equals_sample(xs in proptest::collection::vec(-1.0f64..1.0, 1..200)) {
+            let mut a = Detector::new(DetectorKind::Sample).unwrap();
+            let mut b = Detector::new(DetectorKind::Stall { window: u32::MAX, band: 0.5 }).unwrap();
+            for &x in &xs {
+                prop_assert_eq!(a.update(x), b.update(x));
+            }
+        }
+
         #[test]
         fn hysteresis_zero_equals_sample(xs in proptest::collection::vec(-1.0f64..1.0, 1..200),
                                          flat in proptest::collection::vec(any::<bool>(), 200)) {

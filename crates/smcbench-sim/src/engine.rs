@@ -384,3 +384,54 @@ mod accuracy_tests {
         }
     }
 }
+
+#[cfg(test)]
+mod detector_tests {
+    use super::*;
+    use crate::scenario::DetectorName;
+
+    #[test]
+    fn recommended_detector_settles_without_noise() {
+        let mut s = Scenario::paper_default();
+        assert_eq!(
+            s.controller.detector,
+            DetectorName::Stall,
+            "the recommended default"
+        );
+        s.sensor.noise_std = 0.0;
+        let m = Engine::new(&s, ControllerKind::EsSosmc)
+            .unwrap()
+            .run(1, &mut ());
+        let ts = m.settling_time.expect("settles");
+        assert!(ts < 0.5, "settling {ts}");
+        // the paper's sample detector stalls here: the hazard is real
+        s.controller.detector = DetectorName::Sample;
+        let m = Engine::new(&s, ControllerKind::EsSosmc)
+            .unwrap()
+            .run(1, &mut ());
+        assert_eq!(m.settling_time, None);
+    }
+
+    #[test]
+    fn recommended_detector_is_no_worse_than_sample_with_noise() {
+        let s = Scenario::paper_default();
+        let mut t = s.clone();
+        t.controller.detector = DetectorName::Sample;
+        let (stall, sample) = (
+            Engine::new(&s, ControllerKind::EsSosmc).unwrap(),
+            Engine::new(&t, ControllerKind::EsSosmc).unwrap(),
+        );
+        let (mut e1, mut e2, mut t1, mut t2) = (0.0, 0.0, 0.0, 0.0);
+        for seed in 1..=32 {
+            let (a, b) = (stall.run(seed, &mut ()), sample.run(seed, &mut ()));
+            e1 += a.energy;
+            e2 += b.energy;
+            t1 += a.settling_time.unwrap_or(f64::INFINITY);
+            t2 += b.settling_time.unwrap_or(f64::INFINITY);
+        }
+        assert!(
+            e1 <= e2 && t1 <= t2,
+            "energy {e1} vs {e2}, settling {t1} vs {t2}"
+        );
+    }
+}

@@ -66,6 +66,10 @@ pub enum DetectorName {
     Sample,
     /// Peak confirmed after a retreat of more than `hysteresis`.
     Hysteresis,
+    /// `sample` plus the stall rule (`stall_time`, `stall_band`).
+    Stall,
+    /// Hysteresis scaled to the online σ-noise estimate (`noise_gain`), plus the stall rule.
+    Adaptive,
 }
 
 /// `[plant]`: the voice-coil actuator m ẍ = v − G + d, μ v̇ = K(x)u − v (eq:3:11–12).
@@ -177,6 +181,28 @@ pub struct ControllerSection {
     pub hysteresis: f64,
     /// Initializing phase eq:2:1:7. Default off.
     pub init_phase: bool,
+    /// Stall rule: time without an extremum inside ±stall_band that counts as one [s].
+    /// Default 1e-2.
+    #[serde(default = "default_stall_time")]
+    pub stall_time: f64,
+    /// Stall rule: band σ must leave to count as moving [m]. Default 5e-4.
+    #[serde(default = "default_stall_band")]
+    pub stall_band: f64,
+    /// Adaptive detector: ε = noise_gain × the σ-noise estimate [-]. Default 3.
+    #[serde(default = "default_noise_gain")]
+    pub noise_gain: f64,
+}
+
+fn default_stall_time() -> f64 {
+    1e-2
+}
+
+fn default_stall_band() -> f64 {
+    5e-4
+}
+
+fn default_noise_gain() -> f64 {
+    3.0
 }
 
 /// `[metrics]` (SPEC §8).
@@ -301,7 +327,8 @@ impl ScenarioError {
     /// Maps a core parameter error to the scenario key it came from.
     pub fn from_param(e: ParamError) -> Self {
         let key = match e.param {
-            "amplitude" | "beta" | "beta1" | "beta2" | "gamma" | "hysteresis" => {
+            "amplitude" | "beta" | "beta1" | "beta2" | "gamma" | "hysteresis" | "stall_time"
+            | "stall_band" | "noise_gain" => {
                 format!("controller.{}", e.param)
             }
             "cutoff" => "estimator.cutoff".into(),
@@ -677,6 +704,24 @@ impl Scenario {
             "[0, inf)",
             c.hysteresis >= 0.0,
         )?;
+        num(
+            "controller.stall_time",
+            c.stall_time,
+            "[1/sensor.rate, 1e3] s",
+            c.stall_time * rate >= 0.5 && c.stall_time <= 1e3,
+        )?;
+        num(
+            "controller.stall_band",
+            c.stall_band,
+            "[0, inf)",
+            c.stall_band >= 0.0,
+        )?;
+        num(
+            "controller.noise_gain",
+            c.noise_gain,
+            "[0, inf)",
+            c.noise_gain >= 0.0,
+        )?;
         let m = &s.metrics;
         num("metrics.band", m.band, "(0, inf)", m.band > 0.0)?;
         num(
@@ -869,6 +914,9 @@ mod tests {
             ("reference=0", "reference"),
             ("surface.slope=-1", "surface.slope"),
             ("metrics.chatter_min_freq=-1", "metrics.chatter_min_freq"),
+            ("controller.stall_time=0", "controller.stall_time"),
+            ("controller.stall_band=-1", "controller.stall_band"),
+            ("controller.noise_gain=nan", "controller.noise_gain"),
         ];
         for (arg, key) in cases {
             match with(&[arg]) {

@@ -28,7 +28,23 @@ pub fn detector(s: &Scenario) -> DetectorKind {
         DetectorName::Hysteresis => DetectorKind::Hysteresis {
             epsilon: s.controller.hysteresis,
         },
+        DetectorName::Stall => DetectorKind::Stall {
+            window: stall_window(s),
+            band: s.controller.stall_band,
+        },
+        DetectorName::Adaptive => DetectorKind::Adaptive {
+            gain: s.controller.noise_gain,
+            window: stall_window(s),
+            band: s.controller.stall_band,
+        },
     }
+}
+
+/// The stall window in samples: round(stall_time·f_s), at least 1.
+fn stall_window(s: &Scenario) -> u32 {
+    (s.controller.stall_time * s.sensor.rate)
+        .round()
+        .clamp(1.0, u32::MAX as f64) as u32
 }
 
 /// The controller `kind` with the scenario's parameters.

@@ -287,9 +287,12 @@ mod tests {
         #[test]
         fn es_sosmc_output_is_ternary_for_any_input(
             xs in proptest::collection::vec((any_f64(), any_f64()), 1..300),
-            init in any::<bool>())
+            init in any::<bool>(), which in 0usize..4)
         {
-            let mut c = EsSosmc::new(EsSosmcParams { init_phase: init, ..EsSosmcParams::default() },
+            let detector = [DetectorKind::Sample, DetectorKind::Hysteresis { epsilon: 1e-3 },
+                DetectorKind::Stall { window: 3, band: 1e-3 },
+                DetectorKind::Adaptive { gain: 3.0, window: 3, band: 1e-3 }][which];
+            let mut c = EsSosmc::new(EsSosmcParams { init_phase: init, detector, ..EsSosmcParams::default() },
                                      surface()).unwrap();
             for (e, w) in xs {
                 let s = c.update(e, w);
