@@ -31,8 +31,9 @@ pub mod surface;
 
 pub use admissible::{admissible, Inadmissible};
 pub use controller::{
-    AnyController, Branch, ControlLoop, Controller, EsSosmc, EsSosmcParams, Sosmc, SosmcParams,
-    Step, Tsm, TsmParams,
+    AnyController, Branch, ControlLoop, Controller, EsSosmc, EsSosmcParams, Pid, PidParams, Smc1,
+    Smc1Params, Sosmc, SosmcParams, Step, SuperTwisting, SuperTwistingParams, Tsm, TsmParams,
+    Twisting, TwistingParams,
 };
 pub use detector::{Detection, Detector, DetectorKind};
 pub use error::ParamError;

@@ -25,6 +25,14 @@ pub enum ControllerKind {
     Sosmc,
     /// Energy-saving sub-optimal SM control (eq:2:1:6).
     EsSosmc,
+    /// Twisting (peer).
+    Twisting,
+    /// Super-twisting (peer).
+    SuperTwisting,
+    /// First-order SM on a linear surface (peer).
+    Smc1,
+    /// Saturated PD/PID (peer).
+    Pd,
 }
 
 impl ControllerKind {
@@ -34,11 +42,23 @@ impl ControllerKind {
             Self::Tsm => "tsm",
             Self::Sosmc => "sosmc",
             Self::EsSosmc => "es-sosmc",
+            Self::Twisting => "twisting",
+            Self::SuperTwisting => "super-twisting",
+            Self::Smc1 => "smc1",
+            Self::Pd => "pd",
         }
     }
 
     /// Every kind, in report order.
-    pub const ALL: [ControllerKind; 3] = [Self::Tsm, Self::Sosmc, Self::EsSosmc];
+    pub const ALL: [ControllerKind; 7] = [
+        Self::Tsm,
+        Self::Sosmc,
+        Self::EsSosmc,
+        Self::Twisting,
+        Self::SuperTwisting,
+        Self::Smc1,
+        Self::Pd,
+    ];
 
     /// Parses a name as written in scenarios and flags.
     pub fn parse(s: &str) -> Option<Self> {
@@ -191,6 +211,31 @@ pub struct ControllerSection {
     /// Adaptive detector: ε = noise_gain × the σ-noise estimate [-]. Default 3.
     #[serde(default = "default_noise_gain")]
     pub noise_gain: f64,
+    /// Twisting r₁ [V]; absent: the rule 2U/3 (see `smcbench_core::controller` peers).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub r1: Option<f64>,
+    /// Twisting r₂ [V]; absent: the rule U/3.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub r2: Option<f64>,
+    /// Super-twisting k₁ [V/√m]; absent: 1.5√L/b.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub k1: Option<f64>,
+    /// Super-twisting k₂ [V/s]; absent: 1.1·L/b.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub k2: Option<f64>,
+    /// Slope c [s] of the linear surface of smc1 and super-twisting; absent: the reaching
+    /// rule c = m·v_max/(K·U − D).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slope: Option<f64>,
+    /// PD/PID k_p [V/m]; absent: m·ω_n²/K with ω_n = 1/(10μ).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kp: Option<f64>,
+    /// PD/PID k_d [V·s/m]; absent: 2m·ω_n/K.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kd: Option<f64>,
+    /// PD/PID k_i [V/(m·s)]; absent: 0 (PD).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ki: Option<f64>,
 }
 
 fn default_stall_time() -> f64 {
@@ -328,12 +373,13 @@ impl ScenarioError {
     pub fn from_param(e: ParamError) -> Self {
         let key = match e.param {
             "amplitude" | "beta" | "beta1" | "beta2" | "gamma" | "hysteresis" | "stall_time"
-            | "stall_band" | "noise_gain" => {
+            | "stall_band" | "noise_gain" | "r1" | "r2" | "k1" | "k2" | "kp" | "kd" | "ki" => {
                 format!("controller.{}", e.param)
             }
             "cutoff" => "estimator.cutoff".into(),
             "rate" => "sensor.rate".into(),
-            "alpha" | "slope" => format!("surface.{}", e.param),
+            "alpha" => "surface.alpha".into(),
+            "slope" => "controller.slope".into(),
             "delta" => "surface.alpha".into(),
             "mass" | "gain" => format!("plant.{}", e.param),
             other => other.into(),

@@ -278,7 +278,7 @@ impl SweepDef {
                 smcbench_core::admissible(s.controller.beta1, s.controller.beta2, s.ratio()).is_ok()
             }
             crate::ControllerKind::Sosmc => s.controller.beta > s.ratio(),
-            crate::ControllerKind::Tsm => true,
+            _ => true,
         };
         let engine = match Engine::new(&s, kind) {
             Ok(e) => e,

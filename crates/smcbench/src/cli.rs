@@ -91,6 +91,10 @@ pub struct CompareArgs {
     /// Skip the robustness variants of the report (noise off, load, 100 Hz filter).
     #[arg(long)]
     pub no_robustness: bool,
+    /// Controllers to compare, comma-separated: tsm, sosmc, es-sosmc, twisting,
+    /// super-twisting, smc1, pd (the findings need tsm and es-sosmc).
+    #[arg(long, default_value = "tsm,es-sosmc", value_delimiter = ',')]
+    pub controllers: Vec<String>,
 }
 
 /// `smcbench design`.

@@ -109,13 +109,15 @@ pub fn controller_color(name: &str, index: usize) -> RGBColor {
         "tsm" => RGBColor(214, 39, 40),
         "es-sosmc" => RGBColor(31, 119, 180),
         "sosmc" => RGBColor(44, 160, 44),
+        "twisting" => RGBColor(255, 127, 14),
+        "super-twisting" => RGBColor(148, 103, 189),
+        "smc1" => RGBColor(140, 86, 75),
+        "pd" => RGBColor(23, 190, 207),
         _ => [
-            RGBColor(255, 127, 14),
-            RGBColor(148, 103, 189),
-            RGBColor(140, 86, 75),
             RGBColor(227, 119, 194),
+            RGBColor(188, 189, 34),
             RGBColor(127, 127, 127),
-        ][index % 5],
+        ][index % 3],
     }
 }
 

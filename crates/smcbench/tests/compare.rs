@@ -177,3 +177,84 @@ fn golden_default_comparison_seed_1() {
     // exact up to the decimal round trip of JSON (shortest representation: exact).
     assert_eq!(got, want, "golden summary changed: review, then regenerate");
 }
+
+#[test]
+fn six_controllers_side_by_side() {
+    let dir = tempfile::tempdir().unwrap();
+    let all = "tsm,es-sosmc,twisting,super-twisting,smc1,pd";
+    let o = run_in(
+        dir.path(),
+        &[
+            "compare",
+            "--controllers",
+            all,
+            "--seeds",
+            "2",
+            "--no-robustness",
+            "--out",
+            "o",
+            "--set",
+            "duration=0.5",
+            "--set",
+            "metrics.steady_from=0.4",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let names: Vec<&str> = all.split(',').collect();
+    let header = stdout(&o)
+        .lines()
+        .find(|l| l.starts_with("metric (seed"))
+        .unwrap()
+        .to_string();
+    for n in &names {
+        assert!(header.contains(n), "{n} in the metrics table: {header}");
+    }
+    let html = std::fs::read_to_string(dir.path().join("o/report.html")).unwrap();
+    let doc = scraper::Html::parse_document(&html);
+    let th = scraper::Selector::parse("table#metrics thead th").unwrap();
+    let cols: Vec<String> = doc.select(&th).map(|e| e.text().collect()).collect();
+    assert_eq!(
+        &cols[2..],
+        &names.iter().map(|s| s.to_string()).collect::<Vec<_>>()[..]
+    );
+    for n in &names {
+        assert!(
+            dir.path().join(format!("o/trace-{n}.csv")).is_file(),
+            "trace of {n}"
+        );
+    }
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("o/summary.json")).unwrap()).unwrap();
+    for n in &names {
+        // the energy metric is ∫|u_sm| dt for every controller: at most U·T
+        let e = v["runs"][n]["energy"].as_f64().unwrap();
+        assert!(e > 0.0 && e <= 0.8 * 0.5 + 1e-12, "{n}: {e}");
+    }
+    assert_eq!(v["findings"].as_array().unwrap().len(), 5);
+    // without the paper's pair there are no findings, and the command says so
+    let o = run_in(
+        dir.path(),
+        &[
+            "compare",
+            "--controllers",
+            "pd,smc1",
+            "--no-robustness",
+            "--out",
+            "p",
+            "--set",
+            "duration=0.2",
+            "--set",
+            "metrics.steady_from=0.1",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("findings: not evaluated"));
+    assert_bad_input(
+        &run_in(dir.path(), &["compare", "--controllers", "tsm,pid"]),
+        &["pid"],
+    );
+    assert_bad_input(
+        &run_in(dir.path(), &["compare", "--controllers", "tsm,tsm"]),
+        &["twice"],
+    );
+}

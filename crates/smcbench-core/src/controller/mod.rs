@@ -6,10 +6,14 @@
 //! of controllers as an enum: static dispatch, no allocation, `Copy`.
 
 mod es_sosmc;
+mod peers;
 mod sosmc;
 mod tsm;
 
 pub use es_sosmc::{EsSosmc, EsSosmcParams};
+pub use peers::{
+    Pid, PidParams, Smc1, Smc1Params, SuperTwisting, SuperTwistingParams, Twisting, TwistingParams,
+};
 pub use sosmc::{Sosmc, SosmcParams};
 pub use tsm::{Tsm, TsmParams};
 
@@ -33,6 +37,10 @@ pub enum Branch {
     Init,
     /// The sample was rejected (non-finite input or overflow): u_sm = 0, states kept.
     Invalid,
+    /// A continuous law (super-twisting, PD/PID) inside its limits.
+    Continuous,
+    /// A law whose output was clipped to ±U.
+    Saturated,
 }
 
 impl Branch {
@@ -44,6 +52,8 @@ impl Branch {
             Self::Off => "off",
             Self::Init => "init",
             Self::Invalid => "invalid",
+            Self::Continuous => "continuous",
+            Self::Saturated => "saturated",
         }
     }
 }
@@ -180,32 +190,42 @@ pub enum AnyController {
     Sosmc(Sosmc),
     /// Energy-saving sub-optimal SM control.
     EsSosmc(EsSosmc),
+    /// Twisting.
+    Twisting(Twisting),
+    /// Super-twisting.
+    SuperTwisting(SuperTwisting),
+    /// First-order SM on a linear surface.
+    Smc1(Smc1),
+    /// Saturated PD/PID.
+    Pid(Pid),
+}
+
+macro_rules! each {
+    ($self:ident, $c:ident => $e:expr) => {
+        match $self {
+            AnyController::Tsm($c) => $e,
+            AnyController::Sosmc($c) => $e,
+            AnyController::EsSosmc($c) => $e,
+            AnyController::Twisting($c) => $e,
+            AnyController::SuperTwisting($c) => $e,
+            AnyController::Smc1($c) => $e,
+            AnyController::Pid($c) => $e,
+        }
+    };
 }
 
 impl Controller for AnyController {
     #[inline(always)]
     fn update(&mut self, e: f64, w: f64) -> Step {
-        match self {
-            Self::Tsm(c) => c.update(e, w),
-            Self::Sosmc(c) => c.update(e, w),
-            Self::EsSosmc(c) => c.update(e, w),
-        }
+        each!(self, c => c.update(e, w))
     }
 
     fn reset(&mut self) {
-        match self {
-            Self::Tsm(c) => c.reset(),
-            Self::Sosmc(c) => c.reset(),
-            Self::EsSosmc(c) => c.reset(),
-        }
+        each!(self, c => c.reset())
     }
 
     fn amplitude(&self) -> f64 {
-        match self {
-            Self::Tsm(c) => c.amplitude(),
-            Self::Sosmc(c) => c.amplitude(),
-            Self::EsSosmc(c) => c.amplitude(),
-        }
+        each!(self, c => c.amplitude())
     }
 }
 
@@ -307,6 +327,10 @@ mod tests {
         {
             let params = EstimatorParams::default();
             let mut loops = [
+                ControlLoop::new(params, AnyController::Twisting(Twisting::new(TwistingParams::rule(U)).unwrap())).unwrap(),
+                ControlLoop::new(params, AnyController::SuperTwisting(SuperTwisting::new(SuperTwistingParams::rule(U, 0.07, 0.538, 3.28, 1.0, 1e4)).unwrap())).unwrap(),
+                ControlLoop::new(params, AnyController::Smc1(Smc1::new(Smc1Params { amplitude: U, slope: 0.07 }).unwrap())).unwrap(),
+                ControlLoop::new(params, AnyController::Pid(Pid::new(PidParams { ki: 50.0, ..PidParams::rule(U, 0.538, 3.28, 0.0012, 1e4) }).unwrap())).unwrap(),
                 ControlLoop::new(params, AnyController::Tsm(Tsm::new(TsmParams { amplitude: U }, surface()).unwrap())).unwrap(),
                 ControlLoop::new(params, AnyController::Sosmc(Sosmc::new(SosmcParams { amplitude: U, beta: 0.6, gamma, ..SosmcParams::default() }, surface()).unwrap())).unwrap(),
                 ControlLoop::new(params, AnyController::EsSosmc(es(0.85, 0.1, surface()))).unwrap(),

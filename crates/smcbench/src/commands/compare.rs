@@ -29,9 +29,6 @@ pub const MAX_TRACE_SAMPLES: u64 = 2_000_000;
 /// The largest `--seeds`.
 pub const MAX_SEEDS: u64 = 100_000;
 
-/// The controllers of the paper's benchmark.
-pub const PAPER_CONTROLLERS: [ControllerKind; 2] = [ControllerKind::Tsm, ControllerKind::EsSosmc];
-
 /// The metrics summarized over seeds, with their units.
 pub const STAT_METRICS: [(&str, &str); 12] = [
     ("energy", "V s"),
@@ -435,7 +432,11 @@ pub fn render(summary: &CompareSummary) -> String {
             num(p.on_fraction)
         ));
     }
-    out.push_str("\nfindings (SPEC §13)\n");
+    if summary.findings.is_empty() {
+        out.push_str("\nfindings: not evaluated (they compare tsm with es-sosmc; list both in --controllers)\n");
+    } else {
+        out.push_str("\nfindings (SPEC §13)\n");
+    }
     for f in &summary.findings {
         out.push_str(&format!(
             "  {}. {} — {}",
@@ -454,7 +455,7 @@ pub fn render(summary: &CompareSummary) -> String {
             .collect();
         out.push_str(&format!("     {}\n", vals.join(", ")));
     }
-    if !summary.robustness.is_empty() {
+    if !summary.robustness.is_empty() && !summary.findings.is_empty() {
         out.push_str("\nrobustness: share of seeds for which each finding holds\n");
         let mut t = Table::new(
             &["variant", "1", "2", "3", "4", "5"],
@@ -482,9 +483,30 @@ pub fn render(summary: &CompareSummary) -> String {
     out
 }
 
+/// Parses `--controllers`: known names, each once, at least one.
+pub fn parse_controllers(names: &[String]) -> Result<Vec<ControllerKind>> {
+    let mut kinds = Vec::new();
+    for n in names {
+        let k = super::parse_controller(n)
+            .map_err(|e| CliError::bad(e.to_string().replace("--controller ", "--controllers ")))?;
+        if kinds.contains(&k) {
+            return Err(CliError::bad(format!(
+                "--controllers: {} is listed twice",
+                k.name()
+            )));
+        }
+        kinds.push(k);
+    }
+    if kinds.is_empty() {
+        return Err(CliError::bad("--controllers: name at least one controller"));
+    }
+    Ok(kinds)
+}
+
 /// Runs the command.
 pub fn run(a: CompareArgs) -> Result<()> {
-    let summary = compare(&a, &PAPER_CONTROLLERS)?;
+    let kinds = parse_controllers(&a.controllers)?;
+    let summary = compare(&a, &kinds)?;
     if a.json {
         super::print_json(&summary)?;
     } else {
