@@ -376,6 +376,7 @@ mod tests {
 
     /// The ideal double integrator ẍ = g·u + d at rate 1/h with exact w = ẋ; returns the time
     /// after which |x| ≤ tol and |ẋ| ≤ tol_v for the rest of `t_end` (None if never).
+    #[allow(clippy::too_many_arguments)]
     fn converge(
         c: &mut impl Controller,
         x0: f64,
