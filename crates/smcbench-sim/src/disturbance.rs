@@ -128,9 +128,13 @@ impl SineAt {
         if d.abs() > 0.05 {
             return libm::sin(theta);
         }
+        // Horner forms of the Taylor series with reciprocal constants (no division in the
+        // hot path): sin δ = δ(1 − δ²/6(1 − δ²/20(1 − δ²/42(1 − δ²/72)))), cos δ likewise
+        const S: [f64; 4] = [1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0, 1.0 / 72.0];
+        const C: [f64; 4] = [1.0 / 2.0, 1.0 / 12.0, 1.0 / 30.0, 1.0 / 56.0];
         let d2 = d * d;
-        let sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))));
-        let cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)));
+        let sd = d * (1.0 - d2 * S[0] * (1.0 - d2 * S[1] * (1.0 - d2 * S[2] * (1.0 - d2 * S[3]))));
+        let cd = 1.0 - d2 * C[0] * (1.0 - d2 * C[1] * (1.0 - d2 * C[2] * (1.0 - d2 * C[3])));
         self.s * cd + self.c * sd
     }
 }

@@ -135,6 +135,7 @@ impl Flow {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Plant {
     inv_mass: f64,
+    inv_lag: f64,
     gain: f64,
     gravity: f64,
     lag: f64,
@@ -157,6 +158,7 @@ impl Plant {
         let h = 1.0 / s.sensor.rate / substeps.max(1) as f64;
         Self {
             inv_mass: 1.0 / p.mass,
+            inv_lag: if p.lag > 0.0 { 1.0 / p.lag } else { 0.0 },
             gain: p.gain,
             gravity: p.gravity,
             lag: p.lag,
@@ -214,7 +216,7 @@ impl Plant {
         if self.lag == 0.0 {
             ((d + ripple) * self.inv_mass, 0.0)
         } else {
-            (d * self.inv_mass, ripple / self.lag)
+            (d * self.inv_mass, ripple * self.inv_lag)
         }
     }
 
@@ -224,10 +226,11 @@ impl Plant {
         let (b2, b3) = if self.lag == 0.0 {
             ((self.gain * u - self.gravity) * self.inv_mass, 0.0)
         } else {
-            (-self.gravity * self.inv_mass, self.gain * u / self.lag)
+            (-self.gravity * self.inv_mass, self.gain * u * self.inv_lag)
         };
         let mut y = [state.x, state.xdot, state.v];
         let h = self.h;
+        let h6 = h * (1.0 / 6.0);
         for _ in 0..self.substeps {
             let cog = SineAt::new(self.disturbance.cogging_wavenumber * y[0]);
             let k1 = self.n(y, u, fr, &cog);
@@ -249,7 +252,7 @@ impl Plant {
                     1 => k4.0,
                     _ => k4.1,
                 };
-                y[i] = yf[i] + h / 6.0 * (f1[i] + 2.0 * m23[i] + k4i);
+                y[i] = yf[i] + h6 * (f1[i] + 2.0 * m23[i] + k4i);
             }
         }
         state.x = y[0];
