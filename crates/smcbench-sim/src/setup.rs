@@ -228,3 +228,36 @@ mod tests {
         );
     }
 }
+
+#[cfg(test)]
+mod scenario_files {
+    use crate::{ControllerKind, Engine, Scenario};
+
+    /// Every controller runs every file in `scenarios/`: valid, bounded, no rejected sample.
+    #[test]
+    fn every_controller_runs_every_scenario_file() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+        let mut files: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+            .collect();
+        files.sort();
+        assert!(files.len() >= 2, "{files:?}");
+        for f in &files {
+            let s = Scenario::load(f, &[]).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+            for kind in ControllerKind::ALL {
+                let mut trace = Vec::new();
+                let m = Engine::new(&s, kind).unwrap().run(1, &mut trace);
+                let u = s.controller.amplitude;
+                assert!(
+                    trace.iter().all(|q| q.u_sm.abs() <= u),
+                    "{} {kind:?}",
+                    f.display()
+                );
+                assert_eq!(m.invalid_samples, 0);
+                assert!(m.energy <= u * s.duration + 1e-9 && m.energy.is_finite());
+            }
+        }
+    }
+}

@@ -39,6 +39,25 @@ fn saturate(u: f64, limit: f64) -> (f64, bool) {
     }
 }
 
+/// The step record of a continuous law: `state` (the integral) is reported as σ_M.
+#[inline(always)]
+fn continuous(u: f64, sat: bool, e: f64, w: f64, sigma: f64, state: f64) -> Step {
+    Step {
+        u_sm: u,
+        e,
+        w,
+        sigma,
+        sigma_m: state,
+        branch: if sat {
+            Branch::Saturated
+        } else {
+            Branch::Continuous
+        },
+        sigma_m_updated: false,
+        valid: true,
+    }
+}
+
 #[inline(always)]
 fn finite_inputs(e: f64, w: f64) -> bool {
     e.is_finite() && w.is_finite()
@@ -182,20 +201,7 @@ impl Controller for SuperTwisting {
         if !(sat && dv * raw > 0.0) {
             self.v = (self.v + dv).clamp(-self.p.amplitude, self.p.amplitude);
         }
-        Step {
-            u_sm: u,
-            e,
-            w,
-            sigma: s,
-            sigma_m: self.v,
-            branch: if sat {
-                Branch::Saturated
-            } else {
-                Branch::Continuous
-            },
-            sigma_m_updated: false,
-            valid: true,
-        }
+        continuous(u, sat, e, w, s, self.v)
     }
     fn reset(&mut self) {
         self.v = 0.0;
@@ -347,20 +353,7 @@ impl Controller for Pid {
                 self.integral = next.clamp(-lim, lim);
             }
         }
-        Step {
-            u_sm: u,
-            e,
-            w,
-            sigma: e,
-            sigma_m: self.integral,
-            branch: if sat {
-                Branch::Saturated
-            } else {
-                Branch::Continuous
-            },
-            sigma_m_updated: false,
-            valid: true,
-        }
+        continuous(u, sat, e, w, e, self.integral)
     }
     fn reset(&mut self) {
         self.integral = 0.0;
