@@ -104,25 +104,34 @@ pub struct CompareSummary {
     pub scenario: Scenario,
 }
 
-/// Per seed: each controller's metrics, and the traces for the first seed.
+/// Per seed: each controller's metrics (without the energy series, except for the first
+/// seed), the findings of that seed, and the traces for the first seed. Dropping the series
+/// keeps `--seeds 100000` within a few hundred bytes per seed.
 struct SeedRuns {
     metrics: Vec<Metrics>,
+    findings: Vec<Finding>,
     traces: Option<Vec<Vec<Sample>>>,
 }
 
 fn run_seeds(
+    s: &Scenario,
+    kinds: &[ControllerKind],
     engines: &[Engine],
     seeds: &[u64],
     keep_first: bool,
     bar: &ProgressBar,
 ) -> Vec<SeedRuns> {
+    let pair = (
+        kinds.iter().position(|k| *k == ControllerKind::Tsm),
+        kinds.iter().position(|k| *k == ControllerKind::EsSosmc),
+    );
     seeds
         .par_iter()
         .enumerate()
         .map(|(i, &seed)| {
             let keep = keep_first && i == 0;
             let mut traces = Vec::new();
-            let metrics = engines
+            let mut metrics: Vec<Metrics> = engines
                 .iter()
                 .map(|e| {
                     if keep {
@@ -135,26 +144,30 @@ fn run_seeds(
                     }
                 })
                 .collect();
+            let findings = match pair {
+                (Some(t), Some(e)) => evaluate_findings(s, &metrics[t], &metrics[e]),
+                _ => Vec::new(),
+            };
+            if !keep {
+                for m in &mut metrics {
+                    m.energy_series = Vec::new();
+                }
+            }
             bar.inc(1);
             SeedRuns {
                 metrics,
+                findings,
                 traces: keep.then_some(traces),
             }
         })
         .collect()
 }
 
-fn findings_of(s: &Scenario, kinds: &[ControllerKind], runs: &[SeedRuns]) -> Vec<Finding> {
-    let (Some(ti), Some(ei)) = (
-        kinds.iter().position(|k| *k == ControllerKind::Tsm),
-        kinds.iter().position(|k| *k == ControllerKind::EsSosmc),
-    ) else {
+fn findings_of(runs: &[SeedRuns]) -> Vec<Finding> {
+    if runs.iter().any(|r| r.findings.is_empty()) {
         return Vec::new();
-    };
-    let per_seed: Vec<Vec<Finding>> = runs
-        .iter()
-        .map(|r| evaluate_findings(s, &r.metrics[ti], &r.metrics[ei]))
-        .collect();
+    }
+    let per_seed: Vec<Vec<Finding>> = runs.iter().map(|r| r.findings.clone()).collect();
     combine(&per_seed)
 }
 
@@ -217,7 +230,7 @@ pub fn compare(a: &CompareArgs, kinds: &[ControllerKind]) -> Result<CompareSumma
         .collect::<std::result::Result<Vec<_>, _>>()?;
     let seeds: Vec<u64> = (0..a.seeds).map(|i| s.seed.wrapping_add(i)).collect();
     let bar = progress(a.seeds, "compare");
-    let runs = run_seeds(&engines, &seeds, true, &bar);
+    let runs = run_seeds(&s, kinds, &engines, &seeds, true, &bar);
     bar.finish_and_clear();
     let names: Vec<String> = kinds.iter().map(|k| k.name().to_string()).collect();
     let first = &runs[0];
@@ -252,7 +265,7 @@ pub fn compare(a: &CompareArgs, kinds: &[ControllerKind]) -> Result<CompareSumma
                 .count(),
         );
     }
-    let findings = findings_of(&s, kinds, &runs);
+    let findings = findings_of(&runs);
     let c = &s.controller;
     let prediction = harmonic_balance(
         c.beta1,
@@ -273,13 +286,13 @@ pub fn compare(a: &CompareArgs, kinds: &[ControllerKind]) -> Result<CompareSumma
                 .map(|&k| Engine::new(&vs, k))
                 .collect::<std::result::Result<Vec<_>, _>>()?;
             let bar = progress(a.seeds, id);
-            let vr = run_seeds(&ve, &seeds, false, &bar);
+            let vr = run_seeds(&vs, kinds, &ve, &seeds, false, &bar);
             bar.finish_and_clear();
             robustness.push(Variant {
                 id: id.into(),
                 description: description.into(),
                 set,
-                findings: findings_of(&vs, kinds, &vr),
+                findings: findings_of(&vr),
             });
         }
     }
