@@ -196,6 +196,10 @@ pub struct RunSummary {
     pub chatter_freq_hz: Option<f64>,
     /// Its amplitude [m].
     pub chatter_amp: Option<f64>,
+    /// `true` when that peak sits at the lower edge of the search band
+    /// (`metrics.chatter_min_freq`): the spectrum rises towards it, no chattering line stands out.
+    #[serde(default)]
+    pub chatter_at_edge: bool,
     /// Worst-case |d| over the run's state range [N] (computed; see `disturbance_components`).
     pub disturbance_bound: f64,
     /// The design bound D of the scenario [N].
@@ -246,6 +250,7 @@ impl RunSummary {
             chatter_freq: m.chatter_freq,
             chatter_freq_hz: m.chatter_freq.map(|w| w / (2.0 * std::f64::consts::PI)),
             chatter_amp: m.chatter_amp,
+            chatter_at_edge: m.chatter_at_edge,
             disturbance_bound: bound.total,
             disturbance_design_bound: s.disturbance.bound,
             authority,

@@ -35,6 +35,9 @@ pub struct SpectralPeak {
     pub omega: f64,
     /// Amplitude [signal unit].
     pub amplitude: f64,
+    /// The peak sits in the lowest searched bin: the spectrum rises towards the search
+    /// band's lower edge, so no oscillation line was found there.
+    pub at_edge: bool,
 }
 
 /// The Hann-windowed spectral peak above `min_freq` [Hz] of the linearly detrended `xs`
@@ -95,6 +98,7 @@ pub fn spectral_peak(xs: &[f64], rate: f64, min_freq: f64) -> Option<SpectralPea
     Some(SpectralPeak {
         omega: 2.0 * std::f64::consts::PI * freq,
         amplitude: 2.0 * peak / wsum,
+        at_edge: bi == first,
     })
 }
 
@@ -127,6 +131,8 @@ pub struct Metrics {
     pub chatter_freq: Option<f64>,
     /// Its amplitude [m].
     pub chatter_amp: Option<f64>,
+    /// The peak sits at the lower edge of the search band (no chattering line).
+    pub chatter_at_edge: bool,
     /// Number of σ_M updates (detected extrema).
     pub sigma_m_updates: u64,
     /// Number of rejected (non-finite) samples.
@@ -324,6 +330,7 @@ impl Accumulator {
             final_error: self.final_error,
             chatter_freq: peak.map(|p| p.omega),
             chatter_amp: peak.map(|p| p.amplitude),
+            chatter_at_edge: peak.is_some_and(|p| p.at_edge),
             sigma_m_updates: self.updates,
             invalid_samples: self.invalid,
             x_min: self.x_min,
