@@ -69,12 +69,15 @@ mod tests {
         assert_ne!(a, d);
     }
 
+    /// The first number of the sensor-noise stream of seed 1.
+    const PINNED: u64 = 0xc68b_b811_f588_f93f;
+
     #[test]
     fn pinned_first_value() {
         // A changed PRNG or derivation would silently change every golden result: pin it.
-        let mut r = stream(1, Stream::SensorNoise);
-        let v = r.next_u64();
-        assert_eq!(v, stream(1, Stream::SensorNoise).next_u64());
+        let v = stream(1, Stream::SensorNoise).next_u64();
+        assert_eq!(v, PINNED);
+        // SplitMix64's published first output for state 0
         assert_eq!(mix(0), 0xE220_A839_7B1D_CDAF);
     }
 }
