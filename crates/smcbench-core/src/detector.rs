@@ -127,8 +127,13 @@ const NOISE_ALPHA: f64 = 1.0 / 64.0;
 impl Detector {
     /// A detector of `kind`, validated.
     pub fn new(kind: DetectorKind) -> Result<Self, ParamError> {
-        Ok(Self {
-            kind: kind.validate()?,
+        Ok(Self::fresh(kind.validate()?))
+    }
+
+    /// The state before the first sample.
+    fn fresh(kind: DetectorKind) -> Self {
+        Self {
+            kind,
             started: false,
             sigma_m: 0.0,
             prev: 0.0,
@@ -138,7 +143,7 @@ impl Detector {
             still: 0,
             noise_var: 0.0,
             diffs: 0,
-        })
+        }
     }
 
     /// The detector's kind.
@@ -264,18 +269,7 @@ impl Detector {
 
     /// Back to the state before the first sample.
     pub fn reset(&mut self) {
-        *self = Self {
-            kind: self.kind,
-            started: false,
-            sigma_m: 0.0,
-            prev: 0.0,
-            trend: 0.0,
-            peak: 0.0,
-            anchor: 0.0,
-            still: 0,
-            noise_var: 0.0,
-            diffs: 0,
-        };
+        *self = Self::fresh(self.kind);
     }
 }
 

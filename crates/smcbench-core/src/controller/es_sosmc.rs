@@ -4,7 +4,7 @@
 //! option. The output is in {−U, 0, U}: a σ exactly on a threshold (one sign zero) belongs to
 //! the zero band, where the printed formula would give ±U/2 on a set of measure zero.
 
-use super::{check_amplitude, sigma_of, Branch, Controller, Extremum, Step};
+use super::{check_amplitude, Branch, Controller, Extremum, Step};
 use crate::detector::DetectorKind;
 use crate::error::{check, ParamError};
 use crate::math::sign;
@@ -46,7 +46,6 @@ pub struct EsSosmc {
     beta2: f64,
     surface: Surface,
     extremum: Extremum,
-    started: bool,
 }
 
 impl EsSosmc {
@@ -65,7 +64,6 @@ impl EsSosmc {
             beta2,
             surface,
             extremum: Extremum::new(params.detector, params.init_phase)?,
-            started: false,
         })
     }
 }
@@ -73,37 +71,21 @@ impl EsSosmc {
 impl Controller for EsSosmc {
     #[inline(always)]
     fn update(&mut self, e: f64, w: f64) -> Step {
-        let Some(sigma) = sigma_of(&self.surface, e, w) else {
-            return Step::invalid(e, w, self.extremum.sigma_m());
-        };
-        let x = self.extremum.update(sigma, !self.started);
-        self.started = true;
-        let (u_sm, branch) = if let Some(s0) = x.init {
-            (-self.u * s0, Branch::Init)
-        } else {
-            let s1 = sign(sigma - self.beta1 * x.sigma_m);
-            let s2 = sign(sigma - self.beta2 * x.sigma_m);
-            if s1 == s2 && s1 != 0.0 {
-                (-self.u * s1, Branch::On)
-            } else {
-                (0.0, Branch::Off)
-            }
-        };
-        Step {
-            u_sm,
-            e,
-            w,
-            sigma,
-            sigma_m: x.sigma_m,
-            branch,
-            sigma_m_updated: x.updated,
-            valid: true,
-        }
+        let (u, b1, b2) = (self.u, self.beta1, self.beta2);
+        self.extremum
+            .step(&self.surface, u, e, w, |sigma, sigma_m| {
+                let s1 = sign(sigma - b1 * sigma_m);
+                let s2 = sign(sigma - b2 * sigma_m);
+                if s1 == s2 && s1 != 0.0 {
+                    (-u * s1, Branch::On)
+                } else {
+                    (0.0, Branch::Off)
+                }
+            })
     }
 
     fn reset(&mut self) {
         self.extremum.reset();
-        self.started = false;
     }
 
     fn amplitude(&self) -> f64 {

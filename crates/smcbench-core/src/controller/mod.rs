@@ -130,6 +130,7 @@ pub(crate) struct Extremum {
     init_phase: bool,
     in_init: bool,
     sigma0: f64,
+    started: bool,
 }
 
 /// What [`Extremum::update`] returns: σ_M, updated, and the init-phase output if active.
@@ -147,12 +148,45 @@ impl Extremum {
             init_phase,
             in_init: init_phase,
             sigma0: 0.0,
+            started: false,
         })
     }
 
+    /// One step of a σ_M-based law: σ from (e, w), σ_M, the initializing phase, then
+    /// `law(σ, σ_M) -> (u_sm, branch)`; a non-finite σ gives the invalid record.
     #[inline(always)]
-    pub(crate) fn update(&mut self, sigma: f64, first: bool) -> ExtremumStep {
-        if first {
+    pub(crate) fn step(
+        &mut self,
+        surface: &Surface,
+        u: f64,
+        e: f64,
+        w: f64,
+        law: impl FnOnce(f64, f64) -> (f64, Branch),
+    ) -> Step {
+        let Some(sigma) = sigma_of(surface, e, w) else {
+            return Step::invalid(e, w, self.sigma_m());
+        };
+        let x = self.update(sigma);
+        let (u_sm, branch) = match x.init {
+            Some(s0) => (-u * s0, Branch::Init),
+            None => law(sigma, x.sigma_m),
+        };
+        Step {
+            u_sm,
+            e,
+            w,
+            sigma,
+            sigma_m: x.sigma_m,
+            branch,
+            sigma_m_updated: x.updated,
+            valid: true,
+        }
+    }
+
+    #[inline(always)]
+    fn update(&mut self, sigma: f64) -> ExtremumStep {
+        if !self.started {
+            self.started = true;
             self.sigma0 = sigma;
         }
         let d = self.detector.update(sigma);
@@ -178,6 +212,7 @@ impl Extremum {
         self.detector.reset();
         self.in_init = self.init_phase;
         self.sigma0 = 0.0;
+        self.started = false;
     }
 }
 

@@ -6,7 +6,7 @@
 //! modulated level is U. With bounded control γ* = 1 (eq:2:1:5, the default) this is exactly
 //! u_sm = −U·sign(σ − βσ_M).
 
-use super::{check_amplitude, sigma_of, Branch, Controller, Extremum, Step};
+use super::{check_amplitude, Branch, Controller, Extremum, Step};
 use crate::detector::DetectorKind;
 use crate::error::{check, ParamError};
 use crate::math::sign;
@@ -48,7 +48,6 @@ pub struct Sosmc {
     gamma: f64,
     surface: Surface,
     extremum: Extremum,
-    started: bool,
 }
 
 impl Sosmc {
@@ -60,7 +59,6 @@ impl Sosmc {
             gamma: check("gamma", params.gamma, "[1, inf)", |v| v >= 1.0)?,
             surface,
             extremum: Extremum::new(params.detector, params.init_phase)?,
-            started: false,
         })
     }
 }
@@ -68,38 +66,22 @@ impl Sosmc {
 impl Controller for Sosmc {
     #[inline(always)]
     fn update(&mut self, e: f64, w: f64) -> Step {
-        let Some(sigma) = sigma_of(&self.surface, e, w) else {
-            return Step::invalid(e, w, self.extremum.sigma_m());
-        };
-        let x = self.extremum.update(sigma, !self.started);
-        self.started = true;
-        let (u_sm, branch) = if let Some(s0) = x.init {
-            (-self.u * s0, Branch::Init)
-        } else {
-            let s = sign(sigma - self.beta * x.sigma_m);
-            if s == 0.0 {
-                (0.0, Branch::Off)
-            } else if s * sign(x.sigma_m) >= 0.0 {
-                (-(self.u / self.gamma) * s, Branch::On)
-            } else {
-                (-self.u * s, Branch::Modulated)
-            }
-        };
-        Step {
-            u_sm,
-            e,
-            w,
-            sigma,
-            sigma_m: x.sigma_m,
-            branch,
-            sigma_m_updated: x.updated,
-            valid: true,
-        }
+        let (u, beta, gamma) = (self.u, self.beta, self.gamma);
+        self.extremum
+            .step(&self.surface, u, e, w, |sigma, sigma_m| {
+                let s = sign(sigma - beta * sigma_m);
+                if s == 0.0 {
+                    (0.0, Branch::Off)
+                } else if s * sign(sigma_m) >= 0.0 {
+                    (-(u / gamma) * s, Branch::On)
+                } else {
+                    (-u * s, Branch::Modulated)
+                }
+            })
     }
 
     fn reset(&mut self) {
         self.extremum.reset();
-        self.started = false;
     }
 
     fn amplitude(&self) -> f64 {
