@@ -21,7 +21,8 @@ table{border-collapse:collapse;margin:1em 0;font-size:.93em}th,td{border:1px sol
 th{background:#f3f3f3}td.num{text-align:right;font-variant-numeric:tabular-nums}\
 .holds{color:#1a7f37;font-weight:600}.fails{color:#c62828;font-weight:600}\
 figure{margin:1.5em 0}figure svg{width:100%;height:auto;border:1px solid #eee}figcaption{color:#555;font-size:.92em}\
-.muted{color:#666}code{background:#f5f5f5;padding:0 .2em}";
+.muted{color:#666}code{background:#f5f5f5;padding:0 .2em}\
+table#statistics td.num span{display:block;white-space:nowrap}table#statistics{font-size:.85em}section{overflow-x:auto}";
 
 fn caption(name: &str) -> &'static str {
     match name {
@@ -138,7 +139,7 @@ pub fn html(summary: &CompareSummary, figures: &[(&str, &str)]) -> String {
             for n in names {
                 let cell = match summary.statistics[n].get(key).cloned().flatten() {
                     Some(st) => format!(
-                        "{} ± {}<br>[{}, {}]<br>CI [{}, {}] (n = {})",
+                        "<span>{} ± {}</span><span>[{}, {}]</span><span>CI [{}, {}]</span><span>n = {}</span>",
                         num(st.mean),
                         num(st.std),
                         num(st.min),
