@@ -628,5 +628,45 @@ mod tests {
             .param,
             "rate"
         );
+        let pd = PidParams::rule(0.8, 0.538, 3.28, 0.0012, 1e4);
+        assert_eq!(
+            Pid::new(PidParams { kp: f64::NAN, ..pd })
+                .unwrap_err()
+                .param,
+            "kp"
+        );
+        assert_eq!(
+            Pid::new(PidParams { ki: -1.0, ..pd }).unwrap_err().param,
+            "ki"
+        );
+        assert_eq!(
+            Pid::new(PidParams {
+                amplitude: -1.0,
+                ..pd
+            })
+            .unwrap_err()
+            .param,
+            "amplitude"
+        );
+        let st = SuperTwistingParams::rule(0.8, 0.07, 0.538, 3.28, 1.0, 1e4);
+        assert_eq!(
+            SuperTwisting::new(SuperTwistingParams {
+                rate: f64::INFINITY,
+                ..st
+            })
+            .unwrap_err()
+            .param,
+            "rate"
+        );
+        assert_eq!(
+            Twisting::new(TwistingParams {
+                amplitude: f64::NAN,
+                r1: 0.5,
+                r2: 0.2
+            })
+            .unwrap_err()
+            .param,
+            "amplitude"
+        );
     }
 }
