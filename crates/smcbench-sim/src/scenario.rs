@@ -963,6 +963,14 @@ mod tests {
             ("controller.stall_time=0", "controller.stall_time"),
             ("controller.stall_band=-1", "controller.stall_band"),
             ("controller.noise_gain=nan", "controller.noise_gain"),
+            ("controller.r1=-1", "controller.r1"),
+            ("controller.r2=0", "controller.r2"),
+            ("controller.k1=nan", "controller.k1"),
+            ("controller.k2=-2", "controller.k2"),
+            ("controller.slope=-0.1", "controller.slope"),
+            ("controller.kp=inf", "controller.kp"),
+            ("controller.kd=-1", "controller.kd"),
+            ("controller.ki=-1", "controller.ki"),
         ];
         for (arg, key) in cases {
             match with(&[arg]) {

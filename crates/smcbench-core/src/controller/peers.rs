@@ -176,11 +176,13 @@ impl SuperTwisting {
     /// Validates the gains, slope and rate.
     pub fn new(p: SuperTwistingParams) -> Result<Self, ParamError> {
         check_amplitude(p.amplitude)?;
+        // the slope first: the gain rules divide by it
+        let surface = Surface::linear(p.slope)?;
         check("k1", p.k1, "(0, inf)", |v| v > 0.0)?;
         check("k2", p.k2, "(0, inf)", |v| v > 0.0)?;
         let rate = check("rate", p.rate, "(0, inf)", |v| v > 0.0)?;
         Ok(Self {
-            surface: Surface::linear(p.slope)?,
+            surface,
             p,
             ts: 1.0 / rate,
             v: 0.0,
