@@ -73,6 +73,13 @@ pub fn simulate_cycle(
     })
 }
 
+/// One kept sample of the limit cycle.
+struct Pt {
+    t: f64,
+    x: f64,
+    u_sm: f64,
+}
+
 /// The simulated steady chattering.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct SimulatedChatter {
@@ -87,7 +94,9 @@ pub struct SimulatedChatter {
 }
 
 /// Simulates σ̈ = g·v, μ v̇ = u − v under ES-SOSMC (β₁, β₂, U) at `rate` [Hz] (e.g. 10⁶) for
-/// 60 predicted periods, and measures the last 20.
+/// 60 predicted periods, and measures the last 20. The rate is lowered so that a period
+/// has at most 20 000 samples (a slow cycle stays a short run), and a period must have at
+/// least 100 samples (else the sampling, not the lag, would shape the cycle).
 pub fn simulate_chatter(
     beta1: f64,
     beta2: f64,
@@ -99,6 +108,10 @@ pub fn simulate_chatter(
     let hb = crate::harmonic::harmonic_balance(beta1, beta2, lag, gain, amplitude)?;
     check("rate", rate, "[1e4, 1e7]", (1e4..=1e7).contains(&rate))?;
     let period = 2.0 * std::f64::consts::PI / hb.omega;
+    let rate = rate.min(20_000.0 / period).max(1e4);
+    if rate * period < 100.0 {
+        return Err(AnalysisError { name: "lag", value: lag, allowed: "a lag whose predicted period spans at least 100 samples at the simulation rate (1 MHz)" });
+    }
     let mut s = Scenario::paper_default();
     smcbench_sim::plant::Plant::double_integrator(&mut s, gain, lag);
     let d = &mut s.disturbance;
@@ -120,10 +133,29 @@ pub fn simulate_chatter(
         value: beta1,
         allowed: "a simulable configuration",
     })?;
-    let mut trace: Vec<Sample> = Vec::with_capacity(s.samples() as usize);
-    engine.run(1, &mut trace);
-    let from = trace.len() * 2 / 3;
-    let tail = &trace[from..];
+    // keep (t, x, u_sm) of the last third only
+    struct Tail {
+        from: u64,
+        keep: Vec<(f64, f64, f64)>,
+    }
+    impl smcbench_sim::Observer for Tail {
+        fn sample(&mut self, q: &Sample) {
+            if q.k >= self.from {
+                self.keep.push((q.t, q.x, q.u_sm));
+            }
+        }
+    }
+    let n = s.samples();
+    let mut obs = Tail {
+        from: n * 2 / 3,
+        keep: Vec::with_capacity((n / 3 + 1) as usize),
+    };
+    engine.run(1, &mut obs);
+    let tail: Vec<Pt> = obs
+        .keep
+        .into_iter()
+        .map(|(t, x, u_sm)| Pt { t, x, u_sm })
+        .collect();
     let (mut maxima, mut minima) = (Vec::new(), Vec::new());
     for w in tail.windows(3) {
         if w[1].x > w[0].x && w[1].x >= w[2].x {
@@ -144,7 +176,8 @@ pub fn simulate_chatter(
     let omega = 2.0 * std::f64::consts::PI * n as f64 / (maxima[n].0 - maxima[0].0);
     let mean = |v: &[(f64, f64)]| v.iter().map(|p| p.1).sum::<f64>() / v.len() as f64;
     let amplitude = 0.5 * (mean(&maxima) - mean(&minima));
-    let on_fraction = tail.iter().filter(|q| q.u_sm != 0.0).count() as f64 / tail.len() as f64;
+    let on_fraction =
+        tail.iter().filter(|q| q.u_sm != 0.0).count() as f64 / tail.len().max(1) as f64;
     Ok(SimulatedChatter {
         omega,
         amplitude,
@@ -184,6 +217,27 @@ mod tests {
                 c.stall
             );
         }
+    }
+
+    #[test]
+    fn slow_cycles_stay_short_runs_and_tiny_lags_are_refused() {
+        // μ = 1 s: a 10 s period; the rate drops to keep 20 000 samples a period, and the
+        // describing function's relative errors are those of μ = 1.2 ms (the loop is
+        // self-similar in μ: ω ∝ 1/μ, A ∝ μ²)
+        let sim = simulate_chatter(0.85, 0.1, 1.0, 1.0, 1.0, 1e6).unwrap();
+        let hb = crate::harmonic::harmonic_balance(0.85, 0.1, 1.0, 1.0, 1.0).unwrap();
+        assert!(
+            ((sim.omega - hb.omega) / sim.omega).abs() < 0.04,
+            "{} vs {}",
+            sim.omega,
+            hb.omega
+        );
+        assert_eq!(
+            simulate_chatter(0.85, 0.1, 1e-9, 1.0, 1.0, 1e6)
+                .unwrap_err()
+                .name,
+            "lag"
+        );
     }
 
     #[test]

@@ -106,8 +106,8 @@ pub struct DesignArgs {
     /// Take R = D/(K·U), U, D and the thresholds from a scenario file (default: the embedded one).
     #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,
-    /// Override scenario keys: `--set section.key=value` (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
+    /// Override scenario keys: `--set section.key=value` (repeatable; not with --ratio).
+    #[arg(long = "set", value_name = "KEY=VALUE", conflicts_with = "ratio")]
     pub overrides: Vec<String>,
     /// β₁ to evaluate (default: from --jhat-max, else the scenario's, else the paper's 0.85).
     #[arg(long)]
