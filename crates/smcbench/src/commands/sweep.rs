@@ -197,6 +197,9 @@ pub fn run(a: SweepArgs) -> Result<()> {
     // every key must exist in the scenario
     let table = toml::Table::try_from(&scenario).map_err(|e| CliError::fail(e.to_string()))?;
     for p in &params {
+        if p.key == "seed" {
+            return Err(CliError::bad(format!("--param {}: the seed is not a grid key; use --seeds N (seeds seed, seed+1, ...) and --seed", p.spec)));
+        }
         let path = p.path();
         let found = match path.as_slice() {
             [k] => table.contains_key(k),
