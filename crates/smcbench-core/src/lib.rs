@@ -17,6 +17,30 @@
 //!   [`controller::Branch::Invalid`]. All internal states therefore stay finite forever.
 //! - SI units throughout: e [m], w [m/s], u [V], f [Hz], t [s].
 //!
+//! ## On a target at 10 kHz
+//!
+//! Build once (validation happens here), then call `update` in the sampling interrupt:
+//!
+//! ```
+//! use smcbench_core::{AnyController, ControlLoop, EsSosmc, EsSosmcParams, EstimatorParams, Surface};
+//!
+//! // the paper's terminal surface: δ = α·m/(K·U)
+//! let surface = Surface::terminal(1.2, 0.538, 3.28, 0.8).expect("valid surface");
+//! let law = EsSosmc::new(EsSosmcParams::default(), surface).expect("valid thresholds");
+//! let mut ctl = ControlLoop::new(EstimatorParams { rate: 10_000.0, cutoff: 1_000.0 }, AnyController::EsSosmc(law))
+//!     .expect("valid estimator");
+//!
+//! // in the 10 kHz interrupt: measured position minus reference in, voltage out
+//! let x_meas = 0.0;
+//! let x_ref = 0.015;
+//! let step = ctl.update(x_meas - x_ref);
+//! let u = step.u_sm + 1.61; // plus the gravity compensation u_gr
+//! assert!(step.u_sm == 0.8 && step.valid); // far below the target: full positive push
+//! assert!((u - 2.41).abs() < 1e-12);
+//! // a broken sensor reading never produces a wild output
+//! assert_eq!(ctl.update(f64::NAN).u_sm, 0.0);
+//! ```
+//!
 //! Equation labels (eq:2:1:6, …) refer to M. Ruderman, "Experimental Benchmarking of
 //! Energy-saving Sub-Optimal Sliding Mode Control", IEEE VSS 2024.
 #![cfg_attr(not(any(feature = "std", test)), no_std)]
