@@ -62,7 +62,8 @@ pub struct RunArgs {
     /// The scenario.
     #[command(flatten)]
     pub scenario: ScenarioArgs,
-    /// Controller: tsm, sosmc or es-sosmc (overrides the scenario's controller.kind).
+    /// Controller: tsm, sosmc, es-sosmc, twisting, super-twisting, smc1 or pd (overrides the
+    /// scenario's controller.kind).
     #[arg(long)]
     pub controller: Option<String>,
     /// Write trace.csv and summary.json to DIR.
