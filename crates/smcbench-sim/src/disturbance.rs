@@ -115,12 +115,6 @@ impl SineAt {
         Self { theta, s, c }
     }
 
-    /// sin θ₀.
-    #[inline(always)]
-    pub fn sin0(&self) -> f64 {
-        self.s
-    }
-
     /// sin θ.
     #[inline(always)]
     pub fn sin(&self, theta: f64) -> f64 {

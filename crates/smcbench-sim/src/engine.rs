@@ -77,6 +77,15 @@ impl Engine {
     /// Validates the scenario and builds the loop for `kind`.
     pub fn new(scenario: &Scenario, kind: ControllerKind) -> Result<Self, ScenarioError> {
         scenario.validate()?;
+        Self::validated(scenario, kind)
+    }
+
+    /// Builds the loop for a scenario that [`Scenario::validate`] already accepted (the
+    /// sweep's cells are validated when they are made; this skips the second check).
+    pub(crate) fn validated(
+        scenario: &Scenario,
+        kind: ControllerKind,
+    ) -> Result<Self, ScenarioError> {
         Ok(Self {
             plant: Plant::new(scenario),
             control: setup::control_loop(scenario, kind).map_err(ScenarioError::from_param)?,

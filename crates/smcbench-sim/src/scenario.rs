@@ -369,6 +369,25 @@ impl ScenarioError {
         }
     }
 
+    /// The same error with its origin and line set (only `Invalid` carries them).
+    pub fn located(self, origin: &str, line: Option<usize>) -> Self {
+        match self {
+            Self::Invalid {
+                key,
+                value,
+                allowed,
+                ..
+            } => Self::Invalid {
+                origin: origin.into(),
+                line,
+                key,
+                value,
+                allowed,
+            },
+            other => other,
+        }
+    }
+
     /// Maps a core parameter error to the scenario key it came from.
     pub fn from_param(e: ParamError) -> Self {
         let key = match e.param {
@@ -465,6 +484,27 @@ pub fn parse_override(arg: &str) -> Result<(Vec<String>, toml::Value), ScenarioE
     Ok((path, parsed))
 }
 
+/// Sets `path` (`key` or `section.key`) in a TOML table; a missing section is created (and
+/// then rejected as an unknown key by deserialization).
+fn set_path(table: &mut toml::Table, path: &[String], value: toml::Value) -> Result<(), String> {
+    match path {
+        [key] => {
+            table.insert(key.clone(), value);
+        }
+        [section, key] => match table
+            .entry(section.clone())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+        {
+            toml::Value::Table(t) => {
+                t.insert(key.clone(), value);
+            }
+            _ => return Err(format!("`{section}` is not a section")),
+        },
+        _ => return Err("the key must be `key` or `section.key`".into()),
+    }
+    Ok(())
+}
+
 impl Scenario {
     /// The embedded default scenario (the paper's experiment).
     pub fn paper_default() -> Self {
@@ -487,36 +527,24 @@ impl Scenario {
         origin: &str,
         overrides: &[String],
     ) -> Result<Self, ScenarioError> {
-        let mut table: toml::Table =
+        // Deserialized from the text itself, unknown keys and wrong types are reported with
+        // their line in the file.
+        let as_written: Scenario =
             toml::from_str(text).map_err(|e| parse_error(origin, text, &e))?;
-        // Deserialize the file as written first, so that unknown keys and wrong types are
-        // reported with their line in the file.
-        let _: Scenario = toml::from_str(text).map_err(|e| parse_error(origin, text, &e))?;
         let mut overridden = Vec::new();
-        for arg in overrides {
-            let (path, value) = parse_override(arg)?;
-            let slot = match path.as_slice() {
-                [key] => table.insert(key.clone(), value),
-                [section, key] => match table
-                    .entry(section.clone())
-                    .or_insert_with(|| toml::Value::Table(toml::Table::new()))
-                {
-                    toml::Value::Table(t) => t.insert(key.clone(), value),
-                    _ => {
-                        return Err(ScenarioError::Override {
-                            arg: arg.clone(),
-                            message: format!("`{section}` is not a section"),
-                        })
-                    }
-                },
-                _ => unreachable!("parse_override returns one or two parts"),
-            };
-            let _ = slot;
-            overridden.push(path.join("."));
-        }
-        let scenario: Scenario = if overrides.is_empty() {
-            toml::from_str(text).map_err(|e| parse_error(origin, text, &e))?
+        let scenario = if overrides.is_empty() {
+            as_written
         } else {
+            let mut table: toml::Table =
+                toml::from_str(text).map_err(|e| parse_error(origin, text, &e))?;
+            for arg in overrides {
+                let (path, value) = parse_override(arg)?;
+                set_path(&mut table, &path, value).map_err(|message| ScenarioError::Override {
+                    arg: arg.clone(),
+                    message,
+                })?;
+                overridden.push(path.join("."));
+            }
             Scenario::deserialize(table).map_err(|e| ScenarioError::Parse {
                 origin: "--set".into(),
                 line: None,
@@ -524,27 +552,14 @@ impl Scenario {
             })?
         };
         let lines = key_lines(text);
-        scenario.validate().map_err(|e| match e {
-            ScenarioError::Invalid {
-                key,
-                value,
-                allowed,
-                ..
-            } => {
-                let (origin, line) = if overridden.contains(&key) {
-                    ("--set".to_string(), None)
-                } else {
-                    (origin.to_string(), lines.get(&key).copied())
-                };
-                ScenarioError::Invalid {
-                    origin,
-                    line,
-                    key,
-                    value,
-                    allowed,
-                }
-            }
-            other => other,
+        scenario.validate().map_err(|e| {
+            let from_set =
+                matches!(&e, ScenarioError::Invalid { key, .. } if overridden.contains(key));
+            let line = match &e {
+                ScenarioError::Invalid { key, .. } if !from_set => lines.get(key).copied(),
+                _ => None,
+            };
+            e.located(if from_set { "--set" } else { origin }, line)
         })?;
         Ok(scenario)
     }
@@ -556,46 +571,54 @@ impl Scenario {
         values: &[(Vec<String>, toml::Value)],
         origin: &str,
     ) -> Result<Self, ScenarioError> {
-        let mut table = toml::Table::try_from(self).expect("a scenario always serializes");
+        let mut table = self.table();
         for (path, value) in values {
-            let slot = match path.as_slice() {
-                [_] => Some(&mut table),
-                [section, _] => match table.get_mut(section) {
-                    Some(toml::Value::Table(t)) => Some(t),
-                    _ => None,
-                },
-                _ => None,
-            };
-            let Some(t) = slot else {
-                return Err(ScenarioError::Override {
+            set_path(&mut table, path, value.clone()).map_err(|message| {
+                ScenarioError::Override {
                     arg: path.join("."),
-                    message: "not a scenario key".into(),
-                });
-            };
-            let key = path.last().expect("one or two parts").clone();
-            t.insert(key, value.clone());
+                    message,
+                }
+            })?;
         }
         let s = Scenario::deserialize(table).map_err(|e| ScenarioError::Parse {
             origin: origin.into(),
             line: None,
             message: one_line(e.message()),
         })?;
-        s.validate().map_err(|e| match e {
-            ScenarioError::Invalid {
-                key,
-                value,
-                allowed,
-                ..
-            } => ScenarioError::Invalid {
-                origin: origin.into(),
-                line: None,
-                key,
-                value,
-                allowed,
-            },
-            other => other,
-        })?;
+        s.validate().map_err(|e| e.located(origin, None))?;
         Ok(s)
+    }
+
+    /// Whether `path` (`key` or `section.key`) names a key of the scenario.
+    pub fn has_key(&self, path: &[String]) -> bool {
+        // optional keys (the peers' gains) are absent from the serialized form when unset
+        let mut full = self.clone();
+        let c = &mut full.controller;
+        for k in [
+            &mut c.r1,
+            &mut c.r2,
+            &mut c.k1,
+            &mut c.k2,
+            &mut c.slope,
+            &mut c.kp,
+            &mut c.kd,
+            &mut c.ki,
+        ] {
+            k.get_or_insert(0.0);
+        }
+        let table = full.table();
+        match path {
+            [k] => table.contains_key(k),
+            [s, k] => table
+                .get(s)
+                .and_then(|t| t.as_table())
+                .is_some_and(|t| t.contains_key(k)),
+            _ => false,
+        }
+    }
+
+    fn table(&self) -> toml::Table {
+        toml::Table::try_from(self).expect("a scenario always serializes")
     }
 
     /// The scenario as TOML (every key; loading it gives the same scenario).

@@ -33,7 +33,8 @@ fn value_text(v: &toml::Value) -> String {
 }
 
 impl Param {
-    /// Parses `key=start:stop:n` or `key=v1,v2,…`.
+    /// Parses `key=start:stop:n` or `key=v1,v2,…` (whether the key exists is for
+    /// [`Scenario::has_key`] to say).
     pub fn parse(spec: &str) -> Result<Self, ScenarioError> {
         let err = |m: String| ScenarioError::Override {
             arg: format!("--param {spec}"),
@@ -105,9 +106,8 @@ impl Param {
         if values.is_empty() {
             return Err(err("no values".into()));
         }
-        // the key must be a scenario key
-        let (path, _) = parse_override(&format!("{key}=0"))?;
-        let _ = path;
+        // the key's syntax (`key` or `section.key`); its existence: Scenario::has_key
+        parse_override(&format!("{key}=0"))?;
         Ok(Self {
             key,
             spec: spec.to_string(),
@@ -280,7 +280,8 @@ impl SweepDef {
             crate::ControllerKind::Sosmc => s.controller.beta > s.ratio(),
             _ => true,
         };
-        let engine = match Engine::new(&s, kind) {
+        // cell_scenario validated s already
+        let engine = match Engine::validated(&s, kind) {
             Ok(e) => e,
             Err(e) => return empty(kind.name().into(), admissible, e.to_string()),
         };

@@ -4,7 +4,7 @@
 
 use std::fmt::Write;
 
-use crate::commands::compare::{CompareSummary, STAT_METRICS};
+use crate::commands::compare::{summary_metric, CompareSummary, STAT_METRICS};
 use crate::table::{num, opt};
 
 /// HTML-escapes text.
@@ -116,13 +116,7 @@ pub fn html(summary: &CompareSummary, figures: &[(&str, &str)]) -> String {
     for (key, unit) in STAT_METRICS {
         let _ = write!(h, "<tr><td>{key}</td><td>{}</td>", esc(unit));
         for n in names {
-            let v = serde_json::to_value(&summary.runs[n])
-                .ok()
-                .and_then(|v| v.get(key).cloned());
-            let cell = match v {
-                Some(serde_json::Value::Number(x)) => num(x.as_f64().unwrap_or(f64::NAN)),
-                _ => opt(None),
-            };
+            let cell = opt(summary_metric(&summary.runs[n], key));
             let _ = write!(h, "<td class=\"num\">{cell}</td>");
         }
         h.push_str("</tr>\n");

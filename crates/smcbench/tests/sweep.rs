@@ -260,4 +260,8 @@ fn bench_json_reports_the_figures() {
     assert!(v["runs_per_s_1"].as_f64().unwrap() > 0.0);
     // the accuracy at the default setting is the validated 1e-9 m (see smcbench-sim)
     assert!(v["accuracy_m"].as_f64().unwrap() < 1e-9);
+    // the step-halving study: fourth order (validated in smcbench-sim at > 10× per halving)
+    let h = v["halving_m"].as_array().unwrap();
+    let e: Vec<f64> = h.iter().map(|p| p[1].as_f64().unwrap()).collect();
+    assert!(e[0] / e[1] > 10.0 && e[1] / e[2] > 10.0, "{e:?}");
 }

@@ -38,6 +38,9 @@ pub struct BenchOutput {
     pub accuracy_m: f64,
     /// Integration substeps per sample in use.
     pub substeps: u32,
+    /// The step-halving study on the default run without noise: max |Δx| [m] at 1, 2 and 4
+    /// substeps against 64 (fourth order: each halving divides it by about 16).
+    pub halving_m: Vec<(u32, f64)>,
     /// The processor, from /proc/cpuinfo when available.
     pub machine: String,
     /// Tool version.
@@ -113,6 +116,14 @@ pub fn run(a: BenchArgs) -> Result<()> {
     black_box(acc);
     let step_ns = start.elapsed().as_secs_f64() * 1e9 / (passes * xs.len()) as f64;
     let accuracy_m = integrator_accuracy(&es, 1, &[s.integrator.substeps], 64)[0].1;
+    let mut quiet = s.clone();
+    quiet.sensor.noise_std = 0.0;
+    let halving_m = integrator_accuracy(
+        &Engine::new(&quiet, ControllerKind::EsSosmc)?,
+        1,
+        &[1, 2, 4],
+        64,
+    );
     let out = BenchOutput {
         run_ms,
         runs_per_s_1,
@@ -122,6 +133,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
         step_ns,
         accuracy_m,
         substeps: s.integrator.substeps,
+        halving_m,
         machine: cpu(),
         version: env!("CARGO_PKG_VERSION").into(),
     };
@@ -152,6 +164,15 @@ pub fn run(a: BenchArgs) -> Result<()> {
         "  integrator accuracy       {} m max |dx| at {} substep(s) per sample",
         num(accuracy_m),
         out.substeps
+    );
+    let h = &out.halving_m;
+    println!(
+        "  step halving (no noise)   {} / {} / {} m at 1 / 2 / 4 substeps (ratios {:.1}, {:.1})",
+        num(h[0].1),
+        num(h[1].1),
+        num(h[2].1),
+        h[0].1 / h[1].1,
+        h[1].1 / h[2].1
     );
     Ok(())
 }

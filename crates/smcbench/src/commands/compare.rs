@@ -45,22 +45,34 @@ pub const STAT_METRICS: [(&str, &str); 12] = [
     ("sigma_m_updates", "-"),
 ];
 
+/// A [`STAT_METRICS`] key's value in a [`Metrics`] or a [`RunSummary`] (same field names).
+macro_rules! stat_metric {
+    ($m:expr, $key:expr) => {
+        Some(match $key {
+            "energy" => $m.energy,
+            "energy_total" => $m.energy_total,
+            "on_fraction" => $m.on_fraction,
+            "commutations" => $m.commutations as f64,
+            "settling_time" => return $m.settling_time,
+            "ss_rms" => $m.ss_rms,
+            "ss_max" => $m.ss_max,
+            "ss_rms_measured" => $m.ss_rms_measured,
+            "final_error" => $m.final_error,
+            "chatter_freq" => return $m.chatter_freq,
+            "chatter_amp" => return $m.chatter_amp,
+            "sigma_m_updates" => $m.sigma_m_updates as f64,
+            _ => return None,
+        })
+    };
+}
+
 fn metric(m: &Metrics, key: &str) -> Option<f64> {
-    Some(match key {
-        "energy" => m.energy,
-        "energy_total" => m.energy_total,
-        "on_fraction" => m.on_fraction,
-        "commutations" => m.commutations as f64,
-        "settling_time" => return m.settling_time,
-        "ss_rms" => m.ss_rms,
-        "ss_max" => m.ss_max,
-        "ss_rms_measured" => m.ss_rms_measured,
-        "final_error" => m.final_error,
-        "chatter_freq" => return m.chatter_freq,
-        "chatter_amp" => return m.chatter_amp,
-        "sigma_m_updates" => m.sigma_m_updates as f64,
-        _ => return None,
-    })
+    stat_metric!(m, key)
+}
+
+/// The value of a [`STAT_METRICS`] key in a run summary (`None` where undefined).
+pub fn summary_metric(r: &RunSummary, key: &str) -> Option<f64> {
+    stat_metric!(r, key)
 }
 
 /// A scenario variant of the robustness table.
@@ -389,15 +401,7 @@ pub fn render(summary: &CompareSummary) -> String {
     for (key, unit) in STAT_METRICS {
         let mut row = vec![key.to_string(), unit.to_string()];
         for n in names {
-            let r = &summary.runs[n];
-            let v = serde_json::to_value(r)
-                .ok()
-                .and_then(|v| v.get(key).cloned());
-            row.push(match v {
-                Some(serde_json::Value::Number(x)) => num(x.as_f64().unwrap_or(f64::NAN)),
-                Some(serde_json::Value::Null) | None => opt(None),
-                Some(other) => other.to_string(),
-            });
+            row.push(opt(summary_metric(&summary.runs[n], key)));
         }
         t.row(row);
     }
@@ -500,8 +504,7 @@ pub fn render(summary: &CompareSummary) -> String {
 pub fn parse_controllers(names: &[String]) -> Result<Vec<ControllerKind>> {
     let mut kinds = Vec::new();
     for n in names {
-        let k = super::parse_controller(n)
-            .map_err(|e| CliError::bad(e.to_string().replace("--controller ", "--controllers ")))?;
+        let k = super::parse_controller("--controllers", n)?;
         if kinds.contains(&k) {
             return Err(CliError::bad(format!(
                 "--controllers: {} is listed twice",
@@ -527,4 +530,27 @@ pub fn run(a: CompareArgs) -> Result<()> {
         println!("\nwrote {}/ (summary.json, trace-*.csv, position/energy/control/phase .svg and .png, report.html)", a.out.display());
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_stat_metric_resolves_in_both_records() {
+        let s = Scenario::paper_default();
+        let m = Engine::new(&s, ControllerKind::Tsm)
+            .unwrap()
+            .run(1, &mut ());
+        let r = RunSummary::new(&s, ControllerKind::Tsm, 1, &m);
+        for (key, _) in STAT_METRICS {
+            let (a, b) = (metric(&m, key), summary_metric(&r, key));
+            assert!(a.is_some(), "{key} in Metrics");
+            assert_eq!(
+                a, b,
+                "{key}: the table and the statistics read the same value"
+            );
+        }
+        assert_eq!(summary_metric(&r, "nope"), None);
+    }
 }

@@ -43,12 +43,12 @@ pub fn load_scenario(args: &ScenarioArgs) -> Result<Scenario> {
     Ok(s)
 }
 
-/// Parses a controller name.
-pub fn parse_controller(name: &str) -> Result<ControllerKind> {
+/// Parses a controller name given with `flag`.
+pub fn parse_controller(flag: &str, name: &str) -> Result<ControllerKind> {
     ControllerKind::parse(name.trim()).ok_or_else(|| {
         let all: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
         CliError::bad(format!(
-            "--controller {name}: unknown controller; allowed: {}",
+            "{flag} {name}: unknown controller; allowed: {}",
             all.join(", ")
         ))
     })

@@ -112,7 +112,7 @@ pub fn render_summary(r: &RunSummary) -> String {
 pub fn run(a: RunArgs) -> Result<()> {
     let mut scenario = super::load_scenario(&a.scenario)?;
     if let Some(c) = &a.controller {
-        scenario.controller.kind = super::parse_controller(c)?;
+        scenario.controller.kind = super::parse_controller("--controller", c)?;
     }
     let kind = scenario.controller.kind;
     let seed = scenario.seed;

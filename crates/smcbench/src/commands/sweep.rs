@@ -194,22 +194,11 @@ pub fn run(a: SweepArgs) -> Result<()> {
         .iter()
         .map(|p| Param::parse(p))
         .collect::<std::result::Result<Vec<_>, _>>()?;
-    // every key must exist in the scenario
-    let table = toml::Table::try_from(&scenario).map_err(|e| CliError::fail(e.to_string()))?;
     for p in &params {
         if p.key == "seed" {
             return Err(CliError::bad(format!("--param {}: the seed is not a grid key; use --seeds N (seeds seed, seed+1, ...) and --seed", p.spec)));
         }
-        let path = p.path();
-        let found = match path.as_slice() {
-            [k] => table.contains_key(k),
-            [s, k] => table
-                .get(s)
-                .and_then(|t| t.as_table())
-                .is_some_and(|t| t.contains_key(k)),
-            _ => false,
-        };
-        if !found {
+        if !scenario.has_key(&p.path()) {
             return Err(CliError::bad(format!(
                 "--param {}: `{}` is not a scenario key (see `smcbench config`)",
                 p.spec, p.key
