@@ -155,6 +155,7 @@ mod tests {
     use smcbench_sim::{ControllerKind, Engine};
 
     fn pair(s: &Scenario, seed: u64) -> (Metrics, Metrics) {
+        let s = &s.validate().unwrap();
         let t = Engine::new(s, ControllerKind::Tsm)
             .unwrap()
             .run(seed, &mut ());

@@ -5,15 +5,30 @@
 //! nothing prints. Formulas marked "derived bound" are this project's derivations
 //! (`theory.md`), not numbers published in the paper.
 
+pub mod bench;
+pub mod compare;
+pub mod contender;
 pub mod design;
+mod error;
+pub mod evaluate;
 pub mod findings;
+pub mod fmt;
 pub mod harmonic;
+pub mod output;
+pub mod progress;
 pub mod stats;
+pub mod sweep;
+pub mod trace;
 pub mod validate;
 
+pub use compare::{compare, CompareOptions, CompareSummary, Comparison};
+pub use contender::{Contender, CustomController};
+pub use error::{Error, Result};
 pub use findings::{evaluate_findings, Finding};
 pub use harmonic::{harmonic_balance, HarmonicBalance};
+pub use progress::Progress;
 pub use stats::{Moments, Stats};
+pub use sweep::{run_sweep, SweepDef, SweepOptions};
 
 /// An analysis input out of range.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -32,7 +47,7 @@ pub(crate) fn check(
     value: f64,
     allowed: &'static str,
     ok: bool,
-) -> Result<f64, AnalysisError> {
+) -> std::result::Result<f64, AnalysisError> {
     if !value.is_finite() {
         return Err(AnalysisError {
             name,

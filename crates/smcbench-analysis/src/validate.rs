@@ -128,11 +128,14 @@ pub fn simulate_chatter(
     s.duration = 60.0 * period;
     s.metrics.steady_from = 0.5 * s.duration;
     s.disturbance.bound = 0.5 * gain * amplitude;
-    let engine = Engine::new(&s, ControllerKind::EsSosmc).map_err(|_| AnalysisError {
-        name: "beta1",
-        value: beta1,
-        allowed: "a simulable configuration",
-    })?;
+    let engine = s
+        .validate()
+        .and_then(|s| Engine::new(&s, ControllerKind::EsSosmc))
+        .map_err(|_| AnalysisError {
+            name: "beta1",
+            value: beta1,
+            allowed: "a simulable configuration",
+        })?;
     // keep (t, x, u_sm) of the last third only
     struct Tail {
         from: u64,

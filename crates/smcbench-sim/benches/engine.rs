@@ -2,10 +2,10 @@
 #![allow(missing_docs)]
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use smcbench_sim::{ControllerKind, Engine, Scenario};
+use smcbench_sim::{ControllerKind, Engine, ValidScenario};
 
 fn bench(c: &mut Criterion) {
-    let s = Scenario::paper_default();
+    let s = ValidScenario::paper_default();
     for kind in [ControllerKind::EsSosmc, ControllerKind::Tsm] {
         let e = Engine::new(&s, kind).unwrap();
         let mut seed = 0u64;

@@ -2,15 +2,13 @@
 //! controller computes u_sm from the measured error, u = u_sm + u_gr is held over
 //! [kT_s, (k+1)T_s] (ZOH), and the plant is integrated over the period.
 
-use serde::{Deserialize, Serialize};
-use smcbench_core::{AnyController, Branch, ControlLoop};
+use smcbench_core::{AnyController, Branch, ControlLoop, Controller, Step};
 
-use crate::disturbance::DisturbanceBound;
 use crate::metrics::{Accumulator, Metrics};
 use crate::plant::{Plant, State};
-use crate::scenario::{ControllerKind, Scenario, ScenarioError};
+use crate::scenario::{ControllerKind, ScenarioError, ValidScenario};
 use crate::sensor::{RandomForce, Sensor};
-use crate::setup;
+pub use crate::summary::RunSummary;
 
 /// One sample of a run: the row of `trace.csv`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -64,43 +62,109 @@ impl Observer for Vec<Sample> {
     }
 }
 
-/// A validated, ready-to-run closed loop.
-#[derive(Clone, Debug)]
-pub struct Engine {
-    scenario: Scenario,
-    kind: ControllerKind,
-    plant: Plant,
-    control: ControlLoop<AnyController>,
+/// A controller the engine can run besides the built-in kinds: any core [`Controller`] that
+/// can be cloned (each run starts from a fresh copy) and shared across threads. Every
+/// `T: Controller + Clone + Send + Sync + 'static` is one; `Box<dyn DynController>` lets
+/// differently typed controllers sit in one list.
+pub trait DynController: Controller + Send + Sync {
+    /// A boxed copy.
+    fn box_clone(&self) -> Box<dyn DynController>;
 }
 
-impl Engine {
-    /// Validates the scenario and builds the loop for `kind`.
-    pub fn new(scenario: &Scenario, kind: ControllerKind) -> Result<Self, ScenarioError> {
-        scenario.validate()?;
-        Self::validated(scenario, kind)
+impl<T: Controller + Clone + Send + Sync + 'static> DynController for T {
+    fn box_clone(&self) -> Box<dyn DynController> {
+        Box::new(self.clone())
     }
+}
 
-    /// Builds the loop for a scenario that [`Scenario::validate`] already accepted (the
-    /// sweep's cells are validated when they are made; this skips the second check).
-    pub(crate) fn validated(
-        scenario: &Scenario,
-        kind: ControllerKind,
-    ) -> Result<Self, ScenarioError> {
+impl std::fmt::Debug for dyn DynController {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("DynController")
+    }
+}
+
+impl Clone for Box<dyn DynController> {
+    fn clone(&self) -> Self {
+        (**self).box_clone()
+    }
+}
+
+impl Controller for Box<dyn DynController> {
+    #[inline]
+    fn update(&mut self, e: f64, w: f64) -> Step {
+        (**self).update(e, w)
+    }
+    fn reset(&mut self) {
+        (**self).reset()
+    }
+    fn amplitude(&self) -> f64 {
+        (**self).amplitude()
+    }
+}
+
+/// A validated, ready-to-run closed loop: the scenario's plant, sensor and velocity
+/// estimator around a controller, a built-in kind ([`Engine::new`]) or your own
+/// ([`Engine::custom`]).
+#[derive(Clone, Debug)]
+pub struct Engine<C = AnyController> {
+    scenario: ValidScenario,
+    name: String,
+    kind: Option<ControllerKind>,
+    plant: Plant,
+    control: ControlLoop<C>,
+}
+
+impl Engine<AnyController> {
+    /// The loop for the built-in `kind` on a validated scenario.
+    pub fn new(scenario: &ValidScenario, kind: ControllerKind) -> Result<Self, ScenarioError> {
         Ok(Self {
             plant: Plant::new(scenario),
-            control: setup::control_loop(scenario, kind).map_err(ScenarioError::from_param)?,
+            control: kind
+                .control_loop(scenario.parts())
+                .map_err(ScenarioError::from_param)?,
             scenario: scenario.clone(),
-            kind,
+            name: kind.name().into(),
+            kind: Some(kind),
         })
-    }
-
-    /// The scenario.
-    pub fn scenario(&self) -> &Scenario {
-        &self.scenario
     }
 
     /// The controller kind.
     pub fn kind(&self) -> ControllerKind {
+        self.kind.unwrap_or(ControllerKind::EsSosmc)
+    }
+}
+
+impl<C: Controller + Clone> Engine<C> {
+    /// The loop around your own `controller`, named `name` in summaries and reports. The
+    /// scenario's estimator feeds it (e, w) each sample; its `[controller]` section is not
+    /// used (the controller carries its own parameters).
+    pub fn custom(
+        scenario: &ValidScenario,
+        name: &str,
+        controller: C,
+    ) -> Result<Self, ScenarioError> {
+        Ok(Self {
+            plant: Plant::new(scenario),
+            control: ControlLoop::new(scenario.parts().estimator(), controller)
+                .map_err(ScenarioError::from_param)?,
+            scenario: scenario.clone(),
+            name: name.into(),
+            kind: None,
+        })
+    }
+
+    /// The scenario.
+    pub fn scenario(&self) -> &ValidScenario {
+        &self.scenario
+    }
+
+    /// The controller's name (a built-in kind's name, or the custom name).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The built-in kind, `None` for a custom controller.
+    pub fn builtin(&self) -> Option<ControllerKind> {
         self.kind
     }
 
@@ -112,7 +176,7 @@ impl Engine {
         let ts = 1.0 / rate;
         let x_r = s.reference;
         let u_gr = s.plant.gravity_compensation;
-        let mut control = self.control;
+        let mut control = self.control.clone();
         control.reset();
         let mut sensor = Sensor::new(s, seed);
         let mut random = RandomForce::new(s, seed);
@@ -161,128 +225,27 @@ impl Engine {
         acc.finish(rate)
     }
 
+    /// The summary of metrics `m` of a run of this engine with `seed`.
+    pub fn summary(&self, seed: u64, m: &Metrics) -> RunSummary {
+        RunSummary::named(&self.scenario, &self.name, self.kind, seed, m)
+    }
+
     /// One run with `seed` and its JSON summary.
     pub fn summarize(&self, seed: u64, observer: &mut impl Observer) -> RunSummary {
         let m = self.run(seed, observer);
-        RunSummary::new(&self.scenario, self.kind, seed, &m)
-    }
-}
-
-/// The summary of one run (SPEC §12): `smcbench run --json` prints exactly this object.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct RunSummary {
-    /// Controller name.
-    pub controller: String,
-    /// Seed of every random stream of the run.
-    pub seed: u64,
-    /// Simulated time T [s].
-    pub duration: f64,
-    /// Control samples N.
-    pub samples: u64,
-    /// E = ∫|u_sm| dt [V·s] (eq:4:2).
-    pub energy: f64,
-    /// ∫|u| dt of the total input u = u_sm + u_gr [V·s].
-    pub energy_total: f64,
-    /// Share of samples with u_sm ≠ 0 [-].
-    pub on_fraction: f64,
-    /// Number of changes of u_sm.
-    pub commutations: u64,
-    /// Settling time into the band [s]; null if never.
-    pub settling_time: Option<f64>,
-    /// Steady-state RMS of x − x_r (true position) [m].
-    pub ss_rms: f64,
-    /// Steady-state max |x − x_r| [m].
-    pub ss_max: f64,
-    /// Steady-state RMS of the measured error [m].
-    pub ss_rms_measured: f64,
-    /// Steady-state max of the measured error [m].
-    pub ss_max_measured: f64,
-    /// x − x_r at the end [m].
-    pub final_error: f64,
-    /// Dominant steady-state frequency of x [rad/s].
-    pub chatter_freq: Option<f64>,
-    /// The same in Hz.
-    pub chatter_freq_hz: Option<f64>,
-    /// Its amplitude [m].
-    pub chatter_amp: Option<f64>,
-    /// `true` when that peak sits at the lower edge of the search band
-    /// (`metrics.chatter_min_freq`): the spectrum rises towards it, no chattering line stands out.
-    #[serde(default)]
-    pub chatter_at_edge: bool,
-    /// Worst-case |d| over the run's state range [N] (computed; see `disturbance_components`).
-    pub disturbance_bound: f64,
-    /// The design bound D of the scenario [N].
-    pub disturbance_design_bound: f64,
-    /// The control authority K·U [N].
-    pub authority: f64,
-    /// `true` when the computed bound exceeds K·U: the paper's condition U > D is violated.
-    pub disturbance_exceeds_authority: bool,
-    /// `true` when the computed bound exceeds the design bound D.
-    pub disturbance_exceeds_design_bound: bool,
-    /// Each component's worst case [N].
-    pub disturbance_components: DisturbanceBound,
-    /// Number of σ_M updates.
-    pub sigma_m_updates: u64,
-    /// Number of rejected samples.
-    pub invalid_samples: u64,
-    /// Largest |ẋ| [m/s].
-    pub speed_max: f64,
-    /// The tool version that made the run.
-    pub version: String,
-    /// The whole scenario (with the seed), so that the run can be reproduced from this file.
-    pub scenario: Scenario,
-}
-
-impl RunSummary {
-    /// The summary of metrics `m` of a run of `kind` with `seed` on `s`.
-    pub fn new(s: &Scenario, kind: ControllerKind, seed: u64, m: &Metrics) -> Self {
-        let bound = DisturbanceBound::over(s, m.x_min, m.x_max, m.speed_max, m.u_max);
-        let authority = s.plant.gain * s.controller.amplitude;
-        let mut scenario = s.clone();
-        scenario.seed = seed;
-        scenario.controller.kind = kind;
-        Self {
-            controller: kind.name().into(),
-            seed,
-            duration: s.duration,
-            samples: m.samples,
-            energy: m.energy,
-            energy_total: m.energy_total,
-            on_fraction: m.on_fraction,
-            commutations: m.commutations,
-            settling_time: m.settling_time,
-            ss_rms: m.ss_rms,
-            ss_max: m.ss_max,
-            ss_rms_measured: m.ss_rms_measured,
-            ss_max_measured: m.ss_max_measured,
-            final_error: m.final_error,
-            chatter_freq: m.chatter_freq,
-            chatter_freq_hz: m.chatter_freq.map(|w| w / (2.0 * std::f64::consts::PI)),
-            chatter_amp: m.chatter_amp,
-            chatter_at_edge: m.chatter_at_edge,
-            disturbance_bound: bound.total,
-            disturbance_design_bound: s.disturbance.bound,
-            authority,
-            disturbance_exceeds_authority: bound.total > authority,
-            disturbance_exceeds_design_bound: bound.total > s.disturbance.bound,
-            disturbance_components: bound,
-            sigma_m_updates: m.sigma_m_updates,
-            invalid_samples: m.invalid_samples,
-            speed_max: m.speed_max,
-            version: env!("CARGO_PKG_VERSION").into(),
-            scenario,
-        }
+        self.summary(seed, &m)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::Scenario;
 
     #[test]
     fn energy_equals_ts_sum_of_abs_u_sm() {
         let s = Scenario::paper_default();
-        let e = Engine::new(&s, ControllerKind::EsSosmc).unwrap();
+        let e = Engine::new(&s.validate().unwrap(), ControllerKind::EsSosmc).unwrap();
         let mut trace = Vec::new();
         let m = e.run(1, &mut trace);
         let sum: f64 = trace.iter().map(|x| x.u_sm.abs()).sum::<f64>() * 1e-4;
@@ -301,7 +264,7 @@ mod tests {
     #[test]
     fn same_seed_same_run_bit_for_bit_and_seeds_differ() {
         let s = Scenario::paper_default();
-        let e = Engine::new(&s, ControllerKind::Tsm).unwrap();
+        let e = Engine::new(&s.validate().unwrap(), ControllerKind::Tsm).unwrap();
         let (mut a, mut b, mut c) = (Vec::new(), Vec::new(), Vec::new());
         e.run(3, &mut a);
         e.run(3, &mut b);
@@ -314,7 +277,9 @@ mod tests {
     fn both_controllers_reach_the_reference() {
         let s = Scenario::paper_default();
         for kind in [ControllerKind::Tsm, ControllerKind::EsSosmc] {
-            let m = Engine::new(&s, kind).unwrap().run(1, &mut ());
+            let m = Engine::new(&s.validate().unwrap(), kind)
+                .unwrap()
+                .run(1, &mut ());
             let ts = m.settling_time.unwrap_or(f64::NAN);
             assert!(ts > 0.05 && ts < 0.6, "{kind:?} settling {ts}");
             // steady-state accuracy well inside the 150 µm band
@@ -331,8 +296,8 @@ mod tests {
 /// Replaying the inputs measures the integration error alone: in closed loop, a relay
 /// decision flipped by a 1e-15 m difference changes the trajectory by far more than the
 /// integration error, so comparing closed-loop runs would measure the loop's sensitivity.
-pub fn integrator_accuracy(
-    engine: &Engine,
+pub fn integrator_accuracy<C: Controller + Clone>(
+    engine: &Engine<C>,
     seed: u64,
     substeps: &[u32],
     reference: u32,
@@ -378,13 +343,14 @@ pub fn integrator_accuracy(
 #[cfg(test)]
 mod accuracy_tests {
     use super::*;
+    use crate::Scenario;
 
     #[test]
     fn step_halving_on_the_default_scenario_without_noise() {
         let mut s = Scenario::paper_default();
         s.sensor.noise_std = 0.0;
         for kind in [ControllerKind::EsSosmc, ControllerKind::Tsm] {
-            let e = Engine::new(&s, kind).unwrap();
+            let e = Engine::new(&s.validate().unwrap(), kind).unwrap();
             let r = integrator_accuracy(&e, 1, &[1, 2, 4], 64);
             let (e1, e2, e4) = (r[0].1, r[1].1, r[2].1);
             // fourth order: each halving divides the error by ~16 (accept > 10: the error
@@ -403,6 +369,7 @@ mod accuracy_tests {
 mod detector_tests {
     use super::*;
     use crate::scenario::DetectorName;
+    use crate::Scenario;
 
     #[test]
     fn recommended_detector_settles_without_noise() {
@@ -413,14 +380,14 @@ mod detector_tests {
             "the recommended default"
         );
         s.sensor.noise_std = 0.0;
-        let m = Engine::new(&s, ControllerKind::EsSosmc)
+        let m = Engine::new(&s.validate().unwrap(), ControllerKind::EsSosmc)
             .unwrap()
             .run(1, &mut ());
         let ts = m.settling_time.expect("settles");
         assert!(ts < 0.5, "settling {ts}");
         // the paper's sample detector stalls here: the hazard is real
         s.controller.detector = DetectorName::Sample;
-        let m = Engine::new(&s, ControllerKind::EsSosmc)
+        let m = Engine::new(&s.validate().unwrap(), ControllerKind::EsSosmc)
             .unwrap()
             .run(1, &mut ());
         assert_eq!(m.settling_time, None);
@@ -432,8 +399,8 @@ mod detector_tests {
         let mut t = s.clone();
         t.controller.detector = DetectorName::Sample;
         let (stall, sample) = (
-            Engine::new(&s, ControllerKind::EsSosmc).unwrap(),
-            Engine::new(&t, ControllerKind::EsSosmc).unwrap(),
+            Engine::new(&s.validate().unwrap(), ControllerKind::EsSosmc).unwrap(),
+            Engine::new(&t.validate().unwrap(), ControllerKind::EsSosmc).unwrap(),
         );
         let (mut e1, mut e2, mut t1, mut t2) = (0.0, 0.0, 0.0, 0.0);
         for seed in 1..=32 {

@@ -2,18 +2,30 @@
 //!
 //! The software rig: plants, disturbances, sensor, the fixed-rate closed loop, metrics and
 //! scenarios. Data flows one way: scenario → engine (plant ⇄ controller) → trace → metrics.
+//!
+//! ```
+//! use smcbench_sim::{ControllerKind, Engine, ValidScenario};
+//!
+//! let scenario = ValidScenario::paper_default();              // the paper's experiment
+//! let engine = Engine::new(&scenario, ControllerKind::EsSosmc)?;
+//! let summary = engine.summarize(1, &mut ());                 // seed 1, no trace kept
+//! assert!(summary.energy < 0.8 && summary.settling_time.is_some());
+//! # Ok::<(), smcbench_sim::ScenarioError>(())
+//! ```
 
+pub mod controllers;
 pub mod disturbance;
+pub mod engine;
+pub mod metrics;
 pub mod plant;
 pub mod rng;
 pub mod scenario;
-pub mod setup;
-pub mod sweep;
-
-pub use scenario::{ControllerKind, Scenario, ScenarioError, DEFAULT_SCENARIO};
-pub mod engine;
-pub mod metrics;
+pub mod sections;
 pub mod sensor;
+pub mod summary;
 
-pub use engine::{integrator_accuracy, Engine, Observer, RunSummary, Sample};
+pub use controllers::{ControllerKind, LoopParts};
+pub use engine::{integrator_accuracy, DynController, Engine, Observer, RunSummary, Sample};
 pub use metrics::Metrics;
+pub use scenario::{Scenario, ScenarioError, ValidScenario, DEFAULT_SCENARIO};
+pub use summary::{MetricDef, METRICS};

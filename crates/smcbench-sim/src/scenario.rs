@@ -7,6 +7,12 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use smcbench_core::ParamError;
 
+pub use crate::controllers::{ControllerKind, ControllerSection, DetectorName, LoopParts};
+pub use crate::sections::{
+    DisturbanceSection, EstimatorSection, IntegratorSection, MetricsSection, PlantSection,
+    SensorSection, SurfaceKind, SurfaceSection,
+};
+
 /// The embedded default scenario: the paper's experiment (Sec. IV).
 pub const DEFAULT_SCENARIO: &str = include_str!("../../../scenarios/default.toml");
 
@@ -14,272 +20,6 @@ pub const DEFAULT_SCENARIO: &str = include_str!("../../../scenarios/default.toml
 /// 10 kHz, about 2 min of compute). Beyond that a run is refused rather than left to run for
 /// days; traces are streamed, so memory is not the limit.
 pub const MAX_SAMPLES: f64 = 1e9;
-
-/// Which controller a run uses.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum ControllerKind {
-    /// Terminal SM control (eq:2:2:3).
-    Tsm,
-    /// Sub-optimal SM control (eq:2:1:1).
-    Sosmc,
-    /// Energy-saving sub-optimal SM control (eq:2:1:6).
-    EsSosmc,
-    /// Twisting (peer).
-    Twisting,
-    /// Super-twisting (peer).
-    SuperTwisting,
-    /// First-order SM on a linear surface (peer).
-    Smc1,
-    /// Saturated PD/PID (peer).
-    Pd,
-}
-
-impl ControllerKind {
-    /// The name used in files, flags and reports.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Tsm => "tsm",
-            Self::Sosmc => "sosmc",
-            Self::EsSosmc => "es-sosmc",
-            Self::Twisting => "twisting",
-            Self::SuperTwisting => "super-twisting",
-            Self::Smc1 => "smc1",
-            Self::Pd => "pd",
-        }
-    }
-
-    /// Every kind, in report order.
-    pub const ALL: [ControllerKind; 7] = [
-        Self::Tsm,
-        Self::Sosmc,
-        Self::EsSosmc,
-        Self::Twisting,
-        Self::SuperTwisting,
-        Self::Smc1,
-        Self::Pd,
-    ];
-
-    /// Parses a name as written in scenarios and flags.
-    pub fn parse(s: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|k| k.name() == s)
-    }
-}
-
-/// Which sliding surface.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum SurfaceKind {
-    /// σ = e + δ·w|w|, δ = α·m/(K·U).
-    Terminal,
-    /// σ = e.
-    Position,
-    /// σ = e + c·w.
-    Linear,
-}
-
-/// Which σ_M detector.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum DetectorName {
-    /// Sign change of the sample difference.
-    Sample,
-    /// Peak confirmed after a retreat of more than `hysteresis`.
-    Hysteresis,
-    /// `sample` plus the stall rule (`stall_time`, `stall_band`).
-    Stall,
-    /// Hysteresis scaled to the online σ-noise estimate (`noise_gain`), plus the stall rule.
-    Adaptive,
-}
-
-/// `[plant]`: the voice-coil actuator m ẍ = v − G + d, μ v̇ = K(x)u − v (eq:3:11–12).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PlantSection {
-    /// Mover mass m [kg]. Default 0.538.
-    pub mass: f64,
-    /// Input gain K [N/V]. Default 3.28.
-    pub gain: f64,
-    /// Gravity load G [N], acting against +x. Default 5.27.
-    pub gravity: f64,
-    /// Coil time constant μ [s]; 0 removes the lag. Default 1.2e-3.
-    pub lag: f64,
-    /// Gravity compensation u_gr [V]. Default 1.61.
-    pub gravity_compensation: f64,
-    /// Initial position x(0) [m]. Default 0.
-    pub x0: f64,
-    /// Initial velocity ẋ(0) [m/s]. Default 0.
-    pub v0: f64,
-}
-
-/// `[disturbance]`: the components of d (SPEC §3), each switchable (0 turns it off).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct DisturbanceSection {
-    /// Coulomb friction F_c [N] (−F_c·tanh(ẋ/v_s)). Default 0.25.
-    pub coulomb: f64,
-    /// Coulomb smoothing velocity v_s [m/s]. Default 1e-3.
-    pub coulomb_velocity: f64,
-    /// Viscous friction b [N·s/m]. Default 1.0.
-    pub viscous: f64,
-    /// Cogging amplitude F_cog [N] (F_cog·sin(2πx/p_cog)). Default 0.2.
-    pub cogging: f64,
-    /// Cogging period p_cog [m]. Default 1e-2.
-    pub cogging_period: f64,
-    /// Input-gain ripple κ [-]: K(x) = K(1 + κ sin(2πx/p_K)). Default 0.
-    pub gain_ripple: f64,
-    /// Gain-ripple period p_K [m]. Default 1e-2.
-    pub gain_ripple_period: f64,
-    /// Constant load F_0 [N]. Default 0.
-    pub constant: f64,
-    /// Bound of the band-limited random force [N]; 0 turns it off. Default 0.
-    pub random: f64,
-    /// Bandwidth of the random force [Hz]. Default 50.
-    #[serde(default = "default_random_bandwidth")]
-    pub random_bandwidth: f64,
-    /// The design bound D of |d| [N]. Default 1 (paper, Sec. III-A).
-    pub bound: f64,
-}
-
-fn default_random_bandwidth() -> f64 {
-    50.0
-}
-
-/// `[sensor]`: sampling, noise, quantization and delay (SPEC §4).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SensorSection {
-    /// Control and sampling rate f_s [Hz]. Default 10 000.
-    pub rate: f64,
-    /// Standard deviation σ_n of the Gaussian position noise [m]. Default 4.58e-5.
-    pub noise_std: f64,
-    /// Quantization step [m]; 0 means none. Default 0.
-    pub quantization: f64,
-    /// Delay of the measurement in whole samples. Default 0.
-    pub delay: u32,
-}
-
-/// `[estimator]`: the velocity low-pass (SPEC §5).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct EstimatorSection {
-    /// Cut-off f_c [Hz]. Default 1000.
-    pub cutoff: f64,
-}
-
-/// `[surface]` (SPEC §6).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SurfaceSection {
-    /// Surface kind. Default terminal.
-    pub kind: SurfaceKind,
-    /// Terminal-surface factor α [-]. Default 1.2.
-    pub alpha: f64,
-    /// Linear-surface slope c [s]. Default 0.01.
-    pub slope: f64,
-}
-
-/// `[controller]` (SPEC §7).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ControllerSection {
-    /// Controller kind. Default es-sosmc.
-    pub kind: ControllerKind,
-    /// Switching amplitude U [V]. Default 0.8.
-    pub amplitude: f64,
-    /// SOSMC anticipation factor β [-]. Default 0.85.
-    pub beta: f64,
-    /// ES-SOSMC β₁ [-]. Default 0.85.
-    pub beta1: f64,
-    /// ES-SOSMC β₂ [-]. Default 0.1.
-    pub beta2: f64,
-    /// SOSMC modulation factor γ* [-]. Default 1.
-    pub gamma: f64,
-    /// σ_M detector. Default sample.
-    pub detector: DetectorName,
-    /// Hysteresis ε of the hysteresis detector [m]. Default 0.
-    pub hysteresis: f64,
-    /// Initializing phase eq:2:1:7. Default off.
-    pub init_phase: bool,
-    /// Stall rule: time without an extremum inside ±stall_band that counts as one [s].
-    /// Default 1e-2.
-    #[serde(default = "default_stall_time")]
-    pub stall_time: f64,
-    /// Stall rule: band σ must leave to count as moving [m]. Default 5e-4.
-    #[serde(default = "default_stall_band")]
-    pub stall_band: f64,
-    /// Adaptive detector: ε = noise_gain × the σ-noise estimate [-]. Default 3.
-    #[serde(default = "default_noise_gain")]
-    pub noise_gain: f64,
-    /// Twisting r₁ [V]; absent: the rule 2U/3 (see `smcbench_core::controller` peers).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub r1: Option<f64>,
-    /// Twisting r₂ [V]; absent: the rule U/3.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub r2: Option<f64>,
-    /// Super-twisting k₁ [V/√m]; absent: 1.5√L/b.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub k1: Option<f64>,
-    /// Super-twisting k₂ [V/s]; absent: 1.1·L/b.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub k2: Option<f64>,
-    /// Slope c [s] of the linear surface of smc1 and super-twisting; absent: the reaching
-    /// rule c = m·v_max/(K·U − D).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub slope: Option<f64>,
-    /// PD/PID k_p [V/m]; absent: m·ω_n²/K with ω_n = 1/(10μ).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub kp: Option<f64>,
-    /// PD/PID k_d [V·s/m]; absent: 2m·ω_n/K.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub kd: Option<f64>,
-    /// PD/PID k_i [V/(m·s)]; absent: 0 (PD).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub ki: Option<f64>,
-}
-
-fn default_stall_time() -> f64 {
-    1e-2
-}
-
-fn default_stall_band() -> f64 {
-    5e-4
-}
-
-fn default_noise_gain() -> f64 {
-    3.0
-}
-
-/// `[metrics]` (SPEC §8).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct MetricsSection {
-    /// Settling band as a fraction of the step |x_r − x0| [-]. Default 0.01.
-    pub band: f64,
-    /// Start t_ss of the steady-state window [s]. Default 0.6.
-    pub steady_from: f64,
-    /// Lowest frequency searched for chattering [Hz]. Default 10.
-    #[serde(default = "default_chatter_min_freq")]
-    pub chatter_min_freq: f64,
-}
-
-fn default_chatter_min_freq() -> f64 {
-    10.0
-}
-
-/// `[integrator]`: the plant integrator between samples.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct IntegratorSection {
-    /// Integration steps per control sample, 1 ..= 1024. Default 1.
-    pub substeps: u32,
-}
-
-impl Default for IntegratorSection {
-    fn default() -> Self {
-        Self { substeps: 1 }
-    }
-}
 
 /// A whole scenario.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -416,6 +156,7 @@ fn key_lines(text: &str) -> BTreeMap<String, usize> {
         if let Some(rest) = line.strip_prefix('[') {
             if let Some(end) = rest.find(']') {
                 section = rest[..end].trim().to_string();
+                out.entry(section.clone()).or_insert(i + 1);
             }
             continue;
         }
@@ -505,38 +246,191 @@ fn set_path(table: &mut toml::Table, path: &[String], value: toml::Value) -> Res
     Ok(())
 }
 
+/// Deep-merges `over` into `base`: tables merge key by key, any other value replaces.
+fn merge_toml(base: &mut toml::Table, over: toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge_toml(b, o),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}
+
+/// Deep-merges `over` into `base` (JSON objects).
+fn merge_json(base: &mut serde_json::Value, over: serde_json::Value) {
+    match (base, over) {
+        (serde_json::Value::Object(b), serde_json::Value::Object(o)) => {
+            for (k, v) in o {
+                match b.get_mut(&k) {
+                    Some(slot) if slot.is_object() && v.is_object() => merge_json(slot, v),
+                    _ => {
+                        b.insert(k, v);
+                    }
+                }
+            }
+        }
+        (b, o) => *b = o,
+    }
+}
+
+/// The largest scenario file read (1 MiB); the default is 4 KiB.
+pub const MAX_FILE_BYTES: u64 = 1 << 20;
+
+/// Deserializes a scenario from any serde value, naming the key of a type error or an
+/// unknown key (`controller.beta1: invalid type …`).
+fn deserialize_named<'de, D: serde::Deserializer<'de>>(
+    d: D,
+    origin: &str,
+    lines: &BTreeMap<String, usize>,
+) -> Result<Scenario, ScenarioError>
+where
+    D::Error: std::fmt::Display,
+{
+    serde_path_to_error::deserialize(d).map_err(|e| {
+        let path = e.path().to_string();
+        let message = one_line(&e.inner().to_string());
+        // an unknown field is reported at its parent's path; name the field itself
+        let key = match unknown_field(&message) {
+            Some(f) if path == "." || path.is_empty() => f.to_string(),
+            Some(f) if path == f || path.ends_with(&format!(".{f}")) => path,
+            Some(f) => format!("{path}.{f}"),
+            None => path,
+        };
+        ScenarioError::Parse {
+            origin: origin.into(),
+            line: lines.get(&key).copied(),
+            message: if key.is_empty() || key == "." {
+                message
+            } else {
+                format!("{key}: {message}")
+            },
+        }
+    })
+}
+
+/// The field name of serde's "unknown field `x`, expected …" message.
+fn unknown_field(message: &str) -> Option<&str> {
+    let rest = message.strip_prefix("unknown field `")?;
+    rest.split('`').next()
+}
+
 impl Scenario {
-    /// The embedded default scenario (the paper's experiment).
+    /// The embedded default scenario (the paper's experiment), editable; validate it with
+    /// [`Scenario::validate`] before running it.
     pub fn paper_default() -> Self {
-        Self::from_toml(DEFAULT_SCENARIO, "default scenario", &[])
-            .expect("the embedded default scenario is valid (tested)")
+        ValidScenario::paper_default().into_inner()
     }
 
-    /// Loads a scenario file and applies `--set` overrides.
-    pub fn load(path: &Path, overrides: &[String]) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
+    /// Loads a scenario file and applies `--set` overrides: TOML (a partial file takes the
+    /// paper's defaults for every absent key), or JSON (`*.json`: a run's or compare's
+    /// `summary.json`, whose `scenario` object is taken, or a scenario object itself).
+    pub fn load(path: &Path, overrides: &[String]) -> Result<ValidScenario, ScenarioError> {
+        use std::io::Read;
+        let io = |e: std::io::Error| ScenarioError::Io {
             path: path.display().to_string(),
             message: e.to_string(),
+        };
+        let file = std::fs::File::open(path).map_err(io)?;
+        let mut bytes = Vec::new();
+        file.take(MAX_FILE_BYTES + 1)
+            .read_to_end(&mut bytes)
+            .map_err(io)?;
+        if bytes.len() as u64 > MAX_FILE_BYTES {
+            return Err(ScenarioError::Io {
+                path: path.display().to_string(),
+                message: format!("larger than {MAX_FILE_BYTES} bytes; not a scenario"),
+            });
+        }
+        let text = String::from_utf8(bytes).map_err(|e| ScenarioError::Io {
+            path: path.display().to_string(),
+            message: format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to()),
         })?;
-        Self::from_toml(&text, &path.display().to_string(), overrides)
+        let origin = path.display().to_string();
+        let is_json = path
+            .extension()
+            .is_some_and(|x| x.eq_ignore_ascii_case("json"))
+            || text.trim_start().starts_with('{');
+        if is_json {
+            Self::from_json(&text, &origin, overrides)
+        } else {
+            Self::from_toml(&text, &origin, overrides)
+        }
     }
 
-    /// Parses TOML text (named `origin` in errors), applies overrides and validates.
+    /// Parses TOML text (named `origin` in errors) over the paper's defaults, applies
+    /// overrides and validates. Absent keys take the embedded default's values.
     pub fn from_toml(
         text: &str,
         origin: &str,
         overrides: &[String],
-    ) -> Result<Self, ScenarioError> {
-        // Deserialized from the text itself, unknown keys and wrong types are reported with
-        // their line in the file.
-        let as_written: Scenario =
-            toml::from_str(text).map_err(|e| parse_error(origin, text, &e))?;
+    ) -> Result<ValidScenario, ScenarioError> {
+        let user: toml::Table = toml::from_str(text).map_err(|e| parse_error(origin, text, &e))?;
+        let mut table: toml::Table =
+            toml::from_str(DEFAULT_SCENARIO).expect("the embedded default is valid TOML");
+        merge_toml(&mut table, user);
+        Self::finish_table(table, origin, &key_lines(text), overrides)
+    }
+
+    /// Parses JSON text: a scenario object, or a summary (`run --json`, `compare --json`)
+    /// whose `scenario` object is taken; absent keys take the paper's defaults.
+    pub fn from_json(
+        text: &str,
+        origin: &str,
+        overrides: &[String],
+    ) -> Result<ValidScenario, ScenarioError> {
+        let mut v: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| ScenarioError::Parse {
+                origin: origin.into(),
+                line: Some(e.line()),
+                message: one_line(&e.to_string()),
+            })?;
+        if !v.is_object() {
+            return Err(ScenarioError::Parse {
+                origin: origin.into(),
+                line: Some(1),
+                message: "expected a JSON object (a scenario or a summary)".into(),
+            });
+        }
+        if let Some(inner) = v.get_mut("scenario").map(serde_json::Value::take) {
+            v = inner;
+        }
+        let mut base =
+            serde_json::to_value(Self::paper_default()).map_err(|e| ScenarioError::Parse {
+                origin: origin.into(),
+                line: None,
+                message: e.to_string(),
+            })?;
+        merge_json(&mut base, v);
+        let s = deserialize_named(base, origin, &BTreeMap::new())?;
+        s.finish(origin, &BTreeMap::new(), overrides)
+    }
+
+    /// Deserializes a merged table, applies overrides and validates.
+    fn finish_table(
+        table: toml::Table,
+        origin: &str,
+        lines: &BTreeMap<String, usize>,
+        overrides: &[String],
+    ) -> Result<ValidScenario, ScenarioError> {
+        let s = deserialize_named(table, origin, lines)?;
+        s.finish(origin, lines, overrides)
+    }
+
+    /// Applies `--set` overrides to a deserialized scenario and validates it; an error is
+    /// located at the override that set the key, else at the key's line in the file.
+    fn finish(
+        self,
+        origin: &str,
+        lines: &BTreeMap<String, usize>,
+        overrides: &[String],
+    ) -> Result<ValidScenario, ScenarioError> {
         let mut overridden = Vec::new();
         let scenario = if overrides.is_empty() {
-            as_written
+            self
         } else {
-            let mut table: toml::Table =
-                toml::from_str(text).map_err(|e| parse_error(origin, text, &e))?;
+            let mut table = self.table()?;
             for arg in overrides {
                 let (path, value) = parse_override(arg)?;
                 set_path(&mut table, &path, value).map_err(|message| ScenarioError::Override {
@@ -545,13 +439,8 @@ impl Scenario {
                 })?;
                 overridden.push(path.join("."));
             }
-            Scenario::deserialize(table).map_err(|e| ScenarioError::Parse {
-                origin: "--set".into(),
-                line: None,
-                message: one_line(e.message()),
-            })?
+            deserialize_named(table, "--set", &BTreeMap::new())?
         };
-        let lines = key_lines(text);
         scenario.validate().map_err(|e| {
             let from_set =
                 matches!(&e, ScenarioError::Invalid { key, .. } if overridden.contains(key));
@@ -560,8 +449,7 @@ impl Scenario {
                 _ => None,
             };
             e.located(if from_set { "--set" } else { origin }, line)
-        })?;
-        Ok(scenario)
+        })
     }
 
     /// This scenario with `values` set (`section.key` paths), deserialized and validated;
@@ -570,8 +458,8 @@ impl Scenario {
         &self,
         values: &[(Vec<String>, toml::Value)],
         origin: &str,
-    ) -> Result<Self, ScenarioError> {
-        let mut table = self.table();
+    ) -> Result<ValidScenario, ScenarioError> {
+        let mut table = self.table()?;
         for (path, value) in values {
             set_path(&mut table, path, value.clone()).map_err(|message| {
                 ScenarioError::Override {
@@ -580,13 +468,8 @@ impl Scenario {
                 }
             })?;
         }
-        let s = Scenario::deserialize(table).map_err(|e| ScenarioError::Parse {
-            origin: origin.into(),
-            line: None,
-            message: one_line(e.message()),
-        })?;
-        s.validate().map_err(|e| e.located(origin, None))?;
-        Ok(s)
+        let s = deserialize_named(table, origin, &BTreeMap::new())?;
+        s.validate().map_err(|e| e.located(origin, None))
     }
 
     /// Whether `path` (`key` or `section.key`) names a key of the scenario.
@@ -606,7 +489,9 @@ impl Scenario {
         ] {
             k.get_or_insert(0.0);
         }
-        let table = full.table();
+        let Ok(table) = full.table() else {
+            return false;
+        };
         match path {
             [k] => table.contains_key(k),
             [s, k] => table
@@ -617,13 +502,70 @@ impl Scenario {
         }
     }
 
-    fn table(&self) -> toml::Table {
-        toml::Table::try_from(self).expect("a scenario always serializes")
+    /// The scenario as a TOML table.
+    fn table(&self) -> Result<toml::Table, ScenarioError> {
+        toml::Table::try_from(self).map_err(|e| ScenarioError::Parse {
+            origin: "scenario".into(),
+            line: None,
+            message: one_line(&e.to_string()),
+        })
     }
 
     /// The scenario as TOML (every key; loading it gives the same scenario).
     pub fn to_toml(&self) -> String {
         toml::to_string(self).expect("a scenario always serializes")
+    }
+
+    /// The scenario as TOML in the layout of the embedded default, with its unit comments:
+    /// every value is this scenario's (keys the default lacks are added). Loading it gives
+    /// the same scenario.
+    pub fn to_annotated_toml(&self) -> String {
+        let mut doc: toml_edit::DocumentMut = DEFAULT_SCENARIO
+            .parse()
+            .expect("the embedded default is valid TOML");
+        let Ok(table) = self.table() else {
+            return self.to_toml();
+        };
+        fn set(slot: &mut toml_edit::Item, v: &toml::Value) {
+            let Ok(new) = v.to_string().parse::<toml_edit::Value>() else {
+                return;
+            };
+            match slot.as_value_mut() {
+                Some(old) => {
+                    let decor = old.decor().clone();
+                    *old = new;
+                    *old.decor_mut() = decor;
+                }
+                None => *slot = toml_edit::Item::Value(new),
+            }
+        }
+        for (k, v) in &table {
+            match v {
+                toml::Value::Table(t) => {
+                    if !doc.contains_key(k) {
+                        doc[k] = toml_edit::table();
+                    }
+                    for (k2, v2) in t {
+                        set(&mut doc[k][k2], v2);
+                    }
+                }
+                other => set(&mut doc[k], other),
+            }
+        }
+        doc.to_string()
+    }
+
+    /// The sections the control loop is built from.
+    pub fn parts(&self) -> LoopParts<'_> {
+        LoopParts {
+            controller: &self.controller,
+            surface: &self.surface,
+            plant: &self.plant,
+            disturbance: &self.disturbance,
+            sensor: &self.sensor,
+            estimator: &self.estimator,
+            step: self.step_size(),
+        }
     }
 
     /// Number of control samples N = round(T·f_s).
@@ -643,7 +585,7 @@ impl Scenario {
 
     /// Checks every value: finite first, then range. Core objects are built too, so their
     /// checks run here and the engine can never meet an invalid value.
-    pub fn validate(&self) -> Result<(), ScenarioError> {
+    pub fn validate(&self) -> Result<ValidScenario, ScenarioError> {
         fn num(key: &str, v: f64, allowed: &str, ok: bool) -> Result<(), ScenarioError> {
             if !v.is_finite() {
                 return Err(ScenarioError::invalid(key, v, "a finite number"));
@@ -839,9 +781,52 @@ impl Scenario {
         }
         // Build the core objects so that their checks run now.
         for kind in ControllerKind::ALL {
-            crate::setup::control_loop(s, kind).map_err(ScenarioError::from_param)?;
+            kind.control_loop(s.parts())
+                .map_err(ScenarioError::from_param)?;
         }
-        Ok(())
+        Ok(ValidScenario(s.clone()))
+    }
+}
+
+/// A scenario that passed [`Scenario::validate`]: only validation makes one, so the engine and
+/// the orchestration never meet an unchecked value. It reads as a [`Scenario`] (`Deref`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(transparent)]
+pub struct ValidScenario(Scenario);
+
+impl ValidScenario {
+    /// The embedded default scenario (the paper's experiment).
+    pub fn paper_default() -> Self {
+        Scenario::from_toml(DEFAULT_SCENARIO, "default scenario", &[])
+            .expect("the embedded default scenario is valid (tested)")
+    }
+
+    /// The scenario itself, to edit (validate it again before running it).
+    pub fn into_inner(self) -> Scenario {
+        self.0
+    }
+
+    /// Sets the seed (every seed is valid).
+    pub fn set_seed(&mut self, seed: u64) {
+        self.0.seed = seed;
+    }
+
+    /// Sets the controller kind (validation builds every kind, so each is valid).
+    pub fn set_controller(&mut self, kind: ControllerKind) {
+        self.0.controller.kind = kind;
+    }
+}
+
+impl std::ops::Deref for ValidScenario {
+    type Target = Scenario;
+    fn deref(&self) -> &Scenario {
+        &self.0
+    }
+}
+
+impl AsRef<Scenario> for ValidScenario {
+    fn as_ref(&self) -> &Scenario {
+        &self.0
     }
 }
 
@@ -851,7 +836,7 @@ mod tests {
 
     fn with(overrides: &[&str]) -> Result<Scenario, ScenarioError> {
         let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
-        Scenario::from_toml(DEFAULT_SCENARIO, "default.toml", &o)
+        Scenario::from_toml(DEFAULT_SCENARIO, "default.toml", &o).map(ValidScenario::into_inner)
     }
 
     #[test]
@@ -879,7 +864,7 @@ mod tests {
     fn serialized_scenario_loads_back_identical() {
         let s = Scenario::paper_default();
         let back = Scenario::from_toml(&s.to_toml(), "roundtrip", &[]).unwrap();
-        assert_eq!(s, back);
+        assert_eq!(s, back.into_inner());
     }
 
     #[test]

@@ -2,7 +2,39 @@
 
 use std::path::PathBuf;
 
-use clap::{Args, Parser, Subcommand};
+use clap::builder::PossibleValue;
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use smcbench_analysis::sweep::Shard;
+use smcbench_sim::ControllerKind;
+
+/// A built-in controller as a flag value (`--controller`, `--controllers`): the names and
+/// their help come from [`ControllerKind`], the one place that defines them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ControllerArg(pub ControllerKind);
+
+const CONTROLLER_ARGS: [ControllerArg; 7] = [
+    ControllerArg(ControllerKind::ALL[0]),
+    ControllerArg(ControllerKind::ALL[1]),
+    ControllerArg(ControllerKind::ALL[2]),
+    ControllerArg(ControllerKind::ALL[3]),
+    ControllerArg(ControllerKind::ALL[4]),
+    ControllerArg(ControllerKind::ALL[5]),
+    ControllerArg(ControllerKind::ALL[6]),
+];
+
+impl ValueEnum for ControllerArg {
+    fn value_variants<'a>() -> &'a [Self] {
+        &CONTROLLER_ARGS
+    }
+
+    fn to_possible_value(&self) -> Option<PossibleValue> {
+        Some(PossibleValue::new(self.0.name()).help(self.0.description()))
+    }
+}
+
+fn parse_shard(s: &str) -> Result<Shard, String> {
+    s.parse::<Shard>().map_err(|e| e.to_string())
+}
 
 /// Design, simulate and benchmark second-order sliding-mode controllers.
 #[derive(Debug, Parser)]
@@ -62,10 +94,9 @@ pub struct RunArgs {
     /// The scenario.
     #[command(flatten)]
     pub scenario: ScenarioArgs,
-    /// Controller: tsm, sosmc, es-sosmc, twisting, super-twisting, smc1 or pd (overrides the
-    /// scenario's controller.kind).
-    #[arg(long)]
-    pub controller: Option<String>,
+    /// Controller (overrides the scenario's controller.kind).
+    #[arg(long, value_enum)]
+    pub controller: Option<ControllerArg>,
     /// Write trace.csv and summary.json to DIR.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
@@ -92,17 +123,24 @@ pub struct CompareArgs {
     /// Skip the robustness variants of the report (noise off, load, 100 Hz filter).
     #[arg(long)]
     pub no_robustness: bool,
-    /// Controllers to compare, comma-separated: tsm, sosmc, es-sosmc, twisting,
-    /// super-twisting, smc1, pd (the findings need tsm and es-sosmc).
-    #[arg(long, default_value = "tsm,es-sosmc", value_delimiter = ',')]
-    pub controllers: Vec<String>,
+    /// Controllers to compare, comma-separated (the findings need tsm and es-sosmc).
+    #[arg(
+        long,
+        value_enum,
+        default_value = "tsm,es-sosmc",
+        value_delimiter = ','
+    )]
+    pub controllers: Vec<ControllerArg>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
 }
 
 /// `smcbench design`.
 #[derive(Debug, Args)]
 pub struct DesignArgs {
     /// The disturbance-to-control ratio D/U in (0, 1) (normalized U = 1).
-    #[arg(long, conflicts_with = "scenario")]
+    #[arg(long, conflicts_with = "scenario", allow_hyphen_values = true)]
     pub ratio: Option<f64>,
     /// Take R = D/(K·U), U, D and the thresholds from a scenario file (default: the embedded one).
     #[arg(long, value_name = "FILE")]
@@ -111,13 +149,13 @@ pub struct DesignArgs {
     #[arg(long = "set", value_name = "KEY=VALUE", conflicts_with = "ratio")]
     pub overrides: Vec<String>,
     /// β₁ to evaluate (default: from --jhat-max, else the scenario's, else the paper's 0.85).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub beta1: Option<f64>,
     /// β₂ to evaluate (default: the scenario's, else the optimum).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub beta2: Option<f64>,
     /// Bound Ĵ_max of eq:2:1:12: β₁ is the largest with Ĵ(β₁) ≤ Ĵ_max (normalized U = 1).
-    #[arg(long = "jhat-max")]
+    #[arg(long = "jhat-max", allow_hyphen_values = true)]
     pub jhat_max: Option<f64>,
     /// Write the figures (admissible region, Ĵ over β₁, map of J − Ĵ) to DIR as SVG and PNG.
     #[arg(long, value_name = "DIR")]
@@ -172,8 +210,8 @@ pub struct SweepArgs {
     #[arg(long)]
     pub resume: bool,
     /// Run only the I-th of N disjoint parts (1 ≤ I ≤ N), e.g. `--shard 2/8`.
-    #[arg(long, value_name = "I/N")]
-    pub shard: Option<String>,
+    #[arg(long, value_name = "I/N", value_parser = parse_shard)]
+    pub shard: Option<Shard>,
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,

@@ -46,15 +46,19 @@ impl From<ScenarioError> for CliError {
     }
 }
 
-impl From<std::io::Error> for CliError {
-    fn from(e: std::io::Error) -> Self {
-        Self::fail(e.to_string())
+impl From<smcbench_analysis::Error> for CliError {
+    fn from(e: smcbench_analysis::Error) -> Self {
+        if e.is_bad_input() {
+            Self::bad(e.to_string())
+        } else {
+            Self::fail(e.to_string())
+        }
     }
 }
 
-impl From<anyhow::Error> for CliError {
-    fn from(e: anyhow::Error) -> Self {
-        Self::fail(format!("{e:#}"))
+impl From<std::io::Error> for CliError {
+    fn from(e: std::io::Error) -> Self {
+        Self::fail(e.to_string())
     }
 }
 

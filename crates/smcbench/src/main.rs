@@ -5,12 +5,7 @@
 mod cli;
 mod commands;
 mod error;
-mod figures;
-mod output;
-mod plot;
-mod report;
 mod table;
-mod trace;
 
 use std::process::ExitCode;
 

@@ -62,31 +62,10 @@ impl Table {
     }
 }
 
-/// A number in engineering-friendly form: 4 significant digits, exponent when far from 1.
-pub fn num(v: f64) -> String {
-    if !v.is_finite() {
-        return format!("{v}");
-    }
-    if v == 0.0 {
-        return "0".into();
-    }
-    let a = v.abs();
-    if (1e-3..1e5).contains(&a) {
-        let digits = (3 - a.log10().floor() as i32).max(0) as usize;
-        format!("{v:.digits$}")
-    } else {
-        format!("{v:.3e}")
-    }
-}
-
-/// An optional number, "never" for `None`.
-pub fn opt(v: Option<f64>) -> String {
-    v.map(num).unwrap_or_else(|| "never".into())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use smcbench_analysis::fmt::{num, opt};
 
     #[test]
     fn numbers_and_alignment() {

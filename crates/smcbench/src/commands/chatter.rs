@@ -1,70 +1,16 @@
 //! `smcbench chatter`: harmonic balance of ES-SOSMC with an actuator lag (theory.md §4),
 //! optionally checked against a simulation of the loop.
 
-use serde::Serialize;
-use smcbench_analysis::validate::{simulate_chatter, SimulatedChatter};
-use smcbench_analysis::{harmonic_balance, HarmonicBalance};
+use smcbench_analysis::evaluate::chatter;
+use smcbench_analysis::fmt::num;
 
 use crate::cli::ChatterArgs;
-use crate::error::{CliError, Result};
-use crate::table::num;
-
-/// The simulated values beside the prediction.
-#[derive(Serialize)]
-struct Simulated {
-    #[serde(flatten)]
-    sim: SimulatedChatter,
-    /// |ω_hb − ω_sim|/ω_sim.
-    omega_rel_error: f64,
-    /// |A_hb − A_sim|/A_sim.
-    amplitude_rel_error: f64,
-    /// |on_hb − on_sim|/on_sim.
-    on_fraction_rel_error: f64,
-}
-
-#[derive(Serialize)]
-struct Output {
-    beta1: f64,
-    beta2: f64,
-    lag: f64,
-    gain: f64,
-    #[serde(rename = "u")]
-    amplitude_u: f64,
-    #[serde(flatten)]
-    hb: HarmonicBalance,
-    /// What the numbers are.
-    note: &'static str,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    simulated: Option<Simulated>,
-}
+use crate::error::Result;
 
 /// Runs the command.
 pub fn run(a: ChatterArgs) -> Result<()> {
-    let hb = harmonic_balance(a.beta1, a.beta2, a.lag, a.gain, a.amplitude)
-        .map_err(|e| CliError::bad(format!("--{e}")))?;
-    let simulated = if a.simulate {
-        let sim = simulate_chatter(a.beta1, a.beta2, a.lag, a.gain, a.amplitude, 1e6)
-            .map_err(|e| CliError::bad(format!("--{e}")))?;
-        let rel = |p: f64, s: f64| (p - s).abs() / s;
-        Some(Simulated {
-            omega_rel_error: rel(hb.omega, sim.omega),
-            amplitude_rel_error: rel(hb.amplitude, sim.amplitude),
-            on_fraction_rel_error: rel(hb.on_fraction, sim.on_fraction),
-            sim,
-        })
-    } else {
-        None
-    };
-    let out = Output {
-        beta1: a.beta1,
-        beta2: a.beta2,
-        lag: a.lag,
-        gain: a.gain,
-        amplitude_u: a.amplitude,
-        hb,
-        note: "harmonic balance: omega is eq:2:3:5; amplitude_paper is the paper's eq:2:3:6 value; amplitude and on_fraction are derived bounds (theory.md §4)",
-        simulated,
-    };
+    let out = chatter(a.beta1, a.beta2, a.lag, a.gain, a.amplitude, a.simulate)?;
+    let hb = &out.hb;
     if a.json {
         return super::print_json(&out);
     }

@@ -4,13 +4,14 @@ use crate::cli::ConfigArgs;
 use crate::error::Result;
 
 /// Prints the embedded default verbatim (with its comments), or the resolved scenario when a
-/// file, overrides or a seed are given. Either output loads back to the same scenario.
+/// file, overrides or a seed are given: the merged result, every key with its unit comment.
+/// Either output loads back to the same scenario.
 pub fn run(a: ConfigArgs) -> Result<()> {
     let s = &a.scenario;
     if s.scenario.is_none() && s.overrides.is_empty() && s.seed.is_none() {
         print!("{}", smcbench_sim::DEFAULT_SCENARIO);
     } else {
-        print!("{}", super::load_scenario(s)?.to_toml());
+        print!("{}", super::load_scenario(s)?.to_annotated_toml());
     }
     Ok(())
 }

@@ -1,14 +1,17 @@
-//! The commands, one module each.
+//! The commands, one module each: parse flags, call the library, draw and print.
 
 mod bench;
 mod chatter;
-pub mod compare;
+mod compare;
 mod config;
 mod design;
 mod run;
 mod sweep;
 
-use smcbench_sim::{ControllerKind, Scenario};
+use std::io::IsTerminal;
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use smcbench_sim::{Scenario, ValidScenario};
 
 use crate::cli::{Cli, Command, ScenarioArgs};
 use crate::error::{CliError, Result};
@@ -28,7 +31,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
 }
 
 /// Loads the scenario of `args` (file or embedded default), applies overrides and the seed.
-pub fn load_scenario(args: &ScenarioArgs) -> Result<Scenario> {
+pub fn load_scenario(args: &ScenarioArgs) -> Result<ValidScenario> {
     let mut s = match &args.scenario {
         Some(path) => Scenario::load(path, &args.overrides)?,
         None => Scenario::from_toml(
@@ -38,20 +41,9 @@ pub fn load_scenario(args: &ScenarioArgs) -> Result<Scenario> {
         )?,
     };
     if let Some(seed) = args.seed {
-        s.seed = seed;
+        s.set_seed(seed);
     }
     Ok(s)
-}
-
-/// Parses a controller name given with `flag`.
-pub fn parse_controller(flag: &str, name: &str) -> Result<ControllerKind> {
-    ControllerKind::parse(name.trim()).ok_or_else(|| {
-        let all: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
-        CliError::bad(format!(
-            "{flag} {name}: unknown controller; allowed: {}",
-            all.join(", ")
-        ))
-    })
 }
 
 /// Prints a JSON value as one object on stdout.
@@ -59,4 +51,29 @@ pub fn print_json(v: &impl serde::Serialize) -> Result<()> {
     let s = serde_json::to_string_pretty(v).map_err(|e| CliError::fail(e.to_string()))?;
     println!("{s}");
     Ok(())
+}
+
+/// A progress bar on stderr when it is a terminal, hidden otherwise.
+pub fn progress_bar(template: &str) -> ProgressBar {
+    let bar = if std::io::stderr().is_terminal() {
+        ProgressBar::with_draw_target(Some(0), ProgressDrawTarget::stderr())
+    } else {
+        ProgressBar::hidden()
+    };
+    if let Ok(style) = ProgressStyle::with_template(template) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar
+}
+
+/// The library's progress callback driving `bar` (its message is the phase).
+pub fn drive(bar: &ProgressBar) -> impl Fn(smcbench_analysis::Progress) + Sync + '_ {
+    move |p| {
+        if bar.length() != Some(p.total) || bar.message() != p.phase {
+            bar.set_length(p.total);
+            bar.set_message(p.phase.to_string());
+            bar.reset();
+        }
+        bar.set_position(p.done);
+    }
 }

@@ -1,84 +1,28 @@
 //! `smcbench run`: one closed-loop run, summarized; optionally its trace.
 
-use smcbench_sim::{Engine, RunSummary};
+use smcbench_analysis::fmt::{num, opt};
+use smcbench_analysis::output::{ensure_dir, write_atomic};
+use smcbench_analysis::trace::CsvTrace;
+use smcbench_sim::{Engine, RunSummary, METRICS};
 
 use crate::cli::RunArgs;
 use crate::error::{CliError, Result};
-use crate::output::{ensure_dir, write_atomic};
-use crate::table::{num, opt, Table};
-use crate::trace::CsvTrace;
+use crate::table::Table;
 
-/// The human-readable summary.
+/// The human-readable summary: the registry's table metrics with unit and meaning.
 pub fn render_summary(r: &RunSummary) -> String {
     let mut t = Table::new(
         &["metric", "value", "unit", "meaning"],
         &[false, true, false, false],
     );
-    let mut add =
-        |k: &str, v: String, u: &str, m: &str| t.row(vec![k.into(), v, u.into(), m.into()]);
-    add(
-        "energy",
-        num(r.energy),
-        "V s",
-        "E = integral of |u_sm| dt (eq:4:2)",
-    );
-    add(
-        "energy_total",
-        num(r.energy_total),
-        "V s",
-        "integral of |u_sm + u_gr| dt",
-    );
-    add(
-        "on_fraction",
-        num(r.on_fraction),
-        "-",
-        "share of samples with u_sm != 0",
-    );
-    add(
-        "commutations",
-        r.commutations.to_string(),
-        "-",
-        "changes of u_sm",
-    );
-    add(
-        "settling_time",
-        opt(r.settling_time),
-        "s",
-        "enters the band for good",
-    );
-    add(
-        "ss_rms",
-        num(r.ss_rms),
-        "m",
-        "steady-state RMS of x - x_r (true)",
-    );
-    add("ss_max", num(r.ss_max), "m", "steady-state max |x - x_r|");
-    add(
-        "ss_rms_measured",
-        num(r.ss_rms_measured),
-        "m",
-        "steady-state RMS of the measured error",
-    );
-    add("final_error", num(r.final_error), "m", "x - x_r at the end");
-    add(
-        "chatter_freq",
-        opt(r.chatter_freq),
-        "rad/s",
-        "dominant steady-state frequency of x",
-    );
-    add("chatter_amp", opt(r.chatter_amp), "m", "its amplitude");
-    add(
-        "disturbance_bound",
-        num(r.disturbance_bound),
-        "N",
-        "worst-case |d| over the run's states",
-    );
-    add(
-        "sigma_m_updates",
-        r.sigma_m_updates.to_string(),
-        "-",
-        "detected extrema of sigma",
-    );
+    for m in METRICS.iter().filter(|m| m.table) {
+        let v = (m.get)(r);
+        let text = match v {
+            Some(x) if m.count => format!("{x}"),
+            _ => opt(v),
+        };
+        t.row(vec![m.name.into(), text, m.unit.into(), m.meaning.into()]);
+    }
     let mut out = format!(
         "smcbench {} run: {} on scenario \"{}\", seed {}, {} samples ({} s)\n\n",
         r.version, r.controller, r.scenario.name, r.seed, r.samples, r.duration
@@ -111,8 +55,8 @@ pub fn render_summary(r: &RunSummary) -> String {
 /// Runs the command.
 pub fn run(a: RunArgs) -> Result<()> {
     let mut scenario = super::load_scenario(&a.scenario)?;
-    if let Some(c) = &a.controller {
-        scenario.controller.kind = super::parse_controller("--controller", c)?;
+    if let Some(c) = a.controller {
+        scenario.set_controller(c.0);
     }
     let kind = scenario.controller.kind;
     let seed = scenario.seed;

@@ -8,8 +8,11 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::engine::{Engine, RunSummary};
-use crate::scenario::{parse_override, Scenario, ScenarioError};
+use smcbench_sim::scenario::parse_override;
+use smcbench_sim::{ControllerKind, Scenario, ScenarioError, ValidScenario, METRICS};
+
+use crate::contender::{Contender, CustomController};
+use crate::error::{Error, Result};
 
 /// One swept key and its values.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -35,7 +38,7 @@ fn value_text(v: &toml::Value) -> String {
 impl Param {
     /// Parses `key=start:stop:n` or `key=v1,v2,…` (whether the key exists is for
     /// [`Scenario::has_key`] to say).
-    pub fn parse(spec: &str) -> Result<Self, ScenarioError> {
+    pub fn parse(spec: &str) -> std::result::Result<Self, ScenarioError> {
         let err = |m: String| ScenarioError::Override {
             arg: format!("--param {spec}"),
             message: m,
@@ -135,7 +138,8 @@ impl Param {
     }
 }
 
-/// A sweep: parameters, seeds and the base scenario.
+/// A sweep: parameters, seeds and the base scenario. Made by [`SweepDef::new`], which checks
+/// the grid; deserialized from a manifest, it is checked again by [`SweepDef::check`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SweepDef {
     /// The parameters, slowest first.
@@ -148,25 +152,17 @@ pub struct SweepDef {
     pub scenario: Scenario,
 }
 
-/// The metrics columns of `results.csv`, after cell, seed, the parameters, controller,
-/// admissible and error.
-pub const METRICS: [&str; 15] = [
-    "energy",
-    "energy_total",
-    "on_fraction",
-    "commutations",
-    "settling_time",
-    "ss_rms",
-    "ss_max",
-    "ss_rms_measured",
-    "ss_max_measured",
-    "final_error",
-    "chatter_freq",
-    "chatter_amp",
-    "disturbance_bound",
-    "sigma_m_updates",
-    "invalid_samples",
-];
+/// The largest number of seeds per cell.
+pub const MAX_SEEDS: u64 = 1_000_000;
+
+/// The largest number of runs of one sweep (2³⁶).
+pub const MAX_ITEMS: u64 = 1 << 36;
+
+/// The metric columns of `results.csv`, after cell, seed, the parameters, controller,
+/// admissible and error: every metric of the registry, in its order.
+pub fn metric_columns() -> impl Iterator<Item = &'static str> {
+    METRICS.iter().map(|m| m.name)
+}
 
 /// One row: an item's outcome.
 #[derive(Clone, Debug, PartialEq)]
@@ -193,7 +189,7 @@ impl Row {
         let mut h = vec!["cell".to_string(), "seed".into()];
         h.extend(params.iter().map(|p| p.key.clone()));
         h.extend(["controller", "admissible", "error"].map(String::from));
-        h.extend(METRICS.iter().map(|m| m.to_string()));
+        h.extend(metric_columns().map(String::from));
         h
     }
 
@@ -214,6 +210,71 @@ impl Row {
 }
 
 impl SweepDef {
+    /// A sweep of `params` × `seeds` on `scenario`, checked: every key is a scenario key
+    /// (not the seed, which is `seeds`), no key twice, 1 ..= [`MAX_SEEDS`] seeds, and at most
+    /// [`MAX_ITEMS`] runs.
+    pub fn new(scenario: &ValidScenario, params: Vec<Param>, seeds: u64) -> Result<Self> {
+        let def = Self {
+            params,
+            seeds,
+            base_seed: scenario.seed,
+            scenario: Scenario::clone(scenario),
+        };
+        def.check()?;
+        Ok(def)
+    }
+
+    /// Checks the grid (see [`SweepDef::new`]).
+    pub fn check(&self) -> Result<()> {
+        if self.params.is_empty() {
+            return Err(Error::input("--param: give at least one swept key"));
+        }
+        for (i, p) in self.params.iter().enumerate() {
+            if p.key == "seed" {
+                return Err(Error::input(format!("--param {}: the seed is not a grid key; use --seeds N (seeds seed, seed+1, ...) and --seed", p.spec)));
+            }
+            if !self.scenario.has_key(&p.path()) {
+                return Err(Error::input(format!(
+                    "--param {}: `{}` is not a scenario key (see `smcbench config`)",
+                    p.spec, p.key
+                )));
+            }
+            if self.params[..i].iter().any(|q| q.key == p.key) {
+                return Err(Error::input(format!(
+                    "--param {}: `{}` is swept twice; give its values in one --param",
+                    p.spec, p.key
+                )));
+            }
+            if p.values.is_empty() || p.values.len() > MAX_VALUES {
+                return Err(Error::input(format!(
+                    "--param {}: {} values, allowed 1 ..= {MAX_VALUES}",
+                    p.spec,
+                    p.values.len()
+                )));
+            }
+        }
+        if self.seeds == 0 || self.seeds > MAX_SEEDS {
+            return Err(Error::input(format!(
+                "--seeds {} is out of range: allowed 1 ..= {MAX_SEEDS}",
+                self.seeds
+            )));
+        }
+        match self.checked_items() {
+            Some(n) if n <= MAX_ITEMS => Ok(()),
+            n => Err(Error::input(format!(
+                "the grid has {} runs: allowed at most 2^36 = {MAX_ITEMS}",
+                n.map(|n| n.to_string())
+                    .unwrap_or_else(|| "more than 2^64".into())
+            ))),
+        }
+    }
+
+    fn checked_items(&self) -> Option<u64> {
+        self.params
+            .iter()
+            .try_fold(self.seeds, |acc, p| acc.checked_mul(p.values.len() as u64))
+    }
+
     /// Number of cells.
     pub fn cells(&self) -> u64 {
         self.params.iter().map(|p| p.values.len() as u64).product()
@@ -237,7 +298,7 @@ impl SweepDef {
     }
 
     /// The scenario of `cell` (validated).
-    pub fn cell_scenario(&self, cell: u64) -> Result<Scenario, ScenarioError> {
+    pub fn cell_scenario(&self, cell: u64) -> std::result::Result<ValidScenario, ScenarioError> {
         let idx = self.indices(cell);
         let values: Vec<(Vec<String>, toml::Value)> = self
             .params
@@ -248,8 +309,9 @@ impl SweepDef {
         self.scenario.with_values(&values, "--param")
     }
 
-    /// Runs item `id` and returns its row.
-    pub fn run_item(&self, id: u64) -> Row {
+    /// Runs item `id` with the cell's built-in controller (`controller.kind`), or with
+    /// `custom` when given, and returns its row.
+    pub fn run_item(&self, id: u64, custom: Option<&CustomController>) -> Row {
         let (cell, j) = (id / self.seeds, id % self.seeds);
         let seed = self.base_seed.wrapping_add(j);
         let idx = self.indices(cell);
@@ -272,46 +334,31 @@ impl SweepDef {
             Ok(s) => s,
             Err(e) => return empty(String::new(), false, e.to_string()),
         };
-        let kind = s.controller.kind;
-        let admissible = match kind {
-            crate::ControllerKind::EsSosmc => {
+        let contender = match custom {
+            Some(c) => Contender::Custom(c.clone()),
+            None => Contender::Builtin(s.controller.kind),
+        };
+        let admissible = match contender.kind() {
+            Some(ControllerKind::EsSosmc) => {
                 smcbench_core::admissible(s.controller.beta1, s.controller.beta2, s.ratio()).is_ok()
             }
-            crate::ControllerKind::Sosmc => s.controller.beta > s.ratio(),
+            Some(ControllerKind::Sosmc) => s.controller.beta > s.ratio(),
             _ => true,
         };
-        // cell_scenario validated s already
-        let engine = match Engine::validated(&s, kind) {
+        let engine = match contender.engine(&s) {
             Ok(e) => e,
-            Err(e) => return empty(kind.name().into(), admissible, e.to_string()),
+            Err(e) => return empty(contender.name().into(), admissible, e.to_string()),
         };
         let m = engine.run(seed, &mut ());
-        let r = RunSummary::new(&s, kind, seed, &m);
-        let metrics = vec![
-            Some(r.energy),
-            Some(r.energy_total),
-            Some(r.on_fraction),
-            Some(r.commutations as f64),
-            r.settling_time,
-            Some(r.ss_rms),
-            Some(r.ss_max),
-            Some(r.ss_rms_measured),
-            Some(r.ss_max_measured),
-            Some(r.final_error),
-            r.chatter_freq,
-            r.chatter_amp,
-            Some(r.disturbance_bound),
-            Some(r.sigma_m_updates as f64),
-            Some(r.invalid_samples as f64),
-        ];
+        let r = engine.summary(seed, &m);
         Row {
             cell,
             seed,
             values,
-            controller: kind.name().into(),
+            controller: contender.name().into(),
             admissible,
             error: String::new(),
-            metrics,
+            metrics: METRICS.iter().map(|m| (m.get)(&r)).collect(),
         }
     }
 }
@@ -326,12 +373,12 @@ mod tests {
     use super::*;
 
     fn def(params: &[&str], seeds: u64) -> SweepDef {
-        SweepDef {
-            params: params.iter().map(|p| Param::parse(p).unwrap()).collect(),
+        SweepDef::new(
+            &ValidScenario::paper_default(),
+            params.iter().map(|p| Param::parse(p).unwrap()).collect(),
             seeds,
-            base_seed: 1,
-            scenario: Scenario::paper_default(),
-        }
+        )
+        .unwrap()
     }
 
     #[test]
@@ -382,13 +429,13 @@ mod tests {
         let mut d = def(&["controller.beta2=0.1,0.95"], 2);
         d.scenario.duration = 0.1;
         d.scenario.metrics.steady_from = 0.05;
-        let a = d.run_item(1);
-        let b = d.run_item(1);
+        let a = d.run_item(1, None);
+        let b = d.run_item(1, None);
         assert_eq!(a, b);
         assert_eq!(a.seed, 2);
         assert!(a.error.is_empty() && a.admissible && a.metrics[0].is_some());
         // β₂ = 0.95 > β₁ = 0.85: rejected by validation, the row says why
-        let bad = d.run_item(2);
+        let bad = d.run_item(2, None);
         assert!(bad.error.contains("controller.beta2"), "{}", bad.error);
         assert!(bad.metrics.iter().all(Option::is_none));
         assert_eq!(Row::header(&d.params).len(), bad.fields().len());

@@ -5,6 +5,8 @@
 
 use std::sync::Once;
 
+use smcbench_analysis::Error;
+
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
@@ -573,21 +575,21 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Figure) -> Result<
 }
 
 /// Renders `f` to SVG text.
-pub fn svg(f: &impl Drawable) -> anyhow::Result<String> {
+pub fn svg(f: &impl Drawable) -> Result<String, Error> {
     register_font();
     let mut s = String::new();
     f.draw_on(SVGBackend::with_string(&mut s, f.size()).into_drawing_area())
-        .map_err(|e| anyhow::anyhow!("cannot draw {}: {e}", f.title()))?;
+        .map_err(|e| Error::Failed(format!("cannot draw {}: {e}", f.title())))?;
     Ok(s)
 }
 
 /// Renders `f` to PNG bytes.
-pub fn png(f: &impl Drawable) -> anyhow::Result<Vec<u8>> {
+pub fn png(f: &impl Drawable) -> Result<Vec<u8>, Error> {
     register_font();
     let (w, h) = f.size();
     let mut buf = vec![255u8; (w * h * 3) as usize];
     f.draw_on(BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area())
-        .map_err(|e| anyhow::anyhow!("cannot draw {}: {e}", f.title()))?;
+        .map_err(|e| Error::Failed(format!("cannot draw {}: {e}", f.title())))?;
     let mut out = Vec::new();
     {
         let mut enc = ::png::Encoder::new(&mut out, w, h);
@@ -595,8 +597,10 @@ pub fn png(f: &impl Drawable) -> anyhow::Result<Vec<u8>> {
         enc.set_depth(::png::BitDepth::Eight);
         enc.set_compression(::png::Compression::Best);
         enc.set_adaptive_filter(::png::AdaptiveFilterType::Adaptive);
-        let mut wr = enc.write_header()?;
-        wr.write_image_data(&buf)?;
+        let fail =
+            |e: ::png::EncodingError| Error::Failed(format!("cannot encode {}: {e}", f.title()));
+        let mut wr = enc.write_header().map_err(fail)?;
+        wr.write_image_data(&buf).map_err(fail)?;
     }
     Ok(out)
 }

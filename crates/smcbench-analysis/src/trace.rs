@@ -6,10 +6,10 @@
 
 use std::io::Write;
 
-use anyhow::Context;
 use serde::Serialize;
 use smcbench_sim::{Observer, Sample};
 
+use crate::error::{Error, Result};
 use crate::output::AtomicFile;
 
 /// One row of `trace.csv`.
@@ -40,7 +40,7 @@ pub struct CsvTrace {
 
 impl CsvTrace {
     /// Starts `path` (atomically: it appears only on [`CsvTrace::finish`]).
-    pub fn create(path: &std::path::Path, seed: u64) -> anyhow::Result<Self> {
+    pub fn create(path: &std::path::Path, seed: u64) -> Result<Self> {
         Ok(Self {
             writer: csv::Writer::from_writer(AtomicFile::create(path)?),
             seed,
@@ -48,16 +48,19 @@ impl CsvTrace {
         })
     }
 
-    /// Flushes and renames the file into place.
-    pub fn finish(self) -> anyhow::Result<()> {
+    /// Flushes and renames the file into place; the first write error is reported here
+    /// (naming the file), and the temporary file is removed.
+    pub fn finish(self) -> Result<()> {
         if let Some(e) = self.error {
-            return Err(e).context("cannot write the trace");
+            let target = self.writer.get_ref().target().to_path_buf();
+            return Err(Error::io(&target, e));
         }
+        let target = self.writer.get_ref().target().to_path_buf();
         let mut f = self
             .writer
             .into_inner()
-            .map_err(|e| anyhow::anyhow!("cannot write the trace: {}", e.error()))?;
-        f.flush()?;
+            .map_err(|e| Error::io(&target, e.error()))?;
+        f.flush().map_err(|e| Error::io(f.target(), e))?;
         f.commit()
     }
 }
@@ -90,7 +93,7 @@ impl Observer for CsvTrace {
 }
 
 /// Writes a kept trace to `path` atomically.
-pub fn write_trace(path: &std::path::Path, seed: u64, samples: &[Sample]) -> anyhow::Result<()> {
+pub fn write_trace(path: &std::path::Path, seed: u64, samples: &[Sample]) -> Result<()> {
     let mut t = CsvTrace::create(path, seed)?;
     for s in samples {
         t.sample(s);

@@ -4,8 +4,11 @@
 
 use std::fmt::Write;
 
-use crate::commands::compare::{summary_metric, CompareSummary, STAT_METRICS};
-use crate::table::{num, opt};
+use smcbench_analysis::fmt::{num, opt};
+use smcbench_analysis::CompareSummary;
+use smcbench_sim::METRICS;
+
+use crate::figures::caption;
 
 /// HTML-escapes text.
 pub fn esc(s: &str) -> String {
@@ -23,16 +26,6 @@ th{background:#f3f3f3}td.num{text-align:right;font-variant-numeric:tabular-nums}
 figure{margin:1.5em 0}figure svg{width:100%;height:auto;border:1px solid #eee}figcaption{color:#555;font-size:.92em}\
 .muted{color:#666}code{background:#f5f5f5;padding:0 .2em}\
 table#statistics td.num span{display:block;white-space:nowrap}table#statistics{font-size:.85em}section{overflow-x:auto}";
-
-fn caption(name: &str) -> &'static str {
-    match name {
-        "position" => "Position response x(t) of both controllers with the reference x_r, and the steady-state error with ±σ_n (cf. the paper's Fig. 5a).",
-        "energy" => "Control energy E(t) = ∫|u_sm| dt (eq:4:2; cf. the paper's Fig. 5b).",
-        "control" => "The sliding-mode control u_sm over a short window: TSM switches between ±U, ES-SOSMC between −U, 0 and U.",
-        "phase" => "The true state (x − x_r, ẋ) of both runs and the switching surface σ = 0.",
-        _ => "",
-    }
-}
 
 fn flatten(prefix: &str, v: &serde_json::Value, out: &mut Vec<(String, String)>) {
     match v {
@@ -113,10 +106,10 @@ pub fn html(summary: &CompareSummary, figures: &[(&str, &str)]) -> String {
         let _ = write!(h, "<th>{}</th>", esc(n));
     }
     h.push_str("</tr></thead><tbody>\n");
-    for (key, unit) in STAT_METRICS {
-        let _ = write!(h, "<tr><td>{key}</td><td>{}</td>", esc(unit));
+    for m in METRICS.iter().filter(|m| m.stat) {
+        let _ = write!(h, "<tr><td>{}</td><td>{}</td>", m.name, esc(m.unit));
         for n in names {
-            let cell = opt(summary_metric(&summary.runs[n], key));
+            let cell = opt((m.get)(&summary.runs[n]));
             let _ = write!(h, "<td class=\"num\">{cell}</td>");
         }
         h.push_str("</tr>\n");
@@ -128,10 +121,10 @@ pub fn html(summary: &CompareSummary, figures: &[(&str, &str)]) -> String {
             let _ = write!(h, "<th>{}</th>", esc(n));
         }
         h.push_str("</tr></thead><tbody>\n");
-        for (key, _) in STAT_METRICS {
-            let _ = write!(h, "<tr><td>{key}</td>");
+        for m in METRICS.iter().filter(|m| m.stat) {
+            let _ = write!(h, "<tr><td>{}</td>", m.name);
             for n in names {
-                let cell = match summary.statistics[n].get(key).cloned().flatten() {
+                let cell = match summary.statistics[n].get(m.name).cloned().flatten() {
                     Some(st) => format!(
                         "<span>{} ± {}</span><span>[{}, {}]</span><span>CI [{}, {}]</span><span>n = {}</span>",
                         num(st.mean),

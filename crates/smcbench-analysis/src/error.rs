@@ -1,0 +1,57 @@
+//! The error of the orchestration calls (compare, sweep, design): bad input, or a failure to
+//! read or write a file. Skins map [`Error::is_bad_input`] to their convention (the CLI's exit
+//! code 2, Python's `ValueError`).
+
+use std::path::Path;
+
+use smcbench_sim::ScenarioError;
+
+use crate::AnalysisError;
+
+/// Why an orchestration call failed.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A scenario value, file or override was rejected.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// A design input out of range.
+    #[error("--{0}")]
+    Analysis(#[from] AnalysisError),
+    /// Any other bad input (an option, a grid, a file's content), with its message.
+    #[error("{0}")]
+    Input(String),
+    /// Reading or writing a file failed.
+    #[error("{path}: {message}")]
+    Io {
+        /// The file or directory.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
+    /// Anything else.
+    #[error("{0}")]
+    Failed(String),
+}
+
+impl Error {
+    /// Bad input (exit code 2 on the command line).
+    pub fn input(message: impl Into<String>) -> Self {
+        Self::Input(message.into())
+    }
+
+    /// An I/O failure on `path`.
+    pub fn io(path: &Path, e: impl std::fmt::Display) -> Self {
+        Self::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        }
+    }
+
+    /// Whether the input was at fault (rather than the machine).
+    pub fn is_bad_input(&self) -> bool {
+        matches!(self, Self::Scenario(_) | Self::Analysis(_) | Self::Input(_))
+    }
+}
+
+/// The result of an orchestration call.
+pub type Result<T> = std::result::Result<T, Error>;

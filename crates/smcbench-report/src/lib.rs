@@ -1,0 +1,405 @@
+//! # smcbench-report
+//!
+//! Figures and the HTML report, in one home with their captions: the compare figures
+//! (position, energy, control, phase), the design figures (the paper's Figs. 1–3 as derived
+//! bounds), the sweep's heat maps, and `report.html`. Everything renders to SVG and PNG with
+//! an embedded font, so no system library or font is needed. Each `write_*` call renders every
+//! file before it writes the first, so a drawing failure leaves the directory untouched.
+//!
+//! ```
+//! use smcbench_analysis::compare::{compare, CompareOptions};
+//! use smcbench_sim::{ControllerKind, ValidScenario};
+//!
+//! let mut s = ValidScenario::paper_default().into_inner();
+//! s.duration = 0.2;
+//! s.metrics.steady_from = 0.1;
+//! let c = compare(&s.validate()?, &[ControllerKind::Tsm.into(), ControllerKind::EsSosmc.into()],
+//!                 &CompareOptions { robustness: false, ..Default::default() })?;
+//! let dir = tempfile::tempdir().unwrap();
+//! smcbench_report::write_compare(dir.path(), &c)?;
+//! assert!(dir.path().join("report.html").exists());
+//! # Ok::<(), smcbench_analysis::Error>(())
+//! ```
+
+pub mod figures;
+pub mod html;
+pub mod plot;
+
+use std::path::Path;
+
+use plotters::chart::SeriesLabelPosition;
+use plotters::style::RGBColor;
+use rayon::prelude::*;
+use smcbench_analysis::design::{j, j_hat, optimal_beta2};
+use smcbench_analysis::evaluate::DesignOutput;
+use smcbench_analysis::fmt::num;
+use smcbench_analysis::output::{ensure_dir, write_atomic};
+use smcbench_analysis::sweep::{CellAgg, SweepDef};
+use smcbench_analysis::trace::write_trace;
+use smcbench_analysis::{Comparison, Error, Result};
+use smcbench_core::admissible;
+use smcbench_sim::METRICS;
+
+use crate::figures::RunView;
+use crate::plot::{Figure, Heatmap, Panel, Series};
+
+/// A rendered figure: its file stem, SVG text and PNG bytes.
+pub struct Rendered {
+    /// File stem (`position`, `map-energy`, …).
+    pub name: String,
+    /// SVG text.
+    pub svg: String,
+    /// PNG bytes.
+    pub png: Vec<u8>,
+}
+
+/// A figure of either kind.
+enum Fig {
+    Line(Figure),
+    Map(Box<Heatmap>),
+}
+
+impl plot::Drawable for Fig {
+    fn size(&self) -> (u32, u32) {
+        match self {
+            Self::Line(f) => f.size(),
+            Self::Map(h) => h.size(),
+        }
+    }
+    fn title(&self) -> &str {
+        match self {
+            Self::Line(f) => f.title(),
+            Self::Map(h) => h.title(),
+        }
+    }
+    fn draw_on<DB: plotters::prelude::DrawingBackend>(
+        &self,
+        root: plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
+    ) -> std::result::Result<(), String> {
+        match self {
+            Self::Line(f) => f.draw_on(root),
+            Self::Map(h) => h.draw_on(root),
+        }
+    }
+}
+
+fn render_all(figs: Vec<(String, Fig)>) -> Result<Vec<Rendered>> {
+    figs.par_iter()
+        .map(|(name, f)| {
+            Ok(Rendered {
+                name: name.clone(),
+                svg: plot::svg(f)?,
+                png: plot::png(f)?,
+            })
+        })
+        .collect()
+}
+
+fn write_rendered(dir: &Path, figs: &[Rendered]) -> Result<()> {
+    for r in figs {
+        write_atomic(&dir.join(format!("{}.svg", r.name)), r.svg.as_bytes())?;
+        write_atomic(&dir.join(format!("{}.png", r.name)), &r.png)?;
+    }
+    Ok(())
+}
+
+/// The four compare figures of a comparison (first seed), rendered.
+pub fn compare_figures(c: &Comparison) -> Result<Vec<Rendered>> {
+    let s = &c.summary.scenario;
+    let seed = c.summary.seed;
+    let views: Vec<RunView> = c
+        .summary
+        .controllers
+        .iter()
+        .zip(&c.traces)
+        .zip(&c.metrics)
+        .map(|((name, t), m)| RunView {
+            name,
+            trace: t,
+            metrics: m,
+        })
+        .collect();
+    let surface = s
+        .parts()
+        .surface()
+        .map_err(|e| Error::input(e.to_string()))?;
+    let position = figures::position(s, &views, seed);
+    let energy = figures::energy(s, &views, seed);
+    let control = figures::control(s, &views, seed);
+    let phase = figures::phase(s, &views, seed, surface);
+    render_all(vec![
+        ("position".into(), Fig::Line(position)),
+        ("energy".into(), Fig::Line(energy)),
+        ("control".into(), Fig::Line(control)),
+        ("phase".into(), Fig::Line(phase)),
+    ])
+}
+
+/// Writes everything `smcbench compare` writes into `dir`: `summary.json`, one
+/// `trace-<controller>.csv` per controller, the figures (SVG, PNG) and `report.html`.
+pub fn write_compare(dir: &Path, c: &Comparison) -> Result<()> {
+    let json = serde_json::to_vec_pretty(&c.summary).map_err(|e| Error::Failed(e.to_string()))?;
+    let figs = if c.traces.is_empty() {
+        Vec::new()
+    } else {
+        compare_figures(c)?
+    };
+    let svgs: Vec<(&str, &str)> = figs
+        .iter()
+        .map(|r| (r.name.as_str(), r.svg.as_str()))
+        .collect();
+    let page = html::html(&c.summary, &svgs);
+    ensure_dir(dir)?;
+    write_atomic(&dir.join("summary.json"), &json)?;
+    for (name, t) in c.summary.controllers.iter().zip(&c.traces) {
+        write_trace(&dir.join(format!("trace-{name}.csv")), c.summary.seed, t)?;
+    }
+    write_rendered(dir, &figs)?;
+    write_atomic(&dir.join("report.html"), page.as_bytes())?;
+    Ok(())
+}
+
+/// The three design figures: the admissible region (the paper's Fig. 1), Ĵ over β₁
+/// (Fig. 2) and the map of J − Ĵ (Fig. 3), as derived bounds, written to `dir`.
+pub fn write_design_figures(o: &DesignOutput, dir: &Path) -> Result<()> {
+    let r = o.ratio;
+    let scale = o.u.sqrt();
+    let blue = RGBColor(31, 119, 180);
+    let black = RGBColor(0, 0, 0);
+    let red = RGBColor(214, 39, 40);
+    let b1s: Vec<f64> = (1..400).map(|i| r + (1.0 - r) * i as f64 / 400.0).collect();
+    let optimum: Vec<(f64, f64)> = b1s
+        .iter()
+        .filter_map(|&b1| optimal_beta2(b1, r).ok().flatten().map(|o| (b1, o.beta2)))
+        .collect();
+    let mut tri = vec![
+        Series::polygon(
+            "admissible (eq:2:1:8-10)",
+            blue,
+            vec![(r, r), (1.0, 1.0), (1.0, 2.0 * r - 1.0)],
+        ),
+        Series::line(
+            "beta1 + beta2 = 2D/U",
+            black,
+            vec![(r, r), (1.0, 2.0 * r - 1.0)],
+        )
+        .dashed(),
+        Series::line(
+            "beta2 = beta1 (SOSMC)",
+            RGBColor(44, 160, 44),
+            vec![(0.0, 0.0), (1.0, 1.0)],
+        ),
+        Series::line("optimal beta2 (min J - J_hat)", red, optimum.clone()),
+    ];
+    let (b1, b2) = (o.beta1, o.beta2);
+    tri.push(Series::line(
+        &format!("evaluated pair ({}, {})", num(b1), num(b2)),
+        black,
+        vec![
+            (b1 - 0.02, b2),
+            (b1 + 0.02, b2),
+            (b1, b2),
+            (b1, b2 - 0.02),
+            (b1, b2 + 0.02),
+        ],
+    ));
+    let fig1 = Figure {
+        title: format!(
+            "Admissible (beta1, beta2) for D/U = {} (derived bound)",
+            num(r)
+        ),
+        size: (900, 760),
+        panels: vec![Panel {
+            title: "eq:2:1:8-10 and the optimum of eq:2:1:11-13".into(),
+            x_label: "beta1 [-]".into(),
+            y_label: "beta2 [-]".into(),
+            series: tri,
+            y_range: Some((-1.0, 1.0)),
+            x_range: Some((0.0, 1.0)),
+            legend: SeriesLabelPosition::UpperLeft,
+        }],
+    };
+    let jh: Vec<(f64, f64)> = b1s
+        .iter()
+        .filter_map(|&b| {
+            j_hat(b, o.u, o.d)
+                .ok()
+                .filter(|v| v.is_finite())
+                .map(|v| (b, v))
+        })
+        .collect();
+    let cap = 8.0 * o.j_hat_min;
+    let mut s2 = vec![Series::line(
+        "J_hat(beta1)",
+        blue,
+        jh.into_iter().filter(|p| p.1 <= cap).collect(),
+    )];
+    if let Some(jm) = o.jhat_max {
+        s2.push(
+            Series::line(
+                &format!("J_hat_max = {}", num(jm)),
+                red,
+                vec![(r, jm), (1.0, jm)],
+            )
+            .dashed(),
+        );
+    }
+    let fig2 = Figure {
+        title: format!(
+            "SOSMC convergence-time factor J_hat for D/U = {} (derived bound)",
+            num(r)
+        ),
+        size: (900, 560),
+        panels: vec![Panel {
+            title: "J_hat(beta1) = t_hat/(1 - sqrt(rho_hat))".into(),
+            x_label: "beta1 [-]".into(),
+            y_label: "J_hat [s/sqrt(m)]".into(),
+            series: s2,
+            y_range: Some((0.0, cap)),
+            x_range: Some((r, 1.0)),
+            legend: SeriesLabelPosition::UpperRight,
+        }],
+    };
+    let n = 120;
+    let xs: Vec<f64> = (0..n)
+        .map(|i| r + (1.0 - r) * (i as f64 + 0.5) / n as f64)
+        .collect();
+    let ys: Vec<f64> = (0..n)
+        .map(|i| -1.0 + 2.0 * (i as f64 + 0.5) / n as f64)
+        .collect();
+    let z: Vec<Vec<f64>> = ys
+        .iter()
+        .map(|&b2| {
+            xs.iter()
+                .map(|&b1| {
+                    if admissible(b1, b2, r).is_err() {
+                        return f64::NAN;
+                    }
+                    match (j(b1, b2, 1.0, r), j_hat(b1, 1.0, r)) {
+                        (Ok(a), Ok(b)) if a.is_finite() && b.is_finite() => (a - b) / scale,
+                        _ => f64::NAN,
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    // J − Ĵ → +∞ at the eq:2:1:8 edge (ρ → 1) and → −∞ as β₁ → 1: clip the colour range
+    // symmetrically to the 5th percentile, so the savings region (blue) shows its structure
+    let mut finite: Vec<f64> = z
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|v| v.is_finite())
+        .collect();
+    finite.sort_by(f64::total_cmp);
+    let p5 = finite
+        .get(finite.len() / 20)
+        .copied()
+        .unwrap_or(-1.0)
+        .min(-f64::MIN_POSITIVE);
+    let (lo, hi) = (p5, -p5);
+    let z: Vec<Vec<f64>> = z
+        .into_iter()
+        .map(|row| {
+            row.into_iter()
+                .map(|v| if v.is_finite() { v.clamp(lo, hi) } else { v })
+                .collect()
+        })
+        .collect();
+    let fig3 = Heatmap {
+        title: format!(
+            "J - J_hat over (beta1, beta2) for D/U = {} (derived bound)",
+            num(r)
+        ),
+        x_label: "beta1 [-]".into(),
+        y_label: "beta2 [-]".into(),
+        z_label: "J - J_hat [s/sqrt(m)]".into(),
+        xs,
+        ys,
+        z,
+        masked_label: "inadmissible".into(),
+        marked: Vec::new(),
+        marked_label: String::new(),
+        diverging: true,
+        overlay: vec![Series::line("optimal beta2", black, optimum)],
+        size: (1000, 760),
+    };
+    let figs = render_all(vec![
+        ("admissible".into(), Fig::Line(fig1)),
+        ("j_hat".into(), Fig::Line(fig2)),
+        ("j_map".into(), Fig::Map(Box::new(fig3))),
+    ])?;
+    ensure_dir(dir)?;
+    write_rendered(dir, &figs)
+}
+
+/// The heat maps of a sweep over two ranges (every cell aggregated): one per metric with a
+/// map title in the registry (`map-energy`, `map-settling_time`, `map-ss_rms`), written to
+/// `dir`. Inadmissible (β₁, β₂) cells are crossed; invalid or never-settled cells are grey.
+/// Returns `false` (and writes nothing) when the sweep is not such a grid.
+pub fn write_sweep_maps(dir: &Path, def: &SweepDef, cells: &[CellAgg]) -> Result<bool> {
+    let wanted = def.params.len() == 2
+        && def.params.iter().all(|p| {
+            p.spec
+                .split_once('=')
+                .is_some_and(|(_, r)| r.split(':').count() == 3)
+                && p.values.len() >= 2
+        });
+    if !wanted || cells.len() as u64 != def.cells() {
+        return Ok(false);
+    }
+    let (px, py) = (&def.params[0], &def.params[1]);
+    let xs: Vec<f64> = (0..px.values.len()).filter_map(|i| px.number(i)).collect();
+    let ys: Vec<f64> = (0..py.values.len()).filter_map(|i| py.number(i)).collect();
+    if xs.len() != px.values.len() || ys.len() != py.values.len() {
+        return Ok(false);
+    }
+    let cell = |ix: usize, iy: usize| cells.get(ix * ys.len() + iy);
+    let mut maps = Vec::new();
+    for (k, m) in METRICS.iter().enumerate() {
+        let Some(label) = m.map else { continue };
+        let z: Vec<Vec<f64>> = (0..ys.len())
+            .map(|iy| {
+                (0..xs.len())
+                    .map(|ix| match cell(ix, iy) {
+                        Some(c) if c.errors == 0 => {
+                            c.moments[k].stats().map(|s| s.mean).unwrap_or(f64::NAN)
+                        }
+                        _ => f64::NAN,
+                    })
+                    .collect()
+            })
+            .collect();
+        let marked: Vec<Vec<bool>> = (0..ys.len())
+            .map(|iy| {
+                (0..xs.len())
+                    .map(|ix| cell(ix, iy).is_some_and(|c| !c.admissible))
+                    .collect()
+            })
+            .collect();
+        maps.push((
+            format!("map-{}", m.name),
+            Fig::Map(Box::new(Heatmap {
+                title: format!(
+                    "{label} over {} seeds, scenario \"{}\", seeds from {}",
+                    def.seeds, def.scenario.name, def.base_seed
+                ),
+                x_label: px.key.clone(),
+                y_label: py.key.clone(),
+                z_label: label.into(),
+                xs: xs.clone(),
+                ys: ys.clone(),
+                z,
+                masked_label: "invalid or never settled".into(),
+                marked,
+                marked_label: "inadmissible (eq:2:1:8-10)".into(),
+                diverging: false,
+                overlay: Vec::new(),
+                size: (1000, 760),
+            })),
+        ));
+    }
+    let figs = render_all(maps)?;
+    write_rendered(dir, &figs)?;
+    Ok(true)
+}
