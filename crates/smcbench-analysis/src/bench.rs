@@ -20,7 +20,7 @@ use crate::error::{Error, Result};
 /// What `bench --json` prints.
 #[derive(Debug, Serialize)]
 pub struct BenchOutput {
-    /// Median single-run time per controller [ms].
+    /// Median single-run time per controller \[ms\].
     pub run_ms: BTreeMap<String, f64>,
     /// Runs per second on one thread.
     pub runs_per_s_1: f64,
@@ -30,13 +30,13 @@ pub struct BenchOutput {
     pub threads: usize,
     /// runs_per_s_all / runs_per_s_1.
     pub speedup: f64,
-    /// One ES-SOSMC controller step [ns].
+    /// One ES-SOSMC controller step \[ns\].
     pub step_ns: f64,
-    /// The integrator's max |Δx| at the setting in use [m].
+    /// The integrator's max |Δx| at the setting in use \[m\].
     pub accuracy_m: f64,
     /// Integration substeps per sample in use.
     pub substeps: u32,
-    /// The step-halving study on the default run without noise: max |Δx| [m] at 1, 2 and 4
+    /// The step-halving study on the default run without noise: max |Δx| \[m\] at 1, 2 and 4
     /// substeps against 64 (fourth order: each halving divides it by about 16).
     pub halving_m: Vec<(u32, f64)>,
     /// Repetitions behind each `run_ms` median.

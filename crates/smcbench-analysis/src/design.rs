@@ -1,7 +1,7 @@
-//! Design formulas of ES-SOSMC and SOSMC (theory.md §2, §3, §5). **Derived bounds**: this
+//! Design formulas of ES-SOSMC and SOSMC (docs/theory.md §2, §3, §5). **Derived bounds**: this
 //! project's derivation from the worst-case argument of the paper's reference
-//! [ruderman2023energy], checked against every condition the paper prints (it reproduces
-//! eq:2:1:3 and eq:2:1:8 exactly); never the paper's published numbers.
+//! \[ruderman2023energy\], checked against every condition the paper prints (it reproduces
+//! eq. (9) and eq. (14) exactly); never the paper's published numbers.
 //!
 //! Setting: σ̈ = u + d, |d| ≤ D < U, σ_M the last extremum. One ES-SOSMC cycle from σ_Mi > 0:
 //! u = −U down to β₁σ_Mi, u = 0 down to β₂σ_Mi, u = +U until σ̇ = 0. With
@@ -26,17 +26,17 @@ use crate::{check, AnalysisError};
 /// Worst-case bounds of one ES-SOSMC reaching cycle (derived bound).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct CycleBounds {
-    /// Smallest ratio σ_M,i+1/σ_M,i [-].
+    /// Smallest ratio σ_M,i+1/σ_M,i \[-\].
     pub r_min: f64,
-    /// Largest ratio [-].
+    /// Largest ratio \[-\].
     pub r_max: f64,
-    /// Contraction ρ = max(|r_min|, |r_max|) [-].
+    /// Contraction ρ = max(|r_min|, |r_max|) \[-\].
     pub rho: f64,
     /// `true` when the worst-case disturbance stalls the coasting phase (second r_max branch).
     pub stall: bool,
-    /// Braking on-time bound t₁ per √|σ_Mi| [s/√unit].
+    /// Braking on-time bound t₁ per √|σ_Mi| \[s/√unit\].
     pub t1: f64,
-    /// Reversing on-time bound t₃ per √|σ_Mi| [s/√unit].
+    /// Reversing on-time bound t₃ per √|σ_Mi| \[s/√unit\].
     pub t3: f64,
 }
 
@@ -176,19 +176,19 @@ pub fn minimize(f: impl Fn(f64) -> f64, lo: f64, hi: f64, n: usize) -> Option<(f
     Some(if v <= best { (x, v) } else { (xs[bi], best) })
 }
 
-/// The optimum of eq:2:1:11–13 for a fixed β₁ and ratio D/U (U = 1).
+/// The optimum of eq. (17)–(19) for a fixed β₁ and ratio D/U (U = 1).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Optimum {
     /// The admissible β₂ minimizing J − Ĵ.
     pub beta2: f64,
     /// J at the optimum.
     pub j: f64,
-    /// J − Ĵ at the optimum (< 0: the hard constraint eq:2:1:13 holds).
+    /// J − Ĵ at the optimum (< 0: the hard constraint eq. (19) holds).
     pub j_minus_j_hat: f64,
 }
 
 /// The admissible β₂ ∈ (max(−1, 2R − β₁), β₁) minimizing J − Ĵ for β₁ and R = D/U, subject
-/// to J − Ĵ < 0 (eq:2:1:13). `None` when no admissible β₂ satisfies the constraint.
+/// to J − Ĵ < 0 (eq. (19)). `None` when no admissible β₂ satisfies the constraint.
 pub fn optimal_beta2(beta1: f64, ratio: f64) -> Result<Option<Optimum>, AnalysisError> {
     let r = check("ratio", ratio, "(0, 1)", ratio > 0.0 && ratio < 1.0)?;
     let b1 = check("beta1", beta1, "[0, 1)", (0.0..1.0).contains(&beta1))?;
@@ -218,7 +218,7 @@ pub fn beta1_min_j_hat(ratio: f64) -> Result<(f64, f64), AnalysisError> {
     })
 }
 
-/// β₁ chosen from a bound Ĵ_max (eq:2:1:12): the largest β₁ with Ĵ(β₁) ≤ Ĵ_max (U = 1).
+/// β₁ chosen from a bound Ĵ_max (eq. (18)): the largest β₁ with Ĵ(β₁) ≤ Ĵ_max (U = 1).
 /// Largest, because J − Ĵ decreases towards β₁ → 1: this leaves the most room to save
 /// energy within the allowed SOSMC convergence time. `None` when even the fastest SOSMC
 /// exceeds Ĵ_max.
@@ -244,7 +244,7 @@ pub fn beta1_for_j_hat_max(j_hat_max: f64, ratio: f64) -> Result<Option<f64>, An
     Ok(Some(a))
 }
 
-/// The window of the terminal-surface factor α for r = D/(K·U) (theory.md §5): terminal
+/// The window of the terminal-surface factor α for r = D/(K·U) (docs/theory.md §5): terminal
 /// mode without twisting needs α > 1/(2(1 − r)); the coasting cannot reverse σ̇ while
 /// x₂ ≠ 0 if α < 1/(2r). Returns (lower, upper); empty when lower ≥ upper.
 pub fn alpha_window(ratio: f64) -> Result<(f64, f64), AnalysisError> {
@@ -284,7 +284,7 @@ mod tests {
     #[test]
     fn eq_2_1_3_from_the_sosmc_lower_end() {
         // With gain bounds K_m, K_M and modulation γ*, the lower end of the SOSMC ratio is
-        // β − (1 − β)(K_M U + D)/(γ* K_m U − D); requiring > −1 gives eq:2:1:3:
+        // β − (1 − β)(K_M U + D)/(γ* K_m U − D); requiring > −1 gives eq. (9):
         // γ* > (2D + (1 − β) K_M U)/((1 + β) K_m U).
         let (b, km, kmax, u, d): (f64, f64, f64, f64, f64) = (0.6, 0.8, 1.3, 1.0, 0.2);
         let gamma = (2.0 * d + (1.0 - b) * kmax * u) / ((1.0 + b) * km * u);
@@ -347,7 +347,7 @@ mod tests {
 
     #[test]
     fn alpha_window_of_the_actuator() {
-        // theory.md §5: for r = 0.381 the window is 0.81 < α < 1.31, and α = 1.2 lies in it
+        // docs/theory.md §5: for r = 0.381 the window is 0.81 < α < 1.31, and α = 1.2 lies in it
         let (lo, hi) = alpha_window(1.0 / (3.28 * 0.8)).unwrap();
         assert!(
             (lo - 0.81).abs() < 0.005 && (hi - 1.31).abs() < 0.005,

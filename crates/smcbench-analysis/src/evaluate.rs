@@ -45,7 +45,7 @@ pub struct DesignOutput {
     pub beta2: f64,
     /// "flag", "scenario" or "optimum".
     pub beta2_source: String,
-    /// Whether (β₁, β₂) satisfies eq:2:1:8–10.
+    /// Whether (β₁, β₂) satisfies eq. (14)–(16).
     pub admissible: bool,
     /// Why not, when not.
     pub reason: Option<String>,
@@ -65,9 +65,9 @@ pub struct DesignOutput {
     pub t3: Option<f64>,
     /// See `t1`.
     pub t_hat: Option<f64>,
-    /// J(β₁, β₂) [s/√m] (null when ρ ≥ 1).
+    /// J(β₁, β₂) \[s/√m\] (null when ρ ≥ 1).
     pub j: Option<f64>,
-    /// Ĵ(β₁) [s/√m].
+    /// Ĵ(β₁) \[s/√m\].
     pub j_hat: Option<f64>,
     /// J − Ĵ.
     pub j_minus_j_hat: Option<f64>,
@@ -83,7 +83,7 @@ pub struct DesignOutput {
     pub beta1_min_j_hat: f64,
     /// See `beta1_min_j_hat`.
     pub j_hat_min: f64,
-    /// The terminal-surface window α ∈ (lo, hi) (theory.md §5).
+    /// The terminal-surface window α ∈ (lo, hi) (docs/theory.md §5).
     pub alpha_window: (f64, f64),
     /// The scenario's α and whether it lies in the window (scenario only).
     pub alpha: Option<f64>,
@@ -119,7 +119,7 @@ pub struct DesignRequest {
     pub beta1: Option<f64>,
     /// β₂ to evaluate (default: the scenario's, else the optimum).
     pub beta2: Option<f64>,
-    /// Ĵ_max of eq:2:1:12: β₁ is the largest with Ĵ(β₁) ≤ Ĵ_max (normalized U = 1).
+    /// Ĵ_max of eq. (18): β₁ is the largest with Ĵ(β₁) ≤ Ĵ_max (normalized U = 1).
     pub jhat_max: Option<f64>,
 }
 
@@ -236,7 +236,7 @@ pub fn design(a: &DesignRequest) -> Result<DesignOutput> {
         alpha_window: alpha_window(ratio).map_err(bad)?,
         alpha,
         alpha_in_window,
-        note: "derived bounds (theory.md §2-§5), not the paper's published numbers; J and J_hat in s/sqrt(unit of sigma) for the u and d given".into(),
+        note: "derived bounds (docs/theory.md §2-§5), not the paper's published numbers; J and J_hat in s/sqrt(unit of sigma) for the u and d given".into(),
     };
     Ok(out)
 }
@@ -262,11 +262,11 @@ pub struct ChatterOutput {
     pub beta1: f64,
     /// β₂.
     pub beta2: f64,
-    /// Actuator lag μ [s].
+    /// Actuator lag μ \[s\].
     pub lag: f64,
-    /// Plant gain g [(m/s²)/V].
+    /// Plant gain g \[(m/s²)/V\].
     pub gain: f64,
-    /// Relay amplitude U [V].
+    /// Relay amplitude U \[V\].
     #[serde(rename = "u")]
     pub amplitude_u: f64,
     /// The harmonic balance.
@@ -309,7 +309,7 @@ pub fn chatter(
         gain,
         amplitude_u: amplitude,
         hb,
-        note: "harmonic balance: omega is eq:2:3:5; amplitude_paper is the paper's eq:2:3:6 value; amplitude and on_fraction are derived bounds (theory.md §4)",
+        note: "harmonic balance: omega is eq. (26); amplitude_paper is the paper's eq. (27) value; amplitude and on_fraction are derived bounds (docs/theory.md §4)",
         simulated,
     })
 }

@@ -1,4 +1,4 @@
-//! The paper's five findings (SPEC §10, §13), evaluated on a TSM run and an ES-SOSMC run of
+//! The paper's five findings (docs/model.md §10, §13), evaluated on a TSM run and an ES-SOSMC run of
 //! the same scenario and noise:
 //! 1. both settling times exist;
 //! 2. both steady-state RMS errors (true position) are below σ_n, so the sensor cannot tell
@@ -6,7 +6,7 @@
 //! 3. settling time TSM < ES-SOSMC;
 //! 4. E_ES < E_TSM at the end, and E_TSM − E_ES is larger at the end than at the later of the
 //!    two settling times;
-//! 5. the predicted (harmonic balance, both the paper's eq:2:3:6 value and the amplitude in
+//! 5. the predicted (harmonic balance, both the paper's eq. (27) value and the amplitude in
 //!    metres) and the simulated chattering amplitudes are below σ_n.
 
 use std::collections::BTreeMap;
@@ -19,7 +19,7 @@ use crate::harmonic::harmonic_balance;
 /// One finding with its verdict and the numbers behind it.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Finding {
-    /// 1 ..= 5, as in SPEC §10.
+    /// 1 ..= 5, as in docs/model.md §10.
     pub id: u8,
     /// A one-line statement.
     pub title: String,

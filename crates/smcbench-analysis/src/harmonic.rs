@@ -1,11 +1,11 @@
-//! Chattering of ES-SOSMC with a first-order actuator lag, by harmonic balance (theory.md §4).
+//! Chattering of ES-SOSMC with a first-order actuator lag, by harmonic balance (docs/theory.md §4).
 //!
 //! Each half-relay −½U·sign(σ − β_iσ_M) on σ ≈ A·sin ωt switches at ±β_iA and leads by
 //! arcsin β_i, so the describing function is N(A) = (2U/(πA))·(e^{j·asin β₁} + e^{j·asin β₂}).
 //! With the linear part W(s) = g/(s²(μs + 1)), 1 + N·W = 0 gives
-//! - ω̃ = μ⁻¹(β₁ + β₂)/(√(1 − β₁²) + √(1 − β₂²)) (eq:2:3:5);
+//! - ω̃ = μ⁻¹(β₁ + β₂)/(√(1 − β₁²) + √(1 − β₂²)) (eq. (26));
 //! - A = (2gU/π)·√((c₁ + c₂)² + (β₁ + β₂)²)·|W(jω̃)|/g, c_i = √(1 − β_i²) (derived bound);
-//! - the paper's eq:2:3:6 value is the last factor |W(jω̃)|/g = 1/(ω̃²√(1 + μ²ω̃²));
+//! - the paper's eq. (27) value is the last factor |W(jω̃)|/g = 1/(ω̃²√(1 + μ²ω̃²));
 //! - on-fraction in steady chattering 1 − (asin β₁ − asin β₂)/π (derived).
 
 use serde::Serialize;
@@ -15,23 +15,23 @@ use crate::{check, AnalysisError};
 /// The predicted steady chattering.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct HarmonicBalance {
-    /// ω̃ [rad/s] (eq:2:3:5).
+    /// ω̃ \[rad/s\] (eq. (26)).
     pub omega: f64,
-    /// ω̃/(2π) [Hz].
+    /// ω̃/(2π) \[Hz\].
     pub freq_hz: f64,
-    /// The paper's eq:2:3:6 value: |W(jω̃)|/g = 1/(ω̃²√(1 + μ²ω̃²)), per unit of the relay's
-    /// describing-function gain [s²] (3.1e-6 for the paper's values).
+    /// The paper's eq. (27) value: |W(jω̃)|/g = 1/(ω̃²√(1 + μ²ω̃²)), per unit of the relay's
+    /// describing-function gain \[s²\] (3.1e-6 for the paper's values).
     pub amplitude_paper: f64,
-    /// The amplitude of σ (≈ x − x_r near the origin) [m] with gain g and amplitude U
+    /// The amplitude of σ (≈ x − x_r near the origin) \[m\] with gain g and amplitude U
     /// (derived bound).
     pub amplitude: f64,
-    /// The share of time with u ≠ 0 in steady chattering [-] (derived).
+    /// The share of time with u ≠ 0 in steady chattering \[-\] (derived).
     pub on_fraction: f64,
 }
 
-/// Harmonic balance for thresholds β₁, β₂ (each in (−1, 1), β₁ + β₂ > 0), lag μ > 0 [s],
-/// plant gain g > 0 [(m/s²)/V] (g = K/m for the voice coil, 1 for σ̈ = u + d) and relay
-/// amplitude U > 0 [V].
+/// Harmonic balance for thresholds β₁, β₂ (each in (−1, 1), β₁ + β₂ > 0), lag μ > 0 \[s\],
+/// plant gain g > 0 \[(m/s²)/V\] (g = K/m for the voice coil, 1 for σ̈ = u + d) and relay
+/// amplitude U > 0 \[V\].
 pub fn harmonic_balance(
     beta1: f64,
     beta2: f64,

@@ -1,9 +1,9 @@
 //! # smcbench-analysis
 //!
-//! Design formulas and evaluation: harmonic balance of the chattering (theory.md §4), the
-//! paper's findings check (SPEC §13) and statistics over seeds. Everything here returns data;
+//! Design formulas and evaluation: harmonic balance of the chattering (docs/theory.md §4), the
+//! paper's findings check (docs/model.md §13) and statistics over seeds. Everything here returns data;
 //! nothing prints. Formulas marked "derived bound" are this project's derivations
-//! (`theory.md`), not numbers published in the paper.
+//! (`docs/theory.md`), not numbers published in the paper.
 
 pub mod bench;
 pub mod compare;

@@ -1,7 +1,7 @@
 //! `trace.csv`: one row per control sample, streamed to disk and renamed into place.
 //!
-//! Columns: t [s], x [m], xdot [m/s], force [N], x_meas [m], w [m/s], sigma [m],
-//! sigma_m [m], u_sm [V], u [V], energy [V·s] (E up to the end of the sample's period),
+//! Columns: t \[s\], x \[m\], xdot \[m/s\], force \[N\], x_meas \[m\], w \[m/s\], sigma \[m\],
+//! sigma_m \[m\], u_sm \[V\], u \[V\], energy \[V·s\] (E up to the end of the sample's period),
 //! then branch (on/off/modulated/init/invalid), sigma_m_updated (0/1) and the run's seed.
 
 use std::io::Write;

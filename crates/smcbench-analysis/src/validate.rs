@@ -83,17 +83,17 @@ struct Pt {
 /// The simulated steady chattering.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct SimulatedChatter {
-    /// Frequency of the limit cycle [rad/s].
+    /// Frequency of the limit cycle \[rad/s\].
     pub omega: f64,
-    /// Amplitude of σ: half the mean peak-to-peak [m].
+    /// Amplitude of σ: half the mean peak-to-peak \[m\].
     pub amplitude: f64,
-    /// Share of samples with u ≠ 0 [-].
+    /// Share of samples with u ≠ 0 \[-\].
     pub on_fraction: f64,
     /// Limit-cycle periods measured.
     pub periods: usize,
 }
 
-/// Simulates σ̈ = g·v, μ v̇ = u − v under ES-SOSMC (β₁, β₂, U) at `rate` [Hz] (e.g. 10⁶) for
+/// Simulates σ̈ = g·v, μ v̇ = u − v under ES-SOSMC (β₁, β₂, U) at `rate` \[Hz\] (e.g. 10⁶) for
 /// 60 predicted periods, and measures the last 20. The rate is lowered so that a period
 /// has at most 20 000 samples (a slow cycle stays a short run), and a period must have at
 /// least 100 samples (else the sampling, not the lag, would shape the cycle).

@@ -1,4 +1,4 @@
-//! The admissible set of ES-SOSMC thresholds (eq:2:1:8–10).
+//! The admissible set of ES-SOSMC thresholds (eq. (14)–(16)).
 
 use core::fmt;
 
@@ -12,19 +12,19 @@ pub enum Inadmissible {
         /// The rejected D/U.
         ratio: f64,
     },
-    /// eq:2:1:9 violated: β₁ ∉ [0, 1).
+    /// eq. (15) violated: β₁ ∉ [0, 1).
     Beta1Range {
         /// The rejected β₁.
         beta1: f64,
     },
-    /// eq:2:1:10 violated: β₂ ∉ (−1, β₁).
+    /// eq. (16) violated: β₂ ∉ (−1, β₁).
     Beta2Range {
         /// The rejected β₂.
         beta2: f64,
         /// The β₁ it was compared with.
         beta1: f64,
     },
-    /// eq:2:1:8 violated: β₁ + β₂ ≤ 2D/U.
+    /// eq. (14) violated: β₁ + β₂ ≤ 2D/U.
     Sum {
         /// β₁ + β₂.
         sum: f64,
@@ -38,18 +38,18 @@ impl fmt::Display for Inadmissible {
         match *self {
             Self::NonFinite => write!(f, "beta1, beta2 and D/U must be finite"),
             Self::Ratio { ratio } => {
-                write!(f, "D/U = {ratio} must lie in (0, 1) (U > D, eq:2:3)")
+                write!(f, "D/U = {ratio} must lie in (0, 1) (U > D, eq. (4))")
             }
             Self::Beta1Range { beta1 } => {
-                write!(f, "beta1 = {beta1} violates 0 <= beta1 < 1 (eq:2:1:9)")
+                write!(f, "beta1 = {beta1} violates 0 <= beta1 < 1 (eq. (15))")
             }
             Self::Beta2Range { beta2, beta1 } => write!(
                 f,
-                "beta2 = {beta2} violates -1 < beta2 < beta1 = {beta1} (eq:2:1:10)"
+                "beta2 = {beta2} violates -1 < beta2 < beta1 = {beta1} (eq. (16))"
             ),
             Self::Sum { sum, bound } => write!(
                 f,
-                "beta1 + beta2 = {sum} violates beta1 + beta2 > 2D/U = {bound} (eq:2:1:8)"
+                "beta1 + beta2 = {sum} violates beta1 + beta2 > 2D/U = {bound} (eq. (14))"
             ),
         }
     }
@@ -57,10 +57,10 @@ impl fmt::Display for Inadmissible {
 
 impl core::error::Error for Inadmissible {}
 
-/// Checks (β₁, β₂) against eq:2:1:8–10 for the ratio `ratio` = D/U (same units).
+/// Checks (β₁, β₂) against eq. (14)–(16) for the ratio `ratio` = D/U (same units).
 ///
-/// Returns the first violated condition, in the order ratio, eq:2:1:9, eq:2:1:10, eq:2:1:8.
-/// The β₁ = β₂ edge (SOSMC) is outside the strict set of eq:2:1:10 and reported as such.
+/// Returns the first violated condition, in the order ratio, eq. (15), eq. (16), eq. (14).
+/// The β₁ = β₂ edge (SOSMC) is outside the strict set of eq. (16) and reported as such.
 ///
 /// ```
 /// use smcbench_core::admissible;

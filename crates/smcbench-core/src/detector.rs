@@ -1,19 +1,19 @@
-//! Extremum detectors for σ_M, the last extreme value of σ (SPEC §7, theory.md §1).
+//! Extremum detectors for σ_M, the last extreme value of σ (docs/model.md §7, docs/theory.md §1).
 //!
-//! σ_M = σ[0] at the first sample (from rest σ(0) is already an extremum); afterwards σ_M is
+//! σ_M = σ\[0\] at the first sample (from rest σ(0) is already an extremum); afterwards σ_M is
 //! overwritten at every detected extremum and held in between.
 //!
 //! - [`DetectorKind::Sample`]: keep the last non-zero difference `ds_prev`; when
-//!   (σ[k] − σ[k−1])·ds_prev < 0, σ_M ← σ[k−1].
+//!   (σ\[k\] − σ[k−1])·ds_prev < 0, σ_M ← σ[k−1].
 //! - [`DetectorKind::Hysteresis`]: the running peak (maximum while rising, minimum while falling)
 //!   since the last extremum is confirmed as σ_M once σ has retreated from it by more than ε.
 //!   With ε = 0 it detects exactly what `Sample` detects.
-//! - [`DetectorKind::Stall`]: `Sample`, plus a stall rule (theory.md §1: a stall is an
+//! - [`DetectorKind::Stall`]: `Sample`, plus a stall rule (docs/theory.md §1: a stall is an
 //!   extremum, σ̇ = 0). When no extremum was detected and σ stayed within ±`band` of an anchor
 //!   for `window` samples, the current σ is taken as the extremum. This ends the creep that
 //!   friction causes when it stops the coasting motion inside the zero band.
 //! - [`DetectorKind::Adaptive`]: `Hysteresis` with ε = `gain`·ŝ, ŝ an online estimate of the
-//!   σ noise (ŝ² = EWMA of (σ[k] − σ[k−1])²/2 over about 64 samples, a running mean over the
+//!   σ noise (ŝ² = EWMA of (σ\[k\] − σ[k−1])²/2 over about 64 samples, a running mean over the
 //!   first ones, no confirmation before 16 differences), plus the stall rule.
 //!   Extrema are confirmed only once σ retreats beyond the noise, so noise alone does not
 //!   overwrite σ_M.
@@ -30,7 +30,7 @@ pub enum DetectorKind {
     /// Sign change of the sample difference (default).
     #[default]
     Sample,
-    /// Peak confirmed after a retreat of more than `epsilon` (same unit as σ, [m]).
+    /// Peak confirmed after a retreat of more than `epsilon` (same unit as σ, \[m\]).
     Hysteresis {
         /// Retreat threshold ε ≥ 0.
         epsilon: f64,
@@ -39,16 +39,16 @@ pub enum DetectorKind {
     Stall {
         /// Samples without an extremum and without leaving ±band, ≥ 1.
         window: u32,
-        /// Band [m] ≥ 0 that σ must leave to count as moving.
+        /// Band \[m\] ≥ 0 that σ must leave to count as moving.
         band: f64,
     },
     /// Noise-scaled hysteresis plus the stall rule.
     Adaptive {
-        /// ε = gain·ŝ, gain ≥ 0 [-].
+        /// ε = gain·ŝ, gain ≥ 0 \[-\].
         gain: f64,
-        /// Stall window [samples] ≥ 1.
+        /// Stall window \[samples\] ≥ 1.
         window: u32,
-        /// Stall band [m] ≥ 0.
+        /// Stall band \[m\] ≥ 0.
         band: f64,
     },
 }
@@ -156,7 +156,7 @@ impl Detector {
         self.sigma_m
     }
 
-    /// Feeds σ[k] (finite) and returns σ_M and whether it was updated at this sample.
+    /// Feeds σ\[k\] (finite) and returns σ_M and whether it was updated at this sample.
     #[inline(always)]
     pub fn update(&mut self, sigma: f64) -> Detection {
         if !self.started {

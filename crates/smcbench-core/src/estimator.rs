@@ -1,4 +1,4 @@
-//! Velocity estimation (SPEC §5, eq:3:2): backward difference at f_s followed by the critically
+//! Velocity estimation (docs/model.md §5, eq. (30)): backward difference at f_s followed by the critically
 //! damped second-order low-pass ẅ + 2ω_c ẇ + ω_c² w = ω_c² y, discretized exactly (ZOH).
 //!
 //! With z = (w, ẇ), A = [[0, 1], [−ω², −2ω]], B = (0, ω²). A has the double eigenvalue −ω and
@@ -9,7 +9,7 @@
 //! Γ = ∫₀ᵀ e^{Aτ} B dτ = ( 1 − e^{−ωT}(1 + ωT),  ω² T e^{−ωT} )
 //! ```
 //!
-//! The update at sample k is z_k = e^{AT} z_{k−1} + Γ y_k, w_k = z_k[0]: the input y_k is held
+//! The update at sample k is z_k = e^{AT} z_{k−1} + Γ y_k, w_k = z_k\[0\]: the input y_k is held
 //! over one period and the controller at k uses the output after y_k was applied. The DC gain
 //! is exactly one: (I − e^{AT})⁻¹Γ = (1, 0).
 
@@ -19,9 +19,9 @@ use crate::error::{check, ParamError};
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct EstimatorParams {
-    /// Sampling rate f_s [Hz], > 0. Default 10 000 (paper, Sec. III-A).
+    /// Sampling rate f_s \[Hz\], > 0. Default 10 000 (paper, Sec. III-A).
     pub rate: f64,
-    /// Low-pass cut-off f_c [Hz], 0 < f_c < f_s/2. Default 1000 (paper, Sec. III-B).
+    /// Low-pass cut-off f_c \[Hz\], 0 < f_c < f_s/2. Default 1000 (paper, Sec. III-B).
     pub cutoff: f64,
 }
 
@@ -71,7 +71,7 @@ impl VelocityEstimator {
         })
     }
 
-    /// Feeds the measurement x_k [m] and returns w_k [m/s], or `None` when the sample is
+    /// Feeds the measurement x_k \[m\] and returns w_k \[m/s\], or `None` when the sample is
     /// rejected (non-finite input, or a difference that overflows); a rejected sample leaves
     /// the state untouched.
     #[inline(always)]
@@ -95,7 +95,7 @@ impl VelocityEstimator {
         Some(w)
     }
 
-    /// The last output w [m/s].
+    /// The last output w \[m/s\].
     pub fn output(&self) -> f64 {
         self.z[0]
     }

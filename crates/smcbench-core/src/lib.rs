@@ -15,7 +15,7 @@
 //!   or σ overflows) produces `u_sm = 0`, leaves every internal state untouched (σ_M is kept,
 //!   the estimator does not advance) and is flagged with `valid = false` and
 //!   [`controller::Branch::Invalid`]. All internal states therefore stay finite forever.
-//! - SI units throughout: e [m], w [m/s], u [V], f [Hz], t [s].
+//! - SI units throughout: e \[m\], w \[m/s\], u \[V\], f \[Hz\], t \[s\].
 //!
 //! ## On a target at 10 kHz
 //!
@@ -41,7 +41,7 @@
 //! assert_eq!(ctl.update(f64::NAN).u_sm, 0.0);
 //! ```
 //!
-//! Equation labels (eq:2:1:6, …) refer to M. Ruderman, "Experimental Benchmarking of
+//! Equation labels (eq. (12), …) refer to M. Ruderman, "Experimental Benchmarking of
 //! Energy-saving Sub-Optimal Sliding Mode Control", IEEE VSS 2024.
 #![cfg_attr(not(any(feature = "std", test)), no_std)]
 

@@ -1,21 +1,21 @@
-//! Sliding surfaces σ(e, w) (SPEC §6).
+//! Sliding surfaces σ(e, w) (docs/model.md §6).
 
 use crate::error::{check, ParamError};
 
-/// A sliding surface on the regulation error e [m] and the velocity estimate w [m/s].
+/// A sliding surface on the regulation error e \[m\] and the velocity estimate w \[m/s\].
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Surface {
-    /// Terminal quadratic surface σ = e + δ·w·|w| (eq:2:2:4 with inertia and gain folded in).
+    /// Terminal quadratic surface σ = e + δ·w·|w| (eq. (24) with inertia and gain folded in).
     Terminal {
-        /// δ [s²/m] = α·m/(K·U).
+        /// δ \[s²/m\] = α·m/(K·U).
         delta: f64,
     },
     /// Position only, σ = e (relative degree two; the setting of the design formulas).
     Position,
     /// Linear surface σ = e + c·w.
     Linear {
-        /// Slope c [s].
+        /// Slope c \[s\].
         slope: f64,
     },
 }
@@ -23,8 +23,8 @@ pub enum Surface {
 impl Surface {
     /// The terminal surface from its physical parameters: δ = α·m/(K·U).
     ///
-    /// - `alpha` α > 0 [-] (0.5 is the time-optimal switching curve; the paper uses 1.2),
-    /// - `mass` m > 0 [kg], `gain` K > 0 [N/V], `amplitude` U > 0 [V].
+    /// - `alpha` α > 0 \[-\] (0.5 is the time-optimal switching curve; the paper uses 1.2),
+    /// - `mass` m > 0 \[kg\], `gain` K > 0 \[N/V\], `amplitude` U > 0 \[V\].
     pub fn terminal(alpha: f64, mass: f64, gain: f64, amplitude: f64) -> Result<Self, ParamError> {
         let alpha = check("alpha", alpha, "(0, inf)", |v| v > 0.0)?;
         let mass = check("mass", mass, "(0, inf)", |v| v > 0.0)?;
@@ -33,13 +33,13 @@ impl Surface {
         Self::terminal_delta(alpha * mass / (gain * amplitude))
     }
 
-    /// The terminal surface from δ [s²/m] directly, δ > 0.
+    /// The terminal surface from δ \[s²/m\] directly, δ > 0.
     pub fn terminal_delta(delta: f64) -> Result<Self, ParamError> {
         let delta = check("delta", delta, "(0, inf)", |v| v > 0.0)?;
         Ok(Self::Terminal { delta })
     }
 
-    /// The linear surface σ = e + c·w with slope c [s] ≥ 0.
+    /// The linear surface σ = e + c·w with slope c \[s\] ≥ 0.
     pub fn linear(slope: f64) -> Result<Self, ParamError> {
         let slope = check("slope", slope, "[0, inf)", |v| v >= 0.0)?;
         Ok(Self::Linear { slope })

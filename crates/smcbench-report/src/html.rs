@@ -91,7 +91,7 @@ pub fn html(summary: &CompareSummary, figures: &[(&str, &str)]) -> String {
     if let Some(p) = &summary.prediction {
         let _ = write!(
             h,
-            "<p>Harmonic balance (derived bound, theory.md §4): ω̃ = {} rad/s ({} Hz), the paper's eq:2:3:6 value {}, amplitude {} m, on-fraction {}.</p>",
+            "<p>Harmonic balance (derived bound, docs/theory.md §4): ω̃ = {} rad/s ({} Hz), the paper's eq. (27) value {}, amplitude {} m, on-fraction {}.</p>",
             num(p.omega),
             num(p.freq_hz),
             num(p.amplitude_paper),

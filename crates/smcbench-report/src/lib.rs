@@ -174,7 +174,7 @@ pub fn write_design_figures(o: &DesignOutput, dir: &Path) -> Result<()> {
         .collect();
     let mut tri = vec![
         Series::polygon(
-            "admissible (eq:2:1:8-10)",
+            "admissible (eq. (14)–(16))",
             blue,
             vec![(r, r), (1.0, 1.0), (1.0, 2.0 * r - 1.0)],
         ),
@@ -210,7 +210,7 @@ pub fn write_design_figures(o: &DesignOutput, dir: &Path) -> Result<()> {
         ),
         size: (900, 760),
         panels: vec![Panel {
-            title: "eq:2:1:8-10 and the optimum of eq:2:1:11-13".into(),
+            title: "eq. (14)–(16) and the optimum of eq. (17)–(19)".into(),
             x_label: "beta1 [-]".into(),
             y_label: "beta2 [-]".into(),
             series: tri,
@@ -283,7 +283,7 @@ pub fn write_design_figures(o: &DesignOutput, dir: &Path) -> Result<()> {
                 .collect()
         })
         .collect();
-    // J − Ĵ → +∞ at the eq:2:1:8 edge (ρ → 1) and → −∞ as β₁ → 1: clip the colour range
+    // J − Ĵ → +∞ at the eq. (14) edge (ρ → 1) and → −∞ as β₁ → 1: clip the colour range
     // symmetrically to the 5th percentile, so the savings region (blue) shows its structure
     let mut finite: Vec<f64> = z
         .iter()
@@ -392,7 +392,7 @@ pub fn write_sweep_maps(dir: &Path, def: &SweepDef, cells: &[CellAgg]) -> Result
                 z,
                 masked_label: "invalid or never settled".into(),
                 marked,
-                marked_label: "inadmissible (eq:2:1:8-10)".into(),
+                marked_label: "inadmissible (eq. (14)–(16))".into(),
                 diverging: false,
                 overlay: Vec::new(),
                 size: (1000, 760),

@@ -298,7 +298,7 @@ pub struct Heatmap {
     pub xs: Vec<f64>,
     /// Cell centres along y (ascending, uniform).
     pub ys: Vec<f64>,
-    /// Values z[iy][ix]; NaN marks a masked cell (e.g. inadmissible).
+    /// Values z\[iy\]\[ix\]; NaN marks a masked cell (e.g. inadmissible).
     pub z: Vec<Vec<f64>>,
     /// Legend text for masked cells.
     pub masked_label: String,

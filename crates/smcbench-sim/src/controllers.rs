@@ -16,11 +16,11 @@ use crate::sections::{
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ControllerKind {
-    /// Terminal SM control (eq:2:2:3).
+    /// Terminal SM control (eq. (23)).
     Tsm,
-    /// Sub-optimal SM control (eq:2:1:1).
+    /// Sub-optimal SM control (eq. (5)–(7)).
     Sosmc,
-    /// Energy-saving sub-optimal SM control (eq:2:1:6).
+    /// Energy-saving sub-optimal SM control (eq. (12)).
     EsSosmc,
     /// Twisting (peer).
     Twisting,
@@ -77,61 +77,61 @@ pub enum DetectorName {
     Adaptive,
 }
 
-/// `[controller]` (SPEC §7).
+/// `[controller]` (docs/model.md §7).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerSection {
     /// Controller kind. Default es-sosmc.
     pub kind: ControllerKind,
-    /// Switching amplitude U [V]. Default 0.8.
+    /// Switching amplitude U \[V\]. Default 0.8.
     pub amplitude: f64,
-    /// SOSMC anticipation factor β [-]. Default 0.85.
+    /// SOSMC anticipation factor β \[-\]. Default 0.85.
     pub beta: f64,
-    /// ES-SOSMC β₁ [-]. Default 0.85.
+    /// ES-SOSMC β₁ \[-\]. Default 0.85.
     pub beta1: f64,
-    /// ES-SOSMC β₂ [-]. Default 0.1.
+    /// ES-SOSMC β₂ \[-\]. Default 0.1.
     pub beta2: f64,
-    /// SOSMC modulation factor γ* [-]. Default 1.
+    /// SOSMC modulation factor γ* \[-\]. Default 1.
     pub gamma: f64,
     /// σ_M detector. Default sample.
     pub detector: DetectorName,
-    /// Hysteresis ε of the hysteresis detector [m]. Default 0.
+    /// Hysteresis ε of the hysteresis detector \[m\]. Default 0.
     pub hysteresis: f64,
-    /// Initializing phase eq:2:1:7. Default off.
+    /// Initializing phase eq. (13). Default off.
     pub init_phase: bool,
-    /// Stall rule: time without an extremum inside ±stall_band that counts as one [s].
+    /// Stall rule: time without an extremum inside ±stall_band that counts as one \[s\].
     /// Default 1e-2.
     #[serde(default = "default_stall_time")]
     pub stall_time: f64,
-    /// Stall rule: band σ must leave to count as moving [m]. Default 5e-4.
+    /// Stall rule: band σ must leave to count as moving \[m\]. Default 5e-4.
     #[serde(default = "default_stall_band")]
     pub stall_band: f64,
-    /// Adaptive detector: ε = noise_gain × the σ-noise estimate [-]. Default 3.
+    /// Adaptive detector: ε = noise_gain × the σ-noise estimate \[-\]. Default 3.
     #[serde(default = "default_noise_gain")]
     pub noise_gain: f64,
-    /// Twisting r₁ [V]; absent: the rule 2U/3 (see `smcbench_core::controller` peers).
+    /// Twisting r₁ \[V\]; absent: the rule 2U/3 (see `smcbench_core::controller` peers).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub r1: Option<f64>,
-    /// Twisting r₂ [V]; absent: the rule U/3.
+    /// Twisting r₂ \[V\]; absent: the rule U/3.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub r2: Option<f64>,
-    /// Super-twisting k₁ [V/√m]; absent: 1.5√L/b.
+    /// Super-twisting k₁ \[V/√m\]; absent: 1.5√L/b.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub k1: Option<f64>,
-    /// Super-twisting k₂ [V/s]; absent: 1.1·L/b.
+    /// Super-twisting k₂ \[V/s\]; absent: 1.1·L/b.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub k2: Option<f64>,
-    /// Slope c [s] of the linear surface of smc1 and super-twisting; absent: the reaching
+    /// Slope c \[s\] of the linear surface of smc1 and super-twisting; absent: the reaching
     /// rule c = m·v_max/(K·U − D).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub slope: Option<f64>,
-    /// PD/PID k_p [V/m]; absent: m·ω_n²/K with ω_n = 1/(10μ).
+    /// PD/PID k_p \[V/m\]; absent: m·ω_n²/K with ω_n = 1/(10μ).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub kp: Option<f64>,
-    /// PD/PID k_d [V·s/m]; absent: 2m·ω_n/K.
+    /// PD/PID k_d \[V·s/m\]; absent: 2m·ω_n/K.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub kd: Option<f64>,
-    /// PD/PID k_i [V/(m·s)]; absent: 0 (PD).
+    /// PD/PID k_i \[V/(m·s)\]; absent: 0 (PD).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ki: Option<f64>,
 }
@@ -163,7 +163,7 @@ pub struct LoopParts<'a> {
     pub sensor: &'a SensorSection,
     /// `[estimator]`.
     pub estimator: &'a EstimatorSection,
-    /// The step size |x_r − x0| [m] (the reaching rule of the linear surfaces).
+    /// The step size |x_r − x0| \[m\] (the reaching rule of the linear surfaces).
     pub step: f64,
 }
 
@@ -209,7 +209,7 @@ impl LoopParts<'_> {
             .clamp(1.0, u32::MAX as f64) as u32
     }
 
-    /// The slope c [s] of the linear surface of smc1 and super-twisting: `controller.slope`,
+    /// The slope c \[s\] of the linear surface of smc1 and super-twisting: `controller.slope`,
     /// or the reaching rule c = m·v_max/(K·U − D) for the step.
     pub fn peer_slope(&self) -> f64 {
         self.controller.slope.unwrap_or_else(|| {

@@ -1,4 +1,4 @@
-//! The disturbance d(x, ẋ, t) of SPEC §3 and its worst-case bound over a state range.
+//! The disturbance d(x, ẋ, t) of docs/model.md §3 and its worst-case bound over a state range.
 //!
 //! d = −F_c·tanh(ẋ/v_s) − b·ẋ + F_cog·sin(2πx/p_cog) + F_0 + f_r(t), plus the input-gain
 //! ripple K(x) = K(1 + κ·sin(2πx/p_K)), which acts on the force as the matched term
@@ -13,21 +13,21 @@ use crate::scenario::Scenario;
 /// The deterministic part of the disturbance, with precomputed constants.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Disturbance {
-    /// F_c [N].
+    /// F_c \[N\].
     pub coulomb: f64,
-    /// 1/v_s [s/m].
+    /// 1/v_s \[s/m\].
     pub inv_coulomb_velocity: f64,
-    /// b [N·s/m].
+    /// b \[N·s/m\].
     pub viscous: f64,
-    /// F_cog [N].
+    /// F_cog \[N\].
     pub cogging: f64,
-    /// 2π/p_cog [1/m].
+    /// 2π/p_cog \[1/m\].
     pub cogging_wavenumber: f64,
-    /// κ [-].
+    /// κ \[-\].
     pub gain_ripple: f64,
-    /// 2π/p_K [1/m].
+    /// 2π/p_K \[1/m\].
     pub ripple_wavenumber: f64,
-    /// F_0 [N].
+    /// F_0 \[N\].
     pub constant: f64,
 }
 
@@ -47,7 +47,7 @@ impl Disturbance {
         }
     }
 
-    /// The force d(x, ẋ) [N] without the random part and the gain ripple.
+    /// The force d(x, ẋ) \[N\] without the random part and the gain ripple.
     #[inline(always)]
     pub fn force(&self, x: f64, xdot: f64) -> f64 {
         let cog = if self.cogging != 0.0 {
@@ -68,7 +68,7 @@ impl Disturbance {
         f
     }
 
-    /// The relative gain K(x)/K [-].
+    /// The relative gain K(x)/K \[-\].
     #[inline(always)]
     pub fn gain_factor(&self, x: f64) -> f64 {
         if self.gain_ripple == 0.0 {
@@ -148,21 +148,21 @@ fn max_abs_sin(k: f64, lo: f64, hi: f64) -> f64 {
 /// The worst case of each disturbance component over a run's state range, and their sum.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DisturbanceBound {
-    /// Coulomb friction F_c·tanh(max|ẋ|/v_s) [N].
+    /// Coulomb friction F_c·tanh(max|ẋ|/v_s) \[N\].
     pub coulomb: f64,
-    /// Viscous friction b·max|ẋ| [N].
+    /// Viscous friction b·max|ẋ| \[N\].
     pub viscous: f64,
-    /// Cogging F_cog·max|sin(2πx/p_cog)| over [x_min, x_max] [N].
+    /// Cogging F_cog·max|sin(2πx/p_cog)| over [x_min, x_max] \[N\].
     pub cogging: f64,
-    /// |F_0| [N].
+    /// |F_0| \[N\].
     pub constant: f64,
-    /// The random-force bound [N].
+    /// The random-force bound \[N\].
     pub random: f64,
-    /// Gain ripple K·κ·max|sin|·max|u| [N].
+    /// Gain ripple K·κ·max|sin|·max|u| \[N\].
     pub gain_ripple: f64,
-    /// The gravity residual |K·u_gr − G| left by the compensation [N].
+    /// The gravity residual |K·u_gr − G| left by the compensation \[N\].
     pub gravity_residual: f64,
-    /// The sum [N]: a bound of |d| (as a force) over the run.
+    /// The sum \[N\]: a bound of |d| (as a force) over the run.
     pub total: f64,
 }
 

@@ -1,4 +1,4 @@
-//! The fixed-rate closed loop (SPEC §4): at each sample k the sensor reads x(kT_s), the
+//! The fixed-rate closed loop (docs/model.md §4): at each sample k the sensor reads x(kT_s), the
 //! controller computes u_sm from the measured error, u = u_sm + u_gr is held over
 //! [kT_s, (k+1)T_s] (ZOH), and the plant is integrated over the period.
 
@@ -15,27 +15,27 @@ pub use crate::summary::RunSummary;
 pub struct Sample {
     /// Sample index k.
     pub k: u64,
-    /// Time t = k·T_s [s].
+    /// Time t = k·T_s \[s\].
     pub t: f64,
-    /// True position x [m].
+    /// True position x \[m\].
     pub x: f64,
-    /// True velocity ẋ [m/s].
+    /// True velocity ẋ \[m/s\].
     pub xdot: f64,
-    /// Coil force v [N].
+    /// Coil force v \[N\].
     pub force: f64,
-    /// Measured position [m].
+    /// Measured position \[m\].
     pub x_meas: f64,
-    /// Velocity estimate w [m/s].
+    /// Velocity estimate w \[m/s\].
     pub w: f64,
-    /// Sliding variable σ [m].
+    /// Sliding variable σ \[m\].
     pub sigma: f64,
-    /// Last extreme value σ_M [m].
+    /// Last extreme value σ_M \[m\].
     pub sigma_m: f64,
-    /// SM control u_sm [V].
+    /// SM control u_sm \[V\].
     pub u_sm: f64,
-    /// Total input u = u_sm + u_gr [V].
+    /// Total input u = u_sm + u_gr \[V\].
     pub u: f64,
-    /// E = T_s·Σ_{j≤k}|u_sm[j]| [V·s]: the energy up to the end of this sample's period.
+    /// E = T_s·Σ_{j≤k}|u_sm\[j\]| [V·s]: the energy up to the end of this sample's period.
     pub energy: f64,
     /// Which branch of the law fired.
     pub branch: Branch,
@@ -290,7 +290,7 @@ mod tests {
 
 /// The integrator's accuracy on a run: the closed loop's input sequence (u and the random
 /// force, per sample) is recorded once, then replayed open loop through the plant at each
-/// `substeps` setting and at `reference` substeps; the result is max_k |x_k − x_k,ref| [m]
+/// `substeps` setting and at `reference` substeps; the result is max_k |x_k − x_k,ref| \[m\]
 /// per setting.
 ///
 /// Replaying the inputs measures the integration error alone: in closed loop, a relay

@@ -1,11 +1,11 @@
-//! Metrics of a run (SPEC §8), accumulated while the run streams (no trace is kept).
+//! Metrics of a run (docs/model.md §8), accumulated while the run streams (no trace is kept).
 //!
-//! - E = T_s·Σ|u_sm[k]| [V·s] (eq:4:2), and ∫|u| of the total input.
-//! - on-fraction: share of samples with u_sm ≠ 0; commutations: k with u_sm[k] ≠ u_sm[k−1].
+//! - E = T_s·Σ|u_sm\[k\]| \[V·s\] (eq. (32)), and ∫|u| of the total input.
+//! - on-fraction: share of samples with u_sm ≠ 0; commutations: k with u_sm\[k\] ≠ u_sm[k−1].
 //! - settling time: the first sample time after which |x − x_r| ≤ band·|x_r − x0| for the
 //!   rest of the run; `None` when the last sample is outside the band.
 //! - steady state over [t_ss, T]: RMS and max of |x − x_r| (true) and of the measured error.
-//! - chattering: the dominant frequency [rad/s] and amplitude [m] of x in the steady-state
+//! - chattering: the dominant frequency \[rad/s\] and amplitude \[m\] of x in the steady-state
 //!   window, measured as the Hann-windowed spectral peak of the linearly detrended x, with
 //!   zero padding to at least twice the window and parabolic interpolation of the peak; the amplitude is the peak
 //!   magnitude over half the window sum (exact for a sinusoid on a bin, < 1 % scalloping off
@@ -31,17 +31,17 @@ pub const ENERGY_SERIES_MAX: usize = 100_000;
 /// The dominant oscillation of a signal.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SpectralPeak {
-    /// Frequency [rad/s].
+    /// Frequency \[rad/s\].
     pub omega: f64,
-    /// Amplitude [signal unit].
+    /// Amplitude \[signal unit\].
     pub amplitude: f64,
     /// The peak sits in the lowest searched bin: the spectrum rises towards the search
     /// band's lower edge, so no oscillation line was found there.
     pub at_edge: bool,
 }
 
-/// The Hann-windowed spectral peak above `min_freq` [Hz] of the linearly detrended `xs`
-/// sampled at `rate` [Hz]. `None` for fewer than 16 samples or no bin in the search band.
+/// The Hann-windowed spectral peak above `min_freq` \[Hz\] of the linearly detrended `xs`
+/// sampled at `rate` \[Hz\]. `None` for fewer than 16 samples or no bin in the search band.
 pub fn spectral_peak(xs: &[f64], rate: f64, min_freq: f64) -> Option<SpectralPeak> {
     let n = xs.len();
     if n < 16 {
@@ -107,29 +107,29 @@ pub fn spectral_peak(xs: &[f64], rate: f64, min_freq: f64) -> Option<SpectralPea
 pub struct Metrics {
     /// Samples N.
     pub samples: u64,
-    /// E = T_s·Σ|u_sm| [V·s].
+    /// E = T_s·Σ|u_sm| \[V·s\].
     pub energy: f64,
-    /// T_s·Σ|u| of the total input u = u_sm + u_gr [V·s].
+    /// T_s·Σ|u| of the total input u = u_sm + u_gr \[V·s\].
     pub energy_total: f64,
-    /// Share of samples with u_sm ≠ 0 [-].
+    /// Share of samples with u_sm ≠ 0 \[-\].
     pub on_fraction: f64,
-    /// Number of k with u_sm[k] ≠ u_sm[k−1].
+    /// Number of k with u_sm\[k\] ≠ u_sm[k−1].
     pub commutations: u64,
-    /// Settling time [s], `None` if the last sample is outside the band.
+    /// Settling time \[s\], `None` if the last sample is outside the band.
     pub settling_time: Option<f64>,
-    /// Steady-state RMS of x − x_r [m].
+    /// Steady-state RMS of x − x_r \[m\].
     pub ss_rms: f64,
-    /// Steady-state max of |x − x_r| [m].
+    /// Steady-state max of |x − x_r| \[m\].
     pub ss_max: f64,
-    /// Steady-state RMS of the measured error x_meas − x_r [m].
+    /// Steady-state RMS of the measured error x_meas − x_r \[m\].
     pub ss_rms_measured: f64,
-    /// Steady-state max of |x_meas − x_r| [m].
+    /// Steady-state max of |x_meas − x_r| \[m\].
     pub ss_max_measured: f64,
-    /// x − x_r at the last sample [m].
+    /// x − x_r at the last sample \[m\].
     pub final_error: f64,
-    /// Dominant steady-state frequency of x [rad/s] (`None`: window too short).
+    /// Dominant steady-state frequency of x \[rad/s\] (`None`: window too short).
     pub chatter_freq: Option<f64>,
-    /// Its amplitude [m].
+    /// Its amplitude \[m\].
     pub chatter_amp: Option<f64>,
     /// The peak sits at the lower edge of the search band (no chattering line).
     pub chatter_at_edge: bool,
@@ -137,15 +137,15 @@ pub struct Metrics {
     pub sigma_m_updates: u64,
     /// Number of rejected (non-finite) samples.
     pub invalid_samples: u64,
-    /// Position range [m] and max speed [m/s] over the run (for the disturbance bound).
+    /// Position range \[m\] and max speed \[m/s\] over the run (for the disturbance bound).
     pub x_min: f64,
     /// See `x_min`.
     pub x_max: f64,
     /// See `x_min`.
     pub speed_max: f64,
-    /// Largest |u| applied [V].
+    /// Largest |u| applied \[V\].
     pub u_max: f64,
-    /// E(t): (t [s], E [V·s]) after each stored sample, at most [`ENERGY_SERIES_MAX`] points,
+    /// E(t): (t \[s\], E \[V·s\]) after each stored sample, at most [`ENERGY_SERIES_MAX`] points,
     /// starting with (0, 0).
     pub energy_series: Vec<(f64, f64)>,
 }
@@ -202,8 +202,8 @@ pub struct Accumulator {
 }
 
 impl Accumulator {
-    /// For a run of `n` samples at `rate`, reference x_r, absolute settling band [m] and
-    /// steady-state start t_ss [s] and lowest chattering frequency searched [Hz].
+    /// For a run of `n` samples at `rate`, reference x_r, absolute settling band \[m\] and
+    /// steady-state start t_ss \[s\] and lowest chattering frequency searched \[Hz\].
     pub fn new(
         n: u64,
         rate: f64,
@@ -250,7 +250,7 @@ impl Accumulator {
         }
     }
 
-    /// E after sample k [V·s] = T_s·Σ_{j≤k}|u_sm[j]|.
+    /// E after sample k \[V·s\] = T_s·Σ_{j≤k}|u_sm\[j\]|.
     #[inline(always)]
     pub fn energy(&self) -> f64 {
         self.ts * self.sum_abs_u_sm

@@ -1,6 +1,6 @@
 //! The plant and its integrator.
 //!
-//! Voice-coil actuator (eq:3:11–12, SPEC §2), state y = (x, ẋ, v):
+//! Voice-coil actuator (eq. (28)–(29), docs/model.md §2), state y = (x, ẋ, v):
 //!
 //! ```text
 //! m ẍ = v − G + d(x, ẋ) + f_r        μ v̇ = K(x)·u − v
@@ -31,11 +31,11 @@ use crate::scenario::Scenario;
 /// The plant state.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct State {
-    /// Position x [m].
+    /// Position x \[m\].
     pub x: f64,
-    /// Velocity ẋ [m/s].
+    /// Velocity ẋ \[m/s\].
     pub xdot: f64,
-    /// Coil force v [N].
+    /// Coil force v \[N\].
     pub v: f64,
 }
 
@@ -220,7 +220,7 @@ impl Plant {
         }
     }
 
-    /// Integrates one control period with the input u [V] and random force f_r [N] held.
+    /// Integrates one control period with the input u \[V\] and random force f_r \[N\] held.
     #[inline]
     pub fn step(&self, state: &mut State, u: f64, fr: f64) {
         let (b2, b3) = if self.lag == 0.0 {

@@ -1,4 +1,4 @@
-//! Scenario files (SPEC §11): TOML with serde, unknown keys rejected, every value validated
+//! Scenario files (docs/model.md §11): TOML with serde, unknown keys rejected, every value validated
 //! with an error that names the key, the value, the allowed range and the line.
 
 use std::collections::BTreeMap;
@@ -27,9 +27,9 @@ pub const MAX_SAMPLES: f64 = 1e9;
 pub struct Scenario {
     /// A name for reports.
     pub name: String,
-    /// Simulated time T [s].
+    /// Simulated time T \[s\].
     pub duration: f64,
-    /// Reference position x_r [m].
+    /// Reference position x_r \[m\].
     pub reference: f64,
     /// Seed of every random stream.
     pub seed: u64,
@@ -573,7 +573,7 @@ impl Scenario {
         (self.duration * self.sensor.rate).round() as u64
     }
 
-    /// The step size |x_r − x0| [m].
+    /// The step size |x_r − x0| \[m\].
     pub fn step_size(&self) -> f64 {
         (self.reference - self.plant.x0).abs()
     }

@@ -1,6 +1,6 @@
-//! The position sensor (SPEC §4) and the band-limited random force (SPEC §3).
+//! The position sensor (docs/model.md §4) and the band-limited random force (docs/model.md §3).
 //!
-//! x_meas[k] = Q(x((k − n)·T_s) + n_k), n_k ~ N(0, σ_n²), Q rounding to the quantization step,
+//! x_meas\[k\] = Q(x((k − n)·T_s) + n_k), n_k ~ N(0, σ_n²), Q rounding to the quantization step,
 //! n the delay in whole samples (before t = 0 the sensor reads the initial position).
 
 use std::collections::VecDeque;
@@ -32,7 +32,7 @@ impl Sensor {
         }
     }
 
-    /// The measurement of the true position `x` [m] at this sample.
+    /// The measurement of the true position `x` \[m\] at this sample.
     #[inline]
     pub fn measure(&mut self, x: f64) -> f64 {
         let x = if self.delay.is_empty() {
@@ -85,7 +85,7 @@ impl RandomForce {
         }
     }
 
-    /// The force [N] for the next control period.
+    /// The force \[N\] for the next control period.
     #[inline]
     pub fn next_force(&mut self) -> f64 {
         if self.bound == 0.0 {

@@ -6,64 +6,64 @@ use crate::disturbance::DisturbanceBound;
 use crate::metrics::Metrics;
 use crate::scenario::{ControllerKind, Scenario};
 
-/// The summary of one run (SPEC §12): `smcbench run --json` prints exactly this object.
+/// The summary of one run (docs/model.md §12): `smcbench run --json` prints exactly this object.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunSummary {
     /// Controller name.
     pub controller: String,
     /// Seed of every random stream of the run.
     pub seed: u64,
-    /// Simulated time T [s].
+    /// Simulated time T \[s\].
     pub duration: f64,
     /// Control samples N.
     pub samples: u64,
-    /// E = ∫|u_sm| dt [V·s] (eq:4:2).
+    /// E = ∫|u_sm| dt \[V·s\] (eq. (32)).
     pub energy: f64,
-    /// ∫|u| dt of the total input u = u_sm + u_gr [V·s].
+    /// ∫|u| dt of the total input u = u_sm + u_gr \[V·s\].
     pub energy_total: f64,
-    /// Share of samples with u_sm ≠ 0 [-].
+    /// Share of samples with u_sm ≠ 0 \[-\].
     pub on_fraction: f64,
     /// Number of changes of u_sm.
     pub commutations: u64,
-    /// Settling time into the band [s]; null if never.
+    /// Settling time into the band \[s\]; null if never.
     pub settling_time: Option<f64>,
-    /// Steady-state RMS of x − x_r (true position) [m].
+    /// Steady-state RMS of x − x_r (true position) \[m\].
     pub ss_rms: f64,
-    /// Steady-state max |x − x_r| [m].
+    /// Steady-state max |x − x_r| \[m\].
     pub ss_max: f64,
-    /// Steady-state RMS of the measured error [m].
+    /// Steady-state RMS of the measured error \[m\].
     pub ss_rms_measured: f64,
-    /// Steady-state max of the measured error [m].
+    /// Steady-state max of the measured error \[m\].
     pub ss_max_measured: f64,
-    /// x − x_r at the end [m].
+    /// x − x_r at the end \[m\].
     pub final_error: f64,
-    /// Dominant steady-state frequency of x [rad/s].
+    /// Dominant steady-state frequency of x \[rad/s\].
     pub chatter_freq: Option<f64>,
     /// The same in Hz.
     pub chatter_freq_hz: Option<f64>,
-    /// Its amplitude [m].
+    /// Its amplitude \[m\].
     pub chatter_amp: Option<f64>,
     /// `true` when that peak sits at the lower edge of the search band
     /// (`metrics.chatter_min_freq`): the spectrum rises towards it, no chattering line stands out.
     #[serde(default)]
     pub chatter_at_edge: bool,
-    /// Worst-case |d| over the run's state range [N] (computed; see `disturbance_components`).
+    /// Worst-case |d| over the run's state range \[N\] (computed; see `disturbance_components`).
     pub disturbance_bound: f64,
-    /// The design bound D of the scenario [N].
+    /// The design bound D of the scenario \[N\].
     pub disturbance_design_bound: f64,
-    /// The control authority K·U [N].
+    /// The control authority K·U \[N\].
     pub authority: f64,
     /// `true` when the computed bound exceeds K·U: the paper's condition U > D is violated.
     pub disturbance_exceeds_authority: bool,
     /// `true` when the computed bound exceeds the design bound D.
     pub disturbance_exceeds_design_bound: bool,
-    /// Each component's worst case [N].
+    /// Each component's worst case \[N\].
     pub disturbance_components: DisturbanceBound,
     /// Number of σ_M updates.
     pub sigma_m_updates: u64,
     /// Number of rejected samples.
     pub invalid_samples: u64,
-    /// Largest |ẋ| [m/s].
+    /// Largest |ẋ| \[m/s\].
     pub speed_max: f64,
     /// The tool version that made the run.
     pub version: String,
@@ -175,7 +175,7 @@ macro_rules! metric {
 /// Every metric of a run, in the order of the sweep's columns.
 #[rustfmt::skip]
 pub const METRICS: [MetricDef; 15] = [
-    metric!(energy, "V s", "E = integral of |u_sm| dt (eq:4:2)", stat = true, table = true, count = false, map = Some("mean energy E [V s]"), |r| Some(r.energy)),
+    metric!(energy, "V s", "E = integral of |u_sm| dt (eq. (32))", stat = true, table = true, count = false, map = Some("mean energy E [V s]"), |r| Some(r.energy)),
     metric!(energy_total, "V s", "integral of |u_sm + u_gr| dt", stat = true, table = true, count = false, map = None, |r| Some(r.energy_total)),
     metric!(on_fraction, "-", "share of samples with u_sm != 0", stat = true, table = true, count = false, map = None, |r| Some(r.on_fraction)),
     metric!(commutations, "-", "changes of u_sm", stat = true, table = true, count = true, map = None, |r| Some(r.commutations as f64)),

@@ -1,4 +1,4 @@
-//! Command-line definitions (SPEC §12).
+//! Command-line definitions (docs/model.md §12).
 
 use std::path::PathBuf;
 
@@ -56,7 +56,7 @@ pub enum Command {
     Compare(CompareArgs),
     /// Design numbers: admissibility, cycle bounds, costs J and Ĵ, the optimal β₂ (derived bounds).
     Design(DesignArgs),
-    /// Chattering by harmonic balance (eq:2:3:5–6), optionally checked by simulation.
+    /// Chattering by harmonic balance (eq. (26)–(27)), optionally checked by simulation.
     Chatter(ChatterArgs),
     /// A grid over scenario keys × seeds, in parallel, resumable and shardable.
     Sweep(SweepArgs),
@@ -154,7 +154,7 @@ pub struct DesignArgs {
     /// β₂ to evaluate (default: the scenario's, else the optimum).
     #[arg(long, allow_hyphen_values = true)]
     pub beta2: Option<f64>,
-    /// Bound Ĵ_max of eq:2:1:12: β₁ is the largest with Ĵ(β₁) ≤ Ĵ_max (normalized U = 1).
+    /// Bound Ĵ_max of eq. (18): β₁ is the largest with Ĵ(β₁) ≤ Ĵ_max (normalized U = 1).
     #[arg(long = "jhat-max", allow_hyphen_values = true)]
     pub jhat_max: Option<f64>,
     /// Write the figures (admissible region, Ĵ over β₁, map of J − Ĵ) to DIR as SVG and PNG.
@@ -174,13 +174,13 @@ pub struct ChatterArgs {
     /// Lower threshold β₂ ∈ (−1, 1), β₁ + β₂ > 0.
     #[arg(long, allow_hyphen_values = true)]
     pub beta2: f64,
-    /// Actuator lag μ [s] > 0.
+    /// Actuator lag μ \[s\] > 0.
     #[arg(long, allow_hyphen_values = true)]
     pub lag: f64,
-    /// Plant gain g [(m/s²)/V] of σ̈ = g·v (default K/m of the voice coil, 3.28/0.538).
+    /// Plant gain g \[(m/s²)/V\] of σ̈ = g·v (default K/m of the voice coil, 3.28/0.538).
     #[arg(long, allow_hyphen_values = true, default_value_t = 3.28 / 0.538)]
     pub gain: f64,
-    /// Relay amplitude U [V] (default 0.8).
+    /// Relay amplitude U \[V\] (default 0.8).
     #[arg(long, allow_hyphen_values = true, default_value_t = 0.8)]
     pub amplitude: f64,
     /// Also simulate the loop σ̈ = g·v, μ·v̇ = u − v at 1 MHz and report the relative errors.

@@ -7,7 +7,7 @@ pub struct Table {
 }
 
 impl Table {
-    /// A table with the given header; `right[i]` right-aligns column i.
+    /// A table with the given header; `right\[i\]` right-aligns column i.
     pub fn new(header: &[&str], right: &[bool]) -> Self {
         Self {
             rows: vec![header.iter().map(|s| s.to_string()).collect()],

@@ -144,7 +144,7 @@ fn design_figures_and_inadmissible_pairs() {
     assert!(o.status.success());
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["admissible"], false);
-    assert!(v["reason"].as_str().unwrap().contains("eq:2:1:8"));
+    assert!(v["reason"].as_str().unwrap().contains("eq. (14)"));
 }
 
 #[test]

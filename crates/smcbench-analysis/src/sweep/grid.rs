@@ -175,7 +175,7 @@ pub struct Row {
     pub values: Vec<String>,
     /// The cell's controller.
     pub controller: String,
-    /// (β₁, β₂) against eq:2:1:8–10 with D/(K·U) (always true for TSM).
+    /// (β₁, β₂) against eq. (14)–(16) with D/(K·U) (always true for TSM).
     pub admissible: bool,
     /// Why the cell could not run (invalid value), empty otherwise.
     pub error: String,

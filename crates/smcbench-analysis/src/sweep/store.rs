@@ -271,7 +271,7 @@ pub struct SweepReport {
     pub ran: u64,
     /// Runs found done in the directory.
     pub already: u64,
-    /// Wall time of the runs [s].
+    /// Wall time of the runs \[s\].
     pub seconds: f64,
     /// Worker threads used.
     pub threads: usize,

@@ -1,6 +1,6 @@
-//! Energy-saving sub-optimal SM control (eq:2:1:6).
+//! Energy-saving sub-optimal SM control (eq. (12)).
 //!
-//! ũ = −½U·sign(σ − β₁σ_M) − ½U·sign(σ − β₂σ_M), with the initializing phase eq:2:1:7 as an
+//! ũ = −½U·sign(σ − β₁σ_M) − ½U·sign(σ − β₂σ_M), with the initializing phase eq. (13) as an
 //! option. The output is in {−U, 0, U}: a σ exactly on a threshold (one sign zero) belongs to
 //! the zero band, where the printed formula would give ±U/2 on a set of measure zero.
 
@@ -14,15 +14,15 @@ use crate::surface::Surface;
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct EsSosmcParams {
-    /// Switching amplitude U [V], > 0. Default 0.8 (paper, Sec. IV).
+    /// Switching amplitude U \[V\], > 0. Default 0.8 (paper, Sec. IV).
     pub amplitude: f64,
-    /// Upper threshold β₁ ∈ [0, 1) [-]. Default 0.85 (paper, Sec. IV).
+    /// Upper threshold β₁ ∈ [0, 1) \[-\]. Default 0.85 (paper, Sec. IV).
     pub beta1: f64,
-    /// Lower threshold β₂ ∈ (−1, β₁] [-]. Default 0.1 (paper, Sec. IV). β₂ = β₁ is SOSMC.
+    /// Lower threshold β₂ ∈ (−1, β₁] \[-\]. Default 0.1 (paper, Sec. IV). β₂ = β₁ is SOSMC.
     pub beta2: f64,
     /// σ_M detector. Default `Sample`.
     pub detector: DetectorKind,
-    /// Run the initializing phase eq:2:1:7 until the first extremum. Default off.
+    /// Run the initializing phase eq. (13) until the first extremum. Default off.
     pub init_phase: bool,
 }
 
@@ -51,8 +51,8 @@ pub struct EsSosmc {
 impl EsSosmc {
     /// Validates the parameters (β₁ ∈ [0, 1), β₂ ∈ (−1, β₁]) and builds the controller.
     ///
-    /// Admissibility for a disturbance bound (eq:2:1:8) is a separate question:
-    /// see [`crate::admissible`].
+    /// Admissibility for a disturbance bound (eq. (14)) is a separate question:
+    /// see [`crate::admissible()`].
     pub fn new(params: EsSosmcParams, surface: Surface) -> Result<Self, ParamError> {
         let beta1 = check("beta1", params.beta1, "[0, 1)", |v| (0.0..1.0).contains(&v))?;
         let beta2 = check("beta2", params.beta2, "(-1, beta1]", |v| {

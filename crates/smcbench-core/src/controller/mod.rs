@@ -1,7 +1,7 @@
-//! Controllers behind one interface (SPEC §7).
+//! Controllers behind one interface (docs/model.md §7).
 //!
-//! A [`Controller`] takes one sample of the regulation error e [m] and the velocity estimate
-//! w [m/s] and returns a [`Step`]. [`ControlLoop`] puts the [`VelocityEstimator`] in front, so
+//! A [`Controller`] takes one sample of the regulation error e \[m\] and the velocity estimate
+//! w \[m/s\] and returns a [`Step`]. [`ControlLoop`] puts the [`VelocityEstimator`] in front, so
 //! a rig (or the simulation) feeds only the measured error. [`AnyController`] is the closed set
 //! of controllers as an enum: static dispatch, no allocation, `Copy`.
 
@@ -33,7 +33,7 @@ pub enum Branch {
     Modulated,
     /// Control off, u_sm = 0 (ES-SOSMC's zero band, or σ exactly on the switching line).
     Off,
-    /// The initializing phase (eq:2:1:7) before the first extremum.
+    /// The initializing phase (eq. (13)) before the first extremum.
     Init,
     /// The sample was rejected (non-finite input or overflow): u_sm = 0, states kept.
     Invalid,
@@ -61,15 +61,15 @@ impl Branch {
 /// What one controller step did.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Step {
-    /// The sliding-mode control u_sm [V]; always finite with |u_sm| ≤ U.
+    /// The sliding-mode control u_sm \[V\]; always finite with |u_sm| ≤ U.
     pub u_sm: f64,
-    /// The error used, e [m].
+    /// The error used, e \[m\].
     pub e: f64,
-    /// The velocity estimate used, w [m/s] (NaN on an invalid sample).
+    /// The velocity estimate used, w \[m/s\] (NaN on an invalid sample).
     pub w: f64,
-    /// The sliding variable σ [m] (NaN on an invalid sample).
+    /// The sliding variable σ \[m\] (NaN on an invalid sample).
     pub sigma: f64,
-    /// The last extreme value σ_M [m] (0 for controllers that do not use it).
+    /// The last extreme value σ_M \[m\] (0 for controllers that do not use it).
     pub sigma_m: f64,
     /// Which branch fired.
     pub branch: Branch,
@@ -98,16 +98,16 @@ impl Step {
 
 /// The interface every controller implements; the simulation and bindings drive it.
 pub trait Controller {
-    /// One control step from the error e [m] and the velocity estimate w [m/s].
+    /// One control step from the error e \[m\] and the velocity estimate w \[m/s\].
     /// Never panics, never allocates; any input, finite or not, gives a finite |u_sm| ≤ U.
     fn update(&mut self, e: f64, w: f64) -> Step;
     /// Back to the state before the first sample.
     fn reset(&mut self);
-    /// The maximal output amplitude U [V].
+    /// The maximal output amplitude U \[V\].
     fn amplitude(&self) -> f64;
 }
 
-/// Validates an amplitude U > 0 [V].
+/// Validates an amplitude U > 0 \[V\].
 pub(crate) fn check_amplitude(u: f64) -> Result<f64, ParamError> {
     check("amplitude", u, "(0, inf)", |v| v > 0.0)
 }
@@ -280,7 +280,7 @@ impl<C: Controller> ControlLoop<C> {
         })
     }
 
-    /// One sample of the measured error e_meas = x_meas − x_r [m].
+    /// One sample of the measured error e_meas = x_meas − x_r \[m\].
     ///
     /// A non-finite measurement is rejected by the estimator; the controller then sees a NaN
     /// velocity and returns its invalid record (u_sm = 0, σ_M kept).

@@ -1,4 +1,4 @@
-//! Peer controllers beyond the paper, behind the same [`Controller`] interface (SPEC §7), so
+//! Peer controllers beyond the paper, behind the same [`Controller`] interface (docs/model.md §7), so
 //! that ES-SOSMC and TSM can be compared with what an engineer would otherwise use. All
 //! outputs are saturated to |u_sm| ≤ U.
 //!
@@ -11,7 +11,7 @@
 //! - **Super-twisting** on s = e + c·w: u = sat(−k₁|s|^½·sign(s) + v), v̇ = −k₂·sign(s)
 //!   (Levant 1998, "Robust exact differentiation via sliding mode technique"; the gains
 //!   k₁ = 1.5√L, k₂ = 1.1·L recommended there for ṡ = ũ + φ, |φ̇| ≤ L). Here ṡ = b·u + φ with
-//!   b = c·K/m and |φ̇| ≲ |ẍ| ≤ L, so k₁ = 1.5√L/b [V/√m] and k₂ = 1.1·L/b [V/s]. Anti-windup:
+//!   b = c·K/m and |φ̇| ≲ |ẍ| ≤ L, so k₁ = 1.5√L/b \[V/√m\] and k₂ = 1.1·L/b \[V/s\]. Anti-windup:
 //!   v is clamped to ±U and frozen while the output saturates in the direction it integrates.
 //! - **First-order SM** u = −U·sign(e + c·w) on the linear surface: the sliding mode exists
 //!   along the whole surface when c·(K·U − D)/m > |w|; with the velocity reachable over a step
@@ -67,11 +67,11 @@ fn finite_inputs(e: f64, w: f64) -> bool {
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct TwistingParams {
-    /// Saturation U [V] > 0.
+    /// Saturation U \[V\] > 0.
     pub amplitude: f64,
-    /// r₁ [V] > r₂.
+    /// r₁ \[V\] > r₂.
     pub r1: f64,
-    /// r₂ [V] > 0.
+    /// r₂ \[V\] > 0.
     pub r2: f64,
 }
 
@@ -136,20 +136,20 @@ impl Controller for Twisting {
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct SuperTwistingParams {
-    /// Saturation U [V] > 0.
+    /// Saturation U \[V\] > 0.
     pub amplitude: f64,
-    /// k₁ [V/√m] > 0.
+    /// k₁ \[V/√m\] > 0.
     pub k1: f64,
-    /// k₂ [V/s] > 0.
+    /// k₂ \[V/s\] > 0.
     pub k2: f64,
-    /// Surface slope c [s] ≥ 0 of s = e + c·w.
+    /// Surface slope c \[s\] ≥ 0 of s = e + c·w.
     pub slope: f64,
-    /// Sampling rate f_s [Hz] > 0 (the integral is advanced by 1/f_s per step).
+    /// Sampling rate f_s \[Hz\] > 0 (the integral is advanced by 1/f_s per step).
     pub rate: f64,
 }
 
 impl SuperTwistingParams {
-    /// The default rule (module docs) for mass m [kg], gain K [N/V], bound D [N].
+    /// The default rule (module docs) for mass m \[kg\], gain K \[N/V\], bound D \[N\].
     pub fn rule(amplitude: f64, slope: f64, mass: f64, gain: f64, bound: f64, rate: f64) -> Self {
         let l = (gain * amplitude + bound) / mass;
         let b = slope * gain / mass;
@@ -217,14 +217,14 @@ impl Controller for SuperTwisting {
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Smc1Params {
-    /// Amplitude U [V] > 0.
+    /// Amplitude U \[V\] > 0.
     pub amplitude: f64,
-    /// Surface slope c [s] ≥ 0.
+    /// Surface slope c \[s\] ≥ 0.
     pub slope: f64,
 }
 
 impl Smc1Params {
-    /// The default rule c = m·v_max/(K·U − D), v_max = √(Δ·(K·U − D)/m) for a step Δ [m].
+    /// The default rule c = m·v_max/(K·U − D), v_max = √(Δ·(K·U − D)/m) for a step Δ \[m\].
     pub fn rule(amplitude: f64, mass: f64, gain: f64, bound: f64, step: f64) -> Self {
         let a = (gain * amplitude - bound).max(f64::MIN_POSITIVE);
         let vmax = libm::sqrt(libm::fabs(step) * a / mass);
@@ -280,15 +280,15 @@ impl Controller for Smc1 {
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct PidParams {
-    /// Saturation U [V] > 0.
+    /// Saturation U \[V\] > 0.
     pub amplitude: f64,
-    /// k_p [V/m] ≥ 0.
+    /// k_p \[V/m\] ≥ 0.
     pub kp: f64,
-    /// k_d [V·s/m] ≥ 0.
+    /// k_d \[V·s/m\] ≥ 0.
     pub kd: f64,
-    /// k_i [V/(m·s)] ≥ 0 (0: PD).
+    /// k_i \[V/(m·s)\] ≥ 0 (0: PD).
     pub ki: f64,
-    /// Sampling rate f_s [Hz] > 0.
+    /// Sampling rate f_s \[Hz\] > 0.
     pub rate: f64,
 }
 

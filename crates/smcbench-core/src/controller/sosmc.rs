@@ -1,9 +1,9 @@
-//! Sub-optimal SM control (eq:2:1:1a–c).
+//! Sub-optimal SM control (eq. (5)–(7)).
 //!
 //! u_sm = −γ·(U/γ*)·sign(σ − β·σ_M), γ = 1 if (σ − βσ_M)·σ_M ≥ 0, else γ*.
 //!
-//! The amplitude U is the bound |u_sm| ≤ U (SPEC §7), so the nominal level is U/γ* and the
-//! modulated level is U. With bounded control γ* = 1 (eq:2:1:5, the default) this is exactly
+//! The amplitude U is the bound |u_sm| ≤ U (docs/model.md §7), so the nominal level is U/γ* and the
+//! modulated level is U. With bounded control γ* = 1 (eq. (11), the default) this is exactly
 //! u_sm = −U·sign(σ − βσ_M).
 
 use super::{check_amplitude, Branch, Controller, Extremum, Step};
@@ -16,15 +16,15 @@ use crate::surface::Surface;
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct SosmcParams {
-    /// Maximal amplitude U [V], > 0. Default 0.8.
+    /// Maximal amplitude U \[V\], > 0. Default 0.8.
     pub amplitude: f64,
-    /// Anticipation factor β ∈ [0, 1) [-]. Default 0.85.
+    /// Anticipation factor β ∈ [0, 1) \[-\]. Default 0.85.
     pub beta: f64,
-    /// Modulation factor γ* ≥ 1 [-]. Default 1 (bounded control, eq:2:1:5).
+    /// Modulation factor γ* ≥ 1 \[-\]. Default 1 (bounded control, eq. (11)).
     pub gamma: f64,
     /// σ_M detector. Default `Sample`.
     pub detector: DetectorKind,
-    /// Run the initializing phase eq:2:1:7 until the first extremum. Default off.
+    /// Run the initializing phase eq. (13) until the first extremum. Default off.
     pub init_phase: bool,
 }
 

@@ -1,4 +1,4 @@
-//! Terminal second-order SM control (eq:2:2:3): u_sm = −U·sign(σ).
+//! Terminal second-order SM control (eq. (23)): u_sm = −U·sign(σ).
 
 use super::{check_amplitude, sigma_of, Branch, Controller, Step};
 use crate::error::ParamError;
@@ -9,7 +9,7 @@ use crate::surface::Surface;
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct TsmParams {
-    /// Switching amplitude U [V], > 0. Default 0.8 (paper, Sec. IV).
+    /// Switching amplitude U \[V\], > 0. Default 0.8 (paper, Sec. IV).
     pub amplitude: f64,
 }
 

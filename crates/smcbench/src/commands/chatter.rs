@@ -1,4 +1,4 @@
-//! `smcbench chatter`: harmonic balance of ES-SOSMC with an actuator lag (theory.md §4),
+//! `smcbench chatter`: harmonic balance of ES-SOSMC with an actuator lag (docs/theory.md §4),
 //! optionally checked against a simulation of the loop.
 
 use smcbench_analysis::evaluate::chatter;
@@ -23,11 +23,11 @@ pub fn run(a: ChatterArgs) -> Result<()> {
         a.amplitude
     );
     println!(
-        "  frequency        omega = {} rad/s ({} Hz)            eq:2:3:5",
+        "  frequency        omega = {} rad/s ({} Hz)            eq. (26)",
         num(hb.omega),
         num(hb.freq_hz)
     );
-    println!("  paper's value    A_sigma = {}                         eq:2:3:6, |W(j omega)|/g per unit describing-function gain", num(hb.amplitude_paper));
+    println!("  paper's value    A_sigma = {}                         eq. (27), |W(j omega)|/g per unit describing-function gain", num(hb.amplitude_paper));
     println!(
         "  amplitude        A = {} m                            derived bound, with g and U",
         num(hb.amplitude)

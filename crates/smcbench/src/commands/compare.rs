@@ -73,7 +73,7 @@ pub fn render(summary: &CompareSummary) -> String {
     }
     if let Some(p) = &summary.prediction {
         out.push_str(&format!(
-            "\nharmonic balance (derived bound): omega = {} rad/s, paper's eq:2:3:6 value = {}, amplitude = {} m, on-fraction = {}\n",
+            "\nharmonic balance (derived bound): omega = {} rad/s, paper's eq. (27) value = {}, amplitude = {} m, on-fraction = {}\n",
             num(p.omega),
             num(p.amplitude_paper),
             num(p.amplitude),
@@ -83,7 +83,7 @@ pub fn render(summary: &CompareSummary) -> String {
     if summary.findings.is_empty() {
         out.push_str("\nfindings: not evaluated (they compare tsm with es-sosmc; list both in --controllers)\n");
     } else {
-        out.push_str("\nfindings (SPEC §13)\n");
+        out.push_str("\nfindings (docs/model.md §13)\n");
     }
     for f in &summary.findings {
         out.push_str(&format!(

@@ -11,7 +11,7 @@ use crate::error::Result;
 
 fn render(o: &DesignOutput) -> String {
     let mut s = format!(
-        "smcbench design: D/U = {} ({}), U = {}, D = {} in sigma'' units\nall numbers are derived bounds (theory.md), not the paper's published values\n\n",
+        "smcbench design: D/U = {} ({}), U = {}, D = {} in sigma'' units\nall numbers are derived bounds (docs/theory.md), not the paper's published values\n\n",
         num(o.ratio),
         o.source,
         num(o.u),
@@ -25,7 +25,7 @@ fn render(o: &DesignOutput) -> String {
         o.beta2_source
     ));
     match &o.reason {
-        None => s.push_str("  admissible (eq:2:1:8-10)\n"),
+        None => s.push_str("  admissible (eq. (14)–(16))\n"),
         Some(r) => s.push_str(&format!("  NOT admissible: {r}\n")),
     }
     s.push_str(&format!(
@@ -57,7 +57,7 @@ fn render(o: &DesignOutput) -> String {
     ));
     match o.beta2_opt {
         Some(b) => s.push_str(&format!(
-            "optimum for beta1 = {}: beta2 = {}, J = {}, J - J_hat = {} (eq:2:1:11-13)\n",
+            "optimum for beta1 = {}: beta2 = {}, J = {}, J - J_hat = {} (eq. (17)–(19))\n",
             num(o.beta1),
             num(b),
             opt(o.j_opt),
