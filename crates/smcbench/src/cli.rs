@@ -69,7 +69,8 @@ pub enum Command {
 /// Where a scenario comes from and how it is changed.
 #[derive(Debug, Args, Clone)]
 pub struct ScenarioArgs {
-    /// Scenario file (TOML); the embedded default when absent.
+    /// Scenario: a TOML file (partial files take the paper's defaults for absent keys) or a
+    /// run's or compare's summary.json; the embedded default when absent.
     #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,
     /// Override any scenario key: `--set section.key=value` (repeatable).
