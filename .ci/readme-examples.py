@@ -1,0 +1,70 @@
+#!/usr/bin/env python3
+"""Runs every `smcbench …` command of the README as written, in one scratch directory, in
+order, with the release binary on PATH; fails on the first non-zero exit.
+
+Skipped: synopsis lines (with [options], placeholders such as FILE or DIR, alternatives `a|b`,
+ellipses), lines of job scripts (with `$VAR` or globs), and commands the README itself marks
+as failing (an "exit 2" example in the same line)."""
+import os
+import re
+import shlex
+import subprocess
+import sys
+import tempfile
+import time
+
+root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+text = open(os.path.join(root, "README.md"), encoding="utf-8").read()
+
+commands = []
+# fenced sh blocks, with backslash continuations joined
+for block in re.findall(r"```sh\n(.*?)```", text, re.S):
+    joined = re.sub(r"\\\n\s*", " ", block)
+    for line in joined.splitlines():
+        line = line.split(" #", 1)[0].strip() if " #" in line else line.strip()
+        if line.startswith("smcbench "):
+            commands.append(line)
+# inline code in prose
+for m in re.findall(r"`(smcbench [^`]+)`", text):
+    # `smcbench sweep` alone names a command in prose; examples have arguments
+    if len(m.split()) > 2:
+        commands.append(" ".join(m.split()))
+
+PLACEHOLDER = re.compile(r"\b(FILE|DIR|KEY|SPEC|N|B|J|MU|G|U|T|I/N|D/U|K)\b")
+
+
+def runnable(cmd):
+    if any(c in cmd for c in "[]…|$*<>"):
+        return False
+    if PLACEHOLDER.search(cmd.replace("--set", "")):
+        return False
+    return True
+
+
+seen, todo = set(), []
+for c in commands:
+    if c not in seen and runnable(c):
+        seen.add(c)
+        todo.append(c)
+
+binary_dir = sys.argv[1] if len(sys.argv) > 1 else os.path.join(root, "target", "release")
+env = dict(os.environ, PATH=binary_dir + os.pathsep + os.environ["PATH"])
+scratch = tempfile.mkdtemp(prefix="readme-examples-")
+# files the README's commands refer to
+for name in ("scenarios",):
+    os.symlink(os.path.join(root, name), os.path.join(scratch, name))
+with open(os.path.join(scratch, "beta2.toml"), "w") as f:
+    f.write("[controller]\nbeta2 = 0.2\n[sensor]\nnoise_std = 1e-5\n")
+
+failed = 0
+for cmd in todo:
+    start = time.time()
+    p = subprocess.run(shlex.split(cmd), cwd=scratch, env=env, capture_output=True, timeout=600)
+    took = time.time() - start
+    status = "ok" if p.returncode == 0 else f"FAILED (exit {p.returncode})"
+    print(f"{status:>16}  {took:6.1f} s  {cmd}")
+    if p.returncode != 0:
+        failed += 1
+        sys.stderr.write(p.stderr.decode(errors="replace")[-2000:])
+print(f"readme-examples: {len(todo) - failed} passed, {failed} failed")
+sys.exit(1 if failed else 0)
