@@ -53,6 +53,19 @@ pub struct SosmcBounds {
     pub t_hat: f64,
 }
 
+/// The range of the ratio R = D/U for which the design numbers are computed: within (0, 1),
+/// R ≥ 1e-300 keeps the α window's 1/(2R) finite, and R ≤ 1 − 1e-9 keeps 1 − R (and with it
+/// q, ρ̂ and the window's 1/(2(1 − R))) accurate to better than 1e-7.
+pub const RATIO_RANGE: (f64, f64) = (1e-300, 0.999999999);
+
+/// [`RATIO_RANGE`] as text.
+pub const RATIO_ALLOWED: &str = "[1e-300, 0.999999999] (within (0, 1); outside it the design formulas overflow or lose their precision)";
+
+/// `true` for a ratio in [`RATIO_RANGE`].
+pub fn ratio_in_range(r: f64) -> bool {
+    r >= RATIO_RANGE.0 && r <= RATIO_RANGE.1
+}
+
 /// Validates U > 0 and 0 ≤ D < U.
 fn check_ud(u: f64, d: f64) -> Result<(), AnalysisError> {
     check("amplitude", u, "(0, inf)", u > 0.0)?;
@@ -190,7 +203,7 @@ pub struct Optimum {
 /// The admissible β₂ ∈ (max(−1, 2R − β₁), β₁) minimizing J − Ĵ for β₁ and R = D/U, subject
 /// to J − Ĵ < 0 (eq. (19)). `None` when no admissible β₂ satisfies the constraint.
 pub fn optimal_beta2(beta1: f64, ratio: f64) -> Result<Option<Optimum>, AnalysisError> {
-    let r = check("ratio", ratio, "(0, 1)", ratio > 0.0 && ratio < 1.0)?;
+    let r = check("ratio", ratio, RATIO_ALLOWED, ratio_in_range(ratio))?;
     let b1 = check("beta1", beta1, "[0, 1)", (0.0..1.0).contains(&beta1))?;
     let jh = j_hat(b1, 1.0, r)?;
     let lo = (2.0 * r - b1).max(-1.0);
@@ -209,7 +222,7 @@ pub fn optimal_beta2(beta1: f64, ratio: f64) -> Result<Option<Optimum>, Analysis
 
 /// The β₁ that minimizes Ĵ (fastest SOSMC) for R = D/U, with Ĵ there (U = 1).
 pub fn beta1_min_j_hat(ratio: f64) -> Result<(f64, f64), AnalysisError> {
-    let r = check("ratio", ratio, "(0, 1)", ratio > 0.0 && ratio < 1.0)?;
+    let r = check("ratio", ratio, RATIO_ALLOWED, ratio_in_range(ratio))?;
     let f = |b: f64| j_hat(b, 1.0, r).unwrap_or(f64::INFINITY);
     minimize(f, r, 1.0, 400).ok_or(AnalysisError {
         name: "ratio",
@@ -248,7 +261,7 @@ pub fn beta1_for_j_hat_max(j_hat_max: f64, ratio: f64) -> Result<Option<f64>, An
 /// mode without twisting needs α > 1/(2(1 − r)); the coasting cannot reverse σ̇ while
 /// x₂ ≠ 0 if α < 1/(2r). Returns (lower, upper); empty when lower ≥ upper.
 pub fn alpha_window(ratio: f64) -> Result<(f64, f64), AnalysisError> {
-    let r = check("ratio", ratio, "(0, 1)", ratio > 0.0 && ratio < 1.0)?;
+    let r = check("ratio", ratio, RATIO_ALLOWED, ratio_in_range(ratio))?;
     Ok((1.0 / (2.0 * (1.0 - r)), 1.0 / (2.0 * r)))
 }
 

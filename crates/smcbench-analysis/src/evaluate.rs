@@ -16,7 +16,7 @@ use smcbench_sim::ValidScenario;
 
 use crate::design::{
     alpha_window, beta1_for_j_hat_max, beta1_min_j_hat, es_cycle, j, j_hat, optimal_beta2,
-    sosmc_cycle,
+    ratio_in_range, sosmc_cycle, RATIO_ALLOWED,
 };
 use crate::error::{Error, Result};
 use crate::harmonic::{harmonic_balance, HarmonicBalance};
@@ -141,9 +141,9 @@ pub fn design(a: &DesignRequest) -> Result<DesignOutput> {
             s.disturbance.bound / s.plant.mass,
         ),
         (None, Some(r)) => {
-            if !r.is_finite() || r <= 0.0 || r >= 1.0 {
+            if !ratio_in_range(r) {
                 return Err(Error::input(format!(
-                    "--ratio = {} is out of range: allowed (0, 1)",
+                    "--ratio = {} is out of range: allowed {RATIO_ALLOWED}",
                     crate::fmt::compact(r)
                 )));
             }
@@ -154,6 +154,12 @@ pub fn design(a: &DesignRequest) -> Result<DesignOutput> {
     if !(ratio > 0.0 && ratio < 1.0) {
         return Err(Error::input(format!(
             "the scenario's D/(K*U) = {} is out of range: allowed (0, 1) (U > D)",
+            crate::fmt::compact(ratio)
+        )));
+    }
+    if !ratio_in_range(ratio) {
+        return Err(Error::input(format!(
+            "the scenario's D/(K*U) = {} is out of range: allowed {RATIO_ALLOWED}",
             crate::fmt::compact(ratio)
         )));
     }
@@ -312,4 +318,130 @@ pub fn chatter(
         note: "harmonic balance: omega is eq. (26); amplitude_paper is the paper's eq. (27) value; amplitude and on_fraction are derived bounds (docs/theory.md §4)",
         simulated,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every number of a design output, `None` where the field is undefined.
+    fn numbers(d: &DesignOutput) -> Vec<(&'static str, Option<f64>)> {
+        vec![
+            ("ratio", Some(d.ratio)),
+            ("u", Some(d.u)),
+            ("d", Some(d.d)),
+            ("beta1", Some(d.beta1)),
+            ("beta2", Some(d.beta2)),
+            ("r_min", d.r_min),
+            ("r_max", d.r_max),
+            ("rho", d.rho),
+            ("rho_hat", d.rho_hat),
+            ("t1", d.t1),
+            ("t3", d.t3),
+            ("t_hat", d.t_hat),
+            ("j", d.j),
+            ("j_hat", d.j_hat),
+            ("j_minus_j_hat", d.j_minus_j_hat),
+            ("beta2_opt", d.beta2_opt),
+            ("j_opt", d.j_opt),
+            ("j_minus_j_hat_opt", d.j_minus_j_hat_opt),
+            ("jhat_max", d.jhat_max),
+            ("beta1_min_j_hat", Some(d.beta1_min_j_hat)),
+            ("j_hat_min", Some(d.j_hat_min)),
+            ("alpha_window.0", Some(d.alpha_window.0)),
+            ("alpha_window.1", Some(d.alpha_window.1)),
+            ("alpha", d.alpha),
+        ]
+    }
+
+    const EXTREMES: [f64; 14] = [
+        5e-324,
+        1e-310,
+        1e-300,
+        9.99e-301,
+        1e-200,
+        1e-17,
+        1e-9,
+        0.3,
+        0.999999999,
+        0.9999999991,
+        0.9999999999999999,
+        1e300,
+        -5e-324,
+        -0.9999999999999999,
+    ];
+
+    #[test]
+    fn design_numbers_are_finite_or_refused_at_extreme_inputs() {
+        let mut answered = 0;
+        for &ratio in &EXTREMES {
+            let mut requests = vec![DesignRequest {
+                ratio: Some(ratio),
+                ..Default::default()
+            }];
+            for &b in &EXTREMES {
+                requests.push(DesignRequest {
+                    ratio: Some(ratio),
+                    beta1: Some(b),
+                    ..Default::default()
+                });
+                requests.push(DesignRequest {
+                    ratio: Some(ratio),
+                    beta1: Some(0.85),
+                    beta2: Some(b),
+                    ..Default::default()
+                });
+                requests.push(DesignRequest {
+                    ratio: Some(ratio),
+                    jhat_max: Some(b),
+                    ..Default::default()
+                });
+            }
+            for r in requests {
+                match design(&r) {
+                    Ok(d) => {
+                        answered += 1;
+                        for (name, v) in numbers(&d) {
+                            assert!(v.is_none_or(f64::is_finite), "{r:?}: {name} = {v:?}");
+                        }
+                    }
+                    Err(e) => assert!(e.is_bad_input(), "{r:?}: {e}"),
+                }
+            }
+        }
+        assert!(answered > 50, "{answered}");
+        // the bug: ratio = 5e-324 answered an infinite α window (null in JSON)
+        let e = design(&DesignRequest {
+            ratio: Some(5e-324),
+            ..Default::default()
+        })
+        .unwrap_err();
+        let text = e.to_string();
+        assert!(
+            text.contains("ratio") && text.contains("5e-324") && text.contains("1e-300"),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn chatter_numbers_are_finite_or_refused_at_extreme_inputs() {
+        for &lag in &[5e-324, 1e-300, 1e-13, 1e-12, 0.0012, 1e3, 1.01e3, 1e300] {
+            for &(b1, b2) in &[(0.85, 0.1), (0.5, -0.5 + 1e-12), (0.9999999999999999, 0.0)] {
+                match chatter(b1, b2, lag, 3.28 / 0.538, 0.8, false) {
+                    Ok(c) => {
+                        let h = c.hb;
+                        for v in [h.omega, h.freq_hz, h.amplitude_paper, h.amplitude] {
+                            assert!(v.is_finite() && v > 0.0, "{b1} {b2} {lag}: {h:?}");
+                        }
+                    }
+                    Err(e) => assert!(e.is_bad_input(), "{e}"),
+                }
+            }
+        }
+        let e = chatter(0.85, 0.1, 1e300, 1.0, 1.0, false).unwrap_err();
+        assert!(
+            e.is_bad_input() && e.to_string().contains("lag = 1e300"),
+            "{e}"
+        );
+    }
 }

@@ -8,6 +8,9 @@
 //!    two settling times;
 //! 5. the predicted (harmonic balance, both the paper's eq. (27) value and the amplitude in
 //!    metres) and the simulated chattering amplitudes are below σ_n.
+//!
+//! A run that diverged (its state went non-finite) fails every finding: it has no settling
+//! time, no steady state and no chattering to compare.
 
 use std::collections::BTreeMap;
 
@@ -57,12 +60,12 @@ pub fn evaluate_findings(s: &Scenario, tsm: &Metrics, es: &Metrics) -> Vec<Findi
     let f2 = finding(
         2,
         "the same steady-state accuracy: both true-position RMS errors are below the sensor noise",
-        tsm.ss_rms < sigma_n && es.ss_rms < sigma_n,
+        tsm.ss_rms.is_some_and(|r| r < sigma_n) && es.ss_rms.is_some_and(|r| r < sigma_n),
         &[
-            ("ss_rms_tsm", Some(tsm.ss_rms)),
-            ("ss_rms_es_sosmc", Some(es.ss_rms)),
-            ("ss_rms_measured_tsm", Some(tsm.ss_rms_measured)),
-            ("ss_rms_measured_es_sosmc", Some(es.ss_rms_measured)),
+            ("ss_rms_tsm", tsm.ss_rms),
+            ("ss_rms_es_sosmc", es.ss_rms),
+            ("ss_rms_measured_tsm", tsm.ss_rms_measured),
+            ("ss_rms_measured_es_sosmc", es.ss_rms_measured),
             ("noise_std", Some(sigma_n)),
         ],
     );
@@ -107,8 +110,10 @@ pub fn evaluate_findings(s: &Scenario, tsm: &Metrics, es: &Metrics) -> Vec<Findi
         None
     };
     let below = |a: Option<f64>| a.is_none_or(|a| a < sigma_n);
-    let sim_ok =
-        tsm.chatter_amp.is_none_or(|a| a < sigma_n) && es.chatter_amp.is_none_or(|a| a < sigma_n);
+    let sim_ok = !tsm.diverged()
+        && !es.diverged()
+        && tsm.chatter_amp.is_none_or(|a| a < sigma_n)
+        && es.chatter_amp.is_none_or(|a| a < sigma_n);
     let f5 = finding(
         5,
         "the predicted and simulated chattering amplitudes are below the sensor noise",
@@ -191,6 +196,22 @@ mod tests {
         e.settling_time = None;
         let f = evaluate_findings(&s, &t, &e);
         assert!(!f[0].holds && !f[2].holds && !f[3].holds);
+    }
+
+    #[test]
+    fn a_diverged_run_fails_every_finding() {
+        let s = Scenario::paper_default();
+        let (t, _) = pair(&s, 1);
+        let mut d = s.clone();
+        d.disturbance.viscous = 2e4;
+        let e = Engine::new(&d.validate().unwrap(), ControllerKind::EsSosmc)
+            .unwrap()
+            .run(1, &mut ());
+        assert!(e.diverged(), "viscous = 2e4 diverges");
+        for (a, b) in [(&t, &e), (&e, &t)] {
+            let f = evaluate_findings(&s, a, b);
+            assert!(f.iter().all(|x| !x.holds), "{f:?}");
+        }
     }
 
     #[test]

@@ -29,9 +29,21 @@ pub struct HarmonicBalance {
     pub on_fraction: f64,
 }
 
-/// Harmonic balance for thresholds β₁, β₂ (each in (−1, 1), β₁ + β₂ > 0), lag μ > 0 \[s\],
-/// plant gain g > 0 \[(m/s²)/V\] (g = K/m for the voice coil, 1 for σ̈ = u + d) and relay
-/// amplitude U > 0 \[V\].
+/// The smallest β₁ + β₂: below it ω̃ → 0 and the amplitude overflows.
+pub const BETA_SUM_MIN: f64 = 1e-12;
+
+/// The range of the lag μ \[s\] (ω̃ and |W(jω̃)| stay finite and nonzero inside it).
+pub const LAG_RANGE: (f64, f64) = (1e-12, 1e3);
+
+/// The range of the gain g and of the amplitude U.
+pub const SCALE_RANGE: (f64, f64) = (1e-100, 1e100);
+
+/// Harmonic balance for thresholds β₁ ∈ (−1, 1), β₂ ∈ (−1, β₁] (as the controller requires)
+/// with β₁ + β₂ ≥ [`BETA_SUM_MIN`],
+/// lag μ ∈ [`LAG_RANGE`] \[s\], plant gain g \[(m/s²)/V\] (g = K/m for the voice coil, 1 for
+/// σ̈ = u + d) and relay amplitude U \[V\], both in [`SCALE_RANGE`]. Within these ranges
+/// every output is finite and positive (ω̃ ≤ 1e20 rad/s, |W|/g ≤ 1e31 s², A ≤ 1e232 m); outside
+/// them the inputs are refused rather than answered with 0, ∞ or NaN.
 pub fn harmonic_balance(
     beta1: f64,
     beta2: f64,
@@ -43,13 +55,31 @@ pub fn harmonic_balance(
     let b2 = check(
         "beta2",
         beta2,
-        "(-1, 1) with beta1 + beta2 > 0",
-        beta2.abs() < 1.0 && beta1 + beta2 > 0.0,
+        "(-1, beta1] with beta1 + beta2 >= 1e-12",
+        beta2 > -1.0 && beta2 <= beta1 && beta1 + beta2 >= BETA_SUM_MIN,
     )?;
-    let mu = check("lag", lag, "(0, inf)", lag > 0.0)?;
-    let g = check("gain", gain, "(0, inf)", gain > 0.0)?;
-    let u = check("amplitude", amplitude, "(0, inf)", amplitude > 0.0)?;
+    let in_range = |v: f64, (lo, hi): (f64, f64)| v >= lo && v <= hi;
+    let mu = check(
+        "lag",
+        lag,
+        "[1e-12, 1e3] (0 < lag; outside the range the prediction overflows)",
+        in_range(lag, LAG_RANGE),
+    )?;
+    let g = check(
+        "gain",
+        gain,
+        "[1e-100, 1e100] (0 < gain)",
+        in_range(gain, SCALE_RANGE),
+    )?;
+    let u = check(
+        "amplitude",
+        amplitude,
+        "[1e-100, 1e100] (0 < amplitude)",
+        in_range(amplitude, SCALE_RANGE),
+    )?;
     let (c1, c2) = ((1.0 - b1 * b1).sqrt(), (1.0 - b2 * b2).sqrt());
+    // μω̃ = (β₁ + β₂)/(c₁ + c₂) ∈ [3.5e-13, 1.1e8], so within the ranges ω̃ ∈ [3.5e-16, 1.1e20]
+    // and ω̃² neither overflows nor underflows
     let omega = (b1 + b2) / (c1 + c2) / mu;
     let mw = mu * omega;
     let w_over_g = 1.0 / (omega * omega * (1.0 + mw * mw).sqrt());
@@ -68,6 +98,50 @@ pub fn harmonic_balance(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn harmonic_balance_is_finite_or_refused_at_extreme_inputs() {
+        let extremes = [
+            5e-324,
+            -5e-324,
+            1e-310,
+            1e-300,
+            1e-100,
+            1e-13,
+            1e-12,
+            1e-9,
+            0.5,
+            0.9999999999999999,
+            -0.9999999999999999,
+            1.0,
+            1e3,
+            1.0000000001e3,
+            1e100,
+            1e300,
+            f64::MAX,
+        ];
+        let mut answered = 0;
+        for &b1 in &extremes {
+            for &b2 in &[0.1, -0.1, 5e-324, 0.9999999999999999, -b1 + 1e-12, -b1] {
+                for &mu in &extremes {
+                    for &(g, u) in &[(1.0, 1.0), (1e100, 1e100), (1e-100, 1e-100), (1e300, 1.0)] {
+                        if let Ok(h) = harmonic_balance(b1, b2, mu, g, u) {
+                            answered += 1;
+                            for v in [h.omega, h.freq_hz, h.amplitude_paper, h.amplitude] {
+                                assert!(v.is_finite() && v > 0.0, "{b1} {b2} {mu} {g} {u}: {h:?}");
+                            }
+                            assert!((0.0..=1.0).contains(&h.on_fraction));
+                        }
+                    }
+                }
+            }
+        }
+        assert!(answered > 100, "{answered}");
+        // the bug: lag = 1e300 gave an infinite amplitude (null in JSON)
+        let e = harmonic_balance(0.85, 0.1, 1e300, 1.0, 1.0).unwrap_err();
+        assert_eq!(e.name, "lag");
+        assert!(e.allowed.contains("1e3"));
+    }
 
     #[test]
     fn reproduces_the_papers_numbers() {

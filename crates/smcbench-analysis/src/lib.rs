@@ -32,7 +32,7 @@ pub use sweep::{run_sweep, SweepDef, SweepOptions};
 
 /// An analysis input out of range.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{name} = {value} is out of range: allowed {allowed}")]
+#[error("{name} = {} is out of range: allowed {allowed}", crate::fmt::compact(*value))]
 pub struct AnalysisError {
     /// The input's name as on the command line (`beta1`, `lag`, …).
     pub name: &'static str,

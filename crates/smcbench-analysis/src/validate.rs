@@ -93,6 +93,9 @@ pub struct SimulatedChatter {
     pub periods: usize,
 }
 
+/// The most samples of one [`simulate_chatter`] run (60 periods at ≥ 10 kHz: a 33 s period).
+pub const MAX_CHATTER_SAMPLES: f64 = 2e7;
+
 /// Simulates σ̈ = g·v, μ v̇ = u − v under ES-SOSMC (β₁, β₂, U) at `rate` \[Hz\] (e.g. 10⁶) for
 /// 60 predicted periods, and measures the last 20. The rate is lowered so that a period
 /// has at most 20 000 samples (a slow cycle stays a short run), and a period must have at
@@ -111,6 +114,9 @@ pub fn simulate_chatter(
     let rate = rate.min(20_000.0 / period).max(1e4);
     if rate * period < 100.0 {
         return Err(AnalysisError { name: "lag", value: lag, allowed: "a lag whose predicted period spans at least 100 samples at the simulation rate (1 MHz)" });
+    }
+    if 60.0 * period * rate > MAX_CHATTER_SAMPLES {
+        return Err(AnalysisError { name: "lag", value: lag, allowed: "a lag whose predicted period is at most 2e7/(60*1e4) = 33 s for the simulation (60 periods at >= 10 kHz)" });
     }
     let mut s = Scenario::paper_default();
     smcbench_sim::plant::Plant::double_integrator(&mut s, gain, lag);
@@ -181,6 +187,13 @@ pub fn simulate_chatter(
     let amplitude = 0.5 * (mean(&maxima) - mean(&minima));
     let on_fraction =
         tail.iter().filter(|q| q.u_sm != 0.0).count() as f64 / tail.len().max(1) as f64;
+    if !(omega.is_finite() && omega > 0.0 && amplitude.is_finite() && amplitude > 0.0) {
+        return Err(AnalysisError {
+            name: "beta1",
+            value: beta1,
+            allowed: "a pair that settles into a limit cycle of finite, nonzero amplitude",
+        });
+    }
     Ok(SimulatedChatter {
         omega,
         amplitude,
@@ -241,6 +254,15 @@ mod tests {
                 .name,
             "lag"
         );
+    }
+
+    #[test]
+    fn long_chatter_periods_are_refused_not_simulated_for_hours() {
+        // μ = 1e3 s: a 1e4 s period, 6e9 samples at 10 kHz; refused at once
+        let t = std::time::Instant::now();
+        let e = simulate_chatter(0.85, 0.1, 1e3, 1.0, 1.0, 1e6).unwrap_err();
+        assert_eq!(e.name, "lag");
+        assert!(t.elapsed().as_secs() < 5);
     }
 
     #[test]

@@ -152,6 +152,40 @@ pub fn decimate(points: &[(f64, f64)], max: usize) -> Vec<(f64, f64)> {
     out
 }
 
+/// The largest |value| an axis spans: wider ranges are cut to it, so that every width and
+/// padding stays finite.
+const AXIS_MAX: f64 = 1e300;
+
+/// The smallest width of an axis relative to its largest |end|: narrower ranges are widened,
+/// as the tick computation needs a few significant digits between the ends (plotters'
+/// key-point search loops forever on an infinite or rounding-degenerate range).
+const AXIS_MIN_REL_WIDTH: f64 = 1e-9;
+
+/// The most labelled ticks per axis (plotters' default, stated so that it stays bounded).
+const MAX_TICKS: usize = 10;
+
+/// An axis range that plotters can draw: both ends finite, at most [`AXIS_MAX`] in
+/// magnitude, lo < hi, and a width of at least [`AXIS_MIN_REL_WIDTH`] of the larger |end|.
+/// NaN ends fall back to the other end (or (0, 1)); a degenerate range is padded by 10 % of
+/// its magnitude (by 1 around 0).
+pub fn axis_range(lo: f64, hi: f64) -> (f64, f64) {
+    let (lo, hi) = match (lo.is_nan(), hi.is_nan()) {
+        (true, true) => return (0.0, 1.0),
+        (true, false) => (hi, hi),
+        (false, true) => (lo, lo),
+        (false, false) => (lo, hi),
+    };
+    let (lo, hi) = (lo.clamp(-AXIS_MAX, AXIS_MAX), hi.clamp(-AXIS_MAX, AXIS_MAX));
+    let (lo, hi) = if lo <= hi { (lo, hi) } else { (hi, lo) };
+    let mag = lo.abs().max(hi.abs());
+    if hi - lo > AXIS_MIN_REL_WIDTH * mag && hi - lo >= 1e-290 {
+        return (lo, hi);
+    }
+    let mid = 0.5 * lo + 0.5 * hi;
+    let pad = if mag < 1e-290 { 1.0 } else { mag * 0.1 };
+    (mid - pad, mid + pad)
+}
+
 fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in values.filter(|v| v.is_finite()) {
@@ -161,12 +195,23 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     if !lo.is_finite() {
         return (0.0, 1.0);
     }
+    let (lo, hi) = (lo.clamp(-AXIS_MAX, AXIS_MAX), hi.clamp(-AXIS_MAX, AXIS_MAX));
     if hi - lo <= f64::EPSILON * hi.abs().max(1e-300) {
-        let pad = if lo == 0.0 { 1.0 } else { lo.abs() * 0.1 };
-        return (lo - pad, hi + pad);
+        return axis_range(lo, hi);
     }
     let pad = 0.05 * (hi - lo);
-    (lo - pad, hi + pad)
+    axis_range(lo - pad, hi + pad)
+}
+
+/// The finite points of `pts`, with coordinates held within one range width beyond the axes
+/// (x0..x1, y0..y1): a point far outside would make the backend trace a line across
+/// billions of pixels. Points inside are unchanged.
+fn drawable(pts: Vec<(f64, f64)>, (x0, x1): (f64, f64), (y0, y1): (f64, f64)) -> Vec<(f64, f64)> {
+    let (wx, wy) = (x1 - x0, y1 - y0);
+    pts.into_iter()
+        .filter(|q| q.0.is_finite() && q.1.is_finite())
+        .map(|(x, y)| (x.clamp(x0 - wx, x1 + wx), y.clamp(y0 - wy, y1 + wy)))
+        .collect()
 }
 
 /// An axis tick label: at most four significant digits, trailing zeros trimmed.
@@ -192,12 +237,14 @@ fn err<E: std::fmt::Debug>(e: E) -> String {
 }
 
 fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<(), String> {
-    let (x0, x1) = p
-        .x_range
-        .unwrap_or_else(|| range(p.series.iter().flat_map(|s| s.points.iter().map(|q| q.0))));
-    let (y0, y1) = p
-        .y_range
-        .unwrap_or_else(|| range(p.series.iter().flat_map(|s| s.points.iter().map(|q| q.1))));
+    let (x0, x1) = p.x_range.map_or_else(
+        || range(p.series.iter().flat_map(|s| s.points.iter().map(|q| q.0))),
+        |(a, b)| axis_range(a, b),
+    );
+    let (y0, y1) = p.y_range.map_or_else(
+        || range(p.series.iter().flat_map(|s| s.points.iter().map(|q| q.1))),
+        |(a, b)| axis_range(a, b),
+    );
     let mut chart = ChartBuilder::on(area)
         .caption(&p.title, ("sans-serif", 20))
         .margin(12)
@@ -207,6 +254,8 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
         .map_err(err)?;
     chart
         .configure_mesh()
+        .x_labels(MAX_TICKS)
+        .y_labels(MAX_TICKS)
         .x_desc(&p.x_label)
         .y_desc(&p.y_label)
         .label_style(("sans-serif", 15))
@@ -237,9 +286,7 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
         let clipped: Vec<(f64, f64)> = if s.dashed {
             pts.into_iter().filter(inside).collect()
         } else {
-            pts.into_iter()
-                .filter(|q| q.0.is_finite() && q.1.is_finite())
-                .collect()
+            drawable(pts, (x0, x1), (y0, y1))
         };
         let color = s.color;
         if s.fill {
@@ -368,8 +415,8 @@ fn draw_heatmap<DB: DrawingBackend>(
     } else {
         1.0
     };
-    let (x0, x1) = (h.xs[0] - dx / 2.0, h.xs[h.xs.len() - 1] + dx / 2.0);
-    let (y0, y1) = (h.ys[0] - dy / 2.0, h.ys[h.ys.len() - 1] + dy / 2.0);
+    let (x0, x1) = axis_range(h.xs[0] - dx / 2.0, h.xs[h.xs.len() - 1] + dx / 2.0);
+    let (y0, y1) = axis_range(h.ys[0] - dy / 2.0, h.ys[h.ys.len() - 1] + dy / 2.0);
     let finite: Vec<f64> =
         h.z.iter()
             .flatten()
@@ -390,6 +437,7 @@ fn draw_heatmap<DB: DrawingBackend>(
     if hi <= lo {
         hi = lo + 1.0;
     }
+    (lo, hi) = axis_range(lo, hi);
     let color = |v: f64| {
         if h.diverging {
             diverging((v - lo) / (hi - lo))
@@ -407,6 +455,8 @@ fn draw_heatmap<DB: DrawingBackend>(
     chart
         .configure_mesh()
         .disable_mesh()
+        .x_labels(MAX_TICKS)
+        .y_labels(MAX_TICKS)
         .x_desc(&h.x_label)
         .y_desc(&h.y_label)
         .label_style(("sans-serif", 15))
@@ -472,12 +522,7 @@ fn draw_heatmap<DB: DrawingBackend>(
         .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 16, y + 5)], grey.filled()));
     for s in &h.overlay {
         let c = s.color;
-        let pts: Vec<(f64, f64)> = s
-            .points
-            .iter()
-            .copied()
-            .filter(|q| q.0.is_finite() && q.1.is_finite())
-            .collect();
+        let pts = drawable(s.points.clone(), (x0, x1), (y0, y1));
         let anno = if s.dashed {
             chart
                 .draw_series(DashedLineSeries::new(pts, 8, 5, c.stroke_width(3)))
@@ -512,6 +557,7 @@ fn draw_heatmap<DB: DrawingBackend>(
         .map_err(err)?;
     cb.configure_mesh()
         .disable_mesh()
+        .y_labels(MAX_TICKS)
         .disable_x_axis()
         .label_style(("sans-serif", 14))
         .y_label_formatter(&|v| tick(*v))
@@ -637,6 +683,100 @@ mod tests {
         assert_eq!(tick(-0.8), "-0.8");
         assert_eq!(tick(0.0), "0");
         assert_eq!(tick(2.5e-6), "2.50e-6");
+    }
+
+    /// Renders `panel` to SVG and PNG on a worker thread; fails if it takes over 60 s.
+    fn renders_within_a_minute(panel: Panel) {
+        let fig = Figure {
+            title: "extreme".into(),
+            size: (400, 300),
+            panels: vec![panel],
+        };
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let r = svg(&fig).and_then(|_| png(&fig));
+            let _ = tx.send(r.map(|_| ()).map_err(|e| e.to_string()));
+        });
+        match rx.recv_timeout(std::time::Duration::from_secs(60)) {
+            Ok(r) => r.unwrap(),
+            Err(_) => panic!("rendering did not finish within 60 s"),
+        }
+    }
+
+    fn panel(points: Vec<(f64, f64)>, x: Option<(f64, f64)>, y: Option<(f64, f64)>) -> Panel {
+        Panel {
+            title: "p".into(),
+            x_label: "x".into(),
+            y_label: "y".into(),
+            series: vec![
+                Series::line("a", RGBColor(0, 0, 0), points.clone()),
+                Series::line("b", RGBColor(0, 0, 0), points.clone()).dashed(),
+                Series::line("c", RGBColor(0, 0, 0), points).steps(),
+            ],
+            y_range: y,
+            x_range: x,
+            legend: SeriesLabelPosition::UpperRight,
+        }
+    }
+
+    #[test]
+    fn plots_of_non_finite_and_extreme_values_finish() {
+        let nasty = vec![
+            (0.0, 0.0),
+            (0.1, f64::NAN),
+            (0.2, f64::INFINITY),
+            (0.3, -1.7e308),
+            (0.4, 1.7e308),
+            (f64::NEG_INFINITY, 1.0),
+            (0.5, 1e-310),
+        ];
+        renders_within_a_minute(panel(nasty.clone(), None, None));
+        renders_within_a_minute(panel(
+            nasty,
+            Some((f64::NEG_INFINITY, f64::INFINITY)),
+            Some((f64::NAN, f64::NAN)),
+        ));
+        // one value, and a range narrower than the rounding of its ends
+        renders_within_a_minute(panel(vec![(1e10, 1e10), (1e10, 1e10 + 1e-5)], None, None));
+        renders_within_a_minute(panel(
+            vec![(0.0, 1.0)],
+            Some((1e10, 1e10 + 1e-5)),
+            Some((1e-310, 2e-310)),
+        ));
+        renders_within_a_minute(panel(Vec::new(), Some((1.0, 0.0)), Some((5.0, 5.0))));
+    }
+
+    #[test]
+    fn axis_ranges_are_finite_ordered_and_wide_enough() {
+        let cases = [
+            (f64::NAN, f64::NAN),
+            (f64::NEG_INFINITY, f64::INFINITY),
+            (-f64::MAX, f64::MAX),
+            (f64::NAN, 3.0),
+            (2.0, f64::NAN),
+            (1.0, 0.0),
+            (5.0, 5.0),
+            (0.0, 0.0),
+            (1e-310, 2e-310),
+            (1e10, 1e10 + 1e-5),
+            (1e300, 1e300),
+            (-1e308, -1e308),
+        ];
+        for (a, b) in cases {
+            let (lo, hi) = axis_range(a, b);
+            assert!(
+                lo.is_finite() && hi.is_finite() && lo < hi,
+                "{a} {b}: {lo} {hi}"
+            );
+            assert!((hi - lo).is_finite());
+            assert!(
+                hi - lo > AXIS_MIN_REL_WIDTH * lo.abs().max(hi.abs()),
+                "{a} {b}"
+            );
+        }
+        // an ordinary range is kept as it is
+        assert_eq!(axis_range(0.0, 0.5), (0.0, 0.5));
+        assert_eq!(axis_range(-2e-6, 3e-6), (-2e-6, 3e-6));
     }
 
     #[test]

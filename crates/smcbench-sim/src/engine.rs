@@ -169,6 +169,10 @@ impl<C: Controller + Clone> Engine<C> {
     }
 
     /// One run with `seed`; every sample goes to `observer`.
+    ///
+    /// The run stops at the first sample whose plant state (x, ẋ, v) is not finite: the
+    /// metrics then carry [`Metrics::diverged_at`] and the observer has seen every sample
+    /// before it.
     pub fn run(&self, seed: u64, observer: &mut impl Observer) -> Metrics {
         let s = &self.scenario;
         let n = s.samples();
@@ -191,6 +195,10 @@ impl<C: Controller + Clone> Engine<C> {
             s.metrics.chatter_min_freq,
         );
         for k in 0..n {
+            if !(state.x.is_finite() && state.xdot.is_finite() && state.v.is_finite()) {
+                acc.diverge(k);
+                break;
+            }
             let x_meas = sensor.measure(state.x);
             let step = control.update(x_meas - x_r);
             let u = step.u_sm + u_gr;
@@ -283,7 +291,9 @@ mod tests {
             let ts = m.settling_time.unwrap_or(f64::NAN);
             assert!(ts > 0.05 && ts < 0.6, "{kind:?} settling {ts}");
             // steady-state accuracy well inside the 150 µm band
-            assert!(m.ss_max < 1.5e-4, "{kind:?} ss_max {}", m.ss_max);
+            let ss_max = m.ss_max.unwrap_or(f64::NAN);
+            assert!(ss_max < 1.5e-4, "{kind:?} ss_max {ss_max}");
+            assert_eq!(m.diverged_at, None);
         }
     }
 }
@@ -362,6 +372,51 @@ mod accuracy_tests {
             // the default setting (1 substep) is accurate to 1e-9 m
             assert!(e1 <= 1e-9, "{kind:?}: max |dx| = {e1:e}");
         }
+    }
+}
+
+#[cfg(test)]
+mod divergence_tests {
+    use super::*;
+    use crate::Scenario;
+
+    #[test]
+    fn a_diverging_run_stops_at_the_first_non_finite_state() {
+        let mut s = Scenario::paper_default();
+        s.disturbance.viscous = 2e4; // explicit integration of a stiff load blows up
+        for kind in [ControllerKind::EsSosmc, ControllerKind::Tsm] {
+            let e = Engine::new(&s.validate().unwrap(), kind).unwrap();
+            let mut trace = Vec::new();
+            let m = e.run(1, &mut trace);
+            let t = m.diverged_at.expect("diverges");
+            assert!(m.diverged());
+            // stopped early: every observed sample has a finite state, the next one did not
+            assert!((trace.len() as u64) < s.samples(), "{kind:?}");
+            assert!(trace.iter().all(|q| q.x.is_finite() && q.xdot.is_finite()));
+            assert_eq!(t, trace.len() as f64 / s.sensor.rate);
+            assert_eq!(m.settling_time, None, "never counted as settled");
+            assert_eq!((m.ss_rms, m.ss_max, m.final_error), (None, None, None));
+            assert_eq!(m.chatter_amp, None);
+            let r = e.summary(1, &m);
+            assert!(r.diverged() && r.diverged_at == Some(t));
+            let json = serde_json::to_value(&r).unwrap();
+            assert_eq!(json["diverged_at"].as_f64(), Some(t));
+            assert!(json["settling_time"].is_null());
+        }
+    }
+
+    #[test]
+    fn a_finite_run_serializes_no_diverged_at() {
+        let s = Scenario::paper_default();
+        let e = Engine::new(&s.validate().unwrap(), ControllerKind::EsSosmc).unwrap();
+        let r = e.summarize(1, &mut ());
+        assert!(!r.diverged());
+        let json = serde_json::to_value(&r).unwrap();
+        assert!(json.get("diverged_at").is_none());
+        // and it reads back (the key is optional)
+        let back: RunSummary = serde_json::from_value(json).unwrap();
+        assert_eq!(back, r);
+        assert!(crate::MetricDef::find("diverged_at").is_some_and(|m| m.unit == "s"));
     }
 }
 

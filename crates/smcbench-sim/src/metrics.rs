@@ -13,6 +13,10 @@
 //!   per window are not searched: slower motion is drift or noise-driven wander, not
 //!   chattering (with the paper's noise the position spectrum rises towards 0 Hz).
 //!   At most the last [`CHATTER_WINDOW_MAX`] samples are analysed.
+//! - divergence: the first sample whose true state (x, ẋ) is not finite. A diverged run has
+//!   no settling time, no steady-state, final-error or chattering metrics (`None`): numbers
+//!   computed over a truncated, blown-up trajectory would be wrong, not just imprecise. The
+//!   energies, on-fraction, counts and ranges cover the samples before the divergence.
 
 use rustfft::{num_complex::Complex, FftPlanner};
 
@@ -115,18 +119,22 @@ pub struct Metrics {
     pub on_fraction: f64,
     /// Number of k with u_sm\[k\] ≠ u_sm[k−1].
     pub commutations: u64,
-    /// Settling time \[s\], `None` if the last sample is outside the band.
+    /// Settling time \[s\], `None` if the last sample is outside the band or the run
+    /// diverged.
     pub settling_time: Option<f64>,
-    /// Steady-state RMS of x − x_r \[m\].
-    pub ss_rms: f64,
-    /// Steady-state max of |x − x_r| \[m\].
-    pub ss_max: f64,
-    /// Steady-state RMS of the measured error x_meas − x_r \[m\].
-    pub ss_rms_measured: f64,
-    /// Steady-state max of |x_meas − x_r| \[m\].
-    pub ss_max_measured: f64,
-    /// x − x_r at the last sample \[m\].
-    pub final_error: f64,
+    /// Steady-state RMS of x − x_r \[m\] (`None`: diverged, or no finite value).
+    pub ss_rms: Option<f64>,
+    /// Steady-state max of |x − x_r| \[m\] (`None`: diverged, or no finite value).
+    pub ss_max: Option<f64>,
+    /// Steady-state RMS of the measured error x_meas − x_r \[m\] (`None` as `ss_rms`).
+    pub ss_rms_measured: Option<f64>,
+    /// Steady-state max of |x_meas − x_r| \[m\] (`None` as `ss_max`).
+    pub ss_max_measured: Option<f64>,
+    /// x − x_r at the last sample \[m\] (`None`: diverged).
+    pub final_error: Option<f64>,
+    /// Time t = k·T_s \[s\] of the first sample whose true state is not finite; `None` for a
+    /// run that stayed finite. The run stops there.
+    pub diverged_at: Option<f64>,
     /// Dominant steady-state frequency of x \[rad/s\] (`None`: window too short).
     pub chatter_freq: Option<f64>,
     /// Its amplitude \[m\].
@@ -151,6 +159,11 @@ pub struct Metrics {
 }
 
 impl Metrics {
+    /// `true` when the state went non-finite during the run (see `diverged_at`).
+    pub fn diverged(&self) -> bool {
+        self.diverged_at.is_some()
+    }
+
     /// E(t) by linear interpolation of the stored series (exact between stored samples, as
     /// E is piecewise linear in t).
     pub fn energy_at(&self, t: f64) -> f64 {
@@ -165,6 +178,24 @@ impl Metrics {
         let ((t0, e0), (t1, e1)) = (s[i - 1], s[i]);
         e0 + (e1 - e0) * (t - t0) / (t1 - t0)
     }
+}
+
+/// 2⁻¹⁰⁰⁰: the scale of the overflow-safe steady-state sums of squares.
+const SS_SCALE: f64 = 9.332636185032189e-302;
+
+/// max(a, b) that propagates NaN (`f64::max` ignores it).
+#[inline(always)]
+fn nan_max(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
+    }
+}
+
+/// `Some(x)` for a finite x.
+fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
 }
 
 /// Streaming accumulator of [`Metrics`].
@@ -187,9 +218,12 @@ pub struct Accumulator {
     last_out: Option<u64>,
     ss_n: u64,
     ss_sq: f64,
+    ss_sq_small: f64,
     ss_max: f64,
     ss_sq_m: f64,
+    ss_sq_m_small: f64,
     ss_max_m: f64,
+    diverged: Option<u64>,
     final_error: f64,
     chatter: Vec<f64>,
     updates: u64,
@@ -235,9 +269,12 @@ impl Accumulator {
             last_out: None,
             ss_n: 0,
             ss_sq: 0.0,
+            ss_sq_small: 0.0,
             ss_max: 0.0,
             ss_sq_m: 0.0,
+            ss_sq_m_small: 0.0,
             ss_max_m: 0.0,
+            diverged: None,
             final_error: 0.0,
             chatter: Vec::with_capacity(n.saturating_sub(k_chatter) as usize),
             updates: 0,
@@ -256,7 +293,22 @@ impl Accumulator {
         self.ts * self.sum_abs_u_sm
     }
 
+    /// Marks the run as diverged at sample k (its true state is not finite) unless an
+    /// earlier sample already did. The engine calls this and stops; [`Accumulator::push`]
+    /// does it itself for a non-finite x or ẋ.
+    pub fn diverge(&mut self, k: u64) {
+        if self.diverged.is_none_or(|d| k < d) {
+            self.diverged = Some(k);
+        }
+    }
+
+    /// The first sample marked as diverged, if any.
+    pub fn diverged(&self) -> Option<u64> {
+        self.diverged
+    }
+
     /// Adds sample k: true x and ẋ, measured x, the controller output and the total input.
+    /// A non-finite x or ẋ marks the run as diverged; a NaN error counts as outside the band.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     pub fn push(
@@ -277,17 +329,25 @@ impl Accumulator {
             self.commutations += 1;
         }
         self.last_u_sm = u_sm;
+        if !(x.is_finite() && xdot.is_finite()) {
+            self.diverge(k);
+        }
         let e = x - self.reference;
-        if e.abs() > self.band {
+        // `!(a <= b)`, not `a > b`: a NaN error is outside the band
+        if !(e.abs() <= self.band) {
             self.last_out = Some(k);
         }
         if k >= self.k_ss {
             let em = x_meas - self.reference;
             self.ss_n += 1;
             self.ss_sq += e * e;
-            self.ss_max = self.ss_max.max(e.abs());
+            // the same sum scaled by 2⁻¹⁰⁰⁰ (exact: a power of two), used when the plain one
+            // overflows (errors above ~1e154 m)
+            self.ss_sq_small += (e * SS_SCALE) * (e * SS_SCALE);
+            self.ss_max = nan_max(self.ss_max, e.abs());
             self.ss_sq_m += em * em;
-            self.ss_max_m = self.ss_max_m.max(em.abs());
+            self.ss_sq_m_small += (em * SS_SCALE) * (em * SS_SCALE);
+            self.ss_max_m = nan_max(self.ss_max_m, em.abs());
         }
         if k >= self.k_chatter {
             self.chatter.push(x);
@@ -309,13 +369,29 @@ impl Accumulator {
     /// The finished metrics.
     pub fn finish(self, rate: f64) -> Metrics {
         let n = self.n.max(1) as f64;
+        let diverged = self.diverged.is_some();
         let settling_time = match self.last_out {
+            _ if diverged => None,
             None => Some(0.0),
             Some(k) if k + 1 < self.n => Some((k + 1) as f64 * self.ts),
             Some(_) => None,
         };
         let ss = self.ss_n.max(1) as f64;
-        let peak = spectral_peak(&self.chatter, rate, self.chatter_min_freq);
+        let rms = |sq: f64, small: f64| {
+            let r = if sq.is_finite() {
+                (sq / ss).sqrt()
+            } else {
+                (small / ss).sqrt() / SS_SCALE
+            };
+            finite(r)
+        };
+        let peak = if diverged {
+            None
+        } else {
+            spectral_peak(&self.chatter, rate, self.chatter_min_freq)
+                .filter(|p| p.omega.is_finite() && p.amplitude.is_finite())
+        };
+        let steady = |v: Option<f64>| if diverged { None } else { v };
         Metrics {
             samples: self.n,
             energy: self.ts * self.sum_abs_u_sm,
@@ -323,11 +399,12 @@ impl Accumulator {
             on_fraction: self.on as f64 / n,
             commutations: self.commutations,
             settling_time,
-            ss_rms: (self.ss_sq / ss).sqrt(),
-            ss_max: self.ss_max,
-            ss_rms_measured: (self.ss_sq_m / ss).sqrt(),
-            ss_max_measured: self.ss_max_m,
-            final_error: self.final_error,
+            ss_rms: steady(rms(self.ss_sq, self.ss_sq_small)),
+            ss_max: steady(finite(self.ss_max)),
+            ss_rms_measured: steady(rms(self.ss_sq_m, self.ss_sq_m_small)),
+            ss_max_measured: steady(finite(self.ss_max_m)),
+            final_error: steady(finite(self.final_error)),
+            diverged_at: self.diverged.map(|k| k as f64 * self.ts),
             chatter_freq: peak.map(|p| p.omega),
             chatter_amp: peak.map(|p| p.amplitude),
             chatter_at_edge: peak.is_some_and(|p| p.at_edge),
@@ -402,14 +479,74 @@ mod tests {
         assert_eq!(m.settling_time, Some(0.4)); // last outside: k = 3
         let ss: [f64; 5] = [0.0, 0.02, 0.01, 0.0, 0.0];
         let rms = (ss.iter().map(|e| e * e).sum::<f64>() / 5.0).sqrt();
-        assert!((m.ss_rms - rms).abs() < 1e-15);
-        assert!((m.ss_max - 0.02).abs() < 1e-15);
+        assert!((m.ss_rms.unwrap() - rms).abs() < 1e-15);
+        assert!((m.ss_max.unwrap() - 0.02).abs() < 1e-15);
         assert_eq!((m.sigma_m_updates, m.invalid_samples), (1, 1));
-        assert_eq!(m.final_error, 0.0);
+        assert_eq!(m.final_error, Some(0.0));
         assert_eq!(m.energy_series.len(), 11);
         assert!((m.energy_at(0.15) - 0.15).abs() < 1e-12); // halfway between 0.1 and 0.2
         assert!((m.energy_at(0.25) - 0.2).abs() < 1e-12); // u_sm = 0 over the third period
         assert!((m.energy_at(5.0) - m.energy).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_nan_position_is_outside_the_band_and_marks_the_run_diverged() {
+        // before the fix a NaN error counted as inside the band (settled) and f64::max
+        // dropped it from ss_max (0 m)
+        let mut a = Accumulator::new(4, 10.0, 1.0, 0.1, 0.0, 1.0);
+        a.push(0, 1.0, 0.0, 1.0, 0.0, 0.0, false, true);
+        a.push(1, 1.0, 0.0, 1.0, 0.0, 0.0, false, true);
+        a.push(2, f64::NAN, 0.0, f64::NAN, 0.0, 0.0, false, false);
+        a.push(3, 1.0, f64::INFINITY, 1.0, 0.0, 0.0, false, true);
+        assert_eq!(a.diverged(), Some(2));
+        let m = a.finish(10.0);
+        assert_eq!(m.diverged_at, Some(0.2));
+        assert!(m.diverged());
+        assert_eq!(m.settling_time, None);
+        assert_eq!((m.ss_rms, m.ss_max, m.final_error), (None, None, None));
+        assert_eq!((m.ss_rms_measured, m.ss_max_measured), (None, None));
+        assert_eq!((m.chatter_freq, m.chatter_amp), (None, None));
+        // without the divergence mark, a NaN sample still leaves the band
+        let mut a = Accumulator::new(3, 10.0, 1.0, 0.1, 0.0, 1.0);
+        a.push(0, 1.0, 0.0, 1.0, 0.0, 0.0, false, true);
+        a.push(1, 1.0, 0.0, f64::NAN, 0.0, 0.0, false, true);
+        a.push(2, 1.0, 0.0, 1.0, 0.0, 0.0, false, true);
+        let m = a.finish(10.0);
+        assert_eq!(m.diverged_at, None);
+        assert_eq!(m.settling_time, Some(0.0));
+        // the measured error was NaN once: its max is undefined, not the max of the rest
+        assert_eq!(m.ss_max_measured, None);
+        assert_eq!(m.ss_max, Some(0.0));
+    }
+
+    #[test]
+    fn nan_max_does_not_ignore_nan() {
+        assert!(nan_max(1.0, f64::NAN).is_nan() && nan_max(f64::NAN, 1.0).is_nan());
+        assert_eq!(nan_max(1.0, 2.0), 2.0);
+        assert_eq!(SS_SCALE, 2f64.powi(-1000));
+    }
+
+    #[test]
+    fn huge_steady_state_errors_give_a_finite_rms() {
+        // |e| = 1e300: e² overflows; the scaled sum does not
+        let mut a = Accumulator::new(4, 10.0, 1e300, 0.1, 0.0, 1.0);
+        for k in 0..4 {
+            let x = if k % 2 == 0 { 0.0 } else { 2e300 };
+            a.push(k, x, 0.0, x, 0.0, 0.0, false, true);
+        }
+        let m = a.finish(10.0);
+        let rms = m.ss_rms.unwrap();
+        assert!((rms / 1e300 - 1.0).abs() < 1e-12, "{rms}");
+        assert_eq!(m.ss_max, Some(1e300));
+        assert_eq!(m.diverged_at, None);
+        assert_eq!(m.settling_time, None);
+        // ordinary errors: the plain sum, bit for bit
+        let mut a = Accumulator::new(3, 10.0, 0.0, 0.1, 0.0, 1.0);
+        for (k, x) in [0.1f64, -0.2, 0.3].into_iter().enumerate() {
+            a.push(k as u64, x, 0.0, x, 0.0, 0.0, false, true);
+        }
+        let plain = ((0.1f64 * 0.1 + 0.2 * 0.2 + 0.3 * 0.3) / 3.0).sqrt();
+        assert_eq!(a.finish(10.0).ss_rms, Some(plain));
     }
 
     #[test]

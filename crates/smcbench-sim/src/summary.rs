@@ -25,18 +25,22 @@ pub struct RunSummary {
     pub on_fraction: f64,
     /// Number of changes of u_sm.
     pub commutations: u64,
-    /// Settling time into the band \[s\]; null if never.
+    /// Settling time into the band \[s\]; null if never, and for a diverged run.
     pub settling_time: Option<f64>,
-    /// Steady-state RMS of x − x_r (true position) \[m\].
-    pub ss_rms: f64,
-    /// Steady-state max |x − x_r| \[m\].
-    pub ss_max: f64,
-    /// Steady-state RMS of the measured error \[m\].
-    pub ss_rms_measured: f64,
-    /// Steady-state max of the measured error \[m\].
-    pub ss_max_measured: f64,
-    /// x − x_r at the end \[m\].
-    pub final_error: f64,
+    /// Steady-state RMS of x − x_r (true position) \[m\]; null for a diverged run.
+    pub ss_rms: Option<f64>,
+    /// Steady-state max |x − x_r| \[m\]; null for a diverged run.
+    pub ss_max: Option<f64>,
+    /// Steady-state RMS of the measured error \[m\]; null for a diverged run.
+    pub ss_rms_measured: Option<f64>,
+    /// Steady-state max of the measured error \[m\]; null for a diverged run.
+    pub ss_max_measured: Option<f64>,
+    /// x − x_r at the end \[m\]; null for a diverged run.
+    pub final_error: Option<f64>,
+    /// Time \[s\] of the first sample whose plant state is not finite: the run diverged
+    /// and stopped there. Absent (not serialized) for a run that stayed finite.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diverged_at: Option<f64>,
     /// Dominant steady-state frequency of x \[rad/s\].
     pub chatter_freq: Option<f64>,
     /// The same in Hz.
@@ -108,6 +112,7 @@ impl RunSummary {
             ss_rms_measured: m.ss_rms_measured,
             ss_max_measured: m.ss_max_measured,
             final_error: m.final_error,
+            diverged_at: m.diverged_at,
             chatter_freq: m.chatter_freq,
             chatter_freq_hz: m.chatter_freq.map(|w| w / (2.0 * std::f64::consts::PI)),
             chatter_amp: m.chatter_amp,
@@ -124,6 +129,14 @@ impl RunSummary {
             version: env!("CARGO_PKG_VERSION").into(),
             scenario,
         }
+    }
+}
+
+impl RunSummary {
+    /// `true` when the run diverged (its state went non-finite at `diverged_at`): its
+    /// settling, steady-state and chattering metrics are then `None`.
+    pub fn diverged(&self) -> bool {
+        self.diverged_at.is_some()
     }
 }
 
@@ -174,20 +187,21 @@ macro_rules! metric {
 
 /// Every metric of a run, in the order of the sweep's columns.
 #[rustfmt::skip]
-pub const METRICS: [MetricDef; 15] = [
+pub const METRICS: [MetricDef; 16] = [
     metric!(energy, "V s", "E = integral of |u_sm| dt (eq. (32))", stat = true, table = true, count = false, map = Some("mean energy E [V s]"), |r| Some(r.energy)),
     metric!(energy_total, "V s", "integral of |u_sm + u_gr| dt", stat = true, table = true, count = false, map = None, |r| Some(r.energy_total)),
     metric!(on_fraction, "-", "share of samples with u_sm != 0", stat = true, table = true, count = false, map = None, |r| Some(r.on_fraction)),
     metric!(commutations, "-", "changes of u_sm", stat = true, table = true, count = true, map = None, |r| Some(r.commutations as f64)),
     metric!(settling_time, "s", "enters the band for good", stat = true, table = true, count = false, map = Some("mean settling time [s]"), |r| r.settling_time),
-    metric!(ss_rms, "m", "steady-state RMS of x - x_r (true)", stat = true, table = true, count = false, map = Some("mean steady-state RMS error [m]"), |r| Some(r.ss_rms)),
-    metric!(ss_max, "m", "steady-state max |x - x_r|", stat = true, table = true, count = false, map = None, |r| Some(r.ss_max)),
-    metric!(ss_rms_measured, "m", "steady-state RMS of the measured error", stat = true, table = true, count = false, map = None, |r| Some(r.ss_rms_measured)),
-    metric!(ss_max_measured, "m", "steady-state max of the measured error", stat = false, table = false, count = false, map = None, |r| Some(r.ss_max_measured)),
-    metric!(final_error, "m", "x - x_r at the end", stat = true, table = true, count = false, map = None, |r| Some(r.final_error)),
+    metric!(ss_rms, "m", "steady-state RMS of x - x_r (true)", stat = true, table = true, count = false, map = Some("mean steady-state RMS error [m]"), |r| r.ss_rms),
+    metric!(ss_max, "m", "steady-state max |x - x_r|", stat = true, table = true, count = false, map = None, |r| r.ss_max),
+    metric!(ss_rms_measured, "m", "steady-state RMS of the measured error", stat = true, table = true, count = false, map = None, |r| r.ss_rms_measured),
+    metric!(ss_max_measured, "m", "steady-state max of the measured error", stat = false, table = false, count = false, map = None, |r| r.ss_max_measured),
+    metric!(final_error, "m", "x - x_r at the end", stat = true, table = true, count = false, map = None, |r| r.final_error),
     metric!(chatter_freq, "rad/s", "dominant steady-state frequency of x", stat = true, table = true, count = false, map = None, |r| r.chatter_freq),
     metric!(chatter_amp, "m", "its amplitude", stat = true, table = true, count = false, map = None, |r| r.chatter_amp),
     metric!(disturbance_bound, "N", "worst-case |d| over the run's states", stat = false, table = true, count = false, map = None, |r| Some(r.disturbance_bound)),
     metric!(sigma_m_updates, "-", "detected extrema of sigma", stat = true, table = true, count = true, map = None, |r| Some(r.sigma_m_updates as f64)),
     metric!(invalid_samples, "-", "samples rejected as non-finite", stat = false, table = false, count = true, map = None, |r| Some(r.invalid_samples as f64)),
+    metric!(diverged_at, "s", "time the state went non-finite (empty: never)", stat = false, table = false, count = false, map = None, |r| r.diverged_at),
 ];

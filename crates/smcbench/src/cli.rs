@@ -103,6 +103,10 @@ pub struct RunArgs {
     /// Print exactly the summary as one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Exit 0 even when the simulation diverges (its state goes non-finite); without it a
+    /// diverged run still prints its summary, then exits 3.
+    #[arg(long)]
+    pub allow_diverged: bool,
 }
 
 /// `smcbench compare`.

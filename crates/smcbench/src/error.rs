@@ -1,4 +1,5 @@
-//! The CLI's error: a message and an exit code (2 bad input, 1 other failure).
+//! The CLI's error: a message and an exit code (2 bad input, 3 a diverged simulation, 1 other
+//! failure).
 
 use std::fmt;
 
@@ -24,6 +25,14 @@ impl CliError {
     pub fn fail(message: impl Into<String>) -> Self {
         Self {
             code: 1,
+            message: message.into(),
+        }
+    }
+
+    /// A simulation that diverged (its state went non-finite): exit code 3.
+    pub fn diverged(message: impl Into<String>) -> Self {
+        Self {
+            code: 3,
             message: message.into(),
         }
     }

@@ -147,6 +147,16 @@ pub fn run(a: CompareArgs) -> Result<()> {
     let c = compare(&scenario, &contenders, &opts)?;
     bar.finish_and_clear();
     smcbench_report::write_compare(&a.out, &c)?;
+    // a diverged controller is a result (its findings fail), not a failure of the command
+    for (name, r) in &c.summary.runs {
+        if let Some(t) = r.diverged_at {
+            eprintln!(
+                "smcbench: warning: {name} diverged: its state went non-finite at t = {} s (seed {}); its findings fail",
+                smcbench_analysis::fmt::compact(t),
+                r.seed
+            );
+        }
+    }
     if a.json {
         super::print_json(&c.summary)?;
     } else {

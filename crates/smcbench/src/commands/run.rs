@@ -1,6 +1,6 @@
 //! `smcbench run`: one closed-loop run, summarized; optionally its trace.
 
-use smcbench_analysis::fmt::{num, opt};
+use smcbench_analysis::fmt::{compact, num, opt};
 use smcbench_analysis::output::{ensure_dir, write_atomic};
 use smcbench_analysis::trace::CsvTrace;
 use smcbench_sim::{Engine, RunSummary, METRICS};
@@ -43,6 +43,12 @@ pub fn render_summary(r: &RunSummary) -> String {
             ""
         },
     ));
+    if let Some(t) = r.diverged_at {
+        out.push_str(&format!(
+            "DIVERGED: the state went non-finite at t = {} s; the run stopped there, its settling, steady-state and chattering metrics are undefined\n",
+            compact(t)
+        ));
+    }
     if r.invalid_samples > 0 {
         out.push_str(&format!(
             "{} samples were rejected as non-finite\n",
@@ -82,5 +88,11 @@ pub fn run(a: RunArgs) -> Result<()> {
             println!("wrote {0}/trace.csv and {0}/summary.json", dir.display());
         }
     }
-    Ok(())
+    match summary.diverged_at {
+        Some(t) if !a.allow_diverged => Err(CliError::diverged(format!(
+            "the simulation diverged: the state went non-finite at t = {} s (pass --allow-diverged to exit 0)",
+            compact(t)
+        ))),
+        _ => Ok(()),
+    }
 }
