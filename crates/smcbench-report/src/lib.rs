@@ -33,7 +33,7 @@ use rayon::prelude::*;
 use smcbench_analysis::design::{j, j_hat, optimal_beta2};
 use smcbench_analysis::evaluate::DesignOutput;
 use smcbench_analysis::fmt::num;
-use smcbench_analysis::output::{ensure_dir, write_atomic};
+use smcbench_analysis::output::{write_atomic, Staged};
 use smcbench_analysis::sweep::{CellAgg, SweepDef};
 use smcbench_analysis::trace::write_trace;
 use smcbench_analysis::{Comparison, Error, Result};
@@ -103,6 +103,14 @@ fn write_rendered(dir: &Path, figs: &[Rendered]) -> Result<()> {
     Ok(())
 }
 
+fn stage_rendered(st: &mut Staged, figs: &[Rendered]) -> Result<()> {
+    for r in figs {
+        st.write(&format!("{}.svg", r.name), r.svg.as_bytes())?;
+        st.write(&format!("{}.png", r.name), &r.png)?;
+    }
+    Ok(())
+}
+
 /// The four compare figures of a comparison (first seed), rendered.
 pub fn compare_figures(c: &Comparison) -> Result<Vec<Rendered>> {
     let s = &c.summary.scenario;
@@ -149,14 +157,17 @@ pub fn write_compare(dir: &Path, c: &Comparison) -> Result<()> {
         .map(|r| (r.name.as_str(), r.svg.as_str()))
         .collect();
     let page = html::html(&c.summary, &svgs);
-    ensure_dir(dir)?;
-    write_atomic(&dir.join("summary.json"), &json)?;
+    // every file into DIR/.staging-<pid> first, then renamed into place (report.html last):
+    // a failed write replaces none of the old files
+    let mut st = Staged::new(dir)?;
+    st.write("summary.json", &json)?;
     for (name, t) in c.summary.controllers.iter().zip(&c.traces) {
-        write_trace(&dir.join(format!("trace-{name}.csv")), c.summary.seed, t)?;
+        let p = st.path(&format!("trace-{name}.csv"));
+        write_trace(&p, c.summary.seed, t)?;
     }
-    write_rendered(dir, &figs)?;
-    write_atomic(&dir.join("report.html"), page.as_bytes())?;
-    Ok(())
+    stage_rendered(&mut st, &figs)?;
+    st.write("report.html", page.as_bytes())?;
+    st.commit()
 }
 
 /// The three design figures: the admissible region (the paper's Fig. 1), Ĵ over β₁
@@ -329,8 +340,9 @@ pub fn write_design_figures(o: &DesignOutput, dir: &Path) -> Result<()> {
         ("j_hat".into(), Fig::Line(fig2)),
         ("j_map".into(), Fig::Map(Box::new(fig3))),
     ])?;
-    ensure_dir(dir)?;
-    write_rendered(dir, &figs)
+    let mut st = Staged::new(dir)?;
+    stage_rendered(&mut st, &figs)?;
+    st.commit()
 }
 
 /// The heat maps of a sweep over two ranges (every cell aggregated): one per metric with a

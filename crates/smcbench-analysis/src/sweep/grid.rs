@@ -39,16 +39,37 @@ impl Param {
     /// Parses `key=start:stop:n` or `key=v1,v2,…` (whether the key exists is for
     /// [`Scenario::has_key`] to say).
     pub fn parse(spec: &str) -> std::result::Result<Self, ScenarioError> {
-        let err = |m: String| ScenarioError::Override {
-            arg: format!("--param {spec}"),
+        let err = |m: String| ScenarioError::Parse {
+            origin: format!("--param {spec}"),
+            line: None,
             message: m,
+        };
+        // parse_override speaks of `--set`: say `--param` and the spec instead
+        let reword = |e: ScenarioError| match e {
+            ScenarioError::Override { message, .. } => err(message),
+            other => other,
         };
         let (key, rhs) = spec
             .split_once('=')
             .ok_or_else(|| err("expected key=start:stop:n or key=v1,v2,…".into()))?;
         let key = key.trim().to_string();
+        if key.is_empty() {
+            return Err(err(
+                "the key is empty: expected key=start:stop:n or key=v1,v2,…".into(),
+            ));
+        }
         let rhs = rhs.trim();
+        if rhs.is_empty() {
+            return Err(err(format!(
+                "{key} has no value: expected key=start:stop:n or key=v1,v2,…"
+            )));
+        }
         let parts: Vec<&str> = rhs.split(':').collect();
+        if parts.len() == 2 || parts.len() > 3 {
+            return Err(err(format!(
+                "{key} = {rhs} is not a range: expected start:stop:n (n values) or v1,v2,…"
+            )));
+        }
         let values = if parts.len() == 3 {
             let num = |s: &str, what: &str| {
                 s.trim()
@@ -101,7 +122,16 @@ impl Param {
         } else {
             let mut out = Vec::new();
             for item in rhs.split(',') {
-                let (_, v) = parse_override(&format!("{key}={}", item.trim()))?;
+                let item = item.trim();
+                if item.is_empty() {
+                    return Err(err(format!("{key}: an empty value in the list `{rhs}`")));
+                }
+                let (_, v) = parse_override(&format!("{key}={item}")).map_err(reword)?;
+                if let toml::Value::Float(f) = v {
+                    if !f.is_finite() {
+                        return Err(err(format!("{key} = {item} is not a finite number")));
+                    }
+                }
                 out.push(v);
             }
             out
@@ -110,7 +140,7 @@ impl Param {
             return Err(err("no values".into()));
         }
         // the key's syntax (`key` or `section.key`); its existence: Scenario::has_key
-        parse_override(&format!("{key}=0"))?;
+        parse_override(&format!("{key}=0")).map_err(reword)?;
         Ok(Self {
             key,
             spec: spec.to_string(),
@@ -155,8 +185,12 @@ pub struct SweepDef {
 /// The largest number of seeds per cell.
 pub const MAX_SEEDS: u64 = 1_000_000;
 
-/// The largest number of runs of one sweep (2³⁶).
-pub const MAX_ITEMS: u64 = 1 << 36;
+/// The largest number of runs of one sweep (2²⁸ = 268,435,456). A sweep keeps one bit per
+/// run in memory to find the runs already done (resume) and to check that every run is in
+/// `results.csv` exactly once (finalize, merge): 2²⁸ bits are 32 MiB, so a sweep of any
+/// accepted size runs in bounded memory (tens of MB). Larger grids are refused up front; split
+/// them into several sweeps (e.g. one per value of the slowest key).
+pub const MAX_ITEMS: u64 = 1 << 28;
 
 /// The metric columns of `results.csv`, after cell, seed, the parameters, controller,
 /// admissible and error: every metric of the registry, in its order.
@@ -260,13 +294,78 @@ impl SweepDef {
             )));
         }
         match self.checked_items() {
-            Some(n) if n <= MAX_ITEMS => Ok(()),
-            n => Err(Error::input(format!(
-                "the grid has {} runs: allowed at most 2^36 = {MAX_ITEMS}",
-                n.map(|n| n.to_string())
-                    .unwrap_or_else(|| "more than 2^64".into())
-            ))),
+            Some(n) if n <= MAX_ITEMS => {}
+            n => {
+                return Err(Error::input(format!(
+                    "the grid has {} runs (cells x --seeds): allowed at most 2^28 = {MAX_ITEMS} \
+                     (one bit per run is kept in memory); split it into several sweeps",
+                    n.map(|n| n.to_string())
+                        .unwrap_or_else(|| "more than 2^64".into())
+                )))
+            }
         }
+        for p in &self.params {
+            self.check_values(p)?;
+        }
+        Ok(())
+    }
+
+    /// Checks each value of `p` alone against the base scenario: a type error, an unknown
+    /// key or enum variant, or a non-finite number is refused; a value out of range (which
+    /// may depend on the other swept keys, e.g. β₂ < β₁) is left to the cell, whose rows then
+    /// say why. A range `start:stop:n` has values of one type between its ends, so its ends
+    /// stand for it; every value of a list is checked.
+    fn check_values(&self, p: &Param) -> Result<()> {
+        let n = p.values.len();
+        let is_range = p
+            .spec
+            .split_once('=')
+            .is_some_and(|(_, r)| r.split(':').count() == 3);
+        let picks: Vec<usize> = if is_range {
+            let mut v = vec![0, n - 1];
+            v.dedup();
+            v
+        } else {
+            (0..n).collect()
+        };
+        let path = p.path();
+        for i in picks {
+            let v = &p.values[i];
+            if let toml::Value::Float(f) = v {
+                if !f.is_finite() {
+                    return Err(Error::input(format!(
+                        "--param {}: {} = {} is not a finite number",
+                        p.spec,
+                        p.key,
+                        p.text(i)
+                    )));
+                }
+            }
+            match self
+                .scenario
+                .with_values(&[(path.clone(), v.clone())], "--param")
+            {
+                Ok(_) | Err(ScenarioError::Invalid { .. }) => {}
+                Err(ScenarioError::Parse { message, .. })
+                | Err(ScenarioError::Override { message, .. }) => {
+                    return Err(Error::input(format!(
+                        "--param {}: {} = {} is refused: {message}",
+                        p.spec,
+                        p.key,
+                        p.text(i)
+                    )))
+                }
+                Err(e) => {
+                    return Err(Error::input(format!(
+                        "--param {}: {} = {} is refused: {e}",
+                        p.spec,
+                        p.key,
+                        p.text(i)
+                    )))
+                }
+            }
+        }
+        Ok(())
     }
 
     fn checked_items(&self) -> Option<u64> {

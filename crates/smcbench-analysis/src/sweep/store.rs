@@ -7,10 +7,11 @@
 //! - `cells.csv`: per-cell mean, std and 95 % CI of every metric, written atomically at the end.
 
 use std::collections::HashMap;
-use std::fs::OpenOptions;
-use std::io::{Read, Seek, SeekFrom, Write};
+use std::fs::{File, OpenOptions};
+use std::io::{BufReader, Read, Seek, SeekFrom, Write};
 use std::path::Path;
 use std::str::FromStr;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -20,7 +21,7 @@ use smcbench_sim::METRICS;
 use super::grid::{shard_items, Row, SweepDef};
 use crate::contender::CustomController;
 use crate::error::{Error, Result};
-use crate::output::{ensure_dir, write_atomic};
+use crate::output::{ensure_dir, lock_dir, write_atomic, AtomicFile};
 use crate::progress::{in_pool, Progress};
 use crate::stats::Moments;
 
@@ -133,11 +134,15 @@ impl Manifest {
         }
     }
 
-    fn item_ids(&self) -> Box<dyn Iterator<Item = u64>> {
-        match self.shard {
-            Some(s) => Box::new(shard_items(self.items_total, s.index, s.count)),
-            None => Box::new(0..self.items_total),
-        }
+    /// The ids of this manifest's runs (its shard's, or all).
+    fn item_ids(&self) -> impl Iterator<Item = u64> + Send {
+        let (i, n) = self.shard.map(|s| (s.index, s.count)).unwrap_or((1, 1));
+        shard_items(self.items_total, i, n)
+    }
+
+    /// Whether run `id` belongs to this manifest's shard.
+    fn has_item(&self, id: u64) -> bool {
+        id < self.items_total && self.shard.is_none_or(|s| id % s.count == s.index - 1)
     }
 }
 
@@ -185,36 +190,161 @@ impl Columns {
     }
 }
 
-/// Reads results.csv: cuts a torn last line (when `truncate`), checks the header, and calls
-/// `each` with every row and its item id.
+/// The length of `f` up to and including its last line end (0 when it has none), found by
+/// reading backwards from the end in blocks, so a torn last line is found without reading the
+/// whole file.
+fn complete_len(f: &mut File, path: &Path) -> Result<u64> {
+    let len = f.metadata().map_err(|e| Error::io(path, e))?.len();
+    let mut end = len;
+    let mut buf = vec![0u8; 1 << 16];
+    while end > 0 {
+        let start = end.saturating_sub(buf.len() as u64);
+        let block = &mut buf[..(end - start) as usize];
+        f.seek(SeekFrom::Start(start))
+            .map_err(|e| Error::io(path, e))?;
+        f.read_exact(block).map_err(|e| Error::io(path, e))?;
+        if let Some(p) = block.iter().rposition(|&b| b == b'\n') {
+            return Ok(start + p as u64 + 1);
+        }
+        end = start;
+    }
+    Ok(0)
+}
+
+/// Whether `v` is a number exactly as [`Row::fields`] writes one (the shortest round-trip
+/// form of an `f64`), and a non-negative whole number when `count`.
+fn canonical_number(v: &str, count: bool) -> bool {
+    match v.parse::<f64>() {
+        Ok(x) if format!("{x}") == v => !count || (x >= 0.0 && x.fract() == 0.0),
+        _ => false,
+    }
+}
+
+/// Whether `v` is a non-negative integer in its canonical form (no sign, no leading zero).
+fn canonical_u64(v: &str) -> Option<u64> {
+    v.parse::<u64>().ok().filter(|n| n.to_string() == v)
+}
+
+/// Checks one row of results.csv in full against the manifest; returns its item id or what
+/// is wrong with it.
+fn check_row(
+    m: &Manifest,
+    cols: &Columns,
+    rec: &csv::StringRecord,
+) -> std::result::Result<u64, String> {
+    let def = &m.sweep;
+    let field = |name: &str| cols.get(rec, name).unwrap_or("");
+    let cell_text = field("cell");
+    let cell = canonical_u64(cell_text)
+        .ok_or_else(|| format!("cell `{cell_text}` is not a cell number"))?;
+    if cell >= m.cells {
+        return Err(format!(
+            "cell {cell} is out of range: allowed 0 ..= {}",
+            m.cells.saturating_sub(1)
+        ));
+    }
+    let seed_text = field("seed");
+    let seed =
+        canonical_u64(seed_text).ok_or_else(|| format!("seed `{seed_text}` is not a seed"))?;
+    let j = seed.wrapping_sub(def.base_seed);
+    if j >= def.seeds {
+        return Err(format!(
+            "seed {seed} is not one of this sweep's ({} ..= {})",
+            def.base_seed,
+            def.base_seed.wrapping_add(def.seeds - 1)
+        ));
+    }
+    let idx = def.indices(cell);
+    let mut kind = None;
+    for (p, &i) in def.params.iter().zip(&idx) {
+        let want = p.text(i);
+        let got = field(&p.key);
+        if got != want {
+            return Err(format!(
+                "{} = `{got}` is not cell {cell}'s value {want}",
+                p.key
+            ));
+        }
+        if p.key == "controller.kind" {
+            kind = Some(want);
+        }
+    }
+    let error = field("error");
+    let controller = field("controller");
+    let expected = match (&m.controller, kind) {
+        (Some(name), _) => name.clone(),
+        (None, Some(k)) => k,
+        (None, None) => def.scenario.controller.kind.name().to_string(),
+    };
+    // a run that failed before its controller was built names none
+    let unnamed_failure = controller.is_empty() && !error.is_empty();
+    if controller != expected && !unnamed_failure {
+        return Err(format!(
+            "controller `{controller}` is not cell {cell}'s controller {expected}"
+        ));
+    }
+    let admissible = field("admissible");
+    if admissible != "true" && admissible != "false" {
+        return Err(format!("admissible `{admissible}` is not true or false"));
+    }
+    for k in &METRICS {
+        let v = field(k.name);
+        if v.is_empty() {
+            continue;
+        }
+        if !error.is_empty() {
+            return Err(format!(
+                "{} = {v} on a row with an error (a failed run has no metrics)",
+                k.name
+            ));
+        }
+        if !canonical_number(v, k.count) {
+            return Err(format!(
+                "{} = `{v}` is not {}",
+                k.name,
+                if k.count {
+                    "a whole number"
+                } else {
+                    "a number as smcbench writes it"
+                }
+            ));
+        }
+    }
+    Ok(cell * def.seeds + j)
+}
+
+/// Reads results.csv as a stream: cuts a torn last line (when `truncate`; otherwise it is
+/// ignored), checks the header and every row in full ([`check_row`]), and calls `each` with
+/// every row and its item id. A bad row is refused as `results.csv line N: what`.
 fn read_rows(
     path: &Path,
     m: &Manifest,
-    mut each: impl FnMut(&Columns, &csv::StringRecord, u64) -> Result<()>,
+    mut each: impl FnMut(&Columns, &csv::StringRecord, u64, u64) -> Result<()>,
     truncate: bool,
 ) -> Result<()> {
-    let def = &m.sweep;
     let mut f = OpenOptions::new()
         .read(true)
         .write(truncate)
         .open(path)
         .map_err(|e| Error::io(path, e))?;
-    let mut text = Vec::new();
-    f.read_to_end(&mut text).map_err(|e| Error::io(path, e))?;
-    let complete = match text.iter().rposition(|&b| b == b'\n') {
-        Some(p) => p + 1,
-        None => 0,
-    };
-    if complete < text.len() && truncate {
-        f.set_len(complete as u64).map_err(|e| Error::io(path, e))?;
-        f.seek(SeekFrom::End(0)).map_err(|e| Error::io(path, e))?;
+    let complete = complete_len(&mut f, path)?;
+    if truncate && complete < f.metadata().map_err(|e| Error::io(path, e))?.len() {
+        f.set_len(complete).map_err(|e| Error::io(path, e))?;
     }
+    f.seek(SeekFrom::Start(0)).map_err(|e| Error::io(path, e))?;
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)
-        .from_reader(&text[..complete]);
+        .from_reader(BufReader::with_capacity(1 << 16, f.take(complete)));
+    let csv_err = |e: csv::Error| {
+        let line = e.position().map(|p| p.line()).unwrap_or(0);
+        match e.kind() {
+            csv::ErrorKind::Io(_) => Error::io(path, e),
+            _ => Error::input(format!("{} line {line}: {e}", path.display())),
+        }
+    };
     let got: Vec<String> = rdr
         .headers()
-        .map_err(|e| Error::io(path, e))?
+        .map_err(csv_err)?
         .iter()
         .map(String::from)
         .collect();
@@ -225,24 +355,16 @@ fn read_rows(
         )));
     }
     let cols = Columns::of(&got);
-    for rec in rdr.records() {
-        let rec = rec.map_err(|e| Error::io(path, e))?;
+    let mut rec = csv::StringRecord::new();
+    while rdr.read_record(&mut rec).map_err(csv_err)? {
         let line = rec.position().map(|p| p.line()).unwrap_or(0);
-        let bad = |what: &str| Error::input(format!("{} line {line}: {what}", path.display()));
-        let cell: u64 = cols
-            .get(&rec, "cell")
-            .and_then(|v| v.parse().ok())
-            .filter(|&c| c < m.cells)
-            .ok_or_else(|| bad("bad cell field"))?;
-        let seed: u64 = cols
-            .get(&rec, "seed")
-            .and_then(|v| v.parse().ok())
-            .ok_or_else(|| bad("bad seed field"))?;
-        let j = seed.wrapping_sub(def.base_seed);
-        if j >= def.seeds {
-            return Err(bad(&format!("seed {seed} is not one of this sweep's")));
-        }
-        each(&cols, &rec, cell * def.seeds + j)?;
+        let id = check_row(m, &cols, &rec).map_err(|what| {
+            Error::input(format!(
+                "{} line {line}: {what}; fix or delete that line, then run again",
+                path.display()
+            ))
+        })?;
+        each(&cols, &rec, id, line)?;
     }
     Ok(())
 }
@@ -286,11 +408,20 @@ pub fn run_sweep(def: &SweepDef, dir: &Path, opts: &SweepOptions<'_>) -> Result<
     let mut manifest = Manifest::new(def, opts.shard);
     manifest.controller = opts.custom.map(|c| c.name().to_string());
     ensure_dir(dir)?;
+    let _lock = lock_dir(dir)?;
     let mpath = dir.join("manifest.json");
     let rpath = dir.join("results.csv");
     if rpath.exists() && !opts.resume {
         return Err(Error::input(format!(
             "{} exists: pass --resume to finish that sweep, or choose another --out",
+            rpath.display()
+        )));
+    }
+    if opts.resume && !mpath.exists() && rpath.exists() {
+        return Err(Error::input(format!(
+            "--resume: {} is missing, so the rows in {} cannot be checked against this sweep; \
+             choose another --out",
+            mpath.display(),
             rpath.display()
         )));
     }
@@ -322,10 +453,17 @@ pub fn run_sweep(def: &SweepDef, dir: &Path, opts: &SweepOptions<'_>) -> Result<
         read_rows(
             &rpath,
             &manifest,
-            |_, _, id| {
+            |_, _, id, line| {
                 if done.set(id) {
                     return Err(Error::input(format!(
-                        "{}: item {id} appears twice",
+                        "{} line {line}: run {id} (cell {}) appears twice",
+                        rpath.display(),
+                        id / def.seeds
+                    )));
+                }
+                if !manifest.has_item(id) {
+                    return Err(Error::input(format!(
+                        "{} line {line}: run {id} is not one of this shard's",
                         rpath.display()
                     )));
                 }
@@ -337,30 +475,39 @@ pub fn run_sweep(def: &SweepDef, dir: &Path, opts: &SweepOptions<'_>) -> Result<
     } else {
         write_atomic(&rpath, &csv_line(&manifest.columns))?;
     }
-    let todo: Vec<u64> = manifest.item_ids().filter(|&id| !done.get(id)).collect();
+    let total = manifest.items - already;
     let mut file = OpenOptions::new()
         .append(true)
         .open(&rpath)
         .map_err(|e| Error::io(&rpath, e))?;
     let start = Instant::now();
-    let total = todo.len() as u64;
     let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<u8>>(1024);
     let threads = opts.threads.unwrap_or_else(rayon::current_num_threads);
     let custom = opts.custom;
+    // set by the writer on its first error: the workers then stop taking runs
+    let abort = AtomicBool::new(false);
     let written = std::thread::scope(|scope| -> Result<u64> {
-        let todo = &todo;
+        let (done, abort, ids) = (&done, &abort, manifest.item_ids());
         let runner = scope.spawn(move || {
             in_pool(Some(threads), || {
-                todo.par_iter().for_each_with(tx, |tx, &id| {
-                    let line = csv_line(&def.run_item(id, custom).fields());
-                    let _ = tx.send(line);
-                })
+                // the runs still to do, as a lazy stream (no list of ids in memory)
+                let _ = ids
+                    .filter(|&id| !done.get(id))
+                    .par_bridge()
+                    .try_for_each_with(tx, |tx, id| {
+                        if abort.load(Ordering::Relaxed) {
+                            return Err(());
+                        }
+                        let line = csv_line(&def.run_item(id, custom).fields());
+                        tx.send(line).map_err(|_| ())
+                    });
             })
         });
         let mut n = 0u64;
         let mut error = None;
         for line in rx.iter() {
             if let Err(e) = file.write_all(&line) {
+                abort.store(true, Ordering::Relaxed);
                 error = Some(Error::io(&rpath, e));
                 break;
             }
@@ -432,10 +579,16 @@ pub fn finalize(dir: &Path, m: &Manifest) -> Result<Vec<CellAgg>> {
     read_rows(
         &rpath,
         m,
-        |_, _, id| {
+        |_, _, id, line| {
             if seen.set(id) {
                 Err(Error::input(format!(
-                    "{}: item {id} appears twice",
+                    "{} line {line}: run {id} (cell {}) appears twice",
+                    rpath.display(),
+                    id / def.seeds
+                )))
+            } else if !m.has_item(id) {
+                Err(Error::input(format!(
+                    "{} line {line}: run {id} is not one of this shard's",
                     rpath.display()
                 )))
             } else {
@@ -474,7 +627,7 @@ pub fn finalize(dir: &Path, m: &Manifest) -> Result<Vec<CellAgg>> {
         read_rows(
             &rpath,
             m,
-            |cols, rec, id| {
+            |cols, rec, id, _| {
                 let cell = id / def.seeds;
                 if cell >= c0 && cell < c1 {
                     let metrics = METRICS
@@ -575,6 +728,22 @@ pub fn merge(dirs: &[impl AsRef<Path>], out: &Path) -> Result<MergeReport> {
         m.sweep
             .check()
             .map_err(|e| Error::input(format!("{}: {e}", p.display())))?;
+        // the counts are derived from the definition: a manifest that says otherwise was edited
+        let want = Manifest::new(&m.sweep, m.shard);
+        if (m.cells, m.items_total, m.items, &m.seeds, &m.columns)
+            != (
+                want.cells,
+                want.items_total,
+                want.items,
+                &want.seeds,
+                &want.columns,
+            )
+        {
+            return Err(Error::input(format!(
+                "{}: cells, items, seeds or columns do not follow from its sweep definition",
+                p.display()
+            )));
+        }
         let v: serde_json::Value = serde_json::from_slice(&text)
             .map_err(|e| Error::input(format!("{}: {e}", p.display())))?;
         manifests.push((m, v));
@@ -599,30 +768,42 @@ pub fn merge(dirs: &[impl AsRef<Path>], out: &Path) -> Result<MergeReport> {
     }
     let mut merged = first.clone();
     merged.shard = None;
+    merged.items_total = merged.sweep.items();
     merged.items = merged.items_total;
     merged.cells = merged.sweep.cells();
     merged.columns = Row::header(&merged.sweep.params);
     let def = merged.sweep.clone();
     ensure_dir(out)?;
+    let _lock = lock_dir(out)?;
     let mut seen = Bits::new(merged.items_total);
-    let mut rows = csv_line(&merged.columns);
-    for d in dirs {
+    // the rows stream into a temporary file, renamed into place only when all are checked
+    let rows_path = out.join("results.csv");
+    let mut rows = AtomicFile::create(&rows_path)?;
+    rows.write_all(&csv_line(&merged.columns))
+        .map_err(|e| Error::io(&rows_path, e))?;
+    for ((m, _), d) in manifests.iter().zip(dirs) {
         let rpath = d.as_ref().join("results.csv");
         read_rows(
             &rpath,
-            &merged,
-            |_, rec, id| {
+            m,
+            |_, rec, id, line| {
+                if !m.has_item(id) {
+                    return Err(Error::input(format!(
+                        "{} line {line}: run {id} is not one of its shard's",
+                        rpath.display()
+                    )));
+                }
                 if seen.set(id) {
                     return Err(Error::input(format!(
-                        "{}: run {id} (cell {}, seed {}) is doubled across the inputs",
+                        "{} line {line}: run {id} (cell {}, seed {}) is doubled across the inputs",
                         rpath.display(),
                         id / def.seeds,
                         rec.get(1).unwrap_or("?")
                     )));
                 }
                 let fields: Vec<String> = rec.iter().map(String::from).collect();
-                rows.extend(csv_line(&fields));
-                Ok(())
+                rows.write_all(&csv_line(&fields))
+                    .map_err(|e| Error::io(&rows_path, e))
             },
             false,
         )?;
@@ -653,7 +834,7 @@ pub fn merge(dirs: &[impl AsRef<Path>], out: &Path) -> Result<MergeReport> {
         &out.join("manifest.json"),
         &serde_json::to_vec_pretty(&merged).map_err(|e| Error::Failed(e.to_string()))?,
     )?;
-    write_atomic(&out.join("results.csv"), &rows)?;
+    rows.commit()?;
     let cells = finalize(out, &merged)?;
     Ok(MergeReport {
         manifest: merged,
