@@ -233,6 +233,144 @@ impl LoopParts<'_> {
     }
 }
 
+/// Where a parameter that failed to build comes from: its scenario key and, when the key is
+/// not set, the rule that derived the value and the keys the rule reads.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParamSource {
+    /// The scenario key (`controller.k1`), or the derived quantity (`delta` of the terminal
+    /// surface) when no key holds it.
+    pub key: &'static str,
+    /// The rule and the keys it reads, when the value is derived rather than set.
+    pub derived: Option<Derivation>,
+}
+
+/// A derived value: its rule and the scenario keys it is computed from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Derivation {
+    /// The rule, e.g. `k1 = 1.5*sqrt(L)/b, L = (K*U + D)/m, b = slope*K/m`.
+    pub rule: &'static str,
+    /// The keys the rule reads, e.g. `plant.mass`.
+    pub from: Vec<&'static str>,
+}
+
+const SLOPE_RULE_KEYS: [&str; 6] = [
+    "controller.amplitude",
+    "plant.mass",
+    "plant.gain",
+    "disturbance.bound",
+    "reference",
+    "plant.x0",
+];
+
+impl LoopParts<'_> {
+    /// Where `e`, an error of building `kind` from these parts, comes from: the key the user
+    /// can change, or the rule and its inputs when the value was derived (a peer's gain that
+    /// is not set, the terminal surface's δ).
+    pub fn param_source(&self, kind: ControllerKind, e: &ParamError) -> ParamSource {
+        let c = self.controller;
+        let set = |key, v: Option<f64>, rule, from: Vec<&'static str>| ParamSource {
+            key,
+            derived: v.is_none().then_some(Derivation { rule, from }),
+        };
+        let plain = |key| ParamSource { key, derived: None };
+        if self.surface().err().as_ref() == Some(e) {
+            return match (self.surface.kind, e.param) {
+                (SurfaceKind::Terminal, "delta") => ParamSource {
+                    key: "delta",
+                    derived: Some(Derivation {
+                        rule: "delta = alpha*m/(K*U)",
+                        from: vec![
+                            "surface.alpha",
+                            "plant.mass",
+                            "plant.gain",
+                            "controller.amplitude",
+                        ],
+                    }),
+                },
+                (_, "alpha") => plain("surface.alpha"),
+                (_, "mass") => plain("plant.mass"),
+                (_, "gain") => plain("plant.gain"),
+                (_, "amplitude") => plain("controller.amplitude"),
+                _ => plain("surface.slope"),
+            };
+        }
+        let peer_slope = || {
+            set(
+                "controller.slope",
+                c.slope,
+                "slope = m*v_max/(K*U - D), v_max = sqrt(|reference - x0|*(K*U - D)/m)",
+                SLOPE_RULE_KEYS.to_vec(),
+            )
+        };
+        let st_keys = || {
+            let mut k = vec![
+                "controller.amplitude",
+                "plant.mass",
+                "plant.gain",
+                "disturbance.bound",
+                "controller.slope",
+            ];
+            if c.slope.is_none() {
+                k.extend(["reference", "plant.x0"]);
+            }
+            k
+        };
+        const PD_KEYS: [&str; 4] = ["plant.mass", "plant.gain", "plant.lag", "sensor.rate"];
+        match (kind, e.param) {
+            (_, "amplitude") => plain("controller.amplitude"),
+            (_, "rate") => plain("sensor.rate"),
+            (_, "cutoff") => plain("estimator.cutoff"),
+            (ControllerKind::SuperTwisting | ControllerKind::Smc1, "slope") => peer_slope(),
+            (ControllerKind::SuperTwisting, "k1") => set(
+                "controller.k1",
+                c.k1,
+                "k1 = 1.5*sqrt(L)/b, L = (K*U + D)/m, b = slope*K/m",
+                st_keys(),
+            ),
+            (ControllerKind::SuperTwisting, "k2") => set(
+                "controller.k2",
+                c.k2,
+                "k2 = 1.1*L/b, L = (K*U + D)/m, b = slope*K/m",
+                st_keys(),
+            ),
+            (ControllerKind::Twisting, "r1") => set(
+                "controller.r1",
+                c.r1,
+                "r1 = 2U/3",
+                vec!["controller.amplitude"],
+            ),
+            (ControllerKind::Twisting, "r2") => set(
+                "controller.r2",
+                c.r2,
+                "r2 = U/3",
+                vec!["controller.amplitude"],
+            ),
+            (ControllerKind::Pd, "kp") => set(
+                "controller.kp",
+                c.kp,
+                "kp = m*wn^2/K, wn = 1/(10*lag) (rate/100 without lag)",
+                PD_KEYS.to_vec(),
+            ),
+            (ControllerKind::Pd, "kd") => set(
+                "controller.kd",
+                c.kd,
+                "kd = 2*m*wn/K, wn = 1/(10*lag) (rate/100 without lag)",
+                PD_KEYS.to_vec(),
+            ),
+            (_, "beta") => plain("controller.beta"),
+            (_, "beta1") => plain("controller.beta1"),
+            (_, "beta2") => plain("controller.beta2"),
+            (_, "gamma") => plain("controller.gamma"),
+            (_, "hysteresis") => plain("controller.hysteresis"),
+            (_, "stall_band") => plain("controller.stall_band"),
+            (_, "noise_gain") => plain("controller.noise_gain"),
+            (_, "ki") => plain("controller.ki"),
+            (_, "stall_time") => plain("controller.stall_time"),
+            (_, other) => plain(other),
+        }
+    }
+}
+
 impl ControllerKind {
     /// The `[controller]` keys this kind reads (besides `kind`; the surface is `[surface]`).
     pub fn keys(self) -> &'static [&'static str] {

@@ -7,7 +7,9 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use smcbench_core::ParamError;
 
-pub use crate::controllers::{ControllerKind, ControllerSection, DetectorName, LoopParts};
+pub use crate::controllers::{
+    ControllerKind, ControllerSection, Derivation, DetectorName, LoopParts, ParamSource,
+};
 pub use crate::sections::{
     DisturbanceSection, EstimatorSection, IntegratorSection, MetricsSection, PlantSection,
     SensorSection, SurfaceKind, SurfaceSection,
@@ -31,7 +33,10 @@ pub struct Scenario {
     pub duration: f64,
     /// Reference position x_r \[m\].
     pub reference: f64,
-    /// Seed of every random stream.
+    /// Seed of every random stream: any `u64`. TOML integers are `i64`, so a seed above
+    /// `i64::MAX` is written as a decimal string (`seed = "18446744073709551615"`); both forms
+    /// load.
+    #[serde(with = "seed_serde")]
     pub seed: u64,
     /// The plant.
     pub plant: PlantSection,
@@ -50,6 +55,64 @@ pub struct Scenario {
     /// Integrator settings.
     #[serde(default)]
     pub integrator: IntegratorSection,
+}
+
+/// A seed as an integer when TOML can hold it (≤ `i64::MAX`), else as a decimal string; reads
+/// either form back.
+mod seed_serde {
+    use serde::{de, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(seed: &u64, s: S) -> Result<S::Ok, S::Error> {
+        if *seed <= i64::MAX as u64 {
+            s.serialize_u64(*seed)
+        } else {
+            s.serialize_str(&seed.to_string())
+        }
+    }
+
+    struct Seed;
+
+    impl de::Visitor<'_> for Seed {
+        type Value = u64;
+
+        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str("a seed: an integer in 0 ..= 18446744073709551615 (a decimal string too)")
+        }
+
+        fn visit_u64<E: de::Error>(self, v: u64) -> Result<u64, E> {
+            Ok(v)
+        }
+
+        fn visit_i64<E: de::Error>(self, v: i64) -> Result<u64, E> {
+            u64::try_from(v).map_err(|_| E::invalid_value(de::Unexpected::Signed(v), &self))
+        }
+
+        fn visit_str<E: de::Error>(self, v: &str) -> Result<u64, E> {
+            v.trim()
+                .parse()
+                .map_err(|_| E::invalid_value(de::Unexpected::Str(v), &self))
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
+        d.deserialize_any(Seed)
+    }
+}
+
+/// A number for an error message: the shortest text that reads back to the same `f64` when it
+/// is short, else four significant digits in exponent form (`1e300`, not 300 digits).
+/// (`smcbench_analysis::fmt::compact` is the same rule.)
+pub fn compact(v: f64) -> String {
+    let s = format!("{v}");
+    if s.len() <= 12 {
+        return s;
+    }
+    let e = format!("{v:e}");
+    if e.len() <= 12 {
+        e
+    } else {
+        format!("{v:.3e}")
+    }
 }
 
 /// Why a scenario was rejected.
@@ -87,6 +150,10 @@ pub enum ScenarioError {
         /// The allowed range.
         allowed: String,
     },
+    /// A derived value out of range: a peer's gain that is not set, computed by its rule from
+    /// other keys, or the terminal surface's δ.
+    #[error("{0}")]
+    Derived(Box<DerivedError>),
     /// A `--set` argument that is not `section.key=value`.
     #[error("--set {arg}: {message}")]
     Override {
@@ -95,6 +162,53 @@ pub enum ScenarioError {
         /// What is wrong.
         message: String,
     },
+}
+
+/// A derived value out of range, with the rule and the keys it was computed from.
+#[derive(Debug, PartialEq)]
+pub struct DerivedError {
+    /// File name, `--set`, `--param` or `scenario`.
+    pub origin: String,
+    /// 1-based line of the key blamed, when known.
+    pub line: Option<usize>,
+    /// The derived quantity, e.g. `controller.k1`.
+    pub key: String,
+    /// Its value.
+    pub value: String,
+    /// Its allowed range.
+    pub allowed: String,
+    /// The rule that derived it.
+    pub rule: String,
+    /// The keys the rule reads.
+    pub from: Vec<String>,
+    /// The key among `from` the user set (by `--set`, `--param` or in the file) and its value.
+    pub blame: Option<(String, String)>,
+}
+
+impl std::fmt::Display for DerivedError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.origin)?;
+        if let Some(l) = self.line {
+            write!(f, " line {l}")?;
+        }
+        let (key, from) = (&self.key, self.from.join(", "));
+        match &self.blame {
+            Some((b, v)) => write!(f, ": {b} = {v} makes the derived {key}")?,
+            None => write!(f, ": the derived {key}")?,
+        }
+        write!(
+            f,
+            " = {} out of range: allowed {}; derived by the rule {} from {from}",
+            self.value, self.allowed, self.rule
+        )?;
+        let settable = key.contains('.');
+        match (&self.blame, settable) {
+            (Some((b, _)), true) => write!(f, "; change {b} or set {key}"),
+            (Some((b, _)), false) => write!(f, "; change {b}"),
+            (None, true) => write!(f, "; set {key} or change those"),
+            (None, false) => Ok(()),
+        }
+    }
 }
 
 impl ScenarioError {
@@ -124,7 +238,74 @@ impl ScenarioError {
                 value,
                 allowed,
             },
+            Self::Derived(mut d) => {
+                d.origin = origin.into();
+                d.line = line;
+                Self::Derived(d)
+            }
             other => other,
+        }
+    }
+
+    /// The error of building a loop from a scenario: `e` named by its key, or, for a value
+    /// derived by a rule, by the rule and the keys it reads.
+    pub fn from_source(source: crate::controllers::ParamSource, e: ParamError) -> Self {
+        match source.derived {
+            None => Self::invalid(source.key, compact(e.value), e.allowed),
+            Some(d) => Self::Derived(Box::new(DerivedError {
+                origin: "scenario".into(),
+                line: None,
+                key: source.key.into(),
+                value: compact(e.value),
+                allowed: e.allowed.into(),
+                rule: d.rule.into(),
+                from: d.from.into_iter().map(String::from).collect(),
+                blame: None,
+            })),
+        }
+    }
+
+    /// This error located at `origin`: the line of its key in `lines` (a file's), and for a
+    /// derived value the input key that was set (in `set`, else in the file) is blamed,
+    /// with its value in `scenario`.
+    fn locate(
+        self,
+        origin: &str,
+        lines: &BTreeMap<String, usize>,
+        set: &[String],
+        set_origin: &str,
+        scenario: &Scenario,
+    ) -> Self {
+        match self {
+            Self::Invalid { ref key, .. } if set.contains(key) => self.located(set_origin, None),
+            // a range relative to another key (`[0, duration)`) that was set
+            Self::Invalid { ref allowed, .. }
+                if set.iter().any(|k| allowed.contains(k.as_str())) =>
+            {
+                self.located(set_origin, None)
+            }
+            Self::Invalid { ref key, .. } => {
+                let line = lines.get(key).copied();
+                self.located(origin, line)
+            }
+            Self::Derived(mut d) => {
+                let by_set = d.from.iter().find(|k| set.contains(k)).cloned();
+                let (blamed, o, line) = match by_set {
+                    Some(k) => (Some(k), set_origin, None),
+                    None => match d.from.iter().find(|k| lines.contains_key(*k)) {
+                        Some(k) => (Some(k.clone()), origin, lines.get(k).copied()),
+                        None => (None, origin, None),
+                    },
+                };
+                d.origin = o.into();
+                d.line = line;
+                d.blame = blamed.map(|k| {
+                    let v = scenario.value_text(&k);
+                    (k, v)
+                });
+                Self::Derived(d)
+            }
+            other => other.located(origin, None),
         }
     }
 
@@ -143,7 +324,7 @@ impl ScenarioError {
             "mass" | "gain" => format!("plant.{}", e.param),
             other => other.into(),
         };
-        Self::invalid(&key, e.value, e.allowed)
+        Self::invalid(&key, compact(e.value), e.allowed)
     }
 }
 
@@ -441,15 +622,9 @@ impl Scenario {
             }
             deserialize_named(table, "--set", &BTreeMap::new())?
         };
-        scenario.validate().map_err(|e| {
-            let from_set =
-                matches!(&e, ScenarioError::Invalid { key, .. } if overridden.contains(key));
-            let line = match &e {
-                ScenarioError::Invalid { key, .. } if !from_set => lines.get(key).copied(),
-                _ => None,
-            };
-            e.located(if from_set { "--set" } else { origin }, line)
-        })
+        scenario
+            .validate()
+            .map_err(|e| e.locate(origin, lines, &overridden, "--set", &scenario))
     }
 
     /// This scenario with `values` set (`section.key` paths), deserialized and validated;
@@ -469,7 +644,26 @@ impl Scenario {
             })?;
         }
         let s = deserialize_named(table, origin, &BTreeMap::new())?;
-        s.validate().map_err(|e| e.located(origin, None))
+        let set: Vec<String> = values.iter().map(|(p, _)| p.join(".")).collect();
+        s.validate()
+            .map_err(|e| e.locate(origin, &BTreeMap::new(), &set, origin, &s))
+    }
+
+    /// The value of `key` (`key` or `section.key`) as TOML text, numbers compact; empty when
+    /// there is no such key.
+    pub fn value_text(&self, key: &str) -> String {
+        let Ok(table) = self.table() else {
+            return String::new();
+        };
+        let v = match key.split_once('.') {
+            Some((s, k)) => table.get(s).and_then(|t| t.get(k)),
+            None => table.get(key),
+        };
+        match v {
+            Some(toml::Value::Float(x)) => compact(*x),
+            Some(v) => v.to_string(),
+            None => String::new(),
+        }
     }
 
     /// Whether `path` (`key` or `section.key`) names a key of the scenario.
@@ -587,11 +781,14 @@ impl Scenario {
     /// checks run here and the engine can never meet an invalid value.
     pub fn validate(&self) -> Result<ValidScenario, ScenarioError> {
         fn num(key: &str, v: f64, allowed: &str, ok: bool) -> Result<(), ScenarioError> {
+            num_in(key, v, allowed.to_string(), ok)
+        }
+        fn num_in(key: &str, v: f64, allowed: String, ok: bool) -> Result<(), ScenarioError> {
             if !v.is_finite() {
-                return Err(ScenarioError::invalid(key, v, "a finite number"));
+                return Err(ScenarioError::invalid(key, compact(v), "a finite number"));
             }
             if !ok {
-                return Err(ScenarioError::invalid(key, v, allowed));
+                return Err(ScenarioError::invalid(key, compact(v), allowed));
             }
             Ok(())
         }
@@ -663,10 +860,11 @@ impl Scenario {
             true,
         )?;
         num("disturbance.random", d.random, "[0, inf)", d.random >= 0.0)?;
-        num(
+        let half_rate = format!("(0, sensor.rate/2) = (0, {})", compact(rate / 2.0));
+        num_in(
             "disturbance.random_bandwidth",
             d.random_bandwidth,
-            "(0, sensor.rate/2)",
+            half_rate.clone(),
             d.random_bandwidth > 0.0 && d.random_bandwidth < rate / 2.0,
         )?;
         num("disturbance.bound", d.bound, "(0, inf)", d.bound > 0.0)?;
@@ -690,10 +888,10 @@ impl Scenario {
                 "0 ..= 10000 samples",
             ));
         }
-        num(
+        num_in(
             "estimator.cutoff",
             s.estimator.cutoff,
-            "(0, sensor.rate/2)",
+            half_rate,
             s.estimator.cutoff > 0.0 && s.estimator.cutoff < rate / 2.0,
         )?;
         num(
@@ -715,10 +913,10 @@ impl Scenario {
             "[0, inf)",
             c.hysteresis >= 0.0,
         )?;
-        num(
+        num_in(
             "controller.stall_time",
             c.stall_time,
-            "[1/sensor.rate, 1e3] s",
+            format!("[1/sensor.rate, 1e3] s = [{}, 1000] s", compact(1.0 / rate)),
             c.stall_time * rate >= 0.5 && c.stall_time <= 1e3,
         )?;
         num(
@@ -735,22 +933,22 @@ impl Scenario {
         )?;
         let m = &s.metrics;
         num("metrics.band", m.band, "(0, inf)", m.band > 0.0)?;
-        num(
+        num_in(
             "metrics.steady_from",
             m.steady_from,
-            "[0, duration)",
+            format!("[0, duration) = [0, {})", compact(s.duration)),
             m.steady_from >= 0.0 && m.steady_from < s.duration,
         )?;
-        num(
+        num_in(
             "metrics.chatter_min_freq",
             m.chatter_min_freq,
-            "[0, sensor.rate/2)",
+            format!("[0, sensor.rate/2) = [0, {})", compact(rate / 2.0)),
             m.chatter_min_freq >= 0.0 && m.chatter_min_freq < rate / 2.0,
         )?;
         if s.step_size() == 0.0 {
             return Err(ScenarioError::invalid(
                 "reference",
-                s.reference,
+                compact(s.reference),
                 "a value different from plant.x0 (the settling band is a fraction of the step)",
             ));
         }
@@ -765,24 +963,30 @@ impl Scenario {
         if n.round() < 1.0 {
             return Err(ScenarioError::invalid(
                 "duration",
-                s.duration,
-                format!("at least one sample period 1/rate = {} s", 1.0 / rate),
+                compact(s.duration),
+                format!(
+                    "at least one sample period 1/rate = {} s",
+                    compact(1.0 / rate)
+                ),
             ));
         }
         if n > MAX_SAMPLES {
             return Err(ScenarioError::invalid(
                 "duration",
-                s.duration,
+                compact(s.duration),
                 format!(
-                    "at most {MAX_SAMPLES:e} samples, i.e. duration <= {} s at rate {rate} Hz",
-                    MAX_SAMPLES / rate
+                    "at most {MAX_SAMPLES:e} samples, i.e. duration <= {} s at rate {} Hz",
+                    compact(MAX_SAMPLES / rate),
+                    compact(rate)
                 ),
             ));
         }
         // Build the core objects so that their checks run now.
+        let parts = s.parts();
         for kind in ControllerKind::ALL {
-            kind.control_loop(s.parts())
-                .map_err(ScenarioError::from_param)?;
+            if let Err(e) = kind.control_loop(parts) {
+                return Err(ScenarioError::from_source(parts.param_source(kind, &e), e));
+            }
         }
         Ok(ValidScenario(s.clone()))
     }
@@ -1048,6 +1252,96 @@ mod tests {
         assert!(s
             .with_values(&[v("nosection.x", toml::Value::Float(1.0))], "--param")
             .is_err());
+    }
+
+    #[test]
+    fn seed_above_i64_max_round_trips_through_toml_and_json() {
+        for seed in [0, 1, i64::MAX as u64, i64::MAX as u64 + 1, u64::MAX] {
+            let mut s = Scenario::paper_default();
+            s.seed = seed;
+            let toml = s.to_toml();
+            assert_eq!(
+                Scenario::from_toml(&toml, "t", &[]).unwrap().into_inner(),
+                s
+            );
+            let annotated = s.to_annotated_toml();
+            assert_eq!(
+                Scenario::from_toml(&annotated, "a", &[])
+                    .unwrap()
+                    .into_inner(),
+                s
+            );
+            let json = serde_json::to_string(&s).unwrap();
+            assert_eq!(
+                Scenario::from_json(&json, "j", &[]).unwrap().into_inner(),
+                s
+            );
+            // an integer while TOML can hold one (the golden files keep `"seed": 1`)
+            assert_eq!(
+                json.contains(&format!("\"seed\":{seed},")),
+                seed <= i64::MAX as u64,
+                "{json}"
+            );
+        }
+        let s = with(&["seed=\"18446744073709551615\""]).unwrap();
+        assert_eq!(s.seed, u64::MAX);
+        for bad in [
+            "seed=-1",
+            "seed=1.0",
+            "seed=\"-1\"",
+            "seed=\"18446744073709551616\"",
+        ] {
+            let e = with(&[bad]).unwrap_err().to_string();
+            assert!(e.contains("seed"), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn derived_gain_error_names_the_rule_and_blames_the_key_set() {
+        let e = with(&["controller.slope=0"]).unwrap_err();
+        let ScenarioError::Derived(d) = &e else {
+            panic!("{e:?}");
+        };
+        assert_eq!(d.key, "controller.k1");
+        assert_eq!(d.origin, "--set");
+        assert_eq!(d.blame, Some(("controller.slope".into(), "0".into())));
+        assert!(d.from.iter().any(|k| k == "plant.mass"), "{d:?}");
+        // unlocated, it still lists every input of the rule
+        let mut s = Scenario::paper_default();
+        s.plant.mass = 5e-324;
+        let e = s.validate().unwrap_err().to_string();
+        assert!(e.contains("delta") && e.contains("plant.mass"), "{e}");
+        // a gain that is set is itself to blame
+        let e = with(&["controller.slope=0", "controller.k1=1"]).unwrap_err();
+        assert!(
+            matches!(&e, ScenarioError::Derived(d) if d.key == "controller.k2"),
+            "{e:?}"
+        );
+        let e = with(&["controller.r2=0"]).unwrap_err();
+        assert!(
+            matches!(&e, ScenarioError::Invalid { key, origin, .. } if key == "controller.r2" && origin == "--set"),
+            "{e:?}"
+        );
+    }
+
+    #[test]
+    fn numbers_in_errors_are_compact() {
+        let e = with(&["plant.mass=-1e300"]).unwrap_err().to_string();
+        assert!(e.contains("plant.mass = -1e300 is out"), "{e}");
+        let e = with(&["duration=1e300"]).unwrap_err().to_string();
+        assert!(e.contains("duration = 1e300 ") && e.len() < 160, "{e}");
+        assert_eq!(compact(1.0 / 3.0), "3.333e-1");
+        assert_eq!(compact(0.85), "0.85");
+    }
+
+    #[test]
+    fn a_range_relative_to_a_set_key_blames_the_set() {
+        let e = with(&["duration=0.1"]).unwrap_err();
+        assert!(
+            matches!(&e, ScenarioError::Invalid { key, origin, line: None, .. } if key == "metrics.steady_from" && origin == "--set"),
+            "{e:?}"
+        );
+        assert!(e.to_string().contains("[0, duration) = [0, 0.1)"), "{e}");
     }
 
     #[test]

@@ -28,6 +28,15 @@ impl CliError {
         }
     }
 
+    /// Stdout was closed by its reader (`smcbench … | head`): the command ends quietly with
+    /// exit code 0, as a filter does.
+    pub fn closed_stdout() -> Self {
+        Self {
+            code: 0,
+            message: String::new(),
+        }
+    }
+
     /// The exit code.
     pub fn code(&self) -> u8 {
         self.code

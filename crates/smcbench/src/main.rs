@@ -23,7 +23,7 @@ fn main() -> ExitCode {
             .location()
             .map(|l| format!(" at {}:{}", l.file(), l.line()))
             .unwrap_or_default();
-        eprintln!("smcbench: internal error: {msg}{at} (please report this)");
+        warn(&format!("internal error: {msg}{at} (please report this)"));
     }));
     let cli = match cli::Cli::try_parse() {
         Ok(c) => c,
@@ -33,8 +33,13 @@ fn main() -> ExitCode {
                 ErrorKind::DisplayHelp
                 | ErrorKind::DisplayVersion
                 | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
-                    let _ = e.print();
-                    ExitCode::SUCCESS
+                    use std::io::Write;
+                    let text = e.render().to_string();
+                    let mut out = std::io::stdout().lock();
+                    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+                        Ok(()) => ExitCode::SUCCESS,
+                        Err(e) => fail(commands::stdout_error(e)),
+                    }
                 }
                 _ => {
                     // fold clap's message (up to its usage block) onto one line
@@ -49,7 +54,7 @@ fn main() -> ExitCode {
                         .collect();
                     let line = parts.join(" ");
                     let line = line.strip_prefix("error: ").unwrap_or(&line);
-                    eprintln!("smcbench: error: {line}");
+                    warn(&format!("error: {line}"));
                     ExitCode::from(2)
                 }
             };
@@ -57,9 +62,22 @@ fn main() -> ExitCode {
     };
     match commands::dispatch(cli) {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("smcbench: error: {e}");
-            ExitCode::from(e.code())
-        }
+        Err(e) => fail(e),
     }
+}
+
+/// Ends with `e`: one line on stderr and its exit code; a closed stdout ends quietly (exit 0).
+fn fail(e: error::CliError) -> ExitCode {
+    if e.code() == 0 {
+        return ExitCode::SUCCESS;
+    }
+    warn(&format!("error: {e}"));
+    ExitCode::from(e.code())
+}
+
+/// One line `smcbench: {text}` on stderr; a failing stderr is ignored (`eprintln!` would
+/// panic, and there is nowhere left to report to).
+fn warn(text: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr().lock(), "smcbench: {text}");
 }

@@ -19,39 +19,40 @@ pub fn run(a: BenchArgs) -> Result<()> {
     if a.json {
         return super::print_json(&out);
     }
-    println!(
-        "smcbench bench on {} ({} threads), smcbench {}",
+    let mut text = String::new();
+    text += &format!(
+        "smcbench bench on {} ({} threads), smcbench {}\n",
         out.machine, threads, out.version
     );
     for (k, v) in &out.run_ms {
-        println!(
-            "  1 s default run, {k:<9} {} ms (median of {reps})",
+        text += &format!(
+            "  1 s default run, {k:<9} {} ms (median of {reps})\n",
             num(*v)
         );
     }
-    println!("  Monte Carlo, 1 thread     {} runs/s", num(runs_per_s_1));
-    println!(
-        "  Monte Carlo, {threads} threads    {} runs/s ({:.2}x)",
+    text += &format!("  Monte Carlo, 1 thread     {} runs/s\n", num(runs_per_s_1));
+    text += &format!(
+        "  Monte Carlo, {threads} threads    {} runs/s ({:.2}x)\n",
         num(runs_per_s_all),
         out.speedup
     );
-    println!(
-        "  ES-SOSMC step             {} ns (estimator + detector + law)",
+    text += &format!(
+        "  ES-SOSMC step             {} ns (estimator + detector + law)\n",
         num(step_ns)
     );
-    println!(
-        "  integrator accuracy       {} m max |dx| at {} substep(s) per sample",
+    text += &format!(
+        "  integrator accuracy       {} m max |dx| at {} substep(s) per sample\n",
         num(accuracy_m),
         out.substeps
     );
     let h = &out.halving_m;
-    println!(
-        "  step halving (no noise)   {} / {} / {} m at 1 / 2 / 4 substeps (ratios {:.1}, {:.1})",
+    text += &format!(
+        "  step halving (no noise)   {} / {} / {} m at 1 / 2 / 4 substeps (ratios {:.1}, {:.1})\n",
         num(h[0].1),
         num(h[1].1),
         num(h[2].1),
         h[0].1 / h[1].1,
         h[1].1 / h[2].1
     );
-    Ok(())
+    super::print_out(&text)
 }

@@ -14,48 +14,49 @@ pub fn run(a: ChatterArgs) -> Result<()> {
     if a.json {
         return super::print_json(&out);
     }
-    println!(
-        "smcbench chatter: beta1 = {}, beta2 = {}, lag mu = {} s, gain g = {} (m/s^2)/V, U = {} V",
+    let mut text = String::new();
+    text += &format!(
+        "smcbench chatter: beta1 = {}, beta2 = {}, lag mu = {} s, gain g = {} (m/s^2)/V, U = {} V\n",
         a.beta1,
         a.beta2,
         a.lag,
         num(a.gain),
         a.amplitude
     );
-    println!(
-        "  frequency        omega = {} rad/s ({} Hz)            eq. (26)",
+    text += &format!(
+        "  frequency        omega = {} rad/s ({} Hz)            eq. (26)\n",
         num(hb.omega),
         num(hb.freq_hz)
     );
-    println!("  paper's value    A_sigma = {}                         eq. (27), |W(j omega)|/g per unit describing-function gain", num(hb.amplitude_paper));
-    println!(
-        "  amplitude        A = {} m                            derived bound, with g and U",
+    text += &format!("  paper's value    A_sigma = {}                         eq. (27), |W(j omega)|/g per unit describing-function gain\n", num(hb.amplitude_paper));
+    text += &format!(
+        "  amplitude        A = {} m                            derived bound, with g and U\n",
         num(hb.amplitude)
     );
-    println!(
-        "  on-fraction      {}                                   derived bound",
+    text += &format!(
+        "  on-fraction      {}                                   derived bound\n",
         num(hb.on_fraction)
     );
     if let Some(s) = &out.simulated {
-        println!(
-            "simulated (sigma'' = g v, mu v' = u - v, 1 MHz, {} periods):",
+        text += &format!(
+            "simulated (sigma'' = g v, mu v' = u - v, 1 MHz, {} periods):\n",
             s.sim.periods
         );
-        println!(
-            "  omega = {} rad/s (prediction off by {:.1} %)",
+        text += &format!(
+            "  omega = {} rad/s (prediction off by {:.1} %)\n",
             num(s.sim.omega),
             100.0 * s.omega_rel_error
         );
-        println!(
-            "  amplitude = {} m (prediction off by {:.1} %)",
+        text += &format!(
+            "  amplitude = {} m (prediction off by {:.1} %)\n",
             num(s.sim.amplitude),
             100.0 * s.amplitude_rel_error
         );
-        println!(
-            "  on-fraction = {} (prediction off by {:.1} %)",
+        text += &format!(
+            "  on-fraction = {} (prediction off by {:.1} %)\n",
             num(s.sim.on_fraction),
             100.0 * s.on_fraction_rel_error
         );
     }
-    Ok(())
+    super::print_out(&text)
 }

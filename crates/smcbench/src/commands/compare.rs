@@ -150,8 +150,9 @@ pub fn run(a: CompareArgs) -> Result<()> {
     if a.json {
         super::print_json(&c.summary)?;
     } else {
-        print!("{}", render(&c.summary));
-        println!("\nwrote {}/ (summary.json, trace-*.csv, position/energy/control/phase .svg and .png, report.html)", a.out.display());
+        let mut text = render(&c.summary);
+        text += &format!("\nwrote {}/ (summary.json, trace-*.csv, position/energy/control/phase .svg and .png, report.html)\n", a.out.display());
+        super::print_out(&text)?;
     }
     Ok(())
 }

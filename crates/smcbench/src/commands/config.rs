@@ -9,9 +9,8 @@ use crate::error::Result;
 pub fn run(a: ConfigArgs) -> Result<()> {
     let s = &a.scenario;
     if s.scenario.is_none() && s.overrides.is_empty() && s.seed.is_none() {
-        print!("{}", smcbench_sim::DEFAULT_SCENARIO);
+        super::print_out(smcbench_sim::DEFAULT_SCENARIO)
     } else {
-        print!("{}", super::load_scenario(s)?.to_annotated_toml());
+        super::print_out(&super::load_scenario(s)?.to_annotated_toml())
     }
-    Ok(())
 }

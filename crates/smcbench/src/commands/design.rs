@@ -112,12 +112,12 @@ pub fn run(a: DesignArgs) -> Result<()> {
     if a.json {
         return super::print_json(&out);
     }
-    print!("{}", render(&out));
+    let mut text = render(&out);
     if let Some(dir) = &a.out {
-        println!(
-            "wrote {0}/admissible, {0}/j_hat and {0}/j_map (.svg, .png)",
+        text += &format!(
+            "wrote {0}/admissible, {0}/j_hat and {0}/j_map (.svg, .png)\n",
             dir.display()
         );
     }
-    Ok(())
+    super::print_out(&text)
 }

@@ -8,7 +8,7 @@ mod design;
 mod run;
 mod sweep;
 
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use smcbench_sim::{Scenario, ValidScenario};
@@ -46,11 +46,31 @@ pub fn load_scenario(args: &ScenarioArgs) -> Result<ValidScenario> {
     Ok(s)
 }
 
+/// Writes `text` to stdout as is: every command's output goes through here (never
+/// `println!`, which panics when stdout fails). A reader that closed the pipe
+/// (`smcbench config | head -1`) ends the command quietly with exit 0; any other failure
+/// (a full disk, `> /dev/full`) is exit 1 with one line naming stdout.
+pub fn print_out(text: &str) -> Result<()> {
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())
+        .and_then(|()| out.flush())
+        .map_err(stdout_error)
+}
+
+/// The error of a failed write to stdout (see [`print_out`]).
+pub fn stdout_error(e: std::io::Error) -> CliError {
+    if e.kind() == std::io::ErrorKind::BrokenPipe {
+        CliError::closed_stdout()
+    } else {
+        CliError::fail(format!("cannot write to stdout: {e}"))
+    }
+}
+
 /// Prints a JSON value as one object on stdout.
 pub fn print_json(v: &impl serde::Serialize) -> Result<()> {
-    let s = serde_json::to_string_pretty(v).map_err(|e| CliError::fail(e.to_string()))?;
-    println!("{s}");
-    Ok(())
+    let mut s = serde_json::to_string_pretty(v).map_err(|e| CliError::fail(e.to_string()))?;
+    s.push('\n');
+    print_out(&s)
 }
 
 /// A progress bar on stderr when it is a terminal, hidden otherwise.
