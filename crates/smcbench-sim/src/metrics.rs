@@ -333,8 +333,8 @@ impl Accumulator {
             self.diverge(k);
         }
         let e = x - self.reference;
-        // `!(a <= b)`, not `a > b`: a NaN error is outside the band
-        if !(e.abs() <= self.band) {
+        // a NaN error is outside the band (`e.abs() > band` would call it inside)
+        if e.is_nan() || e.abs() > self.band {
             self.last_out = Some(k);
         }
         if k >= self.k_ss {

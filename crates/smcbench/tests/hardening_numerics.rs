@@ -333,9 +333,8 @@ fn design_json_never_holds_nan_or_inf() {
         if assert_finite_or_refused(&o, &DESIGN_NUMBERS, r) {
             answered += 1;
             let v = json(&o);
-            for k in ["alpha_window"] {
-                assert!(v[k][0].is_number() && v[k][1].is_number(), "{r}: {k}");
-            }
+            let w = &v["alpha_window"];
+            assert!(w[0].is_number() && w[1].is_number(), "{r}: alpha_window");
         }
     }
     assert!(answered >= 3, "{answered}");

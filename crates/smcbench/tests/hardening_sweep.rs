@@ -40,7 +40,10 @@ fn run_args(dir: &Path, args: &[String]) -> std::process::Output {
 /// The reproducers' grid: `--param controller.beta1=0.4:0.95:20
 /// --param controller.beta2=-0.2:0.9:20 --seeds 10`, plus `extra` params.
 fn p_grid(extra: &[&str], out: &str) -> Vec<String> {
-    let mut params = vec!["controller.beta1=0.4:0.95:20", "controller.beta2=-0.2:0.9:20"];
+    let mut params = vec![
+        "controller.beta1=0.4:0.95:20",
+        "controller.beta2=-0.2:0.9:20",
+    ];
     params.extend(extra);
     sweep_args(&params, "10", out, &[])
 }
@@ -61,10 +64,7 @@ fn bad_param_values_are_refused_before_running() {
     for (i, (param, needles)) in cases.iter().enumerate() {
         let out = format!("o{i}");
         // alone, and with the reproducers' grid around it
-        for args in [
-            sweep_args(&[param], "1", &out, &[]),
-            p_grid(&[param], &out),
-        ] {
+        for args in [sweep_args(&[param], "1", &out, &[]), p_grid(&[param], &out)] {
             let o = run_args(d, &args);
             assert_bad_input(&o, needles);
             assert!(
@@ -146,12 +146,7 @@ fn a_grid_too_large_for_bounded_memory_is_refused_by_a_documented_limit() {
     let t0 = Instant::now();
     let o = run_args(
         dir.path(),
-        &sweep_args(
-            &["controller.beta1=0.4:0.95:60000"],
-            "1000000",
-            "o",
-            &[],
-        ),
+        &sweep_args(&["controller.beta1=0.4:0.95:60000"], "1000000", "o", &[]),
     );
     assert_bad_input(&o, &["60000000000 runs", "2^28 = 268435456"]);
     assert!(t0.elapsed() < Duration::from_secs(30), "refused up front");
@@ -264,7 +259,11 @@ fn a_second_sweep_on_a_locked_directory_is_refused_naming_the_holder() {
     again.push("--resume".into());
     let o = run_args(d, &again);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stdout(&o).contains("4000 were already done"), "{}", stdout(&o));
+    assert!(
+        stdout(&o).contains("4000 were already done"),
+        "{}",
+        stdout(&o)
+    );
 }
 
 #[test]
@@ -407,7 +406,11 @@ fn corrupted_rows_are_refused_on_resume_and_merge_naming_the_line() {
     // merge validates its inputs the same way
     let (_, s1) = small_sweep(d, "s1", &["--shard", "1/2"]);
     small_sweep(d, "s2", &["--shard", "2/2"]);
-    std::fs::write(d.join("s1/results.csv"), with_field(&s1, 0, "energy", "xyz")).unwrap();
+    std::fs::write(
+        d.join("s1/results.csv"),
+        with_field(&s1, 0, "energy", "xyz"),
+    )
+    .unwrap();
     assert_bad_input(
         &run_in(d, &["merge", "s1", "s2", "--out", "m"]),
         &["s1/results.csv line 2", "energy", "xyz"],
@@ -472,7 +475,10 @@ fn a_run_into_a_directory_named_like_its_trace_leaves_no_temporary_file() {
         let name = e.unwrap().file_name().to_string_lossy().into_owned();
         assert!(!name.contains(".tmp"), "temporary file left: {name}");
     }
-    assert_eq!(std::fs::read_dir(d.join("rd/trace.csv")).unwrap().count(), 0);
+    assert_eq!(
+        std::fs::read_dir(d.join("rd/trace.csv")).unwrap().count(),
+        0
+    );
 }
 
 #[cfg(unix)]
@@ -611,5 +617,8 @@ fn failed_design_figures_replace_none_of_the_old_files() {
     no_staging_left(&d.join("fig"));
     std::fs::remove_dir(d.join("fig/j_map.png")).unwrap();
     assert!(design("0.4").status.success());
-    assert_ne!(snapshot(&d.join("fig"))["admissible.svg"], old["admissible.svg"]);
+    assert_ne!(
+        snapshot(&d.join("fig"))["admissible.svg"],
+        old["admissible.svg"]
+    );
 }

@@ -83,10 +83,11 @@ pub fn run(a: RunArgs) -> Result<()> {
     if a.json {
         super::print_json(&summary)?;
     } else {
-        print!("{}", render_summary(&summary));
+        let mut text = render_summary(&summary);
         if let Some(dir) = &a.out {
-            println!("wrote {0}/trace.csv and {0}/summary.json", dir.display());
+            text += &format!("wrote {0}/trace.csv and {0}/summary.json\n", dir.display());
         }
+        super::print_out(&text)?;
     }
     match summary.diverged_at {
         Some(t) if !a.allow_diverged => Err(CliError::diverged(format!(

@@ -33,8 +33,8 @@ pub fn run(a: SweepArgs) -> Result<()> {
         smcbench_report::write_sweep_maps(&a.out, &def, &report.cells)?;
     }
     let m = &report.manifest;
-    println!(
-        "smcbench sweep: {} cells x {} seeds = {} runs{}; {} run now in {:.2} s ({:.0} runs/s on {} threads), {} were already done",
+    let mut text = format!(
+        "smcbench sweep: {} cells x {} seeds = {} runs{}; {} run now in {:.2} s ({:.0} runs/s on {} threads), {} were already done\n",
         m.cells,
         def.seeds,
         m.items_total,
@@ -45,22 +45,21 @@ pub fn run(a: SweepArgs) -> Result<()> {
         report.threads,
         report.already
     );
-    println!(
-        "wrote {0}/results.csv, {0}/cells.csv, {0}/manifest.json",
+    text += &format!(
+        "wrote {0}/results.csv, {0}/cells.csv, {0}/manifest.json\n",
         a.out.display()
     );
-    Ok(())
+    super::print_out(&text)
 }
 
 /// `smcbench merge DIR… --out DIR`.
 pub fn merge(a: MergeArgs) -> Result<()> {
     let report = merge_dirs(&a.dirs, &a.out)?;
     smcbench_report::write_sweep_maps(&a.out, &report.manifest.sweep, &report.cells)?;
-    println!(
-        "smcbench merge: {} runs from {} directories, none missing or doubled; wrote {}",
+    super::print_out(&format!(
+        "smcbench merge: {} runs from {} directories, none missing or doubled; wrote {}\n",
         report.manifest.items_total,
         a.dirs.len(),
         a.out.display()
-    );
-    Ok(())
+    ))
 }
