@@ -351,10 +351,11 @@ pub fn run_sweep(def: &SweepDef, dir: &Path, opts: &SweepOptions<'_>) -> Result<
         let todo = &todo;
         let runner = scope.spawn(move || {
             in_pool(Some(threads), || {
-                todo.par_iter().for_each_with(tx, |tx, &id| {
-                    let line = csv_line(&def.run_item(id, custom).fields());
-                    let _ = tx.send(line);
-                })
+                // a send fails only when the writer stopped (a write error, or a progress
+                // callback that unwound to abort the call): stop taking new items then
+                let _ = todo.par_iter().try_for_each_with(tx, |tx, &id| {
+                    tx.send(csv_line(&def.run_item(id, custom).fields()))
+                });
             })
         });
         let mut n = 0u64;

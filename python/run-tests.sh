@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# The Python package's test suite, as CI runs it: the wheel built from this checkout into a
+# fresh venv (`pip install ./python`, maturin from PyPI as its PEP 517 backend), the test
+# dependencies from PyPI, the CLI built for the comparisons, then pytest.
+#
+#   python/run-tests.sh [pytest args…]
+#
+# Environment: PYTHON (default python3), SMCBENCH_VENV (default: a new temporary directory),
+# CARGO_TARGET_DIR (shared by the CLI build and maturin when set).
+set -euo pipefail
+
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+root="$(cd "$here/.." && pwd)"
+python="${PYTHON:-python3}"
+venv="${SMCBENCH_VENV:-$(mktemp -d -t smcbench-venv.XXXXXX)/venv}"
+
+echo "== fresh venv in $venv"
+"$python" -m venv "$venv"
+pip=("$venv/bin/python" -m pip --disable-pip-version-check)
+
+echo "== pip install ./python (builds the extension with maturin)"
+(cd "$root" && timeout 900 "${pip[@]}" install ./python)
+
+echo "== test dependencies"
+timeout 600 "${pip[@]}" install pytest numpy pandas dask distributed matplotlib
+
+echo "== the CLI, for the comparisons"
+(cd "$root" && cargo build --release -p smcbench)
+target="${CARGO_TARGET_DIR:-$root/target}"
+export SMCBENCH_BIN="$target/release/smcbench"
+
+echo "== pytest"
+# from the checkout's root, so that the installed package (not python/smcbench) is imported
+cd "$root"
+exec timeout 1800 "$venv/bin/pytest" -q python/tests "$@"

@@ -1,0 +1,1072 @@
+//! `smcbench._smcbench`: the extension module behind `import smcbench`.
+//!
+//! Every call goes through the same library functions as the command line (smcbench-sim,
+//! smcbench-analysis), so numbers are bit-identical to the CLI's. Long calls release the GIL
+//! and can be interrupted with Ctrl-C; bad input raises `ValueError` with the CLI's message.
+
+use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyByteArray, PyBytes, PyDict, PyFloat, PyInt, PyList, PyString};
+
+use smcbench_analysis::compare::{compare as lib_compare, CompareOptions};
+use smcbench_analysis::evaluate::{chatter as lib_chatter, design as lib_design, DesignRequest};
+use smcbench_analysis::sweep::{run_sweep, Param, Shard, SweepDef, SweepOptions};
+use smcbench_analysis::{Contender, CustomController, Progress};
+use smcbench_core::{AnyController, Branch, ControlLoop, Controller as CoreController, Step};
+use smcbench_core::Surface;
+use smcbench_sim::scenario::parse_override;
+use smcbench_sim::{ControllerKind, Engine, Observer, Sample, Scenario, ScenarioError, ValidScenario};
+
+/// The payload of an unwind that aborts a long call (Ctrl-C, or a failed Python controller).
+struct Cancelled;
+
+fn scenario_err(e: ScenarioError) -> PyErr {
+    match e {
+        ScenarioError::Io { .. } => PyOSError::new_err(e.to_string()),
+        _ => PyValueError::new_err(e.to_string()),
+    }
+}
+
+fn analysis_err(e: smcbench_analysis::Error) -> PyErr {
+    match e {
+        smcbench_analysis::Error::Scenario(s) => scenario_err(s),
+        e if e.is_bad_input() => PyValueError::new_err(e.to_string()),
+        smcbench_analysis::Error::Io { .. } => PyOSError::new_err(e.to_string()),
+        e => PyRuntimeError::new_err(e.to_string()),
+    }
+}
+
+fn json_err(e: serde_json::Error) -> PyErr {
+    PyRuntimeError::new_err(e.to_string())
+}
+
+/// A JSON text as Python objects (`json.loads`: floats round-trip exactly).
+fn loads<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyAny>> {
+    py.import("json")?.call_method1("loads", (text,))
+}
+
+fn to_py<'py>(py: Python<'py>, v: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
+    loads(py, &serde_json::to_string(v).map_err(json_err)?)
+}
+
+fn numpy_from<'py>(py: Python<'py>, bytes: Vec<u8>, dtype: &str) -> PyResult<Bound<'py, PyAny>> {
+    py.import("numpy")?
+        .call_method1("frombuffer", (PyByteArray::new(py, &bytes), dtype))
+}
+
+/// A writable 1-D numpy float64 array.
+fn f64_array<'py>(py: Python<'py>, v: &[f64]) -> PyResult<Bound<'py, PyAny>> {
+    numpy_from(py, v.iter().flat_map(|x| x.to_le_bytes()).collect(), "<f8")
+}
+
+fn u64_array<'py>(py: Python<'py>, v: &[u64]) -> PyResult<Bound<'py, PyAny>> {
+    numpy_from(py, v.iter().flat_map(|x| x.to_le_bytes()).collect(), "<u8")
+}
+
+fn bool_array<'py>(py: Python<'py>, v: &[bool]) -> PyResult<Bound<'py, PyAny>> {
+    numpy_from(py, v.iter().map(|&b| b as u8).collect(), "bool")
+}
+
+fn str_array<'py, S: AsRef<str>>(py: Python<'py>, v: &[S]) -> PyResult<Bound<'py, PyAny>> {
+    let list = PyList::new(py, v.iter().map(|s| s.as_ref()))?;
+    py.import("numpy")?
+        .call_method1("array", (list, py.import("builtins")?.getattr("str")?))
+}
+
+/// Checks for Ctrl-C (and other signals) now: an error is the handler's exception.
+fn check_signals() -> PyResult<()> {
+    Python::with_gil(|py| py.check_signals())
+}
+
+/// Runs `work` on a helper thread with the GIL released, while this (the calling, usually
+/// the main) thread watches for signals every 50 ms; on Ctrl-C `cancel` is raised, which
+/// `work`'s progress callbacks turn into an unwind ([`Cancelled`]), and the signal's
+/// exception (KeyboardInterrupt) is raised here.
+fn interruptible<T: Send>(
+    py: Python<'_>,
+    cancel: &AtomicBool,
+    work: impl FnOnce() -> T + Send,
+) -> PyResult<std::result::Result<T, ()>> {
+    let (joined, signal) = py.allow_threads(|| {
+        let main = std::thread::current();
+        std::thread::scope(|scope| {
+            let handle = scope.spawn(move || {
+                let r = catch_unwind(AssertUnwindSafe(work));
+                main.unpark();
+                r
+            });
+            let mut signal = None;
+            while !handle.is_finished() {
+                std::thread::park_timeout(Duration::from_millis(50));
+                if signal.is_none() && !handle.is_finished() {
+                    if let Err(e) = check_signals() {
+                        signal = Some(e);
+                        cancel.store(true, Ordering::SeqCst);
+                    }
+                }
+            }
+            (handle.join(), signal)
+        })
+    });
+    if let Some(e) = signal {
+        return Err(e);
+    }
+    match joined {
+        Ok(Ok(v)) => Ok(Ok(v)),
+        Ok(Err(payload)) | Err(payload) => {
+            if payload.is::<Cancelled>() {
+                Ok(Err(()))
+            } else {
+                resume_unwind(payload)
+            }
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Scenario
+
+/// The arguments of `Scenario._restore`: JSON text, origin, overridden keys.
+type Restore = (String, String, Vec<String>);
+
+/// A scenario (docs/model.md §11): the plant, disturbance, sensor, estimator, surface,
+/// controller, metric and integrator settings, in SI units (m, s, V, N, Hz).
+///
+/// Make one with `Scenario.default()` (the paper's experiment), `Scenario.from_toml(path)`
+/// (a TOML file, partial files take the defaults; or a `summary.json`) or
+/// `Scenario.from_dict(d)`; change keys with `.set("controller.beta1", 0.9)` (the keys of
+/// `--set`). Values are range-checked by `.validate()` and by every call that runs it.
+#[pyclass(name = "Scenario", module = "smcbench")]
+#[derive(Clone)]
+struct PyScenario {
+    inner: Scenario,
+    /// Where the scenario came from (named in error messages, as by the CLI).
+    origin: String,
+    /// The keys changed by `set`, located as `--set` in error messages.
+    overridden: Vec<String>,
+}
+
+impl PyScenario {
+    fn of(v: ValidScenario, origin: &str) -> Self {
+        Self {
+            inner: v.into_inner(),
+            origin: origin.into(),
+            overridden: Vec::new(),
+        }
+    }
+
+    fn valid(&self) -> PyResult<ValidScenario> {
+        self.inner.validate().map_err(|e| {
+            let from_set = matches!(&e, ScenarioError::Invalid { key, .. } if self.overridden.contains(key));
+            scenario_err(e.located(if from_set { "--set" } else { &self.origin }, None))
+        })
+    }
+}
+
+/// A Python value as the TOML text of a `--set` value.
+fn toml_literal(v: &Bound<'_, PyAny>) -> PyResult<String> {
+    if v.is_instance_of::<PyBool>() {
+        return Ok(if v.extract::<bool>()? { "true" } else { "false" }.into());
+    }
+    if v.is_instance_of::<PyInt>() {
+        return Ok(v.str()?.to_string());
+    }
+    if v.is_instance_of::<PyFloat>() {
+        let x: f64 = v.extract()?;
+        return Ok(if x.is_nan() {
+            "nan".into()
+        } else if x.is_infinite() {
+            if x > 0.0 { "inf" } else { "-inf" }.into()
+        } else {
+            format!("{x:?}")
+        });
+    }
+    if v.is_instance_of::<PyString>() {
+        let s: String = v.extract()?;
+        let bare = !s.is_empty()
+            && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+            && s.starts_with(|c: char| c.is_ascii_alphabetic())
+            && !["true", "false", "inf", "nan"].contains(&s.as_str());
+        return Ok(if bare {
+            s
+        } else {
+            toml::Value::String(s).to_string()
+        });
+    }
+    // numpy scalars and other numbers
+    if let Ok(x) = v.extract::<f64>() {
+        return toml_literal(&PyFloat::new(v.py(), x).into_any());
+    }
+    Err(PyValueError::new_err(format!(
+        "value {}: allowed a bool, int, float or str",
+        v.repr()?
+    )))
+}
+
+/// Sets `path` in a TOML table (a missing section is created, then rejected by
+/// deserialization as an unknown key, as by `--set`).
+fn set_path(table: &mut toml::Table, path: &[String], value: toml::Value) -> Result<(), String> {
+    match path {
+        [key] => {
+            table.insert(key.clone(), value);
+        }
+        [section, key] => match table
+            .entry(section.clone())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+        {
+            toml::Value::Table(t) => {
+                t.insert(key.clone(), value);
+            }
+            _ => return Err(format!("`{section}` is not a section")),
+        },
+        _ => return Err("the key must be `key` or `section.key`".into()),
+    }
+    Ok(())
+}
+
+#[pymethods]
+impl PyScenario {
+    /// The paper's experiment (the embedded default scenario), like `Scenario.default()`.
+    #[new]
+    fn py_new() -> Self {
+        Self::of(ValidScenario::paper_default(), "default scenario")
+    }
+
+    /// The paper's experiment (Sec. IV): the embedded default scenario.
+    #[staticmethod]
+    fn default() -> Self {
+        Self::py_new()
+    }
+
+    /// Loads a scenario file: TOML (absent keys take the defaults) or a `summary.json` of
+    /// `run`/`compare`. Raises ValueError (with the file and line) for bad values.
+    #[staticmethod]
+    fn from_toml(path: PathBuf) -> PyResult<Self> {
+        let v = Scenario::load(&path, &[]).map_err(scenario_err)?;
+        Ok(Self::of(v, &path.display().to_string()))
+    }
+
+    /// A scenario from a (possibly partial) dict in the layout of `to_dict()`; absent keys
+    /// take the defaults.
+    #[staticmethod]
+    fn from_dict(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<Self> {
+        let text: String = py
+            .import("json")?
+            .call_method1("dumps", (d,))?
+            .extract()?;
+        let v = Scenario::from_json(&text, "scenario dict", &[]).map_err(scenario_err)?;
+        Ok(Self::of(v, "scenario dict"))
+    }
+
+    /// Internal: the pickled form back (see `__reduce__`).
+    #[staticmethod]
+    fn _restore(json: &str, origin: String, overridden: Vec<String>) -> PyResult<Self> {
+        let inner: Scenario =
+            serde_json::from_str(json).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        Ok(Self {
+            inner,
+            origin,
+            overridden,
+        })
+    }
+
+    fn __reduce__(slf: &Bound<'_, Self>) -> PyResult<(Py<PyAny>, Restore)> {
+        let me = slf.borrow();
+        let json = serde_json::to_string(&me.inner).map_err(json_err)?;
+        let ctor = slf.get_type().getattr("_restore")?.unbind();
+        Ok((ctor, (json, me.origin.clone(), me.overridden.clone())))
+    }
+
+    /// Every key as a nested dict (sections are dicts); units as in the TOML file.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.inner)
+    }
+
+    /// The scenario as TOML in the layout of the default file, with its unit comments;
+    /// `Scenario.from_toml` of it gives this scenario back.
+    fn to_toml(&self) -> String {
+        self.inner.to_annotated_toml()
+    }
+
+    /// Sets one key, `"section.key"` or `"key"` as in `--set` (e.g. `"controller.beta1"`,
+    /// `"duration"` in s), in place, and returns the scenario for chaining. Unknown keys and
+    /// wrong types raise ValueError now; ranges are checked by `validate()` and the runs.
+    fn set<'py>(
+        mut slf: PyRefMut<'py, Self>,
+        key: &str,
+        value: &Bound<'py, PyAny>,
+    ) -> PyResult<PyRefMut<'py, Self>> {
+        let arg = format!("{key}={}", toml_literal(value)?);
+        let (path, v) = parse_override(&arg).map_err(scenario_err)?;
+        let mut table = toml::Table::try_from(&slf.inner)
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        set_path(&mut table, &path, v).map_err(|message| {
+            scenario_err(ScenarioError::Override {
+                arg: arg.clone(),
+                message,
+            })
+        })?;
+        match toml::Value::Table(table).try_into::<Scenario>() {
+            Ok(s) => {
+                slf.inner = s;
+                let k = path.join(".");
+                if !slf.overridden.contains(&k) {
+                    slf.overridden.push(k);
+                }
+                Ok(slf)
+            }
+            // the library's own message for the same `--set`
+            Err(e) => Err(
+                match Scenario::from_toml(&slf.inner.to_toml(), "scenario", std::slice::from_ref(&arg)) {
+                    Err(lib) => scenario_err(lib),
+                    Ok(_) => PyValueError::new_err(format!("--set {arg}: {e}")),
+                },
+            ),
+        }
+    }
+
+    /// The value of one key (`"section.key"` or `"key"`).
+    fn get<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Bound<'py, PyAny>> {
+        let mut v = serde_json::to_value(&self.inner).map_err(json_err)?;
+        for part in key.split('.') {
+            v = v
+                .get_mut(part)
+                .map(serde_json::Value::take)
+                .ok_or_else(|| PyValueError::new_err(format!("{key}: no such key")))?;
+        }
+        to_py(py, &v)
+    }
+
+    /// Checks every value (finite, then range) and returns the scenario; raises ValueError
+    /// with the message of the CLI (`--set: controller.beta1 = 2 is out of range: …`).
+    fn validate(slf: PyRef<'_, Self>) -> PyResult<PyRef<'_, Self>> {
+        slf.valid()?;
+        Ok(slf)
+    }
+
+    /// An independent copy.
+    fn copy(&self) -> Self {
+        self.clone()
+    }
+
+    fn __copy__(&self) -> Self {
+        self.clone()
+    }
+
+    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
+        self.clone()
+    }
+
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other
+            .extract::<PyRef<'_, Self>>()
+            .is_ok_and(|o| o.inner == self.inner)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Scenario(name={:?}, controller={:?}, duration={} s, seed={})",
+            self.inner.name,
+            self.inner.controller.kind.name(),
+            self.inner.duration,
+            self.inner.seed
+        )
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Python controllers
+
+/// A Python callable `f(e, w) -> u` as a core controller: called with the GIL held for every
+/// sample (slow: about a microsecond per call instead of nanoseconds). Its output is clipped
+/// to ±U; an exception or a non-finite output stops the call and is raised.
+#[derive(Clone)]
+struct PyController {
+    name: String,
+    f: Arc<Py<PyAny>>,
+    amplitude: f64,
+    surface: Surface,
+    failed: Arc<AtomicBool>,
+    error: Arc<Mutex<Option<PyErr>>>,
+}
+
+impl PyController {
+    fn fail(&self, e: PyErr) {
+        let mut slot = self.error.lock().unwrap_or_else(|p| p.into_inner());
+        if slot.is_none() {
+            *slot = Some(e);
+        }
+        self.failed.store(true, Ordering::SeqCst);
+    }
+}
+
+impl CoreController for PyController {
+    fn update(&mut self, e: f64, w: f64) -> Step {
+        let sigma = self.surface.eval(e, w);
+        if !(e.is_finite() && w.is_finite() && sigma.is_finite())
+            || self.failed.load(Ordering::Relaxed)
+        {
+            return Step::invalid(e, w, 0.0);
+        }
+        let out = Python::with_gil(|py| {
+            self.f
+                .bind(py)
+                .call1((e, w))
+                .and_then(|r| r.extract::<f64>())
+        });
+        match out {
+            Ok(u) if u.is_finite() => {
+                let c = u.clamp(-self.amplitude, self.amplitude);
+                Step {
+                    u_sm: c,
+                    e,
+                    w,
+                    sigma,
+                    sigma_m: 0.0,
+                    branch: if c == u {
+                        Branch::Continuous
+                    } else {
+                        Branch::Saturated
+                    },
+                    sigma_m_updated: false,
+                    valid: true,
+                }
+            }
+            Ok(u) => {
+                self.fail(PyValueError::new_err(format!(
+                    "controller {}: returned u = {} at e = {e}, w = {w}: allowed a finite number",
+                    self.name,
+                    smcbench_analysis::fmt::compact(u)
+                )));
+                Step::invalid(e, w, 0.0)
+            }
+            Err(err) => {
+                self.fail(err);
+                Step::invalid(e, w, 0.0)
+            }
+        }
+    }
+
+    fn reset(&mut self) {
+        // a stateful callable object may offer reset(); it is called before each run
+        let r = Python::with_gil(|py| {
+            let f = self.f.bind(py);
+            match f.getattr("reset") {
+                Ok(m) if m.is_callable() => m.call0().map(|_| ()),
+                _ => Ok(()),
+            }
+        });
+        if let Err(e) = r {
+            self.fail(e);
+        }
+    }
+
+    fn amplitude(&self) -> f64 {
+        self.amplitude
+    }
+}
+
+/// A contender from a Python value: a built-in name, a callable, or `(name, callable)`.
+enum PyContender {
+    Builtin(ControllerKind),
+    Python { name: String, f: Arc<Py<PyAny>> },
+}
+
+fn controller_names() -> String {
+    ControllerKind::ALL.map(|k| k.name()).join(", ")
+}
+
+fn contender_of(v: &Bound<'_, PyAny>) -> PyResult<PyContender> {
+    if let Ok(s) = v.extract::<String>() {
+        return ControllerKind::parse(&s)
+            .map(PyContender::Builtin)
+            .ok_or_else(|| {
+                PyValueError::new_err(format!(
+                    "controller {s}: allowed {} or a Python callable f(e, w) -> u",
+                    controller_names()
+                ))
+            });
+    }
+    if let Ok((name, f)) = v.extract::<(String, Bound<'_, PyAny>)>() {
+        if f.is_callable() {
+            return Ok(PyContender::Python {
+                name,
+                f: Arc::new(f.unbind()),
+            });
+        }
+    }
+    if v.is_callable() {
+        let name = v
+            .getattr("__name__")
+            .and_then(|n| n.extract::<String>())
+            .unwrap_or_else(|_| "python".into());
+        return Ok(PyContender::Python {
+            name,
+            f: Arc::new(v.clone().unbind()),
+        });
+    }
+    Err(PyValueError::new_err(format!(
+        "controller {}: allowed {}, a Python callable f(e, w) -> u or (name, callable)",
+        v.repr()?,
+        controller_names()
+    )))
+}
+
+/// The error slot shared by the Python controllers of one call.
+#[derive(Clone, Default)]
+struct Failure {
+    failed: Arc<AtomicBool>,
+    error: Arc<Mutex<Option<PyErr>>>,
+}
+
+impl Failure {
+    fn controller(
+        &self,
+        name: &str,
+        f: &Arc<Py<PyAny>>,
+        s: &ValidScenario,
+    ) -> Result<PyController, ScenarioError> {
+        Ok(PyController {
+            name: name.into(),
+            f: f.clone(),
+            amplitude: s.controller.amplitude,
+            surface: s.parts().surface().map_err(ScenarioError::from_param)?,
+            failed: self.failed.clone(),
+            error: self.error.clone(),
+        })
+    }
+
+    fn take(&self) -> Option<PyErr> {
+        self.error
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .take()
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// run
+
+/// The trace columns (those of trace.csv) plus a signal watch.
+#[derive(Default)]
+struct Columns {
+    keep: bool,
+    cols: [Vec<f64>; 11],
+    branch: Vec<&'static str>,
+    updated: Vec<bool>,
+    failed: Option<Arc<AtomicBool>>,
+}
+
+const TRACE_COLUMNS: [&str; 11] = [
+    "t", "x", "xdot", "force", "x_meas", "w", "sigma", "sigma_m", "u_sm", "u", "energy",
+];
+
+/// Samples between two checks for Ctrl-C (about 6 ms of compute for the built-in laws).
+const WATCH_EVERY: u64 = 1 << 16;
+
+impl Observer for Columns {
+    #[inline(always)]
+    fn sample(&mut self, s: &Sample) {
+        if self.keep {
+            let v = [
+                s.t, s.x, s.xdot, s.force, s.x_meas, s.w, s.sigma, s.sigma_m, s.u_sm, s.u,
+                s.energy,
+            ];
+            for (c, x) in self.cols.iter_mut().zip(v) {
+                c.push(x);
+            }
+            self.branch.push(s.branch.name());
+            self.updated.push(s.sigma_m_updated);
+        }
+        if s.k % WATCH_EVERY == WATCH_EVERY - 1 {
+            let failed = self
+                .failed
+                .as_ref()
+                .is_some_and(|f| f.load(Ordering::Relaxed));
+            if failed || check_signals().is_err() {
+                // the signal's exception is raised again by the caller's check
+                resume_unwind(Box::new(Cancelled));
+            }
+        }
+    }
+}
+
+/// One closed-loop run: returns the summary as JSON text (the object of `run --json`) and,
+/// with `trace`, the columns of trace.csv as numpy arrays.
+#[pyfunction]
+#[pyo3(signature = (scenario, controller=None, seed=None, trace=true))]
+fn run<'py>(
+    py: Python<'py>,
+    scenario: &PyScenario,
+    controller: Option<&Bound<'py, PyAny>>,
+    seed: Option<u64>,
+    trace: bool,
+) -> PyResult<(String, Option<Bound<'py, PyDict>>)> {
+    let mut vs = scenario.valid()?;
+    if let Some(seed) = seed {
+        vs.set_seed(seed);
+    }
+    let seed = vs.seed;
+    let contender = match controller {
+        Some(c) => contender_of(c)?,
+        None => PyContender::Builtin(vs.controller.kind),
+    };
+    let n = vs.samples() as usize;
+    let failure = Failure::default();
+    let mut obs = Columns {
+        keep: trace,
+        failed: Some(failure.failed.clone()),
+        ..Columns::default()
+    };
+    if trace {
+        for c in &mut obs.cols {
+            c.reserve_exact(n);
+        }
+        obs.branch.reserve_exact(n);
+        obs.updated.reserve_exact(n);
+    }
+    let summary = match &contender {
+        PyContender::Builtin(kind) => {
+            vs.set_controller(*kind);
+            let engine = Engine::new(&vs, *kind).map_err(scenario_err)?;
+            py.allow_threads(|| {
+                catch_unwind(AssertUnwindSafe(|| engine.summarize(seed, &mut obs)))
+            })
+        }
+        PyContender::Python { name, f } => {
+            let c = failure
+                .controller(name, f, &vs)
+                .map_err(scenario_err)?;
+            let engine = Engine::custom(&vs, name, c).map_err(scenario_err)?;
+            py.allow_threads(|| {
+                catch_unwind(AssertUnwindSafe(|| engine.summarize(seed, &mut obs)))
+            })
+        }
+    };
+    if let Some(e) = failure.take() {
+        return Err(e);
+    }
+    let summary = match summary {
+        Ok(s) => s,
+        Err(p) if p.is::<Cancelled>() => {
+            py.check_signals()?;
+            return Err(PyRuntimeError::new_err("run: interrupted"));
+        }
+        Err(p) => resume_unwind(p),
+    };
+    let json = serde_json::to_string(&summary).map_err(json_err)?;
+    let trace = if trace {
+        let d = PyDict::new(py);
+        for (name, col) in TRACE_COLUMNS.iter().zip(&obs.cols) {
+            d.set_item(name, f64_array(py, col)?)?;
+        }
+        d.set_item("branch", str_array(py, &obs.branch)?)?;
+        d.set_item("sigma_m_updated", bool_array(py, &obs.updated)?)?;
+        d.set_item("seed", u64_array(py, &vec![seed; obs.updated.len()])?)?;
+        Some(d)
+    } else {
+        None
+    };
+    Ok((json, trace))
+}
+
+// ---------------------------------------------------------------------------------------
+// compare
+
+/// The paper's benchmark (`compare`): returns the JSON text of `compare --json`.
+#[pyfunction]
+#[pyo3(signature = (scenario, controllers, seeds=1, robustness=true, threads=None))]
+fn compare(
+    py: Python<'_>,
+    scenario: &PyScenario,
+    controllers: Vec<Bound<'_, PyAny>>,
+    seeds: u64,
+    robustness: bool,
+    threads: Option<usize>,
+) -> PyResult<String> {
+    let vs = scenario.valid()?;
+    let failure = Failure::default();
+    let mut contenders = Vec::new();
+    for c in &controllers {
+        contenders.push(match contender_of(c)? {
+            PyContender::Builtin(k) => Contender::Builtin(k),
+            PyContender::Python { name, f } => {
+                let fl = failure.clone();
+                let n = name.clone();
+                Contender::Custom(CustomController::new(name, move |s: &ValidScenario| {
+                    fl.controller(&n, &f, s)
+                }))
+            }
+        });
+    }
+    let cancel = AtomicBool::new(false);
+    let failed = failure.failed.clone();
+    let progress = |_: Progress| {
+        if cancel.load(Ordering::Relaxed) || failed.load(Ordering::Relaxed) {
+            resume_unwind(Box::new(Cancelled));
+        }
+    };
+    let opts = CompareOptions {
+        seeds,
+        robustness,
+        traces: false,
+        threads,
+        progress: Some(&progress),
+    };
+    let out = interruptible(py, &cancel, || lib_compare(&vs, &contenders, &opts))?;
+    if let Some(e) = failure.take() {
+        return Err(e);
+    }
+    match out {
+        Ok(r) => serde_json::to_string(&r.map_err(analysis_err)?.summary).map_err(json_err),
+        Err(()) => Err(PyRuntimeError::new_err("compare: interrupted")),
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// sweep
+
+/// A parsed results.csv: header and rows sorted by (cell, seed).
+fn read_results(path: &Path) -> PyResult<(Vec<String>, Vec<csv::StringRecord>)> {
+    let io = |e: &dyn std::fmt::Display| PyOSError::new_err(format!("{}: {e}", path.display()));
+    let mut r = csv::Reader::from_path(path).map_err(|e| io(&e))?;
+    let header: Vec<String> = r
+        .headers()
+        .map_err(|e| io(&e))?
+        .iter()
+        .map(String::from)
+        .collect();
+    let mut rows = Vec::new();
+    for rec in r.records() {
+        rows.push(rec.map_err(|e| io(&e))?);
+    }
+    let key = |r: &csv::StringRecord| -> (u64, u64) {
+        (
+            r.get(0).and_then(|v| v.parse().ok()).unwrap_or(u64::MAX),
+            r.get(1).and_then(|v| v.parse().ok()).unwrap_or(u64::MAX),
+        )
+    };
+    rows.sort_by_key(key);
+    Ok((header, rows))
+}
+
+fn columns_of<'py>(
+    py: Python<'py>,
+    header: &[String],
+    rows: &[csv::StringRecord],
+    numeric: &[bool],
+) -> PyResult<Bound<'py, PyDict>> {
+    let params = numeric.len();
+    let d = PyDict::new(py);
+    let bad = |c: &str, v: &str| PyRuntimeError::new_err(format!("results.csv: {c} = {v:?}"));
+    for (i, name) in header.iter().enumerate() {
+        let texts: Vec<&str> = rows.iter().map(|r| r.get(i).unwrap_or("")).collect();
+        let col = if i < 2 {
+            let v = texts
+                .iter()
+                .map(|t| t.parse::<u64>().map_err(|_| bad(name, t)))
+                .collect::<PyResult<Vec<u64>>>()?;
+            u64_array(py, &v)?
+        } else if i < 2 + params {
+            // a parameter: numbers when every value of its definition is one, else text
+            if numeric[i - 2] {
+                let v = texts
+                    .iter()
+                    .map(|t| t.parse::<f64>().map_err(|_| bad(name, t)))
+                    .collect::<PyResult<Vec<f64>>>()?;
+                f64_array(py, &v)?
+            } else {
+                str_array(py, &texts)?
+            }
+        } else if name == "controller" || name == "error" {
+            str_array(py, &texts)?
+        } else if name == "admissible" {
+            let v: Vec<bool> = texts.iter().map(|t| *t == "true").collect();
+            bool_array(py, &v)?
+        } else {
+            let v = texts
+                .iter()
+                .map(|t| {
+                    if t.is_empty() {
+                        Ok(f64::NAN)
+                    } else {
+                        t.parse::<f64>().map_err(|_| bad(name, t))
+                    }
+                })
+                .collect::<PyResult<Vec<f64>>>()?;
+            f64_array(py, &v)?
+        };
+        d.set_item(name, col)?;
+    }
+    Ok(d)
+}
+
+/// A grid over scenario keys × seeds (`sweep`): writes results.csv, cells.csv and
+/// manifest.json into `out` (a temporary directory when None; an existing sweep there is
+/// resumed) and returns (rows as a dict of numpy arrays sorted by (cell, seed), a report
+/// dict).
+#[pyfunction]
+#[pyo3(signature = (scenario, params, seeds=1, out=None, shard=None, threads=None))]
+fn sweep<'py>(
+    py: Python<'py>,
+    scenario: &PyScenario,
+    params: Vec<String>,
+    seeds: u64,
+    out: Option<PathBuf>,
+    shard: Option<(u64, u64)>,
+    threads: Option<usize>,
+) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+    let vs = scenario.valid()?;
+    let params = params
+        .iter()
+        .map(|p| Param::parse(p))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(scenario_err)?;
+    let numeric: Vec<bool> = params
+        .iter()
+        .map(|p| (0..p.values.len()).all(|i| p.number(i).is_some()))
+        .collect();
+    let def = SweepDef::new(&vs, params, seeds).map_err(analysis_err)?;
+    let shard = shard
+        .map(|(i, n)| Shard::new(i, n))
+        .transpose()
+        .map_err(analysis_err)?;
+    let tmp;
+    let dir: PathBuf = match &out {
+        Some(d) => d.clone(),
+        None => {
+            tmp = tempfile::tempdir().map_err(|e| PyOSError::new_err(e.to_string()))?;
+            tmp.path().to_path_buf()
+        }
+    };
+    let cancel = AtomicBool::new(false);
+    let progress = |_: Progress| {
+        if cancel.load(Ordering::Relaxed) {
+            resume_unwind(Box::new(Cancelled));
+        }
+    };
+    let opts = SweepOptions {
+        shard,
+        resume: out.is_some(),
+        threads,
+        custom: None,
+        progress: Some(&progress),
+    };
+    let start = Instant::now();
+    let report = match interruptible(py, &cancel, || run_sweep(&def, &dir, &opts))? {
+        Ok(r) => r.map_err(analysis_err)?,
+        Err(()) => return Err(PyRuntimeError::new_err("sweep: interrupted")),
+    };
+    if out.is_some() && report.manifest.shard.is_none() {
+        smcbench_report::write_sweep_maps(&dir, &def, &report.cells).map_err(analysis_err)?;
+    }
+    let (header, rows) = py.allow_threads(|| read_results(&dir.join("results.csv")))?;
+    let cols = columns_of(py, &header, &rows, &numeric)?;
+    let info = PyDict::new(py);
+    info.set_item("ran", report.ran)?;
+    info.set_item("already", report.already)?;
+    info.set_item("seconds", report.seconds)?;
+    info.set_item("wall_seconds", start.elapsed().as_secs_f64())?;
+    info.set_item("threads", report.threads)?;
+    info.set_item("cells", report.manifest.cells)?;
+    info.set_item("items_total", report.manifest.items_total)?;
+    info.set_item("items", report.manifest.items)?;
+    info.set_item(
+        "out",
+        out.map(|p| p.display().to_string()),
+    )?;
+    Ok((cols, info))
+}
+
+// ---------------------------------------------------------------------------------------
+// design, chatter
+
+/// The design numbers of ES-SOSMC (`design --json`): derived bounds.
+#[pyfunction]
+#[pyo3(signature = (d_over_u=None, beta1=None, beta2=None, jhat_max=None, scenario=None))]
+fn design<'py>(
+    py: Python<'py>,
+    d_over_u: Option<f64>,
+    beta1: Option<f64>,
+    beta2: Option<f64>,
+    jhat_max: Option<f64>,
+    scenario: Option<&PyScenario>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let scenario = scenario.map(PyScenario::valid).transpose()?;
+    let out = lib_design(&DesignRequest {
+        ratio: d_over_u,
+        scenario,
+        beta1,
+        beta2,
+        jhat_max,
+    })
+    .map_err(analysis_err)?;
+    to_py(py, &out)
+}
+
+/// The harmonic balance of ES-SOSMC with an actuator lag (`chatter --json`).
+#[pyfunction]
+#[pyo3(signature = (beta1, beta2, lag, gain=None, amplitude=0.8, simulate=false))]
+fn chatter<'py>(
+    py: Python<'py>,
+    beta1: f64,
+    beta2: f64,
+    lag: f64,
+    gain: Option<f64>,
+    amplitude: f64,
+    simulate: bool,
+) -> PyResult<Bound<'py, PyAny>> {
+    let gain = gain.unwrap_or(3.28 / 0.538);
+    let out = py
+        .allow_threads(|| lib_chatter(beta1, beta2, lag, gain, amplitude, simulate))
+        .map_err(analysis_err)?;
+    to_py(py, &out)
+}
+
+// ---------------------------------------------------------------------------------------
+// Controller
+
+/// A built-in controller with the scenario's velocity estimator, for your own loops: feed
+/// the measured error e = x_meas − x_r [m] at the sensor rate, get the control u_sm [V].
+#[pyclass(name = "Controller", module = "smcbench")]
+struct PyCtl {
+    kind: ControllerKind,
+    control: ControlLoop<AnyController>,
+}
+
+fn step_dict<'py>(py: Python<'py>, s: &Step) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("u_sm", s.u_sm)?;
+    d.set_item("sigma", s.sigma)?;
+    d.set_item("w", s.w)?;
+    d.set_item("sigma_m", s.sigma_m)?;
+    d.set_item("branch", s.branch.name())?;
+    d.set_item("valid", s.valid)?;
+    Ok(d)
+}
+
+#[pymethods]
+impl PyCtl {
+    /// `Controller("es-sosmc", scenario)`: the kind's law with the scenario's `[controller]`,
+    /// `[surface]` and `[estimator]` sections (the default scenario when None).
+    #[new]
+    #[pyo3(signature = (kind="es-sosmc", scenario=None))]
+    fn new(kind: &str, scenario: Option<&PyScenario>) -> PyResult<Self> {
+        let kind = ControllerKind::parse(kind).ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "controller {kind}: allowed {}",
+                controller_names()
+            ))
+        })?;
+        let vs = match scenario {
+            Some(s) => s.valid()?,
+            None => ValidScenario::paper_default(),
+        };
+        let control = kind
+            .control_loop(vs.parts())
+            .map_err(|e| scenario_err(ScenarioError::from_param(e)))?;
+        Ok(Self { kind, control })
+    }
+
+    /// The kind's name.
+    #[getter]
+    fn kind(&self) -> &'static str {
+        self.kind.name()
+    }
+
+    /// The output bound U [V].
+    #[getter]
+    fn amplitude(&self) -> f64 {
+        self.control.controller().amplitude()
+    }
+
+    /// One sample of the measured error e [m]: a dict with u_sm [V], sigma [m], w [m/s],
+    /// sigma_m [m], branch (str) and valid (bool).
+    fn update<'py>(&mut self, py: Python<'py>, e: f64) -> PyResult<Bound<'py, PyDict>> {
+        let s = self.control.update(e);
+        step_dict(py, &s)
+    }
+
+    /// Every sample of a 1-D array of errors [m], from the current state: a dict of arrays
+    /// keyed like `update` (float64; branch str; valid bool), equal to calling `update`
+    /// per sample.
+    fn run<'py>(
+        &mut self,
+        py: Python<'py>,
+        errors: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let np = py.import("numpy")?;
+        let a = np.call_method1("ascontiguousarray", (errors, "<f8"))?;
+        let ndim: usize = a.getattr("ndim")?.extract()?;
+        if ndim != 1 {
+            return Err(PyValueError::new_err(format!(
+                "errors: a {ndim}-D array: allowed a 1-D array"
+            )));
+        }
+        let raw = a.call_method0("tobytes")?;
+        let bytes = raw.downcast::<PyBytes>()?.as_bytes();
+        let e: Vec<f64> = bytes
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
+            .collect();
+        let control = &mut self.control;
+        let steps: Vec<Step> = py.allow_threads(|| e.iter().map(|&x| control.update(x)).collect());
+        let d = PyDict::new(py);
+        let col = |f: fn(&Step) -> f64| steps.iter().map(f).collect::<Vec<f64>>();
+        d.set_item("u_sm", f64_array(py, &col(|s| s.u_sm))?)?;
+        d.set_item("sigma", f64_array(py, &col(|s| s.sigma))?)?;
+        d.set_item("w", f64_array(py, &col(|s| s.w))?)?;
+        d.set_item("sigma_m", f64_array(py, &col(|s| s.sigma_m))?)?;
+        let branch: Vec<&str> = steps.iter().map(|s| s.branch.name()).collect();
+        d.set_item("branch", str_array(py, &branch)?)?;
+        let valid: Vec<bool> = steps.iter().map(|s| s.valid).collect();
+        d.set_item("valid", bool_array(py, &valid)?)?;
+        Ok(d)
+    }
+
+    /// Back to the state before the first sample.
+    fn reset(&mut self) {
+        self.control.reset();
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Controller({:?})", self.kind.name())
+    }
+}
+
+/// The names of the built-in controllers, in report order.
+#[pyfunction]
+fn controllers() -> Vec<&'static str> {
+    ControllerKind::ALL.map(|k| k.name()).to_vec()
+}
+
+/// The metric registry: (name, unit, meaning) in the order of the summaries.
+#[pyfunction]
+fn metric_info() -> Vec<(&'static str, &'static str, &'static str)> {
+    smcbench_sim::METRICS
+        .iter()
+        .map(|m| (m.name, m.unit, m.meaning))
+        .collect()
+}
+
+#[pymodule]
+fn _smcbench(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("TRACE_COLUMNS", TRACE_COLUMNS.to_vec())?;
+    m.add_class::<PyScenario>()?;
+    m.add_class::<PyCtl>()?;
+    m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(compare, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(design, m)?)?;
+    m.add_function(wrap_pyfunction!(chatter, m)?)?;
+    m.add_function(wrap_pyfunction!(controllers, m)?)?;
+    m.add_function(wrap_pyfunction!(metric_info, m)?)?;
+    Ok(())
+}

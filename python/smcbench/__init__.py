@@ -1,0 +1,248 @@
+"""smcbench: simulate and benchmark second-order sliding-mode controllers from Python.
+
+The same library as the ``smcbench`` command line, so every number is bit-identical to the
+CLI's (``run --json``, ``compare --json``, ``sweep``'s ``results.csv``). Units are SI: positions
+in m, velocities in m/s, times in s, voltages in V, forces in N, frequencies in Hz and the
+energy E = T_s·Σ|u_sm| in V·s.
+
+>>> import smcbench
+>>> s = smcbench.Scenario.default().set("controller.beta1", 0.9)
+>>> r = smcbench.run(s, controller="es-sosmc", seed=1)
+>>> r.metrics["energy"]          # V·s, as `smcbench run --json --set controller.beta1=0.9`
+>>> r.trace["x"]                 # m, one float64 per control sample
+
+Long calls (``run``, ``compare``, ``sweep``) release the GIL, use every core (``compare`` and
+``sweep``) and stop on Ctrl-C with KeyboardInterrupt. Bad input raises ValueError with the
+message the CLI prints.
+"""
+
+from __future__ import annotations
+
+import json as _json
+from typing import Any, Callable, Dict, Iterable, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as _np
+
+from . import _smcbench
+from ._smcbench import Controller, Scenario, chatter, controllers, design, metric_info
+
+__version__ = _smcbench.__version__
+
+#: The columns of ``trace.csv`` (and of ``Run.trace``) that are float64, in file order.
+TRACE_COLUMNS = tuple(_smcbench.TRACE_COLUMNS)
+
+__all__ = [
+    "Scenario",
+    "Run",
+    "Rows",
+    "Controller",
+    "run",
+    "compare",
+    "sweep",
+    "design",
+    "chatter",
+    "controllers",
+    "metric_info",
+    "TRACE_COLUMNS",
+]
+
+ControllerSpec = Union[str, Callable[[float, float], float], Tuple[str, Callable[[float, float], float]]]
+
+
+class Run:
+    """One closed-loop run.
+
+    ``metrics``: the summary, exactly the object of ``smcbench run --json`` (same keys, same
+    values bit for bit): ``energy`` [V·s], ``settling_time`` [s] (None when the run never
+    settled), ``ss_max``/``ss_rms`` [m], ``chatter_freq`` [Hz], …, the scenario and the seed.
+
+    ``trace``: the columns of ``trace.csv`` as 1-D numpy arrays, one entry per control sample:
+    t [s], x [m], xdot [m/s], force [N], x_meas [m], w [m/s], sigma [m], sigma_m [m], u_sm [V],
+    u [V], energy [V·s] (float64), branch (str), sigma_m_updated (bool), seed (uint64).
+    Empty dict when run with ``trace=False``.
+    """
+
+    __slots__ = ("metrics", "trace")
+
+    def __init__(self, metrics: Dict[str, Any], trace: Dict[str, _np.ndarray]):
+        self.metrics = metrics
+        self.trace = trace
+
+    def to_pandas(self):
+        """The trace as a pandas DataFrame (requires pandas)."""
+        import pandas as pd
+
+        return pd.DataFrame(self.trace)
+
+    def to_polars(self):
+        """The trace as a polars DataFrame (requires polars)."""
+        import polars as pl
+
+        return pl.DataFrame(self.trace)
+
+    def __repr__(self) -> str:
+        m = self.metrics
+        return (
+            f"Run(controller={m.get('controller')!r}, seed={m.get('seed')}, "
+            f"energy={m.get('energy')} V·s, samples={m.get('samples')})"
+        )
+
+
+def run(
+    scenario: Scenario,
+    controller: Optional[ControllerSpec] = "es-sosmc",
+    seed: Optional[int] = 1,
+    trace: bool = True,
+) -> Run:
+    """One closed-loop run of ``controller`` on ``scenario`` with ``seed``.
+
+    ``controller``: a built-in name (``smcbench.controllers()``), None for the scenario's
+    ``controller.kind``, or your own law as a Python callable ``f(e, w) -> u`` (e [m], w [m/s],
+    u [V], clipped to ±U; a ``reset()`` method, if any, is called before the run), also as
+    ``(name, f)``. A Python law is called with the GIL held at every sample: expect about
+    1 µs per sample instead of about 0.1 µs.
+
+    ``seed``: the seed of every random stream (None: the scenario's ``seed``).
+    ``trace``: keep every sample (``Run.trace``); False is faster and needs no memory.
+    """
+    text, columns = _smcbench.run(scenario, controller, seed, trace)
+    return Run(_json.loads(text), dict(columns) if columns is not None else {})
+
+
+def compare(
+    scenario: Scenario,
+    controllers: Sequence[ControllerSpec] = ("tsm", "es-sosmc"),
+    seeds: int = 1,
+    robustness: bool = True,
+    threads: Optional[int] = None,
+) -> Dict[str, Any]:
+    """The paper's benchmark: every controller on seeds s, s+1, …, s+seeds−1 from the
+    scenario's seed, statistics over the seeds, the five findings and (``robustness``) the
+    findings under the scenario variants. Returns the object of ``smcbench compare --json``.
+
+    ``controllers`` may mix built-in names and Python callables ``f(e, w) -> u`` (see ``run``).
+    ``threads``: worker threads (None: all cores).
+    """
+    return _json.loads(_smcbench.compare(scenario, list(controllers), seeds, robustness, threads))
+
+
+def _toml_literal(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, _np.integer)):
+        return str(int(v))
+    if isinstance(v, (float, _np.floating)):
+        return repr(float(v))
+    if isinstance(v, str):
+        return v
+    raise ValueError(f"sweep value {v!r}: allowed a bool, int, float or str")
+
+
+def param_specs(params: Union[Mapping[str, Any], Iterable[str]]) -> list:
+    """The CLI's ``--param`` specs of a ``params`` mapping: a tuple ``(start, stop, n)`` is the
+    range ``key=start:stop:n`` (n evenly spaced values, both ends included), a list is
+    ``key=v1,v2,…``; a string is taken as the spec's right-hand side."""
+    if not isinstance(params, Mapping):
+        return [str(p) for p in params]
+    out = []
+    for key, v in params.items():
+        if isinstance(v, tuple):
+            if len(v) != 3:
+                raise ValueError(
+                    f"--param {key}: a tuple is (start, stop, n), got {len(v)} items"
+                )
+            a, b, n = v
+            out.append(f"{key}={_toml_literal(a)}:{_toml_literal(b)}:{_toml_literal(n)}")
+        elif isinstance(v, str):
+            out.append(f"{key}={v}")
+        elif isinstance(v, (list, _np.ndarray, range)):
+            out.append(f"{key}=" + ",".join(_toml_literal(x) for x in v))
+        else:
+            out.append(f"{key}={_toml_literal(v)}")
+    return out
+
+
+class Rows(dict):
+    """A sweep's rows: a dict of 1-D numpy arrays, one entry per run, sorted by (cell, seed).
+
+    Columns as in ``results.csv``: cell, seed (uint64), one per swept key (float64, or str for
+    text values), controller (str), admissible (bool), error (str, empty when the cell ran),
+    then every metric (float64 in its unit, NaN where undefined, e.g. a run that never
+    settled). ``report``: what the call did (runs made, already done, seconds, threads).
+    """
+
+    report: Dict[str, Any]
+
+    def __init__(self, columns: Mapping[str, _np.ndarray], report: Optional[Dict[str, Any]] = None):
+        super().__init__(columns)
+        self.report = dict(report or {})
+
+    @property
+    def nrows(self) -> int:
+        """Number of rows (runs)."""
+        return len(self["cell"]) if "cell" in self else 0
+
+    @property
+    def arrow(self):
+        """The rows as a pyarrow Table (requires pyarrow)."""
+        return self.to_arrow()
+
+    def to_arrow(self):
+        """The rows as a pyarrow Table (requires pyarrow)."""
+        import pyarrow as pa
+
+        return pa.table({k: v for k, v in self.items()})
+
+    def to_pandas(self):
+        """The rows as a pandas DataFrame (requires pandas)."""
+        import pandas as pd
+
+        return pd.DataFrame(dict(self))
+
+    def to_polars(self):
+        """The rows as a polars DataFrame (requires polars)."""
+        import polars as pl
+
+        return pl.DataFrame(dict(self))
+
+
+def sweep(
+    scenario: Scenario,
+    params: Union[Mapping[str, Any], Iterable[str]],
+    seeds: int = 1,
+    out: Optional[str] = None,
+    shard: Optional[Tuple[int, int]] = None,
+    threads: Optional[int] = None,
+) -> Rows:
+    """A grid over scenario keys × seeds, on every core (``smcbench sweep``).
+
+    ``params``: ``{"controller.beta1": (0.5, 0.95, 10), "controller.beta2": [0.0, 0.1]}`` —
+    a tuple ``(start, stop, n)`` is ``key=start:stop:n``, a list is ``key=v1,v2,…`` (the first
+    key varies slowest). ``seeds``: seeds s … s+seeds−1 from the scenario's seed per cell.
+
+    ``out``: a directory that gets the CLI's files (manifest.json, results.csv, cells.csv and,
+    for two range keys, the heat maps); a sweep already there is resumed (an interrupted call,
+    e.g. by Ctrl-C, leaves only complete rows). Without ``out`` a temporary directory is used.
+    ``shard=(i, n)``: only the runs with id mod n = i−1 (as ``--shard i/n``).
+
+    Returns the rows (``Rows``, a dict of numpy arrays) sorted by (cell, seed): the same rows
+    whatever the thread count, shard or order.
+    """
+    cols, report = _smcbench.sweep(
+        scenario,
+        param_specs(params),
+        seeds,
+        None if out is None else str(out),
+        None if shard is None else (int(shard[0]), int(shard[1])),
+        threads,
+    )
+    return Rows(cols, report)
+
+
+def __getattr__(name: str):
+    # `smcbench.dask` without importing dask at `import smcbench`
+    if name == "dask":
+        import importlib
+
+        return importlib.import_module(".dask", __name__)
+    raise AttributeError(f"module 'smcbench' has no attribute {name!r}")

@@ -1,0 +1,82 @@
+"""Type stubs of ``smcbench`` (units: m, m/s, s, V, N, Hz, V·s)."""
+
+from typing import Any, Callable, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from ._smcbench import Controller as Controller
+from ._smcbench import Scenario as Scenario
+from ._smcbench import chatter as chatter
+from ._smcbench import controllers as controllers
+from ._smcbench import design as design
+from ._smcbench import metric_info as metric_info
+from . import dask as dask
+
+__version__: str
+TRACE_COLUMNS: Tuple[str, ...]
+
+ControllerSpec = Union[str, Callable[[float, float], float], Tuple[str, Callable[[float, float], float]]]
+ParamValues = Union[Tuple[float, float, int], Sequence[Union[bool, int, float, str]], str]
+
+class Run:
+    """One run: ``metrics`` (the object of ``run --json``) and ``trace`` (trace.csv's columns:
+    t [s], x [m], xdot [m/s], force [N], x_meas [m], w [m/s], sigma [m], sigma_m [m],
+    u_sm [V], u [V], energy [V·s] as float64; branch str; sigma_m_updated bool; seed uint64)."""
+
+    metrics: Dict[str, Any]
+    trace: Dict[str, np.ndarray]
+    def __init__(self, metrics: Dict[str, Any], trace: Dict[str, np.ndarray]) -> None: ...
+    def to_pandas(self) -> Any:
+        """The trace as a pandas DataFrame."""
+    def to_polars(self) -> Any:
+        """The trace as a polars DataFrame."""
+
+class Rows(Dict[str, np.ndarray]):
+    """A sweep's rows sorted by (cell, seed): cell, seed (uint64), the swept keys (float64 or
+    str), controller (str), admissible (bool), error (str), the metrics (float64, NaN where
+    undefined)."""
+
+    report: Dict[str, Any]
+    def __init__(self, columns: Mapping[str, np.ndarray], report: Optional[Dict[str, Any]] = None) -> None: ...
+    @property
+    def nrows(self) -> int: ...
+    @property
+    def arrow(self) -> Any: ...
+    def to_arrow(self) -> Any:
+        """A pyarrow Table."""
+    def to_pandas(self) -> Any:
+        """A pandas DataFrame."""
+    def to_polars(self) -> Any:
+        """A polars DataFrame."""
+
+def run(
+    scenario: Scenario,
+    controller: Optional[ControllerSpec] = "es-sosmc",
+    seed: Optional[int] = 1,
+    trace: bool = True,
+) -> Run:
+    """One closed-loop run (``smcbench run --json``); ``controller`` a built-in name, None
+    (the scenario's kind) or a Python callable ``f(e [m], w [m/s]) -> u [V]`` (slower)."""
+
+def compare(
+    scenario: Scenario,
+    controllers: Sequence[ControllerSpec] = ("tsm", "es-sosmc"),
+    seeds: int = 1,
+    robustness: bool = True,
+    threads: Optional[int] = None,
+) -> Dict[str, Any]:
+    """The paper's benchmark: the object of ``smcbench compare --json``."""
+
+def param_specs(params: Union[Mapping[str, ParamValues], Iterable[str]]) -> List[str]:
+    """The CLI ``--param`` specs of a params mapping."""
+
+def sweep(
+    scenario: Scenario,
+    params: Union[Mapping[str, ParamValues], Iterable[str]],
+    seeds: int = 1,
+    out: Optional[str] = None,
+    shard: Optional[Tuple[int, int]] = None,
+    threads: Optional[int] = None,
+) -> Rows:
+    """A grid over scenario keys × seeds (``smcbench sweep``): rows sorted by (cell, seed);
+    ``out`` gets the CLI's files and resumes."""

@@ -1,0 +1,109 @@
+"""Type stubs of the extension module (see ``smcbench`` for the documented API)."""
+import os
+
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+__version__: str
+TRACE_COLUMNS: List[str]
+
+_ControllerSpec = Union[str, Callable[[float, float], float], Tuple[str, Callable[[float, float], float]]]
+
+class Scenario:
+    """A scenario in SI units (m, s, V, N, Hz): plant, disturbance, sensor, estimator,
+    surface, controller, metric and integrator settings (docs/model.md §11)."""
+
+    def __init__(self) -> None:
+        """The paper's experiment, like ``Scenario.default()``."""
+    @staticmethod
+    def default() -> "Scenario":
+        """The paper's experiment (Sec. IV): the embedded default scenario."""
+    @staticmethod
+    def from_toml(path: Union[str, "os.PathLike[str]"]) -> "Scenario":
+        """A TOML scenario file (absent keys take the defaults) or a ``summary.json``.
+        Raises ValueError (file, line, key, value, allowed range) or OSError."""
+    @staticmethod
+    def from_dict(d: Dict[str, Any]) -> "Scenario":
+        """A (possibly partial) dict in the layout of ``to_dict()``."""
+    def to_dict(self) -> Dict[str, Any]:
+        """Every key as a nested dict (sections are dicts)."""
+    def to_toml(self) -> str:
+        """TOML in the layout of the default file with its unit comments."""
+    def set(self, key: str, value: Union[bool, int, float, str]) -> "Scenario":
+        """Sets ``"section.key"`` (the keys of ``--set``) in place; returns self. Unknown keys
+        and wrong types raise ValueError now, ranges at ``validate()``."""
+    def get(self, key: str) -> Any:
+        """The value of ``"section.key"`` or ``"key"``."""
+    def validate(self) -> "Scenario":
+        """Checks every value; raises ValueError with the CLI's message; returns self."""
+    def copy(self) -> "Scenario":
+        """An independent copy."""
+    def __eq__(self, other: object) -> bool: ...
+
+class Controller:
+    """A built-in controller with the scenario's velocity estimator, for your own loops."""
+
+    kind: str
+    """The kind's name, e.g. ``"es-sosmc"``."""
+    amplitude: float
+    """The output bound U [V]."""
+
+    def __init__(self, kind: str = "es-sosmc", scenario: Optional[Scenario] = None) -> None:
+        """The kind's law with the scenario's controller, surface and estimator sections."""
+    def update(self, e: float) -> Dict[str, Any]:
+        """One sample of the measured error e = x_meas − x_r [m]: ``u_sm`` [V], ``sigma`` [m],
+        ``w`` [m/s], ``sigma_m`` [m], ``branch`` (str), ``valid`` (bool)."""
+    def run(self, errors: "np.ndarray") -> Dict[str, "np.ndarray"]:
+        """Every sample of a 1-D array of errors [m]: arrays keyed like ``update``; equal to
+        calling ``update`` per sample."""
+    def reset(self) -> None:
+        """Back to the state before the first sample."""
+
+def run(
+    scenario: Scenario,
+    controller: Optional[_ControllerSpec],
+    seed: Optional[int],
+    trace: bool,
+) -> Tuple[str, Optional[Dict[str, "np.ndarray"]]]: ...
+def compare(
+    scenario: Scenario,
+    controllers: Sequence[_ControllerSpec],
+    seeds: int = 1,
+    robustness: bool = True,
+    threads: Optional[int] = None,
+) -> str: ...
+def sweep(
+    scenario: Scenario,
+    params: List[str],
+    seeds: int = 1,
+    out: Optional[str] = None,
+    shard: Optional[Tuple[int, int]] = None,
+    threads: Optional[int] = None,
+) -> Tuple[Dict[str, "np.ndarray"], Dict[str, Any]]: ...
+def design(
+    d_over_u: Optional[float] = None,
+    beta1: Optional[float] = None,
+    beta2: Optional[float] = None,
+    jhat_max: Optional[float] = None,
+    scenario: Optional[Scenario] = None,
+) -> Dict[str, Any]:
+    """The design numbers of ES-SOSMC (the object of ``design --json``): derived bounds.
+    ``d_over_u``: R = D/U in (0, 1) (normalized U = 1); without it, the scenario's D/(K·U)."""
+def chatter(
+    beta1: float,
+    beta2: float,
+    lag: float,
+    gain: Optional[float] = None,
+    amplitude: float = 0.8,
+    simulate: bool = False,
+) -> Dict[str, Any]:
+    """Harmonic balance of ES-SOSMC with actuator lag ``lag`` [s] (``chatter --json``):
+    omega [rad/s], freq_hz [Hz], amplitude [m], on_fraction. ``gain`` g [(m/s²)/V] of
+    σ̈ = g·v (default 3.28/0.538, the voice coil's K/m), ``amplitude`` U [V]."""
+def controllers() -> List[str]:
+    """The built-in controller names, in report order."""
+def metric_info() -> List[Tuple[str, str, str]]:
+    """The metric registry: (name, unit, meaning)."""
+
+

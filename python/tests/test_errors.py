@@ -1,0 +1,102 @@
+"""Bad input raises ValueError with the message the CLI prints (its line after the prefix)."""
+
+import pytest
+
+import smcbench
+
+
+def message(excinfo):
+    return str(excinfo.value)
+
+
+def test_out_of_range_set_value_has_the_cli_message(cli_error):
+    s = smcbench.Scenario.default().set("controller.beta1", 2)
+    with pytest.raises(ValueError) as e:
+        smcbench.run(s)
+    assert message(e) == cli_error("run", "--set", "controller.beta1=2")
+    with pytest.raises(ValueError) as e2:
+        s.validate()
+    assert message(e2) == message(e)
+
+
+def test_non_finite_value_has_the_cli_message(cli_error):
+    s = smcbench.Scenario.default().set("duration", float("inf"))
+    with pytest.raises(ValueError) as e:
+        s.validate()
+    assert message(e) == cli_error("run", "--set", "duration=inf")
+
+
+def test_unknown_key_is_refused_at_set_with_the_cli_message(cli_error):
+    with pytest.raises(ValueError) as e:
+        smcbench.Scenario.default().set("controller.nope", 1)
+    assert message(e) == cli_error("run", "--set", "controller.nope=1")
+
+
+def test_wrong_type_is_refused_at_set_with_the_cli_message(cli_error):
+    with pytest.raises(ValueError) as e:
+        smcbench.Scenario.default().set("duration", "abc")
+    assert message(e) == cli_error("run", "--set", "duration=abc")
+
+
+def test_bad_key_syntax_has_the_cli_message(cli_error):
+    with pytest.raises(ValueError) as e:
+        smcbench.Scenario.default().set("a.b.c", 1)
+    assert message(e) == cli_error("run", "--set", "a.b.c=1")
+
+
+def test_bad_scenario_file_has_the_cli_message_with_its_line(cli_error, tmp_path):
+    p = tmp_path / "bad.toml"
+    p.write_text("duration = 1.0\n[controller]\nbeta1 = 1.5\n")
+    with pytest.raises(ValueError) as e:
+        smcbench.Scenario.from_toml(p)
+    assert message(e) == cli_error("run", "--scenario", p)
+    assert "line 3" in message(e)
+
+
+def test_missing_scenario_file_is_an_os_error_with_the_cli_message(cli_error, tmp_path):
+    p = tmp_path / "absent.toml"
+    with pytest.raises(OSError) as e:
+        smcbench.Scenario.from_toml(p)
+    assert message(e) == cli_error("run", "--scenario", p)
+
+
+def test_bad_sweep_param_has_the_cli_message(cli_error, tmp_path):
+    with pytest.raises(ValueError) as e:
+        smcbench.sweep(smcbench.Scenario.default(), ["controller.beta1=0.5:0.9:0"])
+    assert message(e) == cli_error("sweep", "--param", "controller.beta1=0.5:0.9:0", "--out", tmp_path)
+
+
+def test_sweep_over_the_seed_has_the_cli_message(cli_error, tmp_path):
+    with pytest.raises(ValueError) as e:
+        smcbench.sweep(smcbench.Scenario.default(), {"seed": [1, 2]})
+    assert message(e) == cli_error("sweep", "--param", "seed=1,2", "--out", tmp_path)
+
+
+def test_compare_zero_seeds_has_the_cli_message(cli_error, tmp_path):
+    with pytest.raises(ValueError) as e:
+        smcbench.compare(smcbench.Scenario.default(), seeds=0)
+    assert message(e) == cli_error("compare", "--seeds", 0, "--out", tmp_path)
+
+
+def test_design_ratio_out_of_range_has_the_cli_message(cli_error):
+    with pytest.raises(ValueError) as e:
+        smcbench.design(d_over_u=1.5)
+    assert message(e) == cli_error("design", "--ratio", 1.5)
+
+
+def test_chatter_bad_lag_has_the_cli_message(cli_error):
+    with pytest.raises(ValueError) as e:
+        smcbench.chatter(0.85, 0.3, -1.0)
+    assert message(e) == cli_error("chatter", "--beta1", 0.85, "--beta2", 0.3, "--lag", -1)
+
+
+def test_unknown_controller_is_a_value_error_naming_the_choices():
+    with pytest.raises(ValueError, match="controller nope: allowed tsm, sosmc, es-sosmc"):
+        smcbench.run(smcbench.Scenario.default(), controller="nope")
+    with pytest.raises(ValueError, match="controller nope"):
+        smcbench.Controller("nope")
+
+
+def test_custom_controller_named_like_a_builtin_is_refused():
+    with pytest.raises(ValueError, match="custom controller name `tsm`"):
+        smcbench.compare(smcbench.Scenario.default(), controllers=("es-sosmc", ("tsm", lambda e, w: 0.0)))
