@@ -50,6 +50,10 @@ def test_set_changes_in_place_and_chains():
     s = smcbench.Scenario.default()
     assert s.set("duration", 0.5) is s
     assert s.to_dict()["duration"] == 0.5
+    # the steady-state window must start inside the run: [0, duration)
+    with pytest.raises(ValueError, match=r"metrics.steady_from = 0.6 is out of range"):
+        s.validate()
+    s.set("metrics.steady_from", 0.3)
     # interdependent keys can be set one after the other: ranges are checked at the run
     s.set("controller.beta1", 0.3).set("controller.beta2", 0.2)
     s.validate()

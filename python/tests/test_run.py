@@ -72,7 +72,7 @@ def test_controller_none_takes_the_scenarios_kind():
 
 def test_to_pandas_has_the_trace():
     pd = pytest.importorskip("pandas")
-    df = smcbench.run(smcbench.Scenario.default().set("duration", 0.1), trace=True).to_pandas()
+    df = smcbench.run(smcbench.Scenario.default().set("duration", 0.1).set("metrics.steady_from", 0.05), trace=True).to_pandas()
     assert isinstance(df, pd.DataFrame) and len(df) == 1000 and "energy" in df.columns
 
 
@@ -94,7 +94,7 @@ def test_python_callable_controller_runs_and_is_deterministic():
 
 
 def test_python_callable_that_returns_zero_spends_no_energy():
-    r = smcbench.run(smcbench.Scenario.default().set("duration", 0.1), controller=("zero", lambda e, w: 0.0))
+    r = smcbench.run(smcbench.Scenario.default().set("duration", 0.1).set("metrics.steady_from", 0.05), controller=("zero", lambda e, w: 0.0))
     assert r.metrics["controller"] == "zero" and r.metrics["energy"] == 0.0
 
 
@@ -128,7 +128,7 @@ def test_python_callable_reset_is_called_before_each_run():
             return 0.0
 
     c = Counting()
-    s = smcbench.Scenario.default().set("duration", 0.01)
+    s = smcbench.Scenario.default().set("duration", 0.01).set("metrics.steady_from", 0.005)
     smcbench.run(s, controller=c)
     smcbench.run(s, controller=c)
     assert c.resets == 2 and c.calls == 100

@@ -165,10 +165,17 @@ fn run_seeds(
     );
     let done = std::sync::atomic::AtomicU64::new(0);
     let total = seeds.len() as u64;
-    seeds
+    // a progress callback that unwinds (to abort the call, as the Python binding does on
+    // Ctrl-C) stops the runs not yet started; its payload is resumed once the workers return
+    let aborted = std::sync::atomic::AtomicBool::new(false);
+    let payload = std::sync::Mutex::new(None);
+    let runs: Vec<Option<SeedRuns>> = seeds
         .par_iter()
         .enumerate()
         .map(|(i, &seed)| {
+            if aborted.load(std::sync::atomic::Ordering::Relaxed) {
+                return None;
+            }
             let keep = keep_first && i == 0;
             let mut traces = Vec::new();
             let mut metrics: Vec<Metrics> = engines
@@ -200,20 +207,37 @@ fn run_seeds(
             }
             let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             if let Some(p) = progress {
-                p(Progress {
-                    phase,
-                    done: n,
-                    total,
-                });
+                let report = || {
+                    p(Progress {
+                        phase,
+                        done: n,
+                        total,
+                    })
+                };
+                if let Err(e) = std::panic::catch_unwind(std::panic::AssertUnwindSafe(report)) {
+                    aborted.store(true, std::sync::atomic::Ordering::Relaxed);
+                    payload
+                        .lock()
+                        .unwrap_or_else(std::sync::PoisonError::into_inner)
+                        .get_or_insert(e);
+                    return None;
+                }
             }
-            SeedRuns {
+            Some(SeedRuns {
                 metrics,
                 summaries,
                 findings,
                 traces: keep.then_some(traces),
-            }
+            })
         })
-        .collect()
+        .collect();
+    if let Some(e) = payload
+        .into_inner()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+    {
+        std::panic::resume_unwind(e);
+    }
+    runs.into_iter().flatten().collect()
 }
 
 fn findings_of(runs: &[SeedRuns]) -> Vec<Finding> {

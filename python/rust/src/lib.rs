@@ -18,10 +18,12 @@ use smcbench_analysis::compare::{compare as lib_compare, CompareOptions};
 use smcbench_analysis::evaluate::{chatter as lib_chatter, design as lib_design, DesignRequest};
 use smcbench_analysis::sweep::{run_sweep, Param, Shard, SweepDef, SweepOptions};
 use smcbench_analysis::{Contender, CustomController, Progress};
-use smcbench_core::{AnyController, Branch, ControlLoop, Controller as CoreController, Step};
 use smcbench_core::Surface;
+use smcbench_core::{AnyController, Branch, ControlLoop, Controller as CoreController, Step};
 use smcbench_sim::scenario::parse_override;
-use smcbench_sim::{ControllerKind, Engine, Observer, Sample, Scenario, ScenarioError, ValidScenario};
+use smcbench_sim::{
+    ControllerKind, Engine, Observer, Sample, Scenario, ScenarioError, ValidScenario,
+};
 
 /// The payload of an unwind that aborts a long call (Ctrl-C, or a failed Python controller).
 struct Cancelled;
@@ -163,7 +165,8 @@ impl PyScenario {
 
     fn valid(&self) -> PyResult<ValidScenario> {
         self.inner.validate().map_err(|e| {
-            let from_set = matches!(&e, ScenarioError::Invalid { key, .. } if self.overridden.contains(key));
+            let from_set =
+                matches!(&e, ScenarioError::Invalid { key, .. } if self.overridden.contains(key));
             scenario_err(e.located(if from_set { "--set" } else { &self.origin }, None))
         })
     }
@@ -172,7 +175,12 @@ impl PyScenario {
 /// A Python value as the TOML text of a `--set` value.
 fn toml_literal(v: &Bound<'_, PyAny>) -> PyResult<String> {
     if v.is_instance_of::<PyBool>() {
-        return Ok(if v.extract::<bool>()? { "true" } else { "false" }.into());
+        return Ok(if v.extract::<bool>()? {
+            "true"
+        } else {
+            "false"
+        }
+        .into());
     }
     if v.is_instance_of::<PyInt>() {
         return Ok(v.str()?.to_string());
@@ -190,7 +198,8 @@ fn toml_literal(v: &Bound<'_, PyAny>) -> PyResult<String> {
     if v.is_instance_of::<PyString>() {
         let s: String = v.extract()?;
         let bare = !s.is_empty()
-            && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+            && s.chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
             && s.starts_with(|c: char| c.is_ascii_alphabetic())
             && !["true", "false", "inf", "nan"].contains(&s.as_str());
         return Ok(if bare {
@@ -256,10 +265,7 @@ impl PyScenario {
     /// take the defaults.
     #[staticmethod]
     fn from_dict(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<Self> {
-        let text: String = py
-            .import("json")?
-            .call_method1("dumps", (d,))?
-            .extract()?;
+        let text: String = py.import("json")?.call_method1("dumps", (d,))?.extract()?;
         let v = Scenario::from_json(&text, "scenario dict", &[]).map_err(scenario_err)?;
         Ok(Self::of(v, "scenario dict"))
     }
@@ -323,7 +329,11 @@ impl PyScenario {
             }
             // the library's own message for the same `--set`
             Err(e) => Err(
-                match Scenario::from_toml(&slf.inner.to_toml(), "scenario", std::slice::from_ref(&arg)) {
+                match Scenario::from_toml(
+                    &slf.inner.to_toml(),
+                    "scenario",
+                    std::slice::from_ref(&arg),
+                ) {
                     Err(lib) => scenario_err(lib),
                     Ok(_) => PyValueError::new_err(format!("--set {arg}: {e}")),
                 },
@@ -543,10 +553,7 @@ impl Failure {
     }
 
     fn take(&self) -> Option<PyErr> {
-        self.error
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .take()
+        self.error.lock().unwrap_or_else(|p| p.into_inner()).take()
     }
 }
 
@@ -561,6 +568,9 @@ struct Columns {
     branch: Vec<&'static str>,
     updated: Vec<bool>,
     failed: Option<Arc<AtomicBool>>,
+    /// The exception of a signal caught during the run (KeyboardInterrupt on Ctrl-C): the
+    /// check runs the handler once, so its exception is kept here to be raised by `run`.
+    signal: Option<PyErr>,
 }
 
 const TRACE_COLUMNS: [&str; 11] = [
@@ -575,8 +585,7 @@ impl Observer for Columns {
     fn sample(&mut self, s: &Sample) {
         if self.keep {
             let v = [
-                s.t, s.x, s.xdot, s.force, s.x_meas, s.w, s.sigma, s.sigma_m, s.u_sm, s.u,
-                s.energy,
+                s.t, s.x, s.xdot, s.force, s.x_meas, s.w, s.sigma, s.sigma_m, s.u_sm, s.u, s.energy,
             ];
             for (c, x) in self.cols.iter_mut().zip(v) {
                 c.push(x);
@@ -589,8 +598,11 @@ impl Observer for Columns {
                 .failed
                 .as_ref()
                 .is_some_and(|f| f.load(Ordering::Relaxed));
-            if failed || check_signals().is_err() {
-                // the signal's exception is raised again by the caller's check
+            if failed {
+                resume_unwind(Box::new(Cancelled));
+            }
+            if let Err(e) = check_signals() {
+                self.signal = Some(e);
                 resume_unwind(Box::new(Cancelled));
             }
         }
@@ -635,18 +647,12 @@ fn run<'py>(
         PyContender::Builtin(kind) => {
             vs.set_controller(*kind);
             let engine = Engine::new(&vs, *kind).map_err(scenario_err)?;
-            py.allow_threads(|| {
-                catch_unwind(AssertUnwindSafe(|| engine.summarize(seed, &mut obs)))
-            })
+            py.allow_threads(|| catch_unwind(AssertUnwindSafe(|| engine.summarize(seed, &mut obs))))
         }
         PyContender::Python { name, f } => {
-            let c = failure
-                .controller(name, f, &vs)
-                .map_err(scenario_err)?;
+            let c = failure.controller(name, f, &vs).map_err(scenario_err)?;
             let engine = Engine::custom(&vs, name, c).map_err(scenario_err)?;
-            py.allow_threads(|| {
-                catch_unwind(AssertUnwindSafe(|| engine.summarize(seed, &mut obs)))
-            })
+            py.allow_threads(|| catch_unwind(AssertUnwindSafe(|| engine.summarize(seed, &mut obs))))
         }
     };
     if let Some(e) = failure.take() {
@@ -655,6 +661,9 @@ fn run<'py>(
     let summary = match summary {
         Ok(s) => s,
         Err(p) if p.is::<Cancelled>() => {
+            if let Some(e) = obs.signal.take() {
+                return Err(e);
+            }
             py.check_signals()?;
             return Err(PyRuntimeError::new_err("run: interrupted"));
         }
@@ -877,10 +886,7 @@ fn sweep<'py>(
     info.set_item("cells", report.manifest.cells)?;
     info.set_item("items_total", report.manifest.items_total)?;
     info.set_item("items", report.manifest.items)?;
-    info.set_item(
-        "out",
-        out.map(|p| p.display().to_string()),
-    )?;
+    info.set_item("out", out.map(|p| p.display().to_string()))?;
     Ok((cols, info))
 }
 
@@ -959,10 +965,7 @@ impl PyCtl {
     #[pyo3(signature = (kind="es-sosmc", scenario=None))]
     fn new(kind: &str, scenario: Option<&PyScenario>) -> PyResult<Self> {
         let kind = ControllerKind::parse(kind).ok_or_else(|| {
-            PyValueError::new_err(format!(
-                "controller {kind}: allowed {}",
-                controller_names()
-            ))
+            PyValueError::new_err(format!("controller {kind}: allowed {}", controller_names()))
         })?;
         let vs = match scenario {
             Some(s) => s.valid()?,
