@@ -60,13 +60,17 @@ class Run:
     t [s], x [m], xdot [m/s], force [N], x_meas [m], w [m/s], sigma [m], sigma_m [m], u_sm [V],
     u [V], energy [V·s] (float64), branch (str), sigma_m_updated (bool), seed (uint64).
     Empty dict when run with ``trace=False``.
+
+    ``seconds``: the time [s] the Rust engine took for the run (without the call's overhead:
+    converting arguments and results).
     """
 
-    __slots__ = ("metrics", "trace")
+    __slots__ = ("metrics", "trace", "seconds")
 
-    def __init__(self, metrics: Dict[str, Any], trace: Dict[str, _np.ndarray]):
+    def __init__(self, metrics: Dict[str, Any], trace: Dict[str, _np.ndarray], seconds: float = 0.0):
         self.metrics = metrics
         self.trace = trace
+        self.seconds = seconds
 
     def to_pandas(self):
         """The trace as a pandas DataFrame (requires pandas)."""
@@ -105,8 +109,8 @@ def run(
     ``seed``: the seed of every random stream (None: the scenario's ``seed``).
     ``trace``: keep every sample (``Run.trace``); False is faster and needs no memory.
     """
-    text, columns = _smcbench.run(scenario, controller, seed, trace)
-    return Run(_json.loads(text), dict(columns) if columns is not None else {})
+    text, columns, seconds = _smcbench.run(scenario, controller, seed, trace)
+    return Run(_json.loads(text), dict(columns) if columns is not None else {}, seconds)
 
 
 def compare(

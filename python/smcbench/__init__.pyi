@@ -25,7 +25,9 @@ class Run:
 
     metrics: Dict[str, Any]
     trace: Dict[str, np.ndarray]
-    def __init__(self, metrics: Dict[str, Any], trace: Dict[str, np.ndarray]) -> None: ...
+    seconds: float
+    """The Rust engine's time for the run [s], without the call's overhead."""
+    def __init__(self, metrics: Dict[str, Any], trace: Dict[str, np.ndarray], seconds: float = 0.0) -> None: ...
     def to_pandas(self) -> Any:
         """The trace as a pandas DataFrame."""
     def to_polars(self) -> Any:

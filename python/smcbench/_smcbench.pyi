@@ -65,7 +65,7 @@ def run(
     controller: Optional[_ControllerSpec],
     seed: Optional[int],
     trace: bool,
-) -> Tuple[str, Optional[Dict[str, "np.ndarray"]]]: ...
+) -> Tuple[str, Optional[Dict[str, "np.ndarray"]], float]: ...
 def compare(
     scenario: Scenario,
     controllers: Sequence[_ControllerSpec],

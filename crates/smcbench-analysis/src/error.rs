@@ -4,6 +4,7 @@
 
 use std::path::Path;
 
+use smcbench_sim::scenario::Esc;
 use smcbench_sim::ScenarioError;
 
 use crate::AnalysisError;
@@ -18,10 +19,10 @@ pub enum Error {
     #[error("--{0}")]
     Analysis(#[from] AnalysisError),
     /// Any other bad input (an option, a grid, a file's content), with its message.
-    #[error("{0}")]
+    #[error("{}", Esc(.0))]
     Input(String),
     /// Reading or writing a file failed.
-    #[error("{path}: {message}")]
+    #[error("{}: {}", Esc(path), Esc(message))]
     Io {
         /// The file or directory.
         path: String,
@@ -29,7 +30,7 @@ pub enum Error {
         message: String,
     },
     /// Anything else.
-    #[error("{0}")]
+    #[error("{}", Esc(.0))]
     Failed(String),
 }
 

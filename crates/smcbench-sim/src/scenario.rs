@@ -115,11 +115,28 @@ pub fn compact(v: f64) -> String {
     }
 }
 
+/// User text in a one-line message: control characters (a newline in a key, a file name or
+/// a `--set` argument) are written as escapes (`\n`, `\t`, `\u{1b}`), everything else as is.
+pub struct Esc<'a>(pub &'a str);
+
+impl std::fmt::Display for Esc<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        for c in self.0.chars() {
+            if c.is_control() {
+                write!(f, "{}", c.escape_default())?;
+            } else {
+                write!(f, "{c}")?;
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Why a scenario was rejected.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum ScenarioError {
     /// The file could not be read.
-    #[error("cannot read scenario {path}: {message}")]
+    #[error("cannot read scenario {}: {}", Esc(path), Esc(message))]
     Io {
         /// The path.
         path: String,
@@ -127,7 +144,7 @@ pub enum ScenarioError {
         message: String,
     },
     /// TOML syntax or type error, or an unknown key.
-    #[error("{origin}{}: {message}", line.map(|l| format!(" line {l}")).unwrap_or_default())]
+    #[error("{}{}: {}", Esc(origin), line.map(|l| format!(" line {l}")).unwrap_or_default(), Esc(message))]
     Parse {
         /// File name or `--set`.
         origin: String,
@@ -137,7 +154,7 @@ pub enum ScenarioError {
         message: String,
     },
     /// A value out of range.
-    #[error("{origin}{}: {key} = {value} is out of range: allowed {allowed}", line.map(|l| format!(" line {l}")).unwrap_or_default())]
+    #[error("{}{}: {} = {} is out of range: allowed {}", Esc(origin), line.map(|l| format!(" line {l}")).unwrap_or_default(), Esc(key), Esc(value), Esc(allowed))]
     Invalid {
         /// File name, `--set` or `scenario`.
         origin: String,
@@ -155,7 +172,7 @@ pub enum ScenarioError {
     #[error("{0}")]
     Derived(Box<DerivedError>),
     /// A `--set` argument that is not `section.key=value`.
-    #[error("--set {arg}: {message}")]
+    #[error("--set {}: {}", Esc(arg), Esc(message))]
     Override {
         /// The argument as given.
         arg: String,
@@ -187,13 +204,13 @@ pub struct DerivedError {
 
 impl std::fmt::Display for DerivedError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}", self.origin)?;
+        write!(f, "{}", Esc(&self.origin))?;
         if let Some(l) = self.line {
             write!(f, " line {l}")?;
         }
         let (key, from) = (&self.key, self.from.join(", "));
         match &self.blame {
-            Some((b, v)) => write!(f, ": {b} = {v} makes the derived {key}")?,
+            Some((b, v)) => write!(f, ": {} = {} makes the derived {key}", Esc(b), Esc(v))?,
             None => write!(f, ": the derived {key}")?,
         }
         write!(

@@ -330,3 +330,27 @@ fn binary_scenario_file_is_bad_input() {
     let o = run_in(dir.path(), &["config", "--scenario", "b.toml"]);
     assert_bad_input(&o, &["b.toml", "UTF-8"]);
 }
+
+#[test]
+fn control_characters_in_keys_arguments_and_values_stay_on_one_line() {
+    // found by fuzzing (scenario target): a newline in a --set key, value or a file's key
+    // broke the one-line message
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("nl.toml");
+    std::fs::write(&file, "duration = 0.2\n[controller]\n\"be\\nta\" = 1\n").unwrap();
+    let f = file.to_str().unwrap();
+    for args in [
+        vec!["run", "--set", "controller.\n"],
+        vec!["run", "--set", "controller.beta1=0.5\n0"],
+        vec!["run", "--scenario", f],
+    ] {
+        let o = run_in(dir.path(), &args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        let err = stderr(&o);
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        assert!(
+            err.contains("\\n"),
+            "{args:?}: the newline is shown escaped: {err}"
+        );
+    }
+}

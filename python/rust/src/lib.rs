@@ -619,7 +619,7 @@ fn run<'py>(
     controller: Option<&Bound<'py, PyAny>>,
     seed: Option<u64>,
     trace: bool,
-) -> PyResult<(String, Option<Bound<'py, PyDict>>)> {
+) -> PyResult<(String, Option<Bound<'py, PyDict>>, f64)> {
     let mut vs = scenario.valid()?;
     if let Some(seed) = seed {
         vs.set_seed(seed);
@@ -643,6 +643,7 @@ fn run<'py>(
         obs.branch.reserve_exact(n);
         obs.updated.reserve_exact(n);
     }
+    let start = Instant::now();
     let summary = match &contender {
         PyContender::Builtin(kind) => {
             vs.set_controller(*kind);
@@ -655,6 +656,7 @@ fn run<'py>(
             py.allow_threads(|| catch_unwind(AssertUnwindSafe(|| engine.summarize(seed, &mut obs))))
         }
     };
+    let seconds = start.elapsed().as_secs_f64();
     if let Some(e) = failure.take() {
         return Err(e);
     }
@@ -682,7 +684,7 @@ fn run<'py>(
     } else {
         None
     };
-    Ok((json, trace))
+    Ok((json, trace, seconds))
 }
 
 // ---------------------------------------------------------------------------------------
