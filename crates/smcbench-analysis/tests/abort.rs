@@ -47,7 +47,9 @@ fn aborted_sweep_stops_its_workers_and_leaves_complete_rows() {
     let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         run_sweep(&def, dir.path(), &opts)
     }));
-    let payload = out.err().expect("the callback's unwind reaches the caller");
+    let Err(payload) = out else {
+        panic!("the callback's unwind reaches the caller");
+    };
     assert!(payload.is::<Abort>());
     let total = def.items();
     let ran = started.load(Ordering::Relaxed);
@@ -99,7 +101,9 @@ fn aborted_compare_skips_the_seeds_not_yet_started() {
     let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         compare(&s, &contenders, &opts)
     }));
-    let payload = out.err().expect("the callback's unwind reaches the caller");
+    let Err(payload) = out else {
+        panic!("the callback's unwind reaches the caller");
+    };
     assert!(payload.is::<Abort>());
     // the seeds in flight when the abort came (one a thread) still finish; no other starts
     let n = calls.load(Ordering::Relaxed);
