@@ -22,7 +22,7 @@ echo "== pip install ./python (builds the extension with maturin)"
 (cd "$root" && timeout 900 "${pip[@]}" install ./python)
 
 echo "== test dependencies"
-timeout 600 "${pip[@]}" install pytest numpy pandas dask distributed matplotlib
+timeout 600 "${pip[@]}" install pytest numpy pandas pyarrow dask distributed matplotlib
 
 echo "== the CLI, for the comparisons"
 (cd "$root" && cargo build --release -p smcbench)

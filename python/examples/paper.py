@@ -16,7 +16,7 @@ runs = {name: smcbench.run(scenario, controller=name, seed=1) for name in ("tsm"
 for name, r in runs.items():
     m = r.metrics
     print(
-        f"{name:9s} energy = {m['energy']:.6g} V·s, settling time = {m['settling_time']} s, "
+        f"{name:9s} energy = {m['energy']:.6g} V·s, settling time = {m['settling_time']:.4g} s, "
         f"steady-state max |e| = {m['ss_max'] * 1e6:.3g} µm"
     )
 saving = 1 - runs["es-sosmc"].metrics["energy"] / runs["tsm"].metrics["energy"]

@@ -1,0 +1,37 @@
+"""The README's Python examples run as written (its first two ```python blocks: the tour of
+the API and the Dask LocalCluster sweep)."""
+
+import pathlib
+import re
+
+README = pathlib.Path(__file__).resolve().parents[2] / "README.md"
+
+
+def blocks():
+    text = README.read_text(encoding="utf-8")
+    section = text[text.index("## From Python"):]
+    section = section[: section.index("\n## ", 1)]
+    return re.findall(r"```python\n(.*?)```", section, re.S)
+
+
+def test_readme_api_tour_runs():
+    ns = {}
+    exec(compile(blocks()[0], "README.md (Python tour)", "exec"), ns)
+    assert ns["r"].metrics["seed"] == 3
+    assert ns["rows"].nrows == 10 * 2 * 10
+
+
+def test_readme_dask_example_runs_and_equals_a_local_sweep():
+    ns = {}
+    code = blocks()[1]
+    exec(compile(code, "README.md (Dask)", "exec"), ns)
+    try:
+        import smcbench
+
+        local = smcbench.sweep(smcbench.Scenario.default(), {"controller.beta1": (0.5, 0.95, 40)}, seeds=20)
+        rows = ns["rows"]
+        assert rows.nrows == local.nrows == 800
+        for k in ("cell", "seed", "energy"):
+            assert (rows[k].tobytes() == local[k].tobytes()), k
+    finally:
+        ns["client"].close()
