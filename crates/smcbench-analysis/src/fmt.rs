@@ -1,19 +1,6 @@
 //! Numbers in messages and tables.
 
-/// A value for an error message: the shortest text that reads back to the same `f64` when it
-/// is short, else four significant digits in exponent form (`1e300`, not 300 digits).
-pub fn compact(v: f64) -> String {
-    let s = format!("{v}");
-    if s.len() <= 12 {
-        return s;
-    }
-    let e = format!("{v:e}");
-    if e.len() <= 12 {
-        e
-    } else {
-        format!("{v:.3e}")
-    }
-}
+pub use smcbench_sim::scenario::compact;
 
 /// A number for tables: four significant digits, exponent form outside [1e-3, 1e5).
 pub fn num(v: f64) -> String {
@@ -47,7 +34,7 @@ mod tests {
         assert_eq!(compact(0.85), "0.85");
         assert_eq!(compact(-0.5), "-0.5");
         assert_eq!(compact(5e-324), "5e-324");
-        assert_eq!(compact(1.0 / 3.0), "3.333e-1");
+        assert_eq!(compact(1.0 / 3.0), "0.3333");
         assert_eq!(compact(f64::NAN), "NaN");
     }
 }

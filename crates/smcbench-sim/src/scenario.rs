@@ -99,9 +99,10 @@ mod seed_serde {
     }
 }
 
-/// A number for an error message: the shortest text that reads back to the same `f64` when it
-/// is short, else four significant digits in exponent form (`1e300`, not 300 digits).
-/// (`smcbench_analysis::fmt::compact` is the same rule.)
+/// A number for a message: the shortest text that reads back to the same `f64` when it is
+/// short (`0.85`, `1e300`, `5e-324`), else rounded to four significant digits, as a decimal
+/// when that is short (`0.0124` for 0.012400000000000001) and in exponent form otherwise
+/// (`3.142e15`), never 300 digits.
 pub fn compact(v: f64) -> String {
     let s = format!("{v}");
     if s.len() <= 12 {
@@ -109,9 +110,16 @@ pub fn compact(v: f64) -> String {
     }
     let e = format!("{v:e}");
     if e.len() <= 12 {
-        e
-    } else {
-        format!("{v:.3e}")
+        return e;
+    }
+    let rounded = format!("{v:.3e}");
+    match rounded.parse::<f64>() {
+        Ok(r) if format!("{r}").len() <= 10 => format!("{r}"),
+        _ => {
+            let (m, x) = rounded.split_once('e').unwrap_or((&rounded, "0"));
+            let m = m.trim_end_matches('0').trim_end_matches('.');
+            format!("{m}e{x}")
+        }
     }
 }
 
@@ -418,9 +426,16 @@ pub fn parse_override(arg: &str) -> Result<(Vec<String>, toml::Value), ScenarioE
     let parsed = format!("v = {value}")
         .parse::<toml::Table>()
         .ok()
-        .and_then(|mut t| t.remove("v"))
-        .unwrap_or_else(|| toml::Value::String(value.to_string()));
-    Ok((path, parsed))
+        .and_then(|mut t| t.remove("v"));
+    match parsed {
+        Some(v) => Ok((path, v)),
+        // a number too large for f64 (`1e400`) is not a word: say what is wrong with it
+        None if value.parse::<f64>().is_ok_and(f64::is_infinite) => Err(err(&format!(
+            "{} = {value} is out of range: allowed a finite number (this one overflows f64, |x| <= 1.8e308)",
+            path.join(".")
+        ))),
+        None => Ok((path, toml::Value::String(value.to_string()))),
+    }
 }
 
 /// Sets `path` (`key` or `section.key`) in a TOML table; a missing section is created (and
@@ -1347,8 +1362,11 @@ mod tests {
         assert!(e.contains("plant.mass = -1e300 is out"), "{e}");
         let e = with(&["duration=1e300"]).unwrap_err().to_string();
         assert!(e.contains("duration = 1e300 ") && e.len() < 160, "{e}");
-        assert_eq!(compact(1.0 / 3.0), "3.333e-1");
+        assert_eq!(compact(1.0 / 3.0), "0.3333");
         assert_eq!(compact(0.85), "0.85");
+        assert_eq!(compact(124.0 * 1e-4), "0.0124");
+        assert_eq!(compact(std::f64::consts::PI * 1e15), "3.142e15");
+        assert_eq!(compact(-1.0 / 3.0 * 1e-200), "-3.333e-201");
     }
 
     #[test]

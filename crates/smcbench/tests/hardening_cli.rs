@@ -354,3 +354,32 @@ fn control_characters_in_keys_arguments_and_values_stay_on_one_line() {
         );
     }
 }
+
+#[test]
+fn a_number_that_overflows_f64_is_refused_as_such_not_as_a_string() {
+    let dir = tempfile::tempdir().unwrap();
+    for (args, prefix) in [
+        (vec!["run", "--set", "controller.beta1=1e400"], "--set"),
+        (
+            vec![
+                "sweep",
+                "--param",
+                "controller.beta1=1e400,0.5",
+                "--out",
+                "s",
+            ],
+            "--param",
+        ),
+    ] {
+        let o = run_in(dir.path(), &args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let err = stderr(&o);
+        assert!(
+            err.contains(prefix)
+                && err.contains("controller.beta1 = 1e400")
+                && err.contains("overflows f64")
+                && !err.contains("string"),
+            "{err}"
+        );
+    }
+}
