@@ -154,12 +154,12 @@ pub fn decimate(points: &[(f64, f64)], max: usize) -> Vec<(f64, f64)> {
 
 /// The largest |value| an axis spans: wider ranges are cut to it, so that every width and
 /// padding stays finite.
-const AXIS_MAX: f64 = 1e300;
+pub const AXIS_MAX: f64 = 1e300;
 
 /// The smallest width of an axis relative to its largest |end|: narrower ranges are widened,
 /// as the tick computation needs a few significant digits between the ends (plotters'
 /// key-point search loops forever on an infinite or rounding-degenerate range).
-const AXIS_MIN_REL_WIDTH: f64 = 1e-9;
+pub const AXIS_MIN_REL_WIDTH: f64 = 1e-9;
 
 /// The most labelled ticks per axis (plotters' default, stated so that it stays bounded).
 const MAX_TICKS: usize = 10;
