@@ -47,7 +47,7 @@ for c in commands:
         seen.add(c)
         todo.append(c)
 
-binary_dir = sys.argv[1] if len(sys.argv) > 1 else os.path.join(root, "target", "release")
+binary_dir = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else os.path.join(root, "target", "release"))
 env = dict(os.environ, PATH=binary_dir + os.pathsep + os.environ["PATH"])
 scratch = tempfile.mkdtemp(prefix="readme-examples-")
 # files the README's commands refer to
