@@ -45,11 +45,16 @@ fn aborted_sweep_stops_its_workers_and_leaves_complete_rows() {
     let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         run_sweep(&def, dir.path(), &opts)
     }));
-    let payload = out.err().expect("the callback's unwind reaches the caller");
+    let Err(payload) = out else {
+        panic!("the callback's unwind reaches the caller");
+    };
     assert!(payload.is::<Abort>());
     let total = def.items();
     let ran = started.load(Ordering::Relaxed);
-    assert!(ran < total / 2, "{ran} of {total} runs started after the abort");
+    assert!(
+        ran < total / 2,
+        "{ran} of {total} runs started after the abort"
+    );
     // the rows written are complete, and a resume finishes the grid
     let text = std::fs::read_to_string(dir.path().join("results.csv")).unwrap();
     assert_eq!(text.lines().count(), 1 + 3);
