@@ -22,38 +22,59 @@
 //! state is always finite.
 
 use crate::error::{check, ParamError};
+use crate::real::{cast, Real};
 
 /// Which extremum detector, with its parameters.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub enum DetectorKind {
+pub enum DetectorKind<F = f64> {
     /// Sign change of the sample difference (default).
     #[default]
     Sample,
     /// Peak confirmed after a retreat of more than `epsilon` (same unit as σ, \[m\]).
     Hysteresis {
         /// Retreat threshold ε ≥ 0.
-        epsilon: f64,
+        epsilon: F,
     },
     /// `Sample` plus the stall rule.
     Stall {
         /// Samples without an extremum and without leaving ±band, ≥ 1.
         window: u32,
         /// Band \[m\] ≥ 0 that σ must leave to count as moving.
-        band: f64,
+        band: F,
     },
     /// Noise-scaled hysteresis plus the stall rule.
     Adaptive {
         /// ε = gain·ŝ, gain ≥ 0 \[-\].
-        gain: f64,
+        gain: F,
         /// Stall window \[samples\] ≥ 1.
         window: u32,
         /// Stall band \[m\] ≥ 0.
-        band: f64,
+        band: F,
     },
 }
 
-impl DetectorKind {
+impl<F: Real> DetectorKind<F> {
+    /// The same detector in another float type (each parameter rounded once; validate the
+    /// result, as [`Detector::new`] does).
+    pub fn cast<G: Real>(self) -> DetectorKind<G> {
+        match self {
+            Self::Sample => DetectorKind::Sample,
+            Self::Hysteresis { epsilon } => DetectorKind::Hysteresis {
+                epsilon: cast(epsilon),
+            },
+            Self::Stall { window, band } => DetectorKind::Stall {
+                window,
+                band: cast(band),
+            },
+            Self::Adaptive { gain, window, band } => DetectorKind::Adaptive {
+                gain: cast(gain),
+                window,
+                band: cast(band),
+            },
+        }
+    }
+
     /// Validates the parameters (ε finite and ≥ 0).
     pub fn validate(self) -> Result<Self, ParamError> {
         let window = |w: u32| {
@@ -70,20 +91,20 @@ impl DetectorKind {
         match self {
             Self::Sample => {}
             Self::Hysteresis { epsilon } => {
-                check("hysteresis", epsilon, "[0, inf)", |v| v >= 0.0)?;
+                check("hysteresis", epsilon, "[0, inf)", |v| v >= F::ZERO)?;
             }
             Self::Stall { window: w, band } => {
                 window(w)?;
-                check("stall_band", band, "[0, inf)", |v| v >= 0.0)?;
+                check("stall_band", band, "[0, inf)", |v| v >= F::ZERO)?;
             }
             Self::Adaptive {
                 gain,
                 window: w,
                 band,
             } => {
-                check("noise_gain", gain, "[0, inf)", |v| v >= 0.0)?;
+                check("noise_gain", gain, "[0, inf)", |v| v >= F::ZERO)?;
                 window(w)?;
-                check("stall_band", band, "[0, inf)", |v| v >= 0.0)?;
+                check("stall_band", band, "[0, inf)", |v| v >= F::ZERO)?;
             }
         }
         Ok(self)
@@ -92,29 +113,29 @@ impl DetectorKind {
 
 /// What the detector reports after one sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Detection {
+pub struct Detection<F = f64> {
     /// σ_M after this sample.
-    pub sigma_m: f64,
+    pub sigma_m: F,
     /// `true` when an extremum was detected at this sample (not at initialization).
     pub updated: bool,
 }
 
 /// The running detector.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Detector {
-    kind: DetectorKind,
+pub struct Detector<F = f64> {
+    kind: DetectorKind<F>,
     started: bool,
-    sigma_m: f64,
-    prev: f64,
+    sigma_m: F,
+    prev: F,
     /// Sample: last non-zero difference. Hysteresis: direction +1 rising, −1 falling, 0 unknown.
-    trend: f64,
+    trend: F,
     /// Hysteresis: running peak since the last extremum.
-    peak: f64,
+    peak: F,
     /// Stall rule: anchor value and samples spent within ±band of it.
-    anchor: f64,
+    anchor: F,
     still: u32,
     /// Adaptive: EWMA of Δσ²/2 and the number of differences seen.
-    noise_var: f64,
+    noise_var: F,
     diffs: u32,
 }
 
@@ -124,48 +145,48 @@ const NOISE_WARMUP: u32 = 16;
 /// EWMA weight of the noise estimate (time constant ≈ 64 samples).
 const NOISE_ALPHA: f64 = 1.0 / 64.0;
 
-impl Detector {
+impl<F: Real> Detector<F> {
     /// A detector of `kind`, validated.
-    pub fn new(kind: DetectorKind) -> Result<Self, ParamError> {
+    pub fn new(kind: DetectorKind<F>) -> Result<Self, ParamError> {
         Ok(Self::fresh(kind.validate()?))
     }
 
     /// The state before the first sample.
-    fn fresh(kind: DetectorKind) -> Self {
+    fn fresh(kind: DetectorKind<F>) -> Self {
         Self {
             kind,
             started: false,
-            sigma_m: 0.0,
-            prev: 0.0,
-            trend: 0.0,
-            peak: 0.0,
-            anchor: 0.0,
+            sigma_m: F::ZERO,
+            prev: F::ZERO,
+            trend: F::ZERO,
+            peak: F::ZERO,
+            anchor: F::ZERO,
             still: 0,
-            noise_var: 0.0,
+            noise_var: F::ZERO,
             diffs: 0,
         }
     }
 
     /// The detector's kind.
-    pub fn kind(&self) -> DetectorKind {
+    pub fn kind(&self) -> DetectorKind<F> {
         self.kind
     }
 
     /// The current σ_M (0 before the first sample).
-    pub fn sigma_m(&self) -> f64 {
+    pub fn sigma_m(&self) -> F {
         self.sigma_m
     }
 
     /// Feeds σ\[k\] (finite) and returns σ_M and whether it was updated at this sample.
     #[inline(always)]
-    pub fn update(&mut self, sigma: f64) -> Detection {
+    pub fn update(&mut self, sigma: F) -> Detection<F> {
         if !self.started {
             self.started = true;
             self.sigma_m = sigma;
             self.prev = sigma;
             self.peak = sigma;
             self.anchor = sigma;
-            self.trend = 0.0;
+            self.trend = F::ZERO;
             return Detection {
                 sigma_m: sigma,
                 updated: false,
@@ -182,17 +203,17 @@ impl Detector {
                 let d = sigma - self.prev;
                 // running mean while warming up, then the EWMA
                 self.diffs = self.diffs.saturating_add(1);
-                let alpha = (1.0 / self.diffs as f64).max(NOISE_ALPHA);
-                let v = self.noise_var + alpha * (0.5 * d * d - self.noise_var);
+                let alpha = (F::ONE / F::of_u32(self.diffs)).max(F::of(NOISE_ALPHA));
+                let v = self.noise_var + alpha * (F::of(0.5) * d * d - self.noise_var);
                 // keep the estimate finite even if a difference overflows
                 if v.is_finite() {
                     self.noise_var = v;
                 }
                 // no confirmation before the estimate has seen NOISE_WARMUP differences
                 let eps = if self.diffs < NOISE_WARMUP {
-                    f64::INFINITY
+                    F::INFINITY
                 } else {
-                    gain * libm::sqrt(self.noise_var)
+                    gain * self.noise_var.sqrt()
                 };
                 let hit = self.hysteresis(sigma, eps);
                 self.stall(sigma, hit, window, band)
@@ -206,13 +227,13 @@ impl Detector {
     }
 
     #[inline(always)]
-    fn sample(&mut self, sigma: f64) -> bool {
+    fn sample(&mut self, sigma: F) -> bool {
         let ds = sigma - self.prev;
-        let hit = ds * self.trend < 0.0;
+        let hit = ds * self.trend < F::ZERO;
         if hit {
             self.sigma_m = self.prev;
         }
-        if ds != 0.0 {
+        if ds != F::ZERO {
             self.trend = ds;
         }
         hit
@@ -221,8 +242,8 @@ impl Detector {
     /// The stall rule after the base detector (`hit`): σ within ±band of the anchor for
     /// `window` samples without an extremum is an extremum at the current σ.
     #[inline(always)]
-    fn stall(&mut self, sigma: f64, hit: bool, window: u32, band: f64) -> bool {
-        if hit || libm::fabs(sigma - self.anchor) > band {
+    fn stall(&mut self, sigma: F, hit: bool, window: u32, band: F) -> bool {
+        if hit || (sigma - self.anchor).abs() > band {
             self.anchor = sigma;
             self.still = 0;
             return hit;
@@ -235,26 +256,26 @@ impl Detector {
         self.anchor = sigma;
         self.still = 0;
         // the base detector starts afresh from the stall point
-        self.trend = 0.0;
+        self.trend = F::ZERO;
         self.peak = sigma;
         true
     }
 
     #[inline(always)]
-    fn hysteresis(&mut self, sigma: f64, epsilon: f64) -> bool {
-        if self.trend == 0.0 {
+    fn hysteresis(&mut self, sigma: F, epsilon: F) -> bool {
+        if self.trend == F::ZERO {
             // Direction not known yet: the start point is the last extremum; the first move
             // (by any amount) sets the direction, as the first non-zero difference does for
             // `Sample`.
             if sigma != self.peak {
-                self.trend = if sigma > self.peak { 1.0 } else { -1.0 };
+                self.trend = if sigma > self.peak { F::ONE } else { -F::ONE };
                 self.peak = sigma;
             }
             return false;
         }
         // Retreat measured against the running peak in the current direction.
         let advance = (sigma - self.peak) * self.trend;
-        if advance > 0.0 {
+        if advance > F::ZERO {
             self.peak = sigma;
             false
         } else if -advance > epsilon {
@@ -275,7 +296,7 @@ impl Detector {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::{Detection, Detector, DetectorKind};
     use proptest::prelude::*;
 
     fn run(kind: DetectorKind, xs: impl IntoIterator<Item = f64>) -> ([f64; 64], usize, f64) {

@@ -2,6 +2,8 @@
 
 use core::fmt;
 
+use crate::real::Real;
+
 /// A parameter rejected where a runtime object is built.
 ///
 /// Carries the parameter's name, the offending value and a human-readable allowed range,
@@ -39,18 +41,18 @@ impl fmt::Display for ParamError {
 
 impl core::error::Error for ParamError {}
 
-/// Checks that `value` is finite, then that `ok(value)` holds.
-pub(crate) fn check(
+/// Checks that `value` is finite, then that `ok(value)` holds (in `F`, f64 or f32).
+pub(crate) fn check<F: Real>(
     param: &'static str,
-    value: f64,
+    value: F,
     allowed: &'static str,
-    ok: impl FnOnce(f64) -> bool,
-) -> Result<f64, ParamError> {
+    ok: impl FnOnce(F) -> bool,
+) -> Result<F, ParamError> {
     if !value.is_finite() {
-        return Err(ParamError::new(param, value, "a finite number"));
+        return Err(ParamError::new(param, value.to_f64(), "a finite number"));
     }
     if !ok(value) {
-        return Err(ParamError::new(param, value, allowed));
+        return Err(ParamError::new(param, value.to_f64(), allowed));
     }
     Ok(value)
 }

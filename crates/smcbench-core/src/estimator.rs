@@ -14,59 +14,76 @@
 //! is exactly one: (I − e^{AT})⁻¹Γ = (1, 0).
 
 use crate::error::{check, ParamError};
+use crate::real::{cast, Real};
 
 /// Parameters of the velocity estimator.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct EstimatorParams {
+pub struct EstimatorParams<F = f64> {
     /// Sampling rate f_s \[Hz\], > 0. Default 10 000 (paper, Sec. III-A).
-    pub rate: f64,
+    pub rate: F,
     /// Low-pass cut-off f_c \[Hz\], 0 < f_c < f_s/2. Default 1000 (paper, Sec. III-B).
-    pub cutoff: f64,
+    pub cutoff: F,
 }
 
-impl Default for EstimatorParams {
+impl<F: Real> Default for EstimatorParams<F> {
     fn default() -> Self {
         Self {
-            rate: 10_000.0,
-            cutoff: 1_000.0,
+            rate: F::of(10_000.0),
+            cutoff: F::of(1_000.0),
+        }
+    }
+}
+
+impl<F: Real> EstimatorParams<F> {
+    /// The same parameters in another float type (each rounded once).
+    pub fn cast<G: Real>(self) -> EstimatorParams<G> {
+        EstimatorParams {
+            rate: cast(self.rate),
+            cutoff: cast(self.cutoff),
         }
     }
 }
 
 /// The running estimator: difference + exact-ZOH critically damped low-pass.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct VelocityEstimator {
-    rate: f64,
-    phi: [[f64; 2]; 2],
-    gamma: [f64; 2],
-    z: [f64; 2],
-    prev: f64,
+pub struct VelocityEstimator<F = f64> {
+    rate: F,
+    cutoff: F,
+    phi: [[F; 2]; 2],
+    gamma: [F; 2],
+    z: [F; 2],
+    prev: F,
     started: bool,
 }
 
-impl VelocityEstimator {
+impl<F: Real> VelocityEstimator<F> {
     /// Builds the estimator after validating `rate` > 0 and 0 < `cutoff` < rate/2.
-    pub fn new(params: EstimatorParams) -> Result<Self, ParamError> {
-        let rate = check("rate", params.rate, "(0, inf)", |v| v > 0.0)?;
+    ///
+    /// The coefficients are computed in `F` (for `f32` each is within a few ulp of the `f64`
+    /// coefficient rounded to `f32`).
+    pub fn new(params: EstimatorParams<F>) -> Result<Self, ParamError> {
+        let rate = check("rate", params.rate, "(0, inf)", |v| v > F::ZERO)?;
         let cutoff = check("cutoff", params.cutoff, "(0, rate/2)", |v| {
-            v > 0.0 && v < rate / 2.0
+            v > F::ZERO && v < rate / F::of(2.0)
         })?;
-        let t = 1.0 / rate;
-        let omega = 2.0 * core::f64::consts::PI * cutoff;
-        let ex = libm::exp(-omega * t);
+        let one = F::ONE;
+        let t = one / rate;
+        let omega = F::of(2.0) * F::PI * cutoff;
+        let ex = (-omega * t).exp();
         let wt = omega * t;
         let phi = [
-            [ex * (1.0 + wt), ex * t],
-            [-ex * omega * omega * t, ex * (1.0 - wt)],
+            [ex * (one + wt), ex * t],
+            [-ex * omega * omega * t, ex * (one - wt)],
         ];
-        let gamma = [1.0 - ex * (1.0 + wt), omega * omega * t * ex];
+        let gamma = [one - ex * (one + wt), omega * omega * t * ex];
         Ok(Self {
             rate,
+            cutoff,
             phi,
             gamma,
-            z: [0.0; 2],
-            prev: 0.0,
+            z: [F::ZERO; 2],
+            prev: F::ZERO,
             started: false,
         })
     }
@@ -75,14 +92,14 @@ impl VelocityEstimator {
     /// rejected (non-finite input, or a difference that overflows); a rejected sample leaves
     /// the state untouched.
     #[inline(always)]
-    pub fn update(&mut self, x: f64) -> Option<f64> {
+    pub fn update(&mut self, x: F) -> Option<F> {
         if !x.is_finite() {
             return None;
         }
         let y = if self.started {
             self.rate * (x - self.prev)
         } else {
-            0.0
+            F::ZERO
         };
         let w = self.phi[0][0] * self.z[0] + self.phi[0][1] * self.z[1] + self.gamma[0] * y;
         let wd = self.phi[1][0] * self.z[0] + self.phi[1][1] * self.z[1] + self.gamma[1] * y;
@@ -95,32 +112,40 @@ impl VelocityEstimator {
         Some(w)
     }
 
+    /// The parameters the estimator was built from.
+    pub fn params(&self) -> EstimatorParams<F> {
+        EstimatorParams {
+            rate: self.rate,
+            cutoff: self.cutoff,
+        }
+    }
+
     /// The last output w \[m/s\].
-    pub fn output(&self) -> f64 {
+    pub fn output(&self) -> F {
         self.z[0]
     }
 
     /// Back to the initial state (filter at rest, no previous sample).
     pub fn reset(&mut self) {
-        self.z = [0.0; 2];
-        self.prev = 0.0;
+        self.z = [F::ZERO; 2];
+        self.prev = F::ZERO;
         self.started = false;
     }
 
     /// The discrete transition matrix e^{AT} (row-major).
-    pub fn transition(&self) -> [[f64; 2]; 2] {
+    pub fn transition(&self) -> [[F; 2]; 2] {
         self.phi
     }
 
     /// The discrete input vector Γ.
-    pub fn input_vector(&self) -> [f64; 2] {
+    pub fn input_vector(&self) -> [F; 2] {
         self.gamma
     }
 }
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::{EstimatorParams, VelocityEstimator};
 
     fn est(rate: f64, cutoff: f64) -> VelocityEstimator {
         VelocityEstimator::new(EstimatorParams { rate, cutoff }).unwrap()

@@ -1,5 +1,7 @@
 //! Float primitives used everywhere in the controllers.
 
+use crate::real::Real;
+
 /// The signum with `sign(0) = 0`, as sliding-mode theory needs it.
 ///
 /// `f64::signum` returns `1.0` for `+0.0`, which is wrong for a relay law. Here
@@ -14,14 +16,16 @@
 /// assert_eq!(sign(f64::NAN), 0.0);
 /// assert_eq!(sign(f64::INFINITY), 1.0);
 /// ```
+///
+/// Generic over the float type: `sign(x: f32) -> f32` as well.
 #[inline(always)]
-pub fn sign(x: f64) -> f64 {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
+pub fn sign<F: Real>(x: F) -> F {
+    if x > F::ZERO {
+        F::ONE
+    } else if x < F::ZERO {
+        -F::ONE
     } else {
-        0.0
+        F::ZERO
     }
 }
 
@@ -41,5 +45,8 @@ mod tests {
         assert_eq!(sign(-5e-324), -1.0);
         assert_eq!(sign(3.0), 1.0);
         assert_eq!(sign(-3.0), -1.0);
+        assert_eq!(sign(-0.0f32), 0.0f32);
+        assert_eq!(sign(f32::NAN), 0.0f32);
+        assert_eq!(sign(-1e-45f32), -1.0f32);
     }
 }

@@ -1,55 +1,76 @@
 //! Sliding surfaces σ(e, w) (docs/model.md §6).
 
 use crate::error::{check, ParamError};
+use crate::real::{cast, Real};
 
 /// A sliding surface on the regulation error e \[m\] and the velocity estimate w \[m/s\].
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub enum Surface {
+pub enum Surface<F = f64> {
     /// Terminal quadratic surface σ = e + δ·w·|w| (eq. (24) with inertia and gain folded in).
     Terminal {
         /// δ \[s²/m\] = α·m/(K·U).
-        delta: f64,
+        delta: F,
     },
     /// Position only, σ = e (relative degree two; the setting of the design formulas).
     Position,
     /// Linear surface σ = e + c·w.
     Linear {
         /// Slope c \[s\].
-        slope: f64,
+        slope: F,
     },
 }
 
-impl Surface {
+impl<F: Real> Surface<F> {
     /// The terminal surface from its physical parameters: δ = α·m/(K·U).
     ///
     /// - `alpha` α > 0 \[-\] (0.5 is the time-optimal switching curve; the paper uses 1.2),
     /// - `mass` m > 0 \[kg\], `gain` K > 0 \[N/V\], `amplitude` U > 0 \[V\].
-    pub fn terminal(alpha: f64, mass: f64, gain: f64, amplitude: f64) -> Result<Self, ParamError> {
-        let alpha = check("alpha", alpha, "(0, inf)", |v| v > 0.0)?;
-        let mass = check("mass", mass, "(0, inf)", |v| v > 0.0)?;
-        let gain = check("gain", gain, "(0, inf)", |v| v > 0.0)?;
-        let amplitude = check("amplitude", amplitude, "(0, inf)", |v| v > 0.0)?;
+    pub fn terminal(alpha: F, mass: F, gain: F, amplitude: F) -> Result<Self, ParamError> {
+        let alpha = check("alpha", alpha, "(0, inf)", |v| v > F::ZERO)?;
+        let mass = check("mass", mass, "(0, inf)", |v| v > F::ZERO)?;
+        let gain = check("gain", gain, "(0, inf)", |v| v > F::ZERO)?;
+        let amplitude = check("amplitude", amplitude, "(0, inf)", |v| v > F::ZERO)?;
         Self::terminal_delta(alpha * mass / (gain * amplitude))
     }
 
     /// The terminal surface from δ \[s²/m\] directly, δ > 0.
-    pub fn terminal_delta(delta: f64) -> Result<Self, ParamError> {
-        let delta = check("delta", delta, "(0, inf)", |v| v > 0.0)?;
+    pub fn terminal_delta(delta: F) -> Result<Self, ParamError> {
+        let delta = check("delta", delta, "(0, inf)", |v| v > F::ZERO)?;
         Ok(Self::Terminal { delta })
     }
 
     /// The linear surface σ = e + c·w with slope c \[s\] ≥ 0.
-    pub fn linear(slope: f64) -> Result<Self, ParamError> {
-        let slope = check("slope", slope, "[0, inf)", |v| v >= 0.0)?;
+    pub fn linear(slope: F) -> Result<Self, ParamError> {
+        let slope = check("slope", slope, "[0, inf)", |v| v >= F::ZERO)?;
         Ok(Self::Linear { slope })
+    }
+
+    /// The same surface in another float type (each parameter rounded once). Not validated
+    /// again: a δ or slope that rounds to an invalid value is caught where a controller is built
+    /// from it with [`Surface::validate`].
+    pub fn cast<G: Real>(self) -> Surface<G> {
+        match self {
+            Self::Terminal { delta } => Surface::Terminal { delta: cast(delta) },
+            Self::Position => Surface::Position,
+            Self::Linear { slope } => Surface::Linear { slope: cast(slope) },
+        }
+    }
+
+    /// Checks the parameters as the constructors do (δ > 0, slope ≥ 0, finite).
+    pub fn validate(self) -> Result<Self, ParamError> {
+        match self {
+            Self::Terminal { delta } => Self::terminal_delta(delta),
+            Self::Position => Ok(Self::Position),
+            Self::Linear { slope } => Self::linear(slope),
+        }
     }
 
     /// σ(e, w). Non-finite input gives a non-finite σ (the controllers check it).
     #[inline(always)]
-    pub fn eval(&self, e: f64, w: f64) -> f64 {
+    pub fn eval(&self, e: F, w: F) -> F {
         match *self {
-            Self::Terminal { delta } => e + delta * w * libm::fabs(w),
+            Self::Terminal { delta } => e + delta * w * w.abs(),
             Self::Position => e,
             Self::Linear { slope } => e + slope * w,
         }
@@ -58,7 +79,7 @@ impl Surface {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::Surface;
 
     #[test]
     fn terminal_delta_from_physical_parameters() {

@@ -8,55 +8,72 @@ use super::{check_amplitude, Branch, Controller, Extremum, Step};
 use crate::detector::DetectorKind;
 use crate::error::{check, ParamError};
 use crate::math::sign;
+use crate::real::{cast, Real};
 use crate::surface::Surface;
 
 /// ES-SOSMC parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct EsSosmcParams {
+pub struct EsSosmcParams<F = f64> {
     /// Switching amplitude U \[V\], > 0. Default 0.8 (paper, Sec. IV).
-    pub amplitude: f64,
+    pub amplitude: F,
     /// Upper threshold β₁ ∈ [0, 1) \[-\]. Default 0.85 (paper, Sec. IV).
-    pub beta1: f64,
+    pub beta1: F,
     /// Lower threshold β₂ ∈ (−1, β₁] \[-\]. Default 0.1 (paper, Sec. IV). β₂ = β₁ is SOSMC.
-    pub beta2: f64,
+    pub beta2: F,
     /// σ_M detector. Default `Sample`.
-    pub detector: DetectorKind,
+    pub detector: DetectorKind<F>,
     /// Run the initializing phase eq. (13) until the first extremum. Default off.
     pub init_phase: bool,
 }
 
-impl Default for EsSosmcParams {
+impl<F: Real> Default for EsSosmcParams<F> {
     fn default() -> Self {
         Self {
-            amplitude: 0.8,
-            beta1: 0.85,
-            beta2: 0.1,
+            amplitude: F::of(0.8),
+            beta1: F::of(0.85),
+            beta2: F::of(0.1),
             detector: DetectorKind::Sample,
             init_phase: false,
         }
     }
 }
 
-/// The running ES-SOSMC controller.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct EsSosmc {
-    u: f64,
-    beta1: f64,
-    beta2: f64,
-    surface: Surface,
-    extremum: Extremum,
+impl<F: Real> EsSosmcParams<F> {
+    /// The same parameters in another float type (each rounded once; validated where a
+    /// controller is built from them).
+    pub fn cast<G: Real>(self) -> EsSosmcParams<G> {
+        EsSosmcParams {
+            amplitude: cast(self.amplitude),
+            beta1: cast(self.beta1),
+            beta2: cast(self.beta2),
+            detector: self.detector.cast(),
+            init_phase: self.init_phase,
+        }
+    }
 }
 
-impl EsSosmc {
+/// The running ES-SOSMC controller.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EsSosmc<F = f64> {
+    u: F,
+    beta1: F,
+    beta2: F,
+    surface: Surface<F>,
+    extremum: Extremum<F>,
+}
+
+impl<F: Real> EsSosmc<F> {
     /// Validates the parameters (β₁ ∈ [0, 1), β₂ ∈ (−1, β₁]) and builds the controller.
     ///
     /// Admissibility for a disturbance bound (eq. (14)) is a separate question:
     /// see [`crate::admissible()`].
-    pub fn new(params: EsSosmcParams, surface: Surface) -> Result<Self, ParamError> {
-        let beta1 = check("beta1", params.beta1, "[0, 1)", |v| (0.0..1.0).contains(&v))?;
+    pub fn new(params: EsSosmcParams<F>, surface: Surface<F>) -> Result<Self, ParamError> {
+        let beta1 = check("beta1", params.beta1, "[0, 1)", |v| {
+            (F::ZERO..F::ONE).contains(&v)
+        })?;
         let beta2 = check("beta2", params.beta2, "(-1, beta1]", |v| {
-            v > -1.0 && v <= beta1
+            v > -F::ONE && v <= beta1
         })?;
         Ok(Self {
             u: check_amplitude(params.amplitude)?,
@@ -66,20 +83,42 @@ impl EsSosmc {
             extremum: Extremum::new(params.detector, params.init_phase)?,
         })
     }
+
+    /// The parameters the controller was built from.
+    pub fn params(&self) -> EsSosmcParams<F> {
+        EsSosmcParams {
+            amplitude: self.u,
+            beta1: self.beta1,
+            beta2: self.beta2,
+            detector: self.extremum.detector.kind(),
+            init_phase: self.extremum.init_phase,
+        }
+    }
+
+    /// The surface.
+    pub fn surface(&self) -> Surface<F> {
+        self.surface
+    }
+
+    /// The same controller, fresh, in another float type: parameters rounded once and
+    /// validated again (a β₁ just below 1 may round to 1 in `f32` and is then rejected).
+    pub fn cast<G: Real>(&self) -> Result<EsSosmc<G>, ParamError> {
+        EsSosmc::new(self.params().cast(), self.surface.cast().validate()?)
+    }
 }
 
-impl Controller for EsSosmc {
+impl<F: Real> Controller<F> for EsSosmc<F> {
     #[inline(always)]
-    fn update(&mut self, e: f64, w: f64) -> Step {
+    fn update(&mut self, e: F, w: F) -> Step<F> {
         let (u, b1, b2) = (self.u, self.beta1, self.beta2);
         self.extremum
             .step(&self.surface, u, e, w, |sigma, sigma_m| {
                 let s1 = sign(sigma - b1 * sigma_m);
                 let s2 = sign(sigma - b2 * sigma_m);
-                if s1 == s2 && s1 != 0.0 {
+                if s1 == s2 && s1 != F::ZERO {
                     (-u * s1, Branch::On)
                 } else {
-                    (0.0, Branch::Off)
+                    (F::ZERO, Branch::Off)
                 }
             })
     }
@@ -88,7 +127,7 @@ impl Controller for EsSosmc {
         self.extremum.reset();
     }
 
-    fn amplitude(&self) -> f64 {
+    fn amplitude(&self) -> F {
         self.u
     }
 }
@@ -96,6 +135,7 @@ impl Controller for EsSosmc {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::{EsSosmc, EsSosmcParams, Surface};
 
     fn c() -> EsSosmc {
         EsSosmc::new(EsSosmcParams::default(), Surface::Position).unwrap()

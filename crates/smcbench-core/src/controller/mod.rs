@@ -21,6 +21,7 @@ use crate::detector::{Detector, DetectorKind};
 use crate::error::{check, ParamError};
 use crate::estimator::{EstimatorParams, VelocityEstimator};
 use crate::math::sign;
+use crate::real::Real;
 use crate::surface::Surface;
 
 /// Which part of a control law produced the output.
@@ -60,17 +61,17 @@ impl Branch {
 
 /// What one controller step did.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Step {
+pub struct Step<F = f64> {
     /// The sliding-mode control u_sm \[V\]; always finite with |u_sm| ≤ U.
-    pub u_sm: f64,
+    pub u_sm: F,
     /// The error used, e \[m\].
-    pub e: f64,
+    pub e: F,
     /// The velocity estimate used, w \[m/s\] (NaN on an invalid sample).
-    pub w: f64,
+    pub w: F,
     /// The sliding variable σ \[m\] (NaN on an invalid sample).
-    pub sigma: f64,
+    pub sigma: F,
     /// The last extreme value σ_M \[m\] (0 for controllers that do not use it).
-    pub sigma_m: f64,
+    pub sigma_m: F,
     /// Which branch fired.
     pub branch: Branch,
     /// `true` when an extremum of σ was detected at this sample.
@@ -79,15 +80,15 @@ pub struct Step {
     pub valid: bool,
 }
 
-impl Step {
+impl<F: Real> Step<F> {
     /// The record of a rejected sample: u_sm = 0, σ_M kept.
     #[inline(always)]
-    pub fn invalid(e: f64, w: f64, sigma_m: f64) -> Self {
+    pub fn invalid(e: F, w: F, sigma_m: F) -> Self {
         Self {
-            u_sm: 0.0,
+            u_sm: F::ZERO,
             e,
             w,
-            sigma: f64::NAN,
+            sigma: F::NAN,
             sigma_m,
             branch: Branch::Invalid,
             sigma_m_updated: false,
@@ -97,24 +98,27 @@ impl Step {
 }
 
 /// The interface every controller implements; the simulation and bindings drive it.
-pub trait Controller {
+///
+/// `F` is the float the controller computes in (`f64` by default, so `impl Controller for X`
+/// is the f64 interface).
+pub trait Controller<F = f64> {
     /// One control step from the error e \[m\] and the velocity estimate w \[m/s\].
     /// Never panics, never allocates; any input, finite or not, gives a finite |u_sm| ≤ U.
-    fn update(&mut self, e: f64, w: f64) -> Step;
+    fn update(&mut self, e: F, w: F) -> Step<F>;
     /// Back to the state before the first sample.
     fn reset(&mut self);
     /// The maximal output amplitude U \[V\].
-    fn amplitude(&self) -> f64;
+    fn amplitude(&self) -> F;
 }
 
 /// Validates an amplitude U > 0 \[V\].
-pub(crate) fn check_amplitude(u: f64) -> Result<f64, ParamError> {
-    check("amplitude", u, "(0, inf)", |v| v > 0.0)
+pub(crate) fn check_amplitude<F: Real>(u: F) -> Result<F, ParamError> {
+    check("amplitude", u, "(0, inf)", |v| v > F::ZERO)
 }
 
 /// σ from (e, w), or `None` when the inputs or σ are non-finite.
 #[inline(always)]
-pub(crate) fn sigma_of(surface: &Surface, e: f64, w: f64) -> Option<f64> {
+pub(crate) fn sigma_of<F: Real>(surface: &Surface<F>, e: F, w: F) -> Option<F> {
     let s = surface.eval(e, w);
     if e.is_finite() && w.is_finite() && s.is_finite() {
         Some(s)
@@ -125,29 +129,29 @@ pub(crate) fn sigma_of(surface: &Surface, e: f64, w: f64) -> Option<f64> {
 
 /// σ_M tracking and the initializing phase shared by SOSMC and ES-SOSMC.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Extremum {
-    detector: Detector,
+pub(crate) struct Extremum<F = f64> {
+    detector: Detector<F>,
     init_phase: bool,
     in_init: bool,
-    sigma0: f64,
+    sigma0: F,
     started: bool,
 }
 
 /// What [`Extremum::update`] returns: σ_M, updated, and the init-phase output if active.
-pub(crate) struct ExtremumStep {
-    pub sigma_m: f64,
+pub(crate) struct ExtremumStep<F> {
+    pub sigma_m: F,
     pub updated: bool,
     /// `Some(sign(σ − σ(0)))` while the initializing phase is active.
-    pub init: Option<f64>,
+    pub init: Option<F>,
 }
 
-impl Extremum {
-    pub(crate) fn new(kind: DetectorKind, init_phase: bool) -> Result<Self, ParamError> {
+impl<F: Real> Extremum<F> {
+    pub(crate) fn new(kind: DetectorKind<F>, init_phase: bool) -> Result<Self, ParamError> {
         Ok(Self {
             detector: Detector::new(kind)?,
             init_phase,
             in_init: init_phase,
-            sigma0: 0.0,
+            sigma0: F::ZERO,
             started: false,
         })
     }
@@ -157,12 +161,12 @@ impl Extremum {
     #[inline(always)]
     pub(crate) fn step(
         &mut self,
-        surface: &Surface,
-        u: f64,
-        e: f64,
-        w: f64,
-        law: impl FnOnce(f64, f64) -> (f64, Branch),
-    ) -> Step {
+        surface: &Surface<F>,
+        u: F,
+        e: F,
+        w: F,
+        law: impl FnOnce(F, F) -> (F, Branch),
+    ) -> Step<F> {
         let Some(sigma) = sigma_of(surface, e, w) else {
             return Step::invalid(e, w, self.sigma_m());
         };
@@ -184,7 +188,7 @@ impl Extremum {
     }
 
     #[inline(always)]
-    fn update(&mut self, sigma: f64) -> ExtremumStep {
+    fn update(&mut self, sigma: F) -> ExtremumStep<F> {
         if !self.started {
             self.started = true;
             self.sigma0 = sigma;
@@ -204,35 +208,35 @@ impl Extremum {
         }
     }
 
-    pub(crate) fn sigma_m(&self) -> f64 {
+    pub(crate) fn sigma_m(&self) -> F {
         self.detector.sigma_m()
     }
 
     pub(crate) fn reset(&mut self) {
         self.detector.reset();
         self.in_init = self.init_phase;
-        self.sigma0 = 0.0;
+        self.sigma0 = F::ZERO;
         self.started = false;
     }
 }
 
 /// The closed set of controllers, statically dispatched.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum AnyController {
+pub enum AnyController<F = f64> {
     /// Terminal SM control.
-    Tsm(Tsm),
+    Tsm(Tsm<F>),
     /// Sub-optimal SM control.
-    Sosmc(Sosmc),
+    Sosmc(Sosmc<F>),
     /// Energy-saving sub-optimal SM control.
-    EsSosmc(EsSosmc),
+    EsSosmc(EsSosmc<F>),
     /// Twisting.
-    Twisting(Twisting),
+    Twisting(Twisting<F>),
     /// Super-twisting.
-    SuperTwisting(SuperTwisting),
+    SuperTwisting(SuperTwisting<F>),
     /// First-order SM on a linear surface.
-    Smc1(Smc1),
+    Smc1(Smc1<F>),
     /// Saturated PD/PID.
-    Pid(Pid),
+    Pid(Pid<F>),
 }
 
 macro_rules! each {
@@ -249,9 +253,25 @@ macro_rules! each {
     };
 }
 
-impl Controller for AnyController {
+impl<F: Real> AnyController<F> {
+    /// The same controller, fresh, in another float type: every parameter rounded once and
+    /// validated again (an error names the parameter that does not survive the rounding).
+    pub fn cast<G: Real>(&self) -> Result<AnyController<G>, ParamError> {
+        Ok(match self {
+            Self::Tsm(c) => AnyController::Tsm(c.cast()?),
+            Self::Sosmc(c) => AnyController::Sosmc(c.cast()?),
+            Self::EsSosmc(c) => AnyController::EsSosmc(c.cast()?),
+            Self::Twisting(c) => AnyController::Twisting(c.cast()?),
+            Self::SuperTwisting(c) => AnyController::SuperTwisting(c.cast()?),
+            Self::Smc1(c) => AnyController::Smc1(c.cast()?),
+            Self::Pid(c) => AnyController::Pid(c.cast()?),
+        })
+    }
+}
+
+impl<F: Real> Controller<F> for AnyController<F> {
     #[inline(always)]
-    fn update(&mut self, e: f64, w: f64) -> Step {
+    fn update(&mut self, e: F, w: F) -> Step<F> {
         each!(self, c => c.update(e, w))
     }
 
@@ -259,21 +279,21 @@ impl Controller for AnyController {
         each!(self, c => c.reset())
     }
 
-    fn amplitude(&self) -> f64 {
+    fn amplitude(&self) -> F {
         each!(self, c => c.amplitude())
     }
 }
 
 /// Estimator + controller: feed the measured error, get the step.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ControlLoop<C> {
-    estimator: VelocityEstimator,
+pub struct ControlLoop<C, F = f64> {
+    estimator: VelocityEstimator<F>,
     controller: C,
 }
 
-impl<C: Controller> ControlLoop<C> {
+impl<F: Real, C: Controller<F>> ControlLoop<C, F> {
     /// Builds the loop; the estimator parameters are validated.
-    pub fn new(estimator: EstimatorParams, controller: C) -> Result<Self, ParamError> {
+    pub fn new(estimator: EstimatorParams<F>, controller: C) -> Result<Self, ParamError> {
         Ok(Self {
             estimator: VelocityEstimator::new(estimator)?,
             controller,
@@ -285,8 +305,8 @@ impl<C: Controller> ControlLoop<C> {
     /// A non-finite measurement is rejected by the estimator; the controller then sees a NaN
     /// velocity and returns its invalid record (u_sm = 0, σ_M kept).
     #[inline(always)]
-    pub fn update(&mut self, e_meas: f64) -> Step {
-        let w = self.estimator.update(e_meas).unwrap_or(f64::NAN);
+    pub fn update(&mut self, e_meas: F) -> Step<F> {
+        let w = self.estimator.update(e_meas).unwrap_or(F::NAN);
         self.controller.update(e_meas, w)
     }
 
@@ -300,11 +320,29 @@ impl<C: Controller> ControlLoop<C> {
     pub fn controller(&self) -> &C {
         &self.controller
     }
+
+    /// The estimator's parameters.
+    pub fn estimator(&self) -> EstimatorParams<F> {
+        self.estimator.params()
+    }
+}
+
+impl<F: Real> ControlLoop<AnyController<F>, F> {
+    /// The same loop, fresh, in another float type (`f64` → `f32` for a single-precision
+    /// target): estimator and controller parameters rounded once and validated again.
+    pub fn cast<G: Real>(&self) -> Result<ControlLoop<AnyController<G>, G>, ParamError> {
+        ControlLoop::new(self.estimator.params().cast(), self.controller.cast()?)
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::{
+        AnyController, ControlLoop, EsSosmc, EsSosmcParams, EstimatorParams, Pid, PidParams, Smc1,
+        Smc1Params, Sosmc, SosmcParams, SuperTwisting, SuperTwistingParams, Surface, Tsm,
+        TsmParams, Twisting, TwistingParams,
+    };
     use proptest::prelude::*;
 
     const U: f64 = 0.8;

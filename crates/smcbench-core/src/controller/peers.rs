@@ -26,10 +26,11 @@
 use super::{check_amplitude, sigma_of, Branch, Controller, Step};
 use crate::error::{check, ParamError};
 use crate::math::sign;
+use crate::real::{cast, Real};
 use crate::surface::Surface;
 
 #[inline(always)]
-fn saturate(u: f64, limit: f64) -> (f64, bool) {
+fn saturate<F: Real>(u: F, limit: F) -> (F, bool) {
     if u > limit {
         (limit, true)
     } else if u < -limit {
@@ -41,7 +42,7 @@ fn saturate(u: f64, limit: f64) -> (f64, bool) {
 
 /// The step record of a continuous law: `state` (the integral) is reported as σ_M.
 #[inline(always)]
-fn continuous(u: f64, sat: bool, e: f64, w: f64, sigma: f64, state: f64) -> Step {
+fn continuous<F: Real>(u: F, sat: bool, e: F, w: F, sigma: F, state: F) -> Step<F> {
     Step {
         u_sm: u,
         e,
@@ -59,54 +60,63 @@ fn continuous(u: f64, sat: bool, e: f64, w: f64, sigma: f64, state: f64) -> Step
 }
 
 #[inline(always)]
-fn finite_inputs(e: f64, w: f64) -> bool {
+fn finite_inputs<F: Real>(e: F, w: F) -> bool {
     e.is_finite() && w.is_finite()
 }
 
 /// Twisting parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct TwistingParams {
+pub struct TwistingParams<F = f64> {
     /// Saturation U \[V\] > 0.
-    pub amplitude: f64,
+    pub amplitude: F,
     /// r₁ \[V\] > r₂.
-    pub r1: f64,
+    pub r1: F,
     /// r₂ \[V\] > 0.
-    pub r2: f64,
+    pub r2: F,
 }
 
-impl TwistingParams {
+impl<F: Real> TwistingParams<F> {
     /// The default rule: r₁ = 2U/3, r₂ = U/3.
-    pub fn rule(amplitude: f64) -> Self {
+    pub fn rule(amplitude: F) -> Self {
         Self {
             amplitude,
-            r1: 2.0 * amplitude / 3.0,
-            r2: amplitude / 3.0,
+            r1: F::of(2.0) * amplitude / F::of(3.0),
+            r2: amplitude / F::of(3.0),
         }
     }
 }
 
 /// Twisting controller.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Twisting {
-    p: TwistingParams,
+pub struct Twisting<F = f64> {
+    p: TwistingParams<F>,
 }
 
-impl Twisting {
+impl<F: Real> Twisting<F> {
     /// Validates r₁ > r₂ > 0 and U > 0.
-    pub fn new(p: TwistingParams) -> Result<Self, ParamError> {
+    pub fn new(p: TwistingParams<F>) -> Result<Self, ParamError> {
         check_amplitude(p.amplitude)?;
-        check("r2", p.r2, "(0, r1)", |v| v > 0.0)?;
+        check("r2", p.r2, "(0, r1)", |v| v > F::ZERO)?;
         check("r1", p.r1, "(r2, inf)", |v| v > p.r2)?;
         Ok(Self { p })
     }
+
+    /// The same controller in another float type (parameters rounded and validated).
+    pub fn cast<G: Real>(&self) -> Result<Twisting<G>, ParamError> {
+        Twisting::new(TwistingParams {
+            amplitude: cast(self.p.amplitude),
+            r1: cast(self.p.r1),
+            r2: cast(self.p.r2),
+        })
+    }
 }
 
-impl Controller for Twisting {
+impl<F: Real> Controller<F> for Twisting<F> {
     #[inline(always)]
-    fn update(&mut self, e: f64, w: f64) -> Step {
+    fn update(&mut self, e: F, w: F) -> Step<F> {
         if !finite_inputs(e, w) {
-            return Step::invalid(e, w, 0.0);
+            return Step::invalid(e, w, F::ZERO);
         }
         let (u, sat) = saturate(-self.p.r1 * sign(e) - self.p.r2 * sign(w), self.p.amplitude);
         Step {
@@ -114,10 +124,10 @@ impl Controller for Twisting {
             e,
             w,
             sigma: e,
-            sigma_m: 0.0,
+            sigma_m: F::ZERO,
             branch: if sat {
                 Branch::Saturated
-            } else if u == 0.0 {
+            } else if u == F::ZERO {
                 Branch::Off
             } else {
                 Branch::On
@@ -127,7 +137,7 @@ impl Controller for Twisting {
         }
     }
     fn reset(&mut self) {}
-    fn amplitude(&self) -> f64 {
+    fn amplitude(&self) -> F {
         self.p.amplitude
     }
 }
@@ -135,28 +145,28 @@ impl Controller for Twisting {
 /// Super-twisting parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct SuperTwistingParams {
+pub struct SuperTwistingParams<F = f64> {
     /// Saturation U \[V\] > 0.
-    pub amplitude: f64,
+    pub amplitude: F,
     /// k₁ \[V/√m\] > 0.
-    pub k1: f64,
+    pub k1: F,
     /// k₂ \[V/s\] > 0.
-    pub k2: f64,
+    pub k2: F,
     /// Surface slope c \[s\] ≥ 0 of s = e + c·w.
-    pub slope: f64,
+    pub slope: F,
     /// Sampling rate f_s \[Hz\] > 0 (the integral is advanced by 1/f_s per step).
-    pub rate: f64,
+    pub rate: F,
 }
 
-impl SuperTwistingParams {
+impl<F: Real> SuperTwistingParams<F> {
     /// The default rule (module docs) for mass m \[kg\], gain K \[N/V\], bound D \[N\].
-    pub fn rule(amplitude: f64, slope: f64, mass: f64, gain: f64, bound: f64, rate: f64) -> Self {
+    pub fn rule(amplitude: F, slope: F, mass: F, gain: F, bound: F, rate: F) -> Self {
         let l = (gain * amplitude + bound) / mass;
         let b = slope * gain / mass;
         Self {
             amplitude,
-            k1: 1.5 * libm::sqrt(l) / b,
-            k2: 1.1 * l / b,
+            k1: F::of(1.5) * l.sqrt() / b,
+            k2: F::of(1.1) * l / b,
             slope,
             rate,
         }
@@ -165,50 +175,61 @@ impl SuperTwistingParams {
 
 /// Super-twisting controller with its integral state.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SuperTwisting {
-    p: SuperTwistingParams,
-    surface: Surface,
-    ts: f64,
-    v: f64,
+pub struct SuperTwisting<F = f64> {
+    p: SuperTwistingParams<F>,
+    surface: Surface<F>,
+    ts: F,
+    v: F,
 }
 
-impl SuperTwisting {
+impl<F: Real> SuperTwisting<F> {
     /// Validates the gains, slope and rate.
-    pub fn new(p: SuperTwistingParams) -> Result<Self, ParamError> {
+    pub fn new(p: SuperTwistingParams<F>) -> Result<Self, ParamError> {
         check_amplitude(p.amplitude)?;
         // the slope first: the gain rules divide by it
         let surface = Surface::linear(p.slope)?;
-        check("k1", p.k1, "(0, inf)", |v| v > 0.0)?;
-        check("k2", p.k2, "(0, inf)", |v| v > 0.0)?;
-        let rate = check("rate", p.rate, "(0, inf)", |v| v > 0.0)?;
+        check("k1", p.k1, "(0, inf)", |v| v > F::ZERO)?;
+        check("k2", p.k2, "(0, inf)", |v| v > F::ZERO)?;
+        let rate = check("rate", p.rate, "(0, inf)", |v| v > F::ZERO)?;
         Ok(Self {
             surface,
             p,
-            ts: 1.0 / rate,
-            v: 0.0,
+            ts: F::ONE / rate,
+            v: F::ZERO,
+        })
+    }
+
+    /// The same controller, fresh, in another float type (parameters rounded and validated).
+    pub fn cast<G: Real>(&self) -> Result<SuperTwisting<G>, ParamError> {
+        SuperTwisting::new(SuperTwistingParams {
+            amplitude: cast(self.p.amplitude),
+            k1: cast(self.p.k1),
+            k2: cast(self.p.k2),
+            slope: cast(self.p.slope),
+            rate: cast(self.p.rate),
         })
     }
 }
 
-impl Controller for SuperTwisting {
+impl<F: Real> Controller<F> for SuperTwisting<F> {
     #[inline(always)]
-    fn update(&mut self, e: f64, w: f64) -> Step {
+    fn update(&mut self, e: F, w: F) -> Step<F> {
         let Some(s) = sigma_of(&self.surface, e, w) else {
-            return Step::invalid(e, w, 0.0);
+            return Step::invalid(e, w, F::ZERO);
         };
-        let raw = -self.p.k1 * libm::sqrt(libm::fabs(s)) * sign(s) + self.v;
+        let raw = -self.p.k1 * s.abs().sqrt() * sign(s) + self.v;
         let (u, sat) = saturate(raw, self.p.amplitude);
         // conditional integration: not while saturated in the direction of integration
         let dv = -self.p.k2 * sign(s) * self.ts;
-        if !(sat && dv * raw > 0.0) {
+        if !(sat && dv * raw > F::ZERO) {
             self.v = (self.v + dv).clamp(-self.p.amplitude, self.p.amplitude);
         }
         continuous(u, sat, e, w, s, self.v)
     }
     fn reset(&mut self) {
-        self.v = 0.0;
+        self.v = F::ZERO;
     }
-    fn amplitude(&self) -> f64 {
+    fn amplitude(&self) -> F {
         self.p.amplitude
     }
 }
@@ -216,18 +237,18 @@ impl Controller for SuperTwisting {
 /// First-order SM parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct Smc1Params {
+pub struct Smc1Params<F = f64> {
     /// Amplitude U \[V\] > 0.
-    pub amplitude: f64,
+    pub amplitude: F,
     /// Surface slope c \[s\] ≥ 0.
-    pub slope: f64,
+    pub slope: F,
 }
 
-impl Smc1Params {
+impl<F: Real> Smc1Params<F> {
     /// The default rule c = m·v_max/(K·U − D), v_max = √(Δ·(K·U − D)/m) for a step Δ \[m\].
-    pub fn rule(amplitude: f64, mass: f64, gain: f64, bound: f64, step: f64) -> Self {
-        let a = (gain * amplitude - bound).max(f64::MIN_POSITIVE);
-        let vmax = libm::sqrt(libm::fabs(step) * a / mass);
+    pub fn rule(amplitude: F, mass: F, gain: F, bound: F, step: F) -> Self {
+        let a = (gain * amplitude - bound).max(F::MIN_POSITIVE);
+        let vmax = (step.abs() * a / mass).sqrt();
         Self {
             amplitude,
             slope: mass * vmax / a,
@@ -237,26 +258,34 @@ impl Smc1Params {
 
 /// First-order SM on the linear surface σ = e + c·w.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Smc1 {
-    u: f64,
-    surface: Surface,
+pub struct Smc1<F = f64> {
+    u: F,
+    surface: Surface<F>,
 }
 
-impl Smc1 {
+impl<F: Real> Smc1<F> {
     /// Validates U and c.
-    pub fn new(p: Smc1Params) -> Result<Self, ParamError> {
+    pub fn new(p: Smc1Params<F>) -> Result<Self, ParamError> {
         Ok(Self {
             u: check_amplitude(p.amplitude)?,
             surface: Surface::linear(p.slope)?,
         })
     }
+
+    /// The same controller in another float type (parameters rounded and validated).
+    pub fn cast<G: Real>(&self) -> Result<Smc1<G>, ParamError> {
+        Ok(Smc1 {
+            u: check_amplitude(cast(self.u))?,
+            surface: self.surface.cast().validate()?,
+        })
+    }
 }
 
-impl Controller for Smc1 {
+impl<F: Real> Controller<F> for Smc1<F> {
     #[inline(always)]
-    fn update(&mut self, e: f64, w: f64) -> Step {
+    fn update(&mut self, e: F, w: F) -> Step<F> {
         let Some(s) = sigma_of(&self.surface, e, w) else {
-            return Step::invalid(e, w, 0.0);
+            return Step::invalid(e, w, F::ZERO);
         };
         let g = sign(s);
         Step {
@@ -264,14 +293,18 @@ impl Controller for Smc1 {
             e,
             w,
             sigma: s,
-            sigma_m: 0.0,
-            branch: if g == 0.0 { Branch::Off } else { Branch::On },
+            sigma_m: F::ZERO,
+            branch: if g == F::ZERO {
+                Branch::Off
+            } else {
+                Branch::On
+            },
             sigma_m_updated: false,
             valid: true,
         }
     }
     fn reset(&mut self) {}
-    fn amplitude(&self) -> f64 {
+    fn amplitude(&self) -> F {
         self.u
     }
 }
@@ -279,32 +312,32 @@ impl Controller for Smc1 {
 /// PD/PID parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct PidParams {
+pub struct PidParams<F = f64> {
     /// Saturation U \[V\] > 0.
-    pub amplitude: f64,
+    pub amplitude: F,
     /// k_p \[V/m\] ≥ 0.
-    pub kp: f64,
+    pub kp: F,
     /// k_d \[V·s/m\] ≥ 0.
-    pub kd: f64,
+    pub kd: F,
     /// k_i \[V/(m·s)\] ≥ 0 (0: PD).
-    pub ki: f64,
+    pub ki: F,
     /// Sampling rate f_s \[Hz\] > 0.
-    pub rate: f64,
+    pub rate: F,
 }
 
-impl PidParams {
+impl<F: Real> PidParams<F> {
     /// The default rule: critically damped poles at −ω_n, ω_n = 1/(10·μ), k_i = 0.
-    pub fn rule(amplitude: f64, mass: f64, gain: f64, lag: f64, rate: f64) -> Self {
-        let wn = if lag > 0.0 {
-            1.0 / (10.0 * lag)
+    pub fn rule(amplitude: F, mass: F, gain: F, lag: F, rate: F) -> Self {
+        let wn = if lag > F::ZERO {
+            F::ONE / (F::of(10.0) * lag)
         } else {
-            rate / 100.0
+            rate / F::of(100.0)
         };
         Self {
             amplitude,
             kp: mass * wn * wn / gain,
-            kd: 2.0 * mass * wn / gain,
-            ki: 0.0,
+            kd: F::of(2.0) * mass * wn / gain,
+            ki: F::ZERO,
             rate,
         }
     }
@@ -312,31 +345,42 @@ impl PidParams {
 
 /// Saturated PD/PID with a conditionally integrated, clamped integral.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Pid {
-    p: PidParams,
-    ts: f64,
-    integral: f64,
+pub struct Pid<F = f64> {
+    p: PidParams<F>,
+    ts: F,
+    integral: F,
 }
 
-impl Pid {
+impl<F: Real> Pid<F> {
     /// Validates the gains and rate.
-    pub fn new(p: PidParams) -> Result<Self, ParamError> {
+    pub fn new(p: PidParams<F>) -> Result<Self, ParamError> {
         check_amplitude(p.amplitude)?;
-        check("kp", p.kp, "[0, inf)", |v| v >= 0.0)?;
-        check("kd", p.kd, "[0, inf)", |v| v >= 0.0)?;
-        check("ki", p.ki, "[0, inf)", |v| v >= 0.0)?;
-        let rate = check("rate", p.rate, "(0, inf)", |v| v > 0.0)?;
+        check("kp", p.kp, "[0, inf)", |v| v >= F::ZERO)?;
+        check("kd", p.kd, "[0, inf)", |v| v >= F::ZERO)?;
+        check("ki", p.ki, "[0, inf)", |v| v >= F::ZERO)?;
+        let rate = check("rate", p.rate, "(0, inf)", |v| v > F::ZERO)?;
         Ok(Self {
             p,
-            ts: 1.0 / rate,
-            integral: 0.0,
+            ts: F::ONE / rate,
+            integral: F::ZERO,
+        })
+    }
+
+    /// The same controller, fresh, in another float type (parameters rounded and validated).
+    pub fn cast<G: Real>(&self) -> Result<Pid<G>, ParamError> {
+        Pid::new(PidParams {
+            amplitude: cast(self.p.amplitude),
+            kp: cast(self.p.kp),
+            kd: cast(self.p.kd),
+            ki: cast(self.p.ki),
+            rate: cast(self.p.rate),
         })
     }
 }
 
-impl Controller for Pid {
+impl<F: Real> Controller<F> for Pid<F> {
     #[inline(always)]
-    fn update(&mut self, e: f64, w: f64) -> Step {
+    fn update(&mut self, e: F, w: F) -> Step<F> {
         if !finite_inputs(e, w) {
             return Step::invalid(e, w, self.integral);
         }
@@ -345,11 +389,11 @@ impl Controller for Pid {
             return Step::invalid(e, w, self.integral);
         }
         let (u, sat) = saturate(raw, self.p.amplitude);
-        if self.p.ki > 0.0 {
+        if self.p.ki > F::ZERO {
             let next = self.integral + e * self.ts;
             // anti-windup: integrate only when it does not push further into saturation,
             // and keep the integral's contribution within ±U
-            let pushes = sat && (-self.p.ki * e * raw) > 0.0;
+            let pushes = sat && (-self.p.ki * e * raw) > F::ZERO;
             if !pushes && next.is_finite() {
                 let lim = self.p.amplitude / self.p.ki;
                 self.integral = next.clamp(-lim, lim);
@@ -358,9 +402,9 @@ impl Controller for Pid {
         continuous(u, sat, e, w, e, self.integral)
     }
     fn reset(&mut self) {
-        self.integral = 0.0;
+        self.integral = F::ZERO;
     }
-    fn amplitude(&self) -> f64 {
+    fn amplitude(&self) -> F {
         self.p.amplitude
     }
 }
@@ -368,6 +412,10 @@ impl Controller for Pid {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::{
+        Pid, PidParams, Smc1, Smc1Params, SuperTwisting, SuperTwistingParams, Twisting,
+        TwistingParams,
+    };
 
     /// The ideal double integrator ẍ = g·u + d at rate 1/h with exact w = ẋ; returns the time
     /// after which |x| ≤ tol and |ẋ| ≤ tol_v for the rest of `t_end` (None if never).

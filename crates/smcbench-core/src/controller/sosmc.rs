@@ -10,69 +10,101 @@ use super::{check_amplitude, Branch, Controller, Extremum, Step};
 use crate::detector::DetectorKind;
 use crate::error::{check, ParamError};
 use crate::math::sign;
+use crate::real::{cast, Real};
 use crate::surface::Surface;
 
 /// SOSMC parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct SosmcParams {
+pub struct SosmcParams<F = f64> {
     /// Maximal amplitude U \[V\], > 0. Default 0.8.
-    pub amplitude: f64,
+    pub amplitude: F,
     /// Anticipation factor β ∈ [0, 1) \[-\]. Default 0.85.
-    pub beta: f64,
+    pub beta: F,
     /// Modulation factor γ* ≥ 1 \[-\]. Default 1 (bounded control, eq. (11)).
-    pub gamma: f64,
+    pub gamma: F,
     /// σ_M detector. Default `Sample`.
-    pub detector: DetectorKind,
+    pub detector: DetectorKind<F>,
     /// Run the initializing phase eq. (13) until the first extremum. Default off.
     pub init_phase: bool,
 }
 
-impl Default for SosmcParams {
+impl<F: Real> Default for SosmcParams<F> {
     fn default() -> Self {
         Self {
-            amplitude: 0.8,
-            beta: 0.85,
-            gamma: 1.0,
+            amplitude: F::of(0.8),
+            beta: F::of(0.85),
+            gamma: F::ONE,
             detector: DetectorKind::Sample,
             init_phase: false,
         }
     }
 }
 
-/// The running SOSMC controller.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Sosmc {
-    u: f64,
-    beta: f64,
-    gamma: f64,
-    surface: Surface,
-    extremum: Extremum,
+impl<F: Real> SosmcParams<F> {
+    /// The same parameters in another float type (each rounded once).
+    pub fn cast<G: Real>(self) -> SosmcParams<G> {
+        SosmcParams {
+            amplitude: cast(self.amplitude),
+            beta: cast(self.beta),
+            gamma: cast(self.gamma),
+            detector: self.detector.cast(),
+            init_phase: self.init_phase,
+        }
+    }
 }
 
-impl Sosmc {
+/// The running SOSMC controller.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sosmc<F = f64> {
+    u: F,
+    beta: F,
+    gamma: F,
+    surface: Surface<F>,
+    extremum: Extremum<F>,
+}
+
+impl<F: Real> Sosmc<F> {
     /// Validates the parameters and builds the controller on `surface`.
-    pub fn new(params: SosmcParams, surface: Surface) -> Result<Self, ParamError> {
+    pub fn new(params: SosmcParams<F>, surface: Surface<F>) -> Result<Self, ParamError> {
         Ok(Self {
             u: check_amplitude(params.amplitude)?,
-            beta: check("beta", params.beta, "[0, 1)", |v| (0.0..1.0).contains(&v))?,
-            gamma: check("gamma", params.gamma, "[1, inf)", |v| v >= 1.0)?,
+            beta: check("beta", params.beta, "[0, 1)", |v| {
+                (F::ZERO..F::ONE).contains(&v)
+            })?,
+            gamma: check("gamma", params.gamma, "[1, inf)", |v| v >= F::ONE)?,
             surface,
             extremum: Extremum::new(params.detector, params.init_phase)?,
         })
     }
+
+    /// The parameters the controller was built from.
+    pub fn params(&self) -> SosmcParams<F> {
+        SosmcParams {
+            amplitude: self.u,
+            beta: self.beta,
+            gamma: self.gamma,
+            detector: self.extremum.detector.kind(),
+            init_phase: self.extremum.init_phase,
+        }
+    }
+
+    /// The same controller, fresh, in another float type (parameters rounded and validated).
+    pub fn cast<G: Real>(&self) -> Result<Sosmc<G>, ParamError> {
+        Sosmc::new(self.params().cast(), self.surface.cast().validate()?)
+    }
 }
 
-impl Controller for Sosmc {
+impl<F: Real> Controller<F> for Sosmc<F> {
     #[inline(always)]
-    fn update(&mut self, e: f64, w: f64) -> Step {
+    fn update(&mut self, e: F, w: F) -> Step<F> {
         let (u, beta, gamma) = (self.u, self.beta, self.gamma);
         self.extremum
             .step(&self.surface, u, e, w, |sigma, sigma_m| {
                 let s = sign(sigma - beta * sigma_m);
-                if s == 0.0 {
-                    (0.0, Branch::Off)
-                } else if s * sign(sigma_m) >= 0.0 {
+                if s == F::ZERO {
+                    (F::ZERO, Branch::Off)
+                } else if s * sign(sigma_m) >= F::ZERO {
                     (-(u / gamma) * s, Branch::On)
                 } else {
                     (-u * s, Branch::Modulated)
@@ -84,7 +116,7 @@ impl Controller for Sosmc {
         self.extremum.reset();
     }
 
-    fn amplitude(&self) -> f64 {
+    fn amplitude(&self) -> F {
         self.u
     }
 }
@@ -92,6 +124,7 @@ impl Controller for Sosmc {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::{Sosmc, SosmcParams, Surface};
 
     #[test]
     fn modulation_levels() {

@@ -3,44 +3,57 @@
 use super::{check_amplitude, sigma_of, Branch, Controller, Step};
 use crate::error::ParamError;
 use crate::math::sign;
+use crate::real::{cast, Real};
 use crate::surface::Surface;
 
 /// TSM parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct TsmParams {
+pub struct TsmParams<F = f64> {
     /// Switching amplitude U \[V\], > 0. Default 0.8 (paper, Sec. IV).
-    pub amplitude: f64,
+    pub amplitude: F,
 }
 
-impl Default for TsmParams {
+impl<F: Real> Default for TsmParams<F> {
     fn default() -> Self {
-        Self { amplitude: 0.8 }
+        Self {
+            amplitude: F::of(0.8),
+        }
     }
 }
 
 /// The running TSM controller.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Tsm {
-    u: f64,
-    surface: Surface,
+pub struct Tsm<F = f64> {
+    u: F,
+    surface: Surface<F>,
 }
 
-impl Tsm {
+impl<F: Real> Tsm<F> {
     /// Validates U and builds the controller on `surface`.
-    pub fn new(params: TsmParams, surface: Surface) -> Result<Self, ParamError> {
+    pub fn new(params: TsmParams<F>, surface: Surface<F>) -> Result<Self, ParamError> {
         Ok(Self {
             u: check_amplitude(params.amplitude)?,
             surface,
         })
     }
+
+    /// The same controller in another float type (parameters rounded and validated).
+    pub fn cast<G: Real>(&self) -> Result<Tsm<G>, ParamError> {
+        Tsm::new(
+            TsmParams {
+                amplitude: cast(self.u),
+            },
+            self.surface.cast().validate()?,
+        )
+    }
 }
 
-impl Controller for Tsm {
+impl<F: Real> Controller<F> for Tsm<F> {
     #[inline(always)]
-    fn update(&mut self, e: f64, w: f64) -> Step {
+    fn update(&mut self, e: F, w: F) -> Step<F> {
         let Some(sigma) = sigma_of(&self.surface, e, w) else {
-            return Step::invalid(e, w, 0.0);
+            return Step::invalid(e, w, F::ZERO);
         };
         let s = sign(sigma);
         Step {
@@ -48,8 +61,12 @@ impl Controller for Tsm {
             e,
             w,
             sigma,
-            sigma_m: 0.0,
-            branch: if s == 0.0 { Branch::Off } else { Branch::On },
+            sigma_m: F::ZERO,
+            branch: if s == F::ZERO {
+                Branch::Off
+            } else {
+                Branch::On
+            },
             sigma_m_updated: false,
             valid: true,
         }
@@ -57,7 +74,7 @@ impl Controller for Tsm {
 
     fn reset(&mut self) {}
 
-    fn amplitude(&self) -> f64 {
+    fn amplitude(&self) -> F {
         self.u
     }
 }
@@ -65,6 +82,7 @@ impl Controller for Tsm {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::{Surface, Tsm, TsmParams};
 
     #[test]
     fn relay_on_sigma() {
