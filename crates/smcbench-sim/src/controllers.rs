@@ -2,6 +2,7 @@
 //! how its runtime object is built from the scenario's sections.
 
 use serde::{Deserialize, Serialize};
+use smcbench_core::f32::{AnyController as AnyController32, ControlLoop as ControlLoop32};
 use smcbench_core::{
     AnyController, ControlLoop, DetectorKind, EsSosmc, EsSosmcParams, EstimatorParams, ParamError,
     Pid, PidParams, Smc1, Smc1Params, Sosmc, SosmcParams, SuperTwisting, SuperTwistingParams,
@@ -77,12 +78,45 @@ pub enum DetectorName {
     Adaptive,
 }
 
+/// The float type the controller (estimator, surface, detector, law) computes in; the plant,
+/// sensor and metrics are always `f64`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Precision {
+    /// Double precision (the default; the benchmark's pinned numbers).
+    #[default]
+    F64,
+    /// Single precision, as on an MCU with a single-precision FPU: the controller's parameters
+    /// are rounded to `f32` once, each measured error is rounded to `f32`, and the outputs are
+    /// widened back (exactly) for the `f64` plant.
+    F32,
+}
+
+impl Precision {
+    /// The name used in files and flags.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::F64 => "f64",
+            Self::F32 => "f32",
+        }
+    }
+
+    /// `true` for the default, which summaries leave out (so that a default run's JSON is
+    /// the same as before the key existed).
+    pub fn is_f64(&self) -> bool {
+        *self == Self::F64
+    }
+}
+
 /// `[controller]` (docs/model.md §7).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerSection {
     /// Controller kind. Default es-sosmc.
     pub kind: ControllerKind,
+    /// The float type the controller computes in: `"f64"` (default) or `"f32"`.
+    #[serde(default, skip_serializing_if = "Precision::is_f64")]
+    pub precision: Precision,
     /// Switching amplitude U \[V\]. Default 0.8.
     pub amplitude: f64,
     /// SOSMC anticipation factor β \[-\]. Default 0.85.
@@ -383,8 +417,9 @@ impl ControllerKind {
             "noise_gain",
         ];
         match self {
-            Self::Tsm => &["amplitude"],
+            Self::Tsm => &["precision", "amplitude"],
             Self::Sosmc => &[
+                "precision",
                 "amplitude",
                 "beta",
                 "gamma",
@@ -396,6 +431,7 @@ impl ControllerKind {
                 DETECTOR[5],
             ],
             Self::EsSosmc => &[
+                "precision",
                 "amplitude",
                 "beta1",
                 "beta2",
@@ -406,10 +442,10 @@ impl ControllerKind {
                 DETECTOR[4],
                 DETECTOR[5],
             ],
-            Self::Twisting => &["amplitude", "r1", "r2"],
-            Self::SuperTwisting => &["amplitude", "k1", "k2", "slope"],
-            Self::Smc1 => &["amplitude", "slope"],
-            Self::Pd => &["amplitude", "kp", "kd", "ki"],
+            Self::Twisting => &["precision", "amplitude", "r1", "r2"],
+            Self::SuperTwisting => &["precision", "amplitude", "k1", "k2", "slope"],
+            Self::Smc1 => &["precision", "amplitude", "slope"],
+            Self::Pd => &["precision", "amplitude", "kp", "kd", "ki"],
         }
     }
 
@@ -495,6 +531,16 @@ impl ControllerKind {
     /// Estimator + controller.
     pub fn control_loop(self, p: LoopParts<'_>) -> Result<ControlLoop<AnyController>, ParamError> {
         ControlLoop::new(p.estimator(), self.build(p)?)
+    }
+
+    /// Estimator + controller in single precision: the `f64` loop's parameters rounded to
+    /// `f32` once and validated again (a parameter that does not survive the rounding is an
+    /// error naming it).
+    pub fn control_loop_f32(
+        self,
+        p: LoopParts<'_>,
+    ) -> Result<ControlLoop32<AnyController32>, ParamError> {
+        self.control_loop(p)?.cast()
     }
 }
 

@@ -2,11 +2,12 @@
 //! controller computes u_sm from the measured error, u = u_sm + u_gr is held over
 //! [kT_s, (k+1)T_s] (ZOH), and the plant is integrated over the period.
 
+use smcbench_core::f32::{AnyController as AnyController32, ControlLoop as ControlLoop32};
 use smcbench_core::{AnyController, Branch, ControlLoop, Controller, Step};
 
 use crate::metrics::{Accumulator, Metrics};
 use crate::plant::{Plant, State};
-use crate::scenario::{ControllerKind, ScenarioError, ValidScenario};
+use crate::scenario::{ControllerKind, Precision, ScenarioError, ValidScenario};
 use crate::sensor::{RandomForce, Sensor};
 pub use crate::summary::RunSummary;
 
@@ -112,16 +113,28 @@ pub struct Engine<C = AnyController> {
     kind: Option<ControllerKind>,
     plant: Plant,
     control: ControlLoop<C>,
+    /// The single-precision loop that replaces `control` when a built-in kind runs with
+    /// `controller.precision = "f32"`.
+    control32: Option<ControlLoop32<AnyController32>>,
 }
 
 impl Engine<AnyController> {
-    /// The loop for the built-in `kind` on a validated scenario.
+    /// The loop for the built-in `kind` on a validated scenario, in the float type of
+    /// `controller.precision`.
     pub fn new(scenario: &ValidScenario, kind: ControllerKind) -> Result<Self, ScenarioError> {
+        let control32 = match scenario.controller.precision {
+            Precision::F64 => None,
+            Precision::F32 => Some(
+                kind.control_loop_f32(scenario.parts())
+                    .map_err(ScenarioError::from_param)?,
+            ),
+        };
         Ok(Self {
             plant: Plant::new(scenario),
             control: kind
                 .control_loop(scenario.parts())
                 .map_err(ScenarioError::from_param)?,
+            control32,
             scenario: scenario.clone(),
             name: kind.name().into(),
             kind: Some(kind),
@@ -137,7 +150,8 @@ impl Engine<AnyController> {
 impl<C: Controller + Clone> Engine<C> {
     /// The loop around your own `controller`, named `name` in summaries and reports. The
     /// scenario's estimator feeds it (e, w) each sample; its `[controller]` section is not
-    /// used (the controller carries its own parameters).
+    /// used (the controller carries its own parameters, and computes in `f64`:
+    /// `controller.precision` applies to the built-in kinds).
     pub fn custom(
         scenario: &ValidScenario,
         name: &str,
@@ -147,6 +161,7 @@ impl<C: Controller + Clone> Engine<C> {
             plant: Plant::new(scenario),
             control: ControlLoop::new(scenario.parts().estimator(), controller)
                 .map_err(ScenarioError::from_param)?,
+            control32: None,
             scenario: scenario.clone(),
             name: name.into(),
             kind: None,
@@ -182,6 +197,10 @@ impl<C: Controller + Clone> Engine<C> {
         let u_gr = s.plant.gravity_compensation;
         let mut control = self.control.clone();
         control.reset();
+        let mut control32 = self.control32;
+        if let Some(c) = &mut control32 {
+            c.reset();
+        }
         let mut sensor = Sensor::new(s, seed);
         let mut random = RandomForce::new(s, seed);
         let mut state: State = Plant::initial_state(s);
@@ -200,7 +219,12 @@ impl<C: Controller + Clone> Engine<C> {
                 break;
             }
             let x_meas = sensor.measure(state.x);
-            let step = control.update(x_meas - x_r);
+            let e = x_meas - x_r;
+            let step = match &mut control32 {
+                // the measured error rounded to f32 once, the outputs widened exactly
+                Some(c) => c.update(e as f32).cast::<f64>(),
+                None => control.update(e),
+            };
             let u = step.u_sm + u_gr;
             acc.push(
                 k,
@@ -279,6 +303,50 @@ mod tests {
         e.run(4, &mut c);
         assert!(a == b);
         assert!(a != c);
+    }
+
+    #[test]
+    fn precision_f32_runs_the_paper_benchmark_and_differs_slightly_from_f64() {
+        let f64_run = Scenario::paper_default().validate().unwrap();
+        let mut s = Scenario::paper_default();
+        s.controller.precision = Precision::F32;
+        let f32_run = s.validate().unwrap();
+        for kind in ControllerKind::ALL {
+            let (mut a, mut b) = (Vec::new(), Vec::new());
+            let ma = Engine::new(&f64_run, kind).unwrap().run(1, &mut a);
+            let mb = Engine::new(&f32_run, kind).unwrap().run(1, &mut b);
+            // the f32 controller is a different computation: its trace is not the f64 one
+            assert!(a != b, "{kind:?}: f32 trace equals the f64 trace");
+            // every output of the f32 loop is an f32 number widened exactly
+            assert!(b.iter().all(|x| (x.u_sm as f32) as f64 == x.u_sm));
+            // but the same closed loop: a relay decision flipped by rounding changes the
+            // trajectory a little; energy within 5 % and settling within 20 ms (200 samples)
+            assert!(
+                (ma.energy - mb.energy).abs() <= 0.05 * ma.energy,
+                "{kind:?}: energy {} vs {}",
+                ma.energy,
+                mb.energy
+            );
+            let (ta, tb) = (ma.settling_time.unwrap(), mb.settling_time.unwrap());
+            assert!((ta - tb).abs() <= 0.02, "{kind:?}: settling {ta} vs {tb}");
+            assert_eq!(mb.diverged_at, None);
+        }
+    }
+
+    #[test]
+    fn precision_f64_is_the_plain_f64_loop_bit_for_bit() {
+        // an explicit "f64" runs exactly the loop without the key
+        let s = Scenario::paper_default().validate().unwrap();
+        let explicit =
+            Scenario::from_toml("[controller]\nprecision = \"f64\"\n", "t", &[]).unwrap();
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        Engine::new(&s, ControllerKind::EsSosmc)
+            .unwrap()
+            .run(1, &mut a);
+        Engine::new(&explicit, ControllerKind::EsSosmc)
+            .unwrap()
+            .run(1, &mut b);
+        assert!(a == b);
     }
 
     #[test]

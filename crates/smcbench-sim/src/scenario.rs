@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use smcbench_core::ParamError;
 
 pub use crate::controllers::{
-    ControllerKind, ControllerSection, Derivation, DetectorName, LoopParts, ParamSource,
+    ControllerKind, ControllerSection, Derivation, DetectorName, LoopParts, ParamSource, Precision,
 };
 pub use crate::sections::{
     DisturbanceSection, EstimatorSection, IntegratorSection, MetricsSection, PlantSection,
@@ -671,6 +671,8 @@ impl Scenario {
         // optional keys (the peers' gains) are absent from the serialized form when unset
         let mut full = self.clone();
         let c = &mut full.controller;
+        // and so is the default precision
+        c.precision = Precision::F32;
         for k in [
             &mut c.r1,
             &mut c.r2,
@@ -987,6 +989,12 @@ impl Scenario {
             if let Err(e) = kind.control_loop(parts) {
                 return Err(ScenarioError::from_source(parts.param_source(kind, &e), e));
             }
+            // in single precision every parameter must also survive the rounding to f32
+            if s.controller.precision == Precision::F32 {
+                if let Err(e) = kind.control_loop_f32(parts) {
+                    return Err(ScenarioError::from_source(parts.param_source(kind, &e), e));
+                }
+            }
         }
         Ok(ValidScenario(s.clone()))
     }
@@ -1069,6 +1077,55 @@ mod tests {
         let s = Scenario::paper_default();
         let back = Scenario::from_toml(&s.to_toml(), "roundtrip", &[]).unwrap();
         assert_eq!(s, back.into_inner());
+    }
+
+    #[test]
+    fn precision_is_serialized_only_when_it_is_not_f64() {
+        // default runs keep their summary.json byte for byte: no precision key
+        let s = Scenario::paper_default();
+        assert_eq!(s.controller.precision, Precision::F64);
+        let json = serde_json::to_string(&s).unwrap();
+        assert!(!json.contains("precision"), "{json}");
+        assert!(!s.to_toml().contains("precision"));
+        // f32 is written and loads back from TOML and from a summary's JSON
+        let f = Scenario::from_toml("", "t", &["controller.precision=\"f32\"".into()]).unwrap();
+        assert_eq!(f.controller.precision, Precision::F32);
+        let json = serde_json::to_string(&*f).unwrap();
+        assert!(json.contains(r#""precision":"f32""#), "{json}");
+        let back = Scenario::from_json(&json, "j", &[]).unwrap();
+        assert_eq!(back, f);
+        let back = Scenario::from_toml(&f.to_toml(), "t", &[]).unwrap();
+        assert_eq!(back, f);
+        assert!(s.has_key(&["controller".into(), "precision".into()]));
+    }
+
+    #[test]
+    fn precision_accepts_only_f64_and_f32() {
+        for bad in ["f16", "double", "F32", "32"] {
+            let e = Scenario::from_toml("", "t", &[format!("controller.precision=\"{bad}\"")])
+                .unwrap_err();
+            assert!(e.to_string().contains("controller.precision"), "{e}");
+        }
+        for kind in ControllerKind::ALL {
+            assert!(kind.keys().contains(&"precision"), "{kind:?}");
+        }
+    }
+
+    #[test]
+    fn precision_f32_rejects_a_parameter_that_rounds_out_of_range() {
+        // beta1 = 1 - 1e-9 is valid in f64 but rounds to 1.0 in f32
+        let ok = Scenario::from_toml("", "t", &["controller.beta1=0.999999999".into()]);
+        assert!(ok.is_ok());
+        let e = Scenario::from_toml(
+            "",
+            "t",
+            &[
+                "controller.beta1=0.999999999".into(),
+                "controller.precision=\"f32\"".into(),
+            ],
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("controller.beta1"), "{e}");
     }
 
     #[test]

@@ -95,6 +95,22 @@ impl<F: Real> Step<F> {
             valid: false,
         }
     }
+
+    /// The same record in another float type (each number converted through `f64`: exact
+    /// widening `f32` → `f64`, correctly rounded narrowing).
+    #[inline(always)]
+    pub fn cast<G: Real>(self) -> Step<G> {
+        Step {
+            u_sm: crate::real::cast(self.u_sm),
+            e: crate::real::cast(self.e),
+            w: crate::real::cast(self.w),
+            sigma: crate::real::cast(self.sigma),
+            sigma_m: crate::real::cast(self.sigma_m),
+            branch: self.branch,
+            sigma_m_updated: self.sigma_m_updated,
+            valid: self.valid,
+        }
+    }
 }
 
 /// The interface every controller implements; the simulation and bindings drive it.
