@@ -1,0 +1,751 @@
+//! # smcbench-ffi
+//!
+//! The C ABI of the smcbench control loop (velocity estimator + sliding surface + σ_M
+//! detector + law), in double (`SmcLoop`) and single precision (`SmcLoopF32`). The header is
+//! `include/smcbench.h`, generated from this file by cbindgen (`crates/smcbench-ffi/check-header.sh`
+//! regenerates it and fails when the committed one differs).
+//!
+//! ```c
+//! SmcParams p;
+//! smc_params_default(&p);          /* the paper's ES-SOSMC */
+//! SmcLoop loop;                    /* caller-owned, fixed size, no allocation */
+//! int rc = smc_loop_init(&loop, &p);
+//! if (rc != SMC_OK) { puts(smc_error_message(rc)); return 1; }
+//! SmcStep s = smc_loop_update(&loop, x_meas - x_ref);   /* in the 10 kHz interrupt */
+//! ```
+//!
+//! Contract of every entry point: a null pointer is refused (an error code, or an invalid
+//! step), nothing allocates, nothing panics (there is no indexing, unwrapping or arithmetic
+//! that can fail on this side; the core's update is panic-free by design, and an `extern "C"`
+//! function aborts rather than unwinds into C). A loop that was not initialized by a
+//! successful `smc_loop_init` (its `magic` word is not set) gives invalid steps.
+//!
+//! The f32 loop is built from the same double-precision `SmcParams`: the f64 loop is built and
+//! validated, then every parameter is rounded to f32 once and validated again (as
+//! `controller.precision = "f32"` does in the simulator), so both languages and the
+//! simulator run the same f32 numbers.
+#![no_std]
+// Raw pointers from C: this is the one crate of the workspace that needs `unsafe`. Every
+// unsafe block dereferences a pointer that was checked for null, into storage whose size and
+// alignment are checked at compile time below.
+#![allow(unsafe_code)]
+
+// on a host the C library links std's panic runtime (never entered: nothing here panics); on
+// a bare-metal target a C firmware gets this halting handler
+#[cfg(not(target_os = "none"))]
+extern crate std;
+
+#[cfg(target_os = "none")]
+#[panic_handler]
+fn halt(_: &core::panic::PanicInfo) -> ! {
+    loop {}
+}
+
+use core::ffi::{c_char, c_int};
+use core::mem::{align_of, size_of};
+
+use smcbench_core::controller::{AnyController, ControlLoop};
+use smcbench_core::{
+    Branch, DetectorKind, EsSosmc, EsSosmcParams, EstimatorParams, ParamError, Pid, PidParams,
+    Smc1, Smc1Params, Sosmc, SosmcParams, SuperTwisting, SuperTwistingParams, Surface, Tsm,
+    TsmParams, Twisting, TwistingParams,
+};
+
+/// Success.
+pub const SMC_OK: i32 = 0;
+/// A pointer argument was null.
+pub const SMC_ERR_NULL: i32 = -1;
+/// `kind` is not one of the `SMC_KIND_*` values.
+pub const SMC_ERR_KIND: i32 = -2;
+/// `surface` is not one of the `SMC_SURFACE_*` values.
+pub const SMC_ERR_SURFACE: i32 = -3;
+/// `detector` is not one of the `SMC_DETECTOR_*` values.
+pub const SMC_ERR_DETECTOR: i32 = -4;
+/// A parameter is out of range (codes below this one name the parameter: see
+/// `smc_error_message`).
+pub const SMC_ERR_PARAM: i32 = -5;
+
+/// Terminal SM control (u ∈ {−U, U}).
+pub const SMC_KIND_TSM: i32 = 0;
+/// Sub-optimal SM control.
+pub const SMC_KIND_SOSMC: i32 = 1;
+/// Energy-saving sub-optimal SM control (u ∈ {−U, 0, U}).
+pub const SMC_KIND_ES_SOSMC: i32 = 2;
+/// Twisting (peer).
+pub const SMC_KIND_TWISTING: i32 = 3;
+/// Super-twisting (peer).
+pub const SMC_KIND_SUPER_TWISTING: i32 = 4;
+/// First-order SM on the linear surface e + slope·w (peer).
+pub const SMC_KIND_SMC1: i32 = 5;
+/// Saturated PD/PID (peer).
+pub const SMC_KIND_PD: i32 = 6;
+
+/// Terminal surface σ = e + δ·w|w| with δ = α·m/(K·U) from `alpha`, `mass`, `gain`, `amplitude`.
+pub const SMC_SURFACE_TERMINAL: i32 = 0;
+/// Terminal surface with δ given directly (`delta`).
+pub const SMC_SURFACE_TERMINAL_DELTA: i32 = 1;
+/// σ = e.
+pub const SMC_SURFACE_POSITION: i32 = 2;
+/// σ = e + slope·w.
+pub const SMC_SURFACE_LINEAR: i32 = 3;
+
+/// σ_M at a sign change of the sample difference.
+pub const SMC_DETECTOR_SAMPLE: i32 = 0;
+/// Peak confirmed after a retreat of more than `hysteresis` (m).
+pub const SMC_DETECTOR_HYSTERESIS: i32 = 1;
+/// `sample` plus the stall rule (`stall_window`, `stall_band`).
+pub const SMC_DETECTOR_STALL: i32 = 2;
+/// Hysteresis = `noise_gain` × the online σ-noise estimate, plus the stall rule.
+pub const SMC_DETECTOR_ADAPTIVE: i32 = 3;
+
+/// Full amplitude.
+pub const SMC_BRANCH_ON: i32 = 0;
+/// SOSMC's modulated branch.
+pub const SMC_BRANCH_MODULATED: i32 = 1;
+/// Control off (ES-SOSMC's zero band).
+pub const SMC_BRANCH_OFF: i32 = 2;
+/// The initializing phase eq. (13).
+pub const SMC_BRANCH_INIT: i32 = 3;
+/// The sample was rejected (non-finite input, or the loop is not initialized): u_sm = 0.
+pub const SMC_BRANCH_INVALID: i32 = 4;
+/// A continuous law inside its limits.
+pub const SMC_BRANCH_CONTINUOUS: i32 = 5;
+/// A law clipped to ±U.
+pub const SMC_BRANCH_SATURATED: i32 = 6;
+
+/// Every parameter of the control loop. Fill it with `smc_params_default`, change what you
+/// need, pass it to `smc_loop_init` (or `smc_loop_init_f32`). SI units.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SmcParams {
+    /// `SMC_KIND_*`.
+    pub kind: i32,
+    /// `SMC_SURFACE_*` (TSM, SOSMC, ES-SOSMC; the peers use their own surfaces).
+    pub surface: i32,
+    /// Switching amplitude U (V) > 0.
+    pub amplitude: f64,
+    /// ES-SOSMC upper threshold β₁ ∈ [0, 1).
+    pub beta1: f64,
+    /// ES-SOSMC lower threshold β₂ ∈ (−1, β₁].
+    pub beta2: f64,
+    /// SOSMC anticipation factor β ∈ [0, 1).
+    pub beta: f64,
+    /// SOSMC modulation factor γ* ≥ 1.
+    pub gamma: f64,
+    /// Terminal surface α > 0 (`SMC_SURFACE_TERMINAL`).
+    pub alpha: f64,
+    /// Moving mass m (kg) > 0 (`SMC_SURFACE_TERMINAL`).
+    pub mass: f64,
+    /// Force gain K (N/V) > 0 (`SMC_SURFACE_TERMINAL`).
+    pub gain: f64,
+    /// δ (s²/m) > 0 (`SMC_SURFACE_TERMINAL_DELTA`).
+    pub delta: f64,
+    /// Slope c (s) ≥ 0 of `SMC_SURFACE_LINEAR`.
+    pub slope: f64,
+    /// Sampling rate f_s (Hz) > 0 (the rate `smc_loop_update` is called at).
+    pub rate: f64,
+    /// Velocity low-pass cut-off f_c (Hz), 0 < f_c < f_s/2.
+    pub cutoff: f64,
+    /// `SMC_DETECTOR_*`.
+    pub detector: i32,
+    /// Nonzero: run the initializing phase eq. (13) until the first extremum.
+    pub init_phase: i32,
+    /// Stall rule window (samples) ≥ 1 (`SMC_DETECTOR_STALL`, `SMC_DETECTOR_ADAPTIVE`).
+    pub stall_window: u32,
+    /// Hysteresis ε (m) ≥ 0 (`SMC_DETECTOR_HYSTERESIS`).
+    pub hysteresis: f64,
+    /// Stall band (m) ≥ 0.
+    pub stall_band: f64,
+    /// Adaptive detector: ε = noise_gain × σ-noise estimate, ≥ 0.
+    pub noise_gain: f64,
+    /// Twisting r₁ (V) > r₂.
+    pub r1: f64,
+    /// Twisting r₂ (V) ∈ (0, r₁).
+    pub r2: f64,
+    /// Super-twisting k₁ (V/√m) > 0.
+    pub k1: f64,
+    /// Super-twisting k₂ (V/s) > 0.
+    pub k2: f64,
+    /// Slope c (s) ≥ 0 of the smc1 and super-twisting surfaces e + c·w.
+    pub peer_slope: f64,
+    /// PD/PID k_p (V/m) ≥ 0.
+    pub kp: f64,
+    /// PD/PID k_d (V·s/m) ≥ 0.
+    pub kd: f64,
+    /// PD/PID k_i (V/(m·s)) ≥ 0.
+    pub ki: f64,
+}
+
+/// One control step of the double-precision loop.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SmcStep {
+    /// The sliding-mode control u_sm (V) (add your feed-forward, e.g. gravity compensation).
+    pub u_sm: f64,
+    /// σ (m) (NaN on an invalid sample).
+    pub sigma: f64,
+    /// The velocity estimate w (m/s) (NaN on an invalid sample).
+    pub w: f64,
+    /// The last extreme value σ_M (m).
+    pub sigma_m: f64,
+    /// `SMC_BRANCH_*`.
+    pub branch: i32,
+    /// 1: a valid sample; 0: rejected (u_sm = 0, states kept).
+    pub valid: i32,
+    /// 1: σ_M was updated at this sample.
+    pub sigma_m_updated: i32,
+}
+
+/// One control step of the single-precision loop.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SmcStepF32 {
+    /// u_sm (V).
+    pub u_sm: f32,
+    /// σ (m).
+    pub sigma: f32,
+    /// w (m/s).
+    pub w: f32,
+    /// σ_M (m).
+    pub sigma_m: f32,
+    /// `SMC_BRANCH_*`.
+    pub branch: i32,
+    /// 1: a valid sample.
+    pub valid: i32,
+    /// 1: σ_M was updated at this sample.
+    pub sigma_m_updated: i32,
+}
+
+/// Storage words of `SmcLoop` (checked at compile time to hold the loop: 248 bytes on
+/// x86_64 today, the rest is room to grow without an ABI change).
+pub const SMC_LOOP_WORDS: usize = 32;
+/// Storage words of `SmcLoopF32` (132 bytes used on x86_64 and thumbv7em today).
+pub const SMC_LOOP_F32_WORDS: usize = 36;
+
+/// The double-precision control loop: caller-owned storage of fixed size (a global, a static
+/// or a stack variable); initialize it with `smc_loop_init`. Opaque: do not touch the fields.
+#[repr(C)]
+pub struct SmcLoop {
+    /// Set by a successful `smc_loop_init`, cleared by a failed one.
+    pub magic: u32,
+    /// The loop's state (opaque).
+    pub storage: [u64; SMC_LOOP_WORDS],
+}
+
+/// The single-precision control loop (`smc_loop_init_f32`). Opaque.
+#[repr(C)]
+pub struct SmcLoopF32 {
+    /// Set by a successful `smc_loop_init_f32`.
+    pub magic: u32,
+    /// The loop's state (opaque).
+    pub storage: [u32; SMC_LOOP_F32_WORDS],
+}
+
+type Loop64 = ControlLoop<AnyController<f64>, f64>;
+type Loop32 = ControlLoop<AnyController<f32>, f32>;
+
+const MAGIC_F64: u32 = 0x534d_4336; // "SMC6"
+const MAGIC_F32: u32 = 0x534d_4333; // "SMC3"
+
+// The storage holds the loop: size and alignment checked when the crate is compiled, for
+// every target (a larger loop fails the build instead of overrunning the caller's struct).
+const _: () = assert!(size_of::<Loop64>() <= SMC_LOOP_WORDS * 8);
+const _: () = assert!(align_of::<Loop64>() <= align_of::<u64>());
+const _: () = assert!(size_of::<Loop32>() <= SMC_LOOP_F32_WORDS * 4);
+const _: () = assert!(align_of::<Loop32>() <= align_of::<u32>());
+
+macro_rules! params {
+    ($($p:literal, $r:literal;)*) => {
+        [$(
+            (
+                $p,
+                concat!("SmcParams.", $p, " is out of range: allowed ", $r, "\0"),
+                concat!("SmcParams.", $p, " is not finite: allowed a finite number in ", $r, "\0"),
+            ),
+        )*]
+    };
+}
+
+/// The parameters of a loop with the messages of their error codes (NUL-terminated):
+/// parameter `i` has code `-(10 + 2i)` for "out of range" and `-(11 + 2i)` for "not finite".
+const PARAMS: [(&str, &str, &str); 24] = params! {
+    "amplitude", "(0, inf)";
+    "beta1", "[0, 1)";
+    "beta2", "(-1, beta1]";
+    "beta", "[0, 1)";
+    "gamma", "[1, inf)";
+    "alpha", "(0, inf)";
+    "mass", "(0, inf)";
+    "gain", "(0, inf)";
+    "delta", "(0, inf)";
+    "slope", "[0, inf)";
+    "rate", "(0, inf)";
+    "cutoff", "(0, rate/2)";
+    "stall_window", "[1, 4294967295] samples";
+    "hysteresis", "[0, inf)";
+    "stall_band", "[0, inf)";
+    "noise_gain", "[0, inf)";
+    "r1", "(r2, inf)";
+    "r2", "(0, r1)";
+    "k1", "(0, inf)";
+    "k2", "(0, inf)";
+    "peer_slope", "[0, inf)";
+    "kp", "[0, inf)";
+    "kd", "[0, inf)";
+    "ki", "[0, inf)";
+};
+
+/// The index in `PARAMS` of a core error on kind `kind`.
+fn param_index(kind: i32, name: &str) -> Option<usize> {
+    let name = match (kind, name) {
+        // the core names the stall window by the scenario key it comes from
+        (_, "stall_time") => "stall_window",
+        // the peers' own linear surfaces
+        (SMC_KIND_SMC1 | SMC_KIND_SUPER_TWISTING, "slope") => "peer_slope",
+        _ => name,
+    };
+    PARAMS.iter().position(|(p, _, _)| *p == name)
+}
+
+/// The error code of a core parameter error on kind `kind`.
+fn code_of(kind: i32, e: &ParamError) -> i32 {
+    match param_index(kind, e.param) {
+        // at most 23: the codes fit easily
+        Some(i) => {
+            let base = -(10 + 2 * i as i32);
+            if e.allowed == "a finite number" {
+                base - 1
+            } else {
+                base
+            }
+        }
+        None => SMC_ERR_PARAM,
+    }
+}
+
+fn detector(p: &SmcParams) -> Result<DetectorKind, i32> {
+    Ok(match p.detector {
+        SMC_DETECTOR_SAMPLE => DetectorKind::Sample,
+        SMC_DETECTOR_HYSTERESIS => DetectorKind::Hysteresis {
+            epsilon: p.hysteresis,
+        },
+        SMC_DETECTOR_STALL => DetectorKind::Stall {
+            window: p.stall_window,
+            band: p.stall_band,
+        },
+        SMC_DETECTOR_ADAPTIVE => DetectorKind::Adaptive {
+            gain: p.noise_gain,
+            window: p.stall_window,
+            band: p.stall_band,
+        },
+        _ => return Err(SMC_ERR_DETECTOR),
+    })
+}
+
+fn surface(p: &SmcParams) -> Result<Surface, i32> {
+    let s = match p.surface {
+        SMC_SURFACE_TERMINAL => Surface::terminal(p.alpha, p.mass, p.gain, p.amplitude),
+        SMC_SURFACE_TERMINAL_DELTA => Surface::terminal_delta(p.delta),
+        SMC_SURFACE_POSITION => Ok(Surface::Position),
+        SMC_SURFACE_LINEAR => Surface::linear(p.slope),
+        _ => return Err(SMC_ERR_SURFACE),
+    };
+    s.map_err(|e| code_of(p.kind, &e))
+}
+
+/// Builds and validates the double-precision loop from C parameters.
+fn build(p: &SmcParams) -> Result<Loop64, i32> {
+    let code = |e: ParamError| code_of(p.kind, &e);
+    let u = p.amplitude;
+    let controller = match p.kind {
+        SMC_KIND_TSM => {
+            AnyController::Tsm(Tsm::new(TsmParams { amplitude: u }, surface(p)?).map_err(code)?)
+        }
+        SMC_KIND_SOSMC => AnyController::Sosmc(
+            Sosmc::new(
+                SosmcParams {
+                    amplitude: u,
+                    beta: p.beta,
+                    gamma: p.gamma,
+                    detector: detector(p)?,
+                    init_phase: p.init_phase != 0,
+                },
+                surface(p)?,
+            )
+            .map_err(code)?,
+        ),
+        SMC_KIND_ES_SOSMC => AnyController::EsSosmc(
+            EsSosmc::new(
+                EsSosmcParams {
+                    amplitude: u,
+                    beta1: p.beta1,
+                    beta2: p.beta2,
+                    detector: detector(p)?,
+                    init_phase: p.init_phase != 0,
+                },
+                surface(p)?,
+            )
+            .map_err(code)?,
+        ),
+        SMC_KIND_TWISTING => AnyController::Twisting(
+            Twisting::new(TwistingParams {
+                amplitude: u,
+                r1: p.r1,
+                r2: p.r2,
+            })
+            .map_err(code)?,
+        ),
+        SMC_KIND_SUPER_TWISTING => AnyController::SuperTwisting(
+            SuperTwisting::new(SuperTwistingParams {
+                amplitude: u,
+                k1: p.k1,
+                k2: p.k2,
+                slope: p.peer_slope,
+                rate: p.rate,
+            })
+            .map_err(code)?,
+        ),
+        SMC_KIND_SMC1 => AnyController::Smc1(
+            Smc1::new(Smc1Params {
+                amplitude: u,
+                slope: p.peer_slope,
+            })
+            .map_err(code)?,
+        ),
+        SMC_KIND_PD => AnyController::Pid(
+            Pid::new(PidParams {
+                amplitude: u,
+                kp: p.kp,
+                kd: p.kd,
+                ki: p.ki,
+                rate: p.rate,
+            })
+            .map_err(code)?,
+        ),
+        _ => return Err(SMC_ERR_KIND),
+    };
+    ControlLoop::new(
+        EstimatorParams {
+            rate: p.rate,
+            cutoff: p.cutoff,
+        },
+        controller,
+    )
+    .map_err(code)
+}
+
+/// Builds the single-precision loop: the f64 loop, then every parameter rounded to f32 once
+/// and validated again.
+fn build_f32(p: &SmcParams) -> Result<Loop32, i32> {
+    build(p)?.cast::<f32>().map_err(|e| code_of(p.kind, &e))
+}
+
+/// The paper's parameters (Ruderman, IEEE VSS 2024, Sec. IV), as `scenarios/default.toml`:
+/// the core's defaults for the laws and the estimator, the voice-coil rig (m = 0.538 kg,
+/// K = 3.28 N/V, μ = 1.2 ms, D = 1 N, a 15 mm step) for the terminal surface and for the
+/// peers' gain rules.
+pub fn paper_params() -> SmcParams {
+    let (mass, gain, lag, bound, step) = (0.538, 3.28, 0.0012, 1.0, 0.015);
+    let (alpha, linear_slope) = (1.2, 0.01);
+    let es = EsSosmcParams::default();
+    let sos = SosmcParams::default();
+    let est = EstimatorParams::default();
+    let u = es.amplitude;
+    let tw = TwistingParams::rule(u);
+    let peer_slope = Smc1Params::rule(u, mass, gain, bound, step).slope;
+    let st = SuperTwistingParams::rule(u, peer_slope, mass, gain, bound, est.rate);
+    let pd = PidParams::rule(u, mass, gain, lag, est.rate);
+    SmcParams {
+        kind: SMC_KIND_ES_SOSMC,
+        surface: SMC_SURFACE_TERMINAL,
+        amplitude: u,
+        beta1: es.beta1,
+        beta2: es.beta2,
+        beta: sos.beta,
+        gamma: sos.gamma,
+        alpha,
+        mass,
+        gain,
+        delta: alpha * mass / (gain * u),
+        slope: linear_slope,
+        rate: est.rate,
+        cutoff: est.cutoff,
+        // the simulator's default: the stall rule over 10 ms (100 samples), ±0.5 mm
+        detector: SMC_DETECTOR_STALL,
+        init_phase: 0,
+        stall_window: 100,
+        hysteresis: 0.0,
+        stall_band: 5e-4,
+        noise_gain: 3.0,
+        r1: tw.r1,
+        r2: tw.r2,
+        k1: st.k1,
+        k2: st.k2,
+        peer_slope,
+        kp: pd.kp,
+        kd: pd.kd,
+        ki: 0.0,
+    }
+}
+
+fn branch_code(b: Branch) -> i32 {
+    match b {
+        Branch::On => SMC_BRANCH_ON,
+        Branch::Modulated => SMC_BRANCH_MODULATED,
+        Branch::Off => SMC_BRANCH_OFF,
+        Branch::Init => SMC_BRANCH_INIT,
+        Branch::Invalid => SMC_BRANCH_INVALID,
+        Branch::Continuous => SMC_BRANCH_CONTINUOUS,
+        Branch::Saturated => SMC_BRANCH_SATURATED,
+    }
+}
+
+const INVALID_STEP: SmcStep = SmcStep {
+    u_sm: 0.0,
+    sigma: f64::NAN,
+    w: f64::NAN,
+    sigma_m: 0.0,
+    branch: SMC_BRANCH_INVALID,
+    valid: 0,
+    sigma_m_updated: 0,
+};
+
+const INVALID_STEP_F32: SmcStepF32 = SmcStepF32 {
+    u_sm: 0.0,
+    sigma: f32::NAN,
+    w: f32::NAN,
+    sigma_m: 0.0,
+    branch: SMC_BRANCH_INVALID,
+    valid: 0,
+    sigma_m_updated: 0,
+};
+
+/// Fills `p` with the paper's ES-SOSMC (U = 0.8 V, β₁ = 0.85, β₂ = 0.1, terminal surface
+/// α = 1.2 on m = 0.538 kg, K = 3.28 N/V, 10 kHz, 1 kHz cut-off, stall detector 100 samples /
+/// 0.5 mm) and defaults for the other kinds' fields. Does nothing when `p` is null.
+/// # Safety
+/// `p` is null or points to writable storage for one `SmcParams`.
+#[no_mangle]
+pub unsafe extern "C" fn smc_params_default(p: *mut SmcParams) {
+    if p.is_null() {
+        return;
+    }
+    // SAFETY: p is non-null and points to caller-owned SmcParams (the C contract); write does
+    // not read the possibly uninitialized old value.
+    unsafe { p.write(paper_params()) }
+}
+
+/// Validates `p` and initializes `l` with the double-precision loop. Returns `SMC_OK`, or a
+/// negative code (`smc_error_message` names the parameter and its range) and leaves `l`
+/// uninitialized (its updates give invalid steps).
+/// # Safety
+/// `l` is null or points to a writable `SmcLoop`; `p` is null or points to a readable
+/// `SmcParams`.
+#[no_mangle]
+pub unsafe extern "C" fn smc_loop_init(l: *mut SmcLoop, p: *const SmcParams) -> c_int {
+    if l.is_null() || p.is_null() {
+        return SMC_ERR_NULL;
+    }
+    // SAFETY: both non-null, caller-owned and properly aligned (the C types).
+    let (l, p) = unsafe { (&mut *l, &*p) };
+    l.magic = 0;
+    match build(p) {
+        Ok(c) => {
+            // SAFETY: storage is large and aligned enough for Loop64 (compile-time asserts).
+            unsafe { l.storage.as_mut_ptr().cast::<Loop64>().write(c) };
+            l.magic = MAGIC_F64;
+            SMC_OK
+        }
+        Err(code) => code,
+    }
+}
+
+/// The single-precision twin of `smc_loop_init`: the same double-precision parameters,
+/// rounded to f32 once after validation (a parameter that does not survive the rounding is
+/// an error naming it).
+/// # Safety
+/// `l` is null or points to a writable `SmcLoopF32`; `p` is null or points to a readable
+/// `SmcParams`.
+#[no_mangle]
+pub unsafe extern "C" fn smc_loop_init_f32(l: *mut SmcLoopF32, p: *const SmcParams) -> c_int {
+    if l.is_null() || p.is_null() {
+        return SMC_ERR_NULL;
+    }
+    // SAFETY: both non-null, caller-owned and properly aligned.
+    let (l, p) = unsafe { (&mut *l, &*p) };
+    l.magic = 0;
+    match build_f32(p) {
+        Ok(c) => {
+            // SAFETY: storage is large and aligned enough for Loop32 (compile-time asserts).
+            unsafe { l.storage.as_mut_ptr().cast::<Loop32>().write(c) };
+            l.magic = MAGIC_F32;
+            SMC_OK
+        }
+        Err(code) => code,
+    }
+}
+
+/// # Safety
+/// `l` is null or points to a writable `SmcLoop`.
+unsafe fn loop64<'a>(l: *mut SmcLoop) -> Option<&'a mut Loop64> {
+    if l.is_null() {
+        return None;
+    }
+    // SAFETY: non-null caller-owned SmcLoop; its storage holds a Loop64 written by
+    // smc_loop_init when the magic word says so.
+    unsafe {
+        if (*l).magic != MAGIC_F64 {
+            return None;
+        }
+        Some(&mut *(*l).storage.as_mut_ptr().cast::<Loop64>())
+    }
+}
+
+/// # Safety
+/// `l` is null or points to a writable `SmcLoopF32`.
+unsafe fn loop32<'a>(l: *mut SmcLoopF32) -> Option<&'a mut Loop32> {
+    if l.is_null() {
+        return None;
+    }
+    // SAFETY: as loop64, for the f32 loop written by smc_loop_init_f32.
+    unsafe {
+        if (*l).magic != MAGIC_F32 {
+            return None;
+        }
+        Some(&mut *(*l).storage.as_mut_ptr().cast::<Loop32>())
+    }
+}
+
+/// One sample of the measured error e = x_meas − x_ref (m). A non-finite e, a null or an
+/// uninitialized loop give an invalid step (u_sm = 0, `valid` = 0, states kept).
+/// # Safety
+/// `l` is null or points to a writable `SmcLoop` (initialized or not).
+#[no_mangle]
+pub unsafe extern "C" fn smc_loop_update(l: *mut SmcLoop, e: f64) -> SmcStep {
+    // SAFETY: the caller's contract, passed on
+    let Some(c) = (unsafe { loop64(l) }) else {
+        return INVALID_STEP;
+    };
+    let s = c.update(e);
+    SmcStep {
+        u_sm: s.u_sm,
+        sigma: s.sigma,
+        w: s.w,
+        sigma_m: s.sigma_m,
+        branch: branch_code(s.branch),
+        valid: s.valid as i32,
+        sigma_m_updated: s.sigma_m_updated as i32,
+    }
+}
+
+/// The single-precision twin of `smc_loop_update`.
+/// # Safety
+/// `l` is null or points to a writable `SmcLoopF32` (initialized or not).
+#[no_mangle]
+pub unsafe extern "C" fn smc_loop_update_f32(l: *mut SmcLoopF32, e: f32) -> SmcStepF32 {
+    // SAFETY: the caller's contract, passed on
+    let Some(c) = (unsafe { loop32(l) }) else {
+        return INVALID_STEP_F32;
+    };
+    let s = c.update(e);
+    SmcStepF32 {
+        u_sm: s.u_sm,
+        sigma: s.sigma,
+        w: s.w,
+        sigma_m: s.sigma_m,
+        branch: branch_code(s.branch),
+        valid: s.valid as i32,
+        sigma_m_updated: s.sigma_m_updated as i32,
+    }
+}
+
+/// Back to the state after `smc_loop_init` (estimator and controller). Null or uninitialized:
+/// nothing.
+/// # Safety
+/// As `smc_loop_update`.
+#[no_mangle]
+pub unsafe extern "C" fn smc_loop_reset(l: *mut SmcLoop) {
+    // SAFETY: the caller's contract, passed on
+    if let Some(c) = unsafe { loop64(l) } {
+        c.reset();
+    }
+}
+
+/// The single-precision twin of `smc_loop_reset`.
+/// # Safety
+/// As `smc_loop_update_f32`.
+#[no_mangle]
+pub unsafe extern "C" fn smc_loop_reset_f32(l: *mut SmcLoopF32) {
+    // SAFETY: the caller's contract, passed on
+    if let Some(c) = unsafe { loop32(l) } {
+        c.reset();
+    }
+}
+
+/// A static, NUL-terminated message for a return code of `smc_loop_init`: the parameter and
+/// its allowed range for a parameter code. Never null.
+#[no_mangle]
+pub extern "C" fn smc_error_message(code: c_int) -> *const c_char {
+    let s: &str = match code {
+        SMC_OK => "ok\0",
+        SMC_ERR_NULL => "a pointer argument is null\0",
+        SMC_ERR_KIND => "SmcParams.kind is unknown: allowed SMC_KIND_TSM (0) .. SMC_KIND_PD (6)\0",
+        SMC_ERR_SURFACE => {
+            "SmcParams.surface is unknown: allowed SMC_SURFACE_TERMINAL (0) .. SMC_SURFACE_LINEAR (3)\0"
+        }
+        SMC_ERR_DETECTOR => {
+            "SmcParams.detector is unknown: allowed SMC_DETECTOR_SAMPLE (0) .. SMC_DETECTOR_ADAPTIVE (3)\0"
+        }
+        SMC_ERR_PARAM => "a parameter is out of range\0",
+        c if c <= -10 => {
+            let k = -(c as i64) - 10; // c ≤ −10: 0 ≤ k < 2^31
+            let i = (k / 2) as usize;
+            match PARAMS.get(i) {
+                Some((_, range, _)) if k % 2 == 0 => range,
+                Some((_, _, finite)) => finite,
+                None => "unknown error code\0",
+            }
+        }
+        _ => "unknown error code\0",
+    };
+    s.as_ptr().cast()
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use std::ffi::CStr;
+    use std::string::{String, ToString};
+
+    fn msg(code: i32) -> String {
+        // SAFETY: smc_error_message returns a static NUL-terminated string
+        unsafe { CStr::from_ptr(smc_error_message(code)) }
+            .to_str()
+            .unwrap()
+            .to_string()
+    }
+
+    #[test]
+    fn error_messages_are_never_null_for_any_code() {
+        for c in [
+            i32::MIN,
+            -1000,
+            -57,
+            -56,
+            -11,
+            -10,
+            -6,
+            -5,
+            -4,
+            -1,
+            0,
+            1,
+            i32::MAX,
+        ] {
+            assert!(!msg(c).is_empty());
+        }
+        assert_eq!(msg(-1000), "unknown error code");
+        assert_eq!(msg(1), "unknown error code");
+    }
+}
