@@ -38,7 +38,9 @@ extern crate std;
 #[cfg(target_os = "none")]
 #[panic_handler]
 fn halt(_: &core::panic::PanicInfo) -> ! {
-    loop {}
+    loop {
+        core::hint::spin_loop();
+    }
 }
 
 use core::ffi::{c_char, c_int};
