@@ -19,6 +19,10 @@ echo "== cc: the C closed loop against include/smcbench.h and $lib"
 timeout 120 cc -std=c99 -O2 -Wall -Wextra -Werror -pedantic -Iinclude examples/c/closed_loop.c \
     "$lib" -lm -lpthread -ldl -o "$work/closed_loop"
 
+echo "== the README's minimal C program, built with exactly the README's flags"
+timeout 120 cc examples/c/minimal.c -Iinclude "$lib" -lm -lpthread -ldl -o "$work/minimal"
+timeout 60 "$work/minimal"
+
 status=0
 for p in f64 f32; do
     echo "== $p: C closed loop, then the Rust core on the C program's error sequence"

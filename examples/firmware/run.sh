@@ -54,6 +54,11 @@ if ! cmp "$work/outputs.txt" "$work/host.txt"; then
 fi
 echo "ok: $n samples, Cortex-M4F outputs == host f32 outputs, bit for bit"
 
+echo "== the README's minimal no_std program (src/bin/minimal.rs) under QEMU"
+timeout 120 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic \
+    -semihosting-config enable=on,target=native \
+    -kernel "$fw_target/thumbv7em-none-eabihf/release/minimal"
+
 echo "== cost of one update"
 grep '^# samples' "$work/target.txt" | awk '{
     for (i = 1; i <= NF; i++) {
