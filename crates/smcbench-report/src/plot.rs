@@ -164,8 +164,8 @@ const AXIS_MIN_REL_WIDTH: f64 = 1e-9;
 /// The most labelled ticks per axis (plotters' default, stated so that it stays bounded).
 const MAX_TICKS: usize = 10;
 
-/// An axis range that plotters can draw: both ends finite, at most [`AXIS_MAX`] in
-/// magnitude, lo < hi, and a width of at least [`AXIS_MIN_REL_WIDTH`] of the larger |end|.
+/// An axis range that plotters can draw: both ends finite, at most `AXIS_MAX` in
+/// magnitude, lo < hi, and a width of at least `AXIS_MIN_REL_WIDTH` of the larger |end|.
 /// NaN ends fall back to the other end (or (0, 1)); a degenerate range is padded by 10 % of
 /// its magnitude (by 1 around 0).
 pub fn axis_range(lo: f64, hi: f64) -> (f64, f64) {
