@@ -12,20 +12,20 @@
 #define SMC_OK 0
 
 // A pointer argument was null.
-#define SMC_ERR_NULL -1
+#define SMC_ERR_NULL (0 - 1)
 
 // `kind` is not one of the `SMC_KIND_*` values.
-#define SMC_ERR_KIND -2
+#define SMC_ERR_KIND (0 - 2)
 
 // `surface` is not one of the `SMC_SURFACE_*` values.
-#define SMC_ERR_SURFACE -3
+#define SMC_ERR_SURFACE (0 - 3)
 
 // `detector` is not one of the `SMC_DETECTOR_*` values.
-#define SMC_ERR_DETECTOR -4
+#define SMC_ERR_DETECTOR (0 - 4)
 
 // A parameter is out of range (codes below this one name the parameter: see
 // `smc_error_message`).
-#define SMC_ERR_PARAM -5
+#define SMC_ERR_PARAM (0 - 5)
 
 // Terminal SM control (u ∈ {−U, U}).
 #define SMC_KIND_TSM 0

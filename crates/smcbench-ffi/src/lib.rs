@@ -53,19 +53,23 @@ use smcbench_core::{
     TsmParams, Twisting, TwistingParams,
 };
 
+// The negative codes are written `0 - n` because cbindgen parenthesizes a binary expression:
+// `#define SMC_ERR_NULL (0 - 1)` expands safely in any C expression, where `-1` would turn
+// `x-SMC_ERR_NULL` into `x--1`.
+
 /// Success.
 pub const SMC_OK: i32 = 0;
 /// A pointer argument was null.
-pub const SMC_ERR_NULL: i32 = -1;
+pub const SMC_ERR_NULL: i32 = 0 - 1;
 /// `kind` is not one of the `SMC_KIND_*` values.
-pub const SMC_ERR_KIND: i32 = -2;
+pub const SMC_ERR_KIND: i32 = 0 - 2;
 /// `surface` is not one of the `SMC_SURFACE_*` values.
-pub const SMC_ERR_SURFACE: i32 = -3;
+pub const SMC_ERR_SURFACE: i32 = 0 - 3;
 /// `detector` is not one of the `SMC_DETECTOR_*` values.
-pub const SMC_ERR_DETECTOR: i32 = -4;
+pub const SMC_ERR_DETECTOR: i32 = 0 - 4;
 /// A parameter is out of range (codes below this one name the parameter: see
 /// `smc_error_message`).
-pub const SMC_ERR_PARAM: i32 = -5;
+pub const SMC_ERR_PARAM: i32 = 0 - 5;
 
 /// Terminal SM control (u ∈ {−U, U}).
 pub const SMC_KIND_TSM: i32 = 0;
