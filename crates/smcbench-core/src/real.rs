@@ -65,8 +65,22 @@ pub trait Real:
     fn exp(self) -> Self;
     /// The larger of two values; a NaN argument yields the other (IEEE maxNum, `f64::max`).
     fn max(self, other: Self) -> Self;
-    /// `self` limited to `[lo, hi]` (`f64::clamp`; `lo ≤ hi` is the caller's invariant).
+    /// `self` limited to `[lo, hi]`: for `lo ≤ hi` (the caller's invariant) exactly
+    /// `f64::clamp`, but without its panic path (a NaN `self` is returned as is).
     fn clamp(self, lo: Self, hi: Self) -> Self;
+}
+
+/// `f64::clamp`/`f32::clamp`'s two comparisons without their `assert!(lo <= hi)`, so that no
+/// panic path is linked into a controller update (the C ABI promises one).
+#[inline(always)]
+fn clamp_no_panic<F: PartialOrd>(x: F, lo: F, hi: F) -> F {
+    if x < lo {
+        lo
+    } else if x > hi {
+        hi
+    } else {
+        x
+    }
 }
 
 /// Converts between the two float types through `f64` (exact widening, correctly rounded
@@ -117,7 +131,7 @@ impl Real for f64 {
     }
     #[inline(always)]
     fn clamp(self, lo: Self, hi: Self) -> Self {
-        f64::clamp(self, lo, hi)
+        clamp_no_panic(self, lo, hi)
     }
 }
 
@@ -162,7 +176,7 @@ impl Real for f32 {
     }
     #[inline(always)]
     fn clamp(self, lo: Self, hi: Self) -> Self {
-        f32::clamp(self, lo, hi)
+        clamp_no_panic(self, lo, hi)
     }
 }
 
@@ -192,5 +206,34 @@ mod tests {
         assert_eq!(<f32 as Real>::of_u32(16), 16.0);
         assert!(!Real::is_finite(f32::NAN) && Real::is_finite(1.0f32));
         assert_eq!(Real::clamp(3.0f32, -1.0, 1.0), 1.0);
+    }
+
+    #[test]
+    fn clamp_is_bit_identical_to_std_clamp_on_valid_ranges() {
+        let xs = [
+            -2.0,
+            -1.0,
+            -0.0,
+            0.0,
+            0.3,
+            1.0,
+            7.5,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        for &x in &xs {
+            for (lo, hi) in [
+                (-1.0, 1.0),
+                (0.0, 0.0),
+                (-0.0, 0.0),
+                (0.0, -0.0),
+                (0.5, 0.8),
+            ] {
+                assert_eq!(Real::clamp(x, lo, hi).to_bits(), x.clamp(lo, hi).to_bits());
+                let (x, lo, hi) = (x as f32, lo as f32, hi as f32);
+                assert_eq!(Real::clamp(x, lo, hi).to_bits(), x.clamp(lo, hi).to_bits());
+            }
+        }
     }
 }
