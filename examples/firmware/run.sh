@@ -84,3 +84,21 @@ if [ -x "$llvm/llvm-nm" ]; then
         echo "no software double routine (__aeabi_d*) in the firmware"
     fi
 fi
+
+echo "== the C library for thumbv7em-none-eabihf: builds, and links no panic path"
+(cd "$root" && CARGO_TARGET_DIR="$host_target" timeout 900 cargo build --release -p smcbench-ffi \
+    --target thumbv7em-none-eabihf)
+lib="$host_target/thumbv7em-none-eabihf/release/libsmcbench_ffi.a"
+if [ -x "$llvm/llvm-ar" ]; then
+    mkdir "$work/ar"
+    (cd "$work/ar" && "$llvm/llvm-ar" x "$lib")
+    for sym in smc_loop_update_f32 smc_loop_init_f32; do
+        size=$("$llvm/llvm-nm" -S --defined-only "$work"/ar/smcbench_ffi*.o | awk -v s="$sym" '$4 == s { print $2 }')
+        echo "C library $sym: $((16#$size)) bytes of flash"
+    done
+    if "$llvm/llvm-nm" -u "$work"/ar/smcbench_ffi*.o | grep -i panicking; then
+        echo "FAIL: the C library's entry points reference a panic routine" >&2
+        exit 1
+    fi
+    echo "no panic routine referenced by the C library's entry points"
+fi
