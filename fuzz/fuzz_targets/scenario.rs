@@ -17,7 +17,11 @@ fuzz_target!(|data: &[u8]| {
     match Scenario::from_toml(toml, "fuzz.toml", &overrides) {
         Ok(v) => {
             let s = v.clone().into_inner();
-            assert_eq!(s.validate().as_ref(), Ok(&v), "an accepted scenario validates");
+            assert_eq!(
+                s.validate().as_ref(),
+                Ok(&v),
+                "an accepted scenario validates"
+            );
             let back = Scenario::from_toml(&s.to_toml(), "to_toml", &[])
                 .unwrap_or_else(|e| panic!("to_toml loads back: {e}\n{}", s.to_toml()));
             assert_eq!(back, v, "to_toml round-trips");

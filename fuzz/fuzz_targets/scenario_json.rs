@@ -13,7 +13,11 @@ fuzz_target!(|data: &[u8]| {
     match Scenario::from_json(text, "fuzz.json", &[]) {
         Ok(v) => {
             let s = v.clone().into_inner();
-            assert_eq!(s.validate().as_ref(), Ok(&v), "an accepted scenario validates");
+            assert_eq!(
+                s.validate().as_ref(),
+                Ok(&v),
+                "an accepted scenario validates"
+            );
             let json = serde_json::to_string(&s).expect("a scenario serializes to JSON");
             let back = Scenario::from_json(&json, "json", &[])
                 .unwrap_or_else(|e| panic!("JSON loads back: {e}\n{json}"));

@@ -49,7 +49,10 @@ fuzz_target!(|data: &[u8]| {
         }
         Err(e) => {
             one_line(&e.to_string());
-            assert!(finalized.is_err(), "merge refused what finalize accepted: {e}");
+            assert!(
+                finalized.is_err(),
+                "merge refused what finalize accepted: {e}"
+            );
         }
     }
 });

@@ -659,6 +659,21 @@ impl Scenario {
             .map_err(|e| e.locate(origin, lines, &overridden, "--set", &scenario))
     }
 
+    /// Sets one key from a `--set` argument (`section.key=value`) in place and returns the key
+    /// path: an unknown key or a wrong type is refused now, with the message `--set` gives;
+    /// ranges (which may depend on other keys) are checked by [`Scenario::validate`]. The
+    /// Python binding's `Scenario.set` is this.
+    pub fn set(&mut self, arg: &str) -> Result<String, ScenarioError> {
+        let (path, value) = parse_override(arg)?;
+        let mut table = self.table()?;
+        set_path(&mut table, &path, value).map_err(|message| ScenarioError::Override {
+            arg: arg.into(),
+            message,
+        })?;
+        *self = deserialize_named(table, "--set", &BTreeMap::new())?;
+        Ok(path.join("."))
+    }
+
     /// This scenario with `values` set (`section.key` paths), deserialized and validated;
     /// errors name the key with origin `origin` (e.g. `--param`).
     pub fn with_values(
@@ -1341,6 +1356,24 @@ mod tests {
         assert!(s
             .with_values(&[v("nosection.x", toml::Value::Float(1.0))], "--param")
             .is_err());
+    }
+
+    #[test]
+    fn set_checks_keys_and_types_now_and_ranges_at_validation() {
+        let mut s = Scenario::paper_default();
+        assert_eq!(s.set("controller.beta1=0.9").unwrap(), "controller.beta1");
+        assert_eq!(s.controller.beta1, 0.9);
+        // out of range is accepted by set (it may depend on keys set next) and refused later
+        s.set("duration=0.5").unwrap();
+        assert!(s.validate().is_err());
+        s.set("metrics.steady_from=0.25").unwrap();
+        s.validate().unwrap();
+        let before = s.clone();
+        for bad in ["controller.nope=1", "duration=abc", "controller=1", "x"] {
+            let e = s.set(bad).unwrap_err().to_string();
+            assert!(e.starts_with("--set"), "{bad}: {e}");
+            assert_eq!(s, before, "{bad} left the scenario unchanged");
+        }
     }
 
     #[test]

@@ -20,7 +20,6 @@ use smcbench_analysis::sweep::{run_sweep, Param, Shard, SweepDef, SweepOptions};
 use smcbench_analysis::{Contender, CustomController, Progress};
 use smcbench_core::Surface;
 use smcbench_core::{AnyController, Branch, ControlLoop, Controller as CoreController, Step};
-use smcbench_sim::scenario::parse_override;
 use smcbench_sim::{
     ControllerKind, Engine, Observer, Sample, Scenario, ScenarioError, ValidScenario,
 };
@@ -218,27 +217,6 @@ fn toml_literal(v: &Bound<'_, PyAny>) -> PyResult<String> {
     )))
 }
 
-/// Sets `path` in a TOML table (a missing section is created, then rejected by
-/// deserialization as an unknown key, as by `--set`).
-fn set_path(table: &mut toml::Table, path: &[String], value: toml::Value) -> Result<(), String> {
-    match path {
-        [key] => {
-            table.insert(key.clone(), value);
-        }
-        [section, key] => match table
-            .entry(section.clone())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
-        {
-            toml::Value::Table(t) => {
-                t.insert(key.clone(), value);
-            }
-            _ => return Err(format!("`{section}` is not a section")),
-        },
-        _ => return Err("the key must be `key` or `section.key`".into()),
-    }
-    Ok(())
-}
-
 #[pymethods]
 impl PyScenario {
     /// The paper's experiment (the embedded default scenario), like `Scenario.default()`.
@@ -309,36 +287,11 @@ impl PyScenario {
         value: &Bound<'py, PyAny>,
     ) -> PyResult<PyRefMut<'py, Self>> {
         let arg = format!("{key}={}", toml_literal(value)?);
-        let (path, v) = parse_override(&arg).map_err(scenario_err)?;
-        let mut table = toml::Table::try_from(&slf.inner)
-            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-        set_path(&mut table, &path, v).map_err(|message| {
-            scenario_err(ScenarioError::Override {
-                arg: arg.clone(),
-                message,
-            })
-        })?;
-        match toml::Value::Table(table).try_into::<Scenario>() {
-            Ok(s) => {
-                slf.inner = s;
-                let k = path.join(".");
-                if !slf.overridden.contains(&k) {
-                    slf.overridden.push(k);
-                }
-                Ok(slf)
-            }
-            // the library's own message for the same `--set`
-            Err(e) => Err(
-                match Scenario::from_toml(
-                    &slf.inner.to_toml(),
-                    "scenario",
-                    std::slice::from_ref(&arg),
-                ) {
-                    Err(lib) => scenario_err(lib),
-                    Ok(_) => PyValueError::new_err(format!("--set {arg}: {e}")),
-                },
-            ),
+        let k = slf.inner.set(&arg).map_err(scenario_err)?;
+        if !slf.overridden.contains(&k) {
+            slf.overridden.push(k);
         }
+        Ok(slf)
     }
 
     /// The value of one key (`"section.key"` or `"key"`).
