@@ -10,7 +10,7 @@ work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 
 echo "== static library and the Rust replay"
-timeout 900 cargo build --release -p smcbench-ffi --example replay
+timeout 900 cargo build --release -p smcbench-ffi --lib --example replay
 lib="$target/release/libsmcbench_ffi.a"
 replay="$target/release/examples/replay"
 

@@ -16,7 +16,8 @@ echo "== tools"
 if ! command -v qemu-system-arm > /dev/null; then
     sudo=""
     [ "$(id -u)" -eq 0 ] || sudo="sudo"
-    timeout 600 $sudo apt-get install -y qemu-system-arm
+    timeout 600 $sudo apt-get update -q || true
+    DEBIAN_FRONTEND=noninteractive timeout 600 $sudo apt-get install -y -q qemu-system-arm
 fi
 qemu-system-arm --version | head -1
 timeout 300 rustup target add thumbv7em-none-eabihf

@@ -12,7 +12,7 @@
 use std::io::{BufRead, Write};
 
 use smcbench_core::controller::{AnyController, ControlLoop};
-use smcbench_core::{Branch, DetectorKind, EsSosmc, EsSosmcParams, EstimatorParams, Surface};
+use smcbench_core::{DetectorKind, EsSosmc, EsSosmcParams, EstimatorParams, Surface};
 
 /// The paper's ES-SOSMC as the core builds it (the C side uses `smc_params_default`).
 fn paper_loop() -> ControlLoop<AnyController<f64>, f64> {
@@ -28,19 +28,6 @@ fn paper_loop() -> ControlLoop<AnyController<f64>, f64> {
     )
     .expect("valid law");
     ControlLoop::new(EstimatorParams::default(), AnyController::EsSosmc(law)).expect("valid loop")
-}
-
-/// The branch codes of the C header, written out independently of the C ABI crate.
-fn code(b: Branch) -> i32 {
-    match b {
-        Branch::On => 0,
-        Branch::Modulated => 1,
-        Branch::Off => 2,
-        Branch::Init => 3,
-        Branch::Invalid => 4,
-        Branch::Continuous => 5,
-        Branch::Saturated => 6,
-    }
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -71,7 +58,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 s.sigma.to_bits(),
                 s.w.to_bits(),
                 s.sigma_m.to_bits(),
-                code(s.branch),
+                s.branch.code(),
                 s.valid as i32
             )?;
         } else {
@@ -85,7 +72,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 s.sigma.to_bits(),
                 s.w.to_bits(),
                 s.sigma_m.to_bits(),
-                code(s.branch),
+                s.branch.code(),
                 s.valid as i32
             )?;
         }

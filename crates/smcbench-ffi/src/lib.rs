@@ -494,17 +494,16 @@ pub fn paper_params() -> SmcParams {
     }
 }
 
-fn branch_code(b: Branch) -> i32 {
-    match b {
-        Branch::On => SMC_BRANCH_ON,
-        Branch::Modulated => SMC_BRANCH_MODULATED,
-        Branch::Off => SMC_BRANCH_OFF,
-        Branch::Init => SMC_BRANCH_INIT,
-        Branch::Invalid => SMC_BRANCH_INVALID,
-        Branch::Continuous => SMC_BRANCH_CONTINUOUS,
-        Branch::Saturated => SMC_BRANCH_SATURATED,
-    }
-}
+// the header's constants are the core's codes
+const _: () = {
+    assert!(Branch::On.code() == SMC_BRANCH_ON);
+    assert!(Branch::Modulated.code() == SMC_BRANCH_MODULATED);
+    assert!(Branch::Off.code() == SMC_BRANCH_OFF);
+    assert!(Branch::Init.code() == SMC_BRANCH_INIT);
+    assert!(Branch::Invalid.code() == SMC_BRANCH_INVALID);
+    assert!(Branch::Continuous.code() == SMC_BRANCH_CONTINUOUS);
+    assert!(Branch::Saturated.code() == SMC_BRANCH_SATURATED);
+};
 
 const INVALID_STEP: SmcStep = SmcStep {
     u_sm: 0.0,
@@ -638,7 +637,7 @@ pub unsafe extern "C" fn smc_loop_update(l: *mut SmcLoop, e: f64) -> SmcStep {
         sigma: s.sigma,
         w: s.w,
         sigma_m: s.sigma_m,
-        branch: branch_code(s.branch),
+        branch: s.branch.code(),
         valid: s.valid as i32,
         sigma_m_updated: s.sigma_m_updated as i32,
     }
@@ -659,7 +658,7 @@ pub unsafe extern "C" fn smc_loop_update_f32(l: *mut SmcLoopF32, e: f32) -> SmcS
         sigma: s.sigma,
         w: s.w,
         sigma_m: s.sigma_m,
-        branch: branch_code(s.branch),
+        branch: s.branch.code(),
         valid: s.valid as i32,
         sigma_m_updated: s.sigma_m_updated as i32,
     }

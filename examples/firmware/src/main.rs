@@ -17,7 +17,7 @@ use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hio};
 use smcbench_core::controller::{ControlLoop, EsSosmc as EsSosmcG, Step};
-use smcbench_core::{Branch, DetectorKind, EsSosmc, EsSosmcParams, EstimatorParams, Surface};
+use smcbench_core::{DetectorKind, EsSosmc, EsSosmcParams, EstimatorParams, Surface};
 
 /// The ES-SOSMC loop alone (no dispatch over the other kinds): what a firmware would embed.
 type Loop32 = ControlLoop<EsSosmcG<f32>, f32>;
@@ -46,18 +46,6 @@ fn paper_loop() -> Option<Loop32> {
 #[no_mangle]
 pub fn smc_update_f32(l: &mut Loop32, e: f32) -> Step<f32> {
     l.update(e)
-}
-
-fn code(b: Branch) -> i32 {
-    match b {
-        Branch::On => 0,
-        Branch::Modulated => 1,
-        Branch::Off => 2,
-        Branch::Init => 3,
-        Branch::Invalid => 4,
-        Branch::Continuous => 5,
-        Branch::Saturated => 6,
-    }
 }
 
 fn hex(s: &str) -> Option<u32> {
@@ -119,7 +107,7 @@ fn main() -> ! {
             s.sigma.to_bits(),
             s.w.to_bits(),
             s.sigma_m.to_bits(),
-            code(s.branch),
+            s.branch.code(),
             s.valid as i32
         );
         n += 1;

@@ -45,6 +45,21 @@ pub enum Branch {
 }
 
 impl Branch {
+    /// The branch as a small integer: on 0, modulated 1, off 2, init 3, invalid 4,
+    /// continuous 5, saturated 6 (the `SMC_BRANCH_*` codes of the C header, for logs and
+    /// firmware that carry the branch as a number).
+    pub const fn code(self) -> i32 {
+        match self {
+            Self::On => 0,
+            Self::Modulated => 1,
+            Self::Off => 2,
+            Self::Init => 3,
+            Self::Invalid => 4,
+            Self::Continuous => 5,
+            Self::Saturated => 6,
+        }
+    }
+
     /// A short lower-case name, for traces and reports.
     pub fn name(self) -> &'static str {
         match self {
