@@ -331,7 +331,10 @@ pub fn write_design_figures(o: &DesignOutput, dir: &Path) -> Result<()> {
         masked_label: "inadmissible".into(),
         marked: Vec::new(),
         marked_label: String::new(),
+        partial: Vec::new(),
+        partial_label: String::new(),
         diverging: true,
+        z_range: None,
         overlay: vec![Series::line("optimal beta2", black, optimum)],
         size: (1000, 760),
     };
@@ -345,9 +348,20 @@ pub fn write_design_figures(o: &DesignOutput, dir: &Path) -> Result<()> {
     st.commit()
 }
 
+/// The legend of the settling-time map's ringed cells.
+pub const SETTLED_ONLY_LABEL: &str = "not every seed settled: mean of the settled ones";
+
+/// The runs of `c` that settled (`settle`: the settling time's index in the registry).
+fn settled(c: &CellAgg, settle: usize) -> u64 {
+    c.moments[settle].stats().map_or(0, |s| s.n as u64)
+}
+
 /// The heat maps of a sweep over two ranges (every cell aggregated): one per metric with a
-/// map title in the registry (`map-energy`, `map-settling_time`, `map-ss_rms`), written to
-/// `dir`. Inadmissible (β₁, β₂) cells are crossed; invalid or never-settled cells are grey.
+/// map title in the registry (`map-energy`, `map-settling_time`, `map-ss_rms`) and the share
+/// of seeds that settled (`map-settled_share`), written to `dir`. Inadmissible (β₁, β₂)
+/// cells are crossed; invalid or never-settled cells are grey. The settling time is a mean
+/// over the seeds that settled, so the cells where some never did are ringed
+/// ([`SETTLED_ONLY_LABEL`]); their share is on `map-settled_share`.
 /// Returns `false` (and writes nothing) when the sweep is not such a grid.
 pub fn write_sweep_maps(dir: &Path, def: &SweepDef, cells: &[CellAgg]) -> Result<bool> {
     let wanted = def.params.len() == 2
@@ -367,51 +381,152 @@ pub fn write_sweep_maps(dir: &Path, def: &SweepDef, cells: &[CellAgg]) -> Result
         return Ok(false);
     }
     let cell = |ix: usize, iy: usize| cells.get(ix * ys.len() + iy);
+    let grid = |f: &dyn Fn(Option<&CellAgg>) -> f64| -> Vec<Vec<f64>> {
+        (0..ys.len())
+            .map(|iy| (0..xs.len()).map(|ix| f(cell(ix, iy))).collect())
+            .collect()
+    };
+    let marked: Vec<Vec<bool>> = (0..ys.len())
+        .map(|iy| {
+            (0..xs.len())
+                .map(|ix| cell(ix, iy).is_some_and(|c| !c.admissible))
+                .collect()
+        })
+        .collect();
+    let settle = METRICS
+        .iter()
+        .position(|m| m.name == "settling_time")
+        .expect("settling_time is a metric");
+    // a cell's mean settling time is over the seeds that settled: mark the cells where some
+    // seeds never did (censored at T), and give the settled share its own map
+    let partial: Vec<Vec<bool>> = (0..ys.len())
+        .map(|iy| {
+            (0..xs.len())
+                .map(|ix| {
+                    cell(ix, iy).is_some_and(|c| {
+                        let n = settled(c, settle);
+                        c.errors == 0 && n > 0 && n < c.runs
+                    })
+                })
+                .collect()
+        })
+        .collect();
+    let title = |label: &str| {
+        format!(
+            "{label} over {} seeds, scenario \"{}\", seeds from {}",
+            def.seeds, def.scenario.name, def.base_seed
+        )
+    };
+    let map = |title: String, z_label: &str, z: Vec<Vec<f64>>, masked: &str| Heatmap {
+        title,
+        x_label: px.key.clone(),
+        y_label: py.key.clone(),
+        z_label: z_label.into(),
+        xs: xs.clone(),
+        ys: ys.clone(),
+        z,
+        masked_label: masked.into(),
+        marked: marked.clone(),
+        marked_label: "inadmissible (eq. (14)–(16))".into(),
+        partial: Vec::new(),
+        partial_label: String::new(),
+        diverging: false,
+        z_range: None,
+        overlay: Vec::new(),
+        size: (1000, 760),
+    };
     let mut maps = Vec::new();
     for (k, m) in METRICS.iter().enumerate() {
         let Some(label) = m.map else { continue };
-        let z: Vec<Vec<f64>> = (0..ys.len())
-            .map(|iy| {
-                (0..xs.len())
-                    .map(|ix| match cell(ix, iy) {
-                        Some(c) if c.errors == 0 => {
-                            c.moments[k].stats().map(|s| s.mean).unwrap_or(f64::NAN)
-                        }
-                        _ => f64::NAN,
-                    })
-                    .collect()
-            })
-            .collect();
-        let marked: Vec<Vec<bool>> = (0..ys.len())
-            .map(|iy| {
-                (0..xs.len())
-                    .map(|ix| cell(ix, iy).is_some_and(|c| !c.admissible))
-                    .collect()
-            })
-            .collect();
-        maps.push((
-            format!("map-{}", m.name),
-            Fig::Map(Box::new(Heatmap {
-                title: format!(
-                    "{label} over {} seeds, scenario \"{}\", seeds from {}",
-                    def.seeds, def.scenario.name, def.base_seed
-                ),
-                x_label: px.key.clone(),
-                y_label: py.key.clone(),
-                z_label: label.into(),
-                xs: xs.clone(),
-                ys: ys.clone(),
-                z,
-                masked_label: "invalid or never settled".into(),
-                marked,
-                marked_label: "inadmissible (eq. (14)–(16))".into(),
-                diverging: false,
-                overlay: Vec::new(),
-                size: (1000, 760),
-            })),
-        ));
+        let z = grid(&|c| match c {
+            Some(c) if c.errors == 0 => c.moments[k].stats().map(|s| s.mean).unwrap_or(f64::NAN),
+            _ => f64::NAN,
+        });
+        let mut h = map(title(label), label, z, "invalid or never settled");
+        if k == settle {
+            h.title = title(&format!("{label}, of the seeds that settled,"));
+            h.partial = partial.clone();
+            h.partial_label = SETTLED_ONLY_LABEL.into();
+        }
+        maps.push((format!("map-{}", m.name), Fig::Map(Box::new(h))));
     }
+    let share = grid(&|c| match c {
+        Some(c) if c.errors == 0 && c.runs > 0 => settled(c, settle) as f64 / c.runs as f64,
+        _ => f64::NAN,
+    });
+    maps.push((
+        "map-settled_share".into(),
+        Fig::Map(Box::new(Heatmap {
+            z_range: Some((0.0, 1.0)),
+            ..map(
+                title("share of the seeds that settled"),
+                "settled share [-]",
+                share,
+                "invalid (a run failed)",
+            )
+        })),
+    ));
     let figs = render_all(maps)?;
     write_rendered(dir, &figs)?;
     Ok(true)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use smcbench_analysis::stats::Moments;
+    use smcbench_analysis::sweep::Param;
+    use smcbench_sim::ValidScenario;
+
+    /// A 2 × 2 (β₁, β₂) sweep of 4 seeds whose cells settled 4, `partial`, 0 and 4 times.
+    fn maps_of(partial: u64) -> (String, String) {
+        let params = vec![
+            Param::parse("controller.beta1=0.6:0.9:2").unwrap(),
+            Param::parse("controller.beta2=0:0.5:2").unwrap(),
+        ];
+        let def = SweepDef::new(&ValidScenario::paper_default(), params, 4).unwrap();
+        let settle = METRICS
+            .iter()
+            .position(|m| m.name == "settling_time")
+            .unwrap();
+        let cells: Vec<CellAgg> = [4, partial, 0, 4]
+            .iter()
+            .enumerate()
+            .map(|(i, &n)| {
+                let mut moments = vec![Moments::default(); METRICS.len()];
+                for j in 0..4 {
+                    moments[0].push(0.6 + 0.01 * j as f64);
+                }
+                for j in 0..n {
+                    moments[settle].push(0.2 + 0.1 * j as f64);
+                }
+                CellAgg {
+                    cell: i as u64,
+                    controller: "es-sosmc".into(),
+                    admissible: true,
+                    errors: 0,
+                    runs: 4,
+                    moments,
+                }
+            })
+            .collect();
+        let dir = tempfile::tempdir().unwrap();
+        assert!(write_sweep_maps(dir.path(), &def, &cells).unwrap());
+        let read = |f: &str| std::fs::read_to_string(dir.path().join(f)).unwrap();
+        assert!(dir.path().join("map-settled_share.png").is_file());
+        (read("map-settling_time.svg"), read("map-settled_share.svg"))
+    }
+
+    #[test]
+    fn settling_map_rings_the_cells_where_some_seeds_never_settled() {
+        let (settling, share) = maps_of(2);
+        assert!(settling.contains(SETTLED_ONLY_LABEL));
+        // the ringed cell (two circles) and the legend's glyph (two more)
+        assert_eq!(settling.matches("<circle").count(), 4);
+        assert!(share.contains("settled share [-]"));
+        // every seed of a cell settled or none did: nothing to ring
+        let (settling, _) = maps_of(4);
+        assert!(!settling.contains(SETTLED_ONLY_LABEL));
+        assert_eq!(settling.matches("<circle").count(), 0);
+    }
 }

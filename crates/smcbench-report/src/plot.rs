@@ -353,8 +353,15 @@ pub struct Heatmap {
     pub marked: Vec<Vec<bool>>,
     /// Legend text for marked cells.
     pub marked_label: String,
+    /// Cells to mark with an open circle, `partial[iy][ix]`: their value summarizes only part
+    /// of the cell's runs (e.g. a mean settling time over the seeds that settled); may be empty.
+    pub partial: Vec<Vec<bool>>,
+    /// Legend text for partial cells (says what the value leaves out).
+    pub partial_label: String,
     /// Diverging colour map centred on 0 (blue negative, red positive) instead of sequential.
     pub diverging: bool,
+    /// Fixed colour range (e.g. (0, 1) for a share), or the values' range when `None`.
+    pub z_range: Option<(f64, f64)>,
     /// Lines drawn on top.
     pub overlay: Vec<Series>,
     /// Pixel size.
@@ -434,6 +441,9 @@ fn draw_heatmap<DB: DrawingBackend>(
         let m = lo.abs().max(hi.abs()).max(f64::MIN_POSITIVE);
         (lo, hi) = (-m, m);
     }
+    if let Some(r) = h.z_range {
+        (lo, hi) = r;
+    }
     if hi <= lo {
         hi = lo + 1.0;
     }
@@ -510,6 +520,32 @@ fn draw_heatmap<DB: DrawingBackend>(
             .label(&h.marked_label)
             .legend(|(x, y)| {
                 PathElement::new(vec![(x + 2, y - 5), (x + 14, y + 5)], BLACK.stroke_width(1))
+            });
+    }
+    let mut rings = Vec::new();
+    for (iy, &y) in h.ys.iter().enumerate() {
+        for (ix, &x) in h.xs.iter().enumerate() {
+            if h.partial
+                .get(iy)
+                .and_then(|r| r.get(ix))
+                .copied()
+                .unwrap_or(false)
+            {
+                // a white dot ringed in black: visible on every colour of the map
+                rings.push(Circle::new((x, y), 5, BLACK.filled()));
+                rings.push(Circle::new((x, y), 3, WHITE.filled()));
+            }
+        }
+    }
+    if !rings.is_empty() {
+        chart
+            .draw_series(rings)
+            .map_err(err)?
+            .label(&h.partial_label)
+            .legend(|(x, y)| {
+                EmptyElement::at((x + 8, y))
+                    + Circle::new((0, 0), 5, BLACK.filled())
+                    + Circle::new((0, 0), 3, WHITE.filled())
             });
     }
     chart

@@ -113,6 +113,7 @@ fn killed_sweep_resumes_to_the_same_rows_as_an_uninterrupted_one() {
         "map-energy.png",
         "map-settling_time.svg",
         "map-ss_rms.png",
+        "map-settled_share.png",
     ] {
         assert!(d.join("killed").join(f).is_file(), "{f}");
     }
