@@ -42,15 +42,34 @@ impl Stats {
         } else {
             0.0
         };
-        Some(Self {
-            n,
-            mean,
-            std,
-            min: v.iter().copied().fold(f64::INFINITY, f64::min),
-            max: v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-            ci95_lo: mean - half,
-            ci95_hi: mean + half,
-        })
+        Some(
+            Self {
+                n,
+                mean,
+                std,
+                min: v.iter().copied().fold(f64::INFINITY, f64::min),
+                max: v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                ci95_lo: mean - half,
+                ci95_hi: mean + half,
+            }
+            .exact_if_constant(),
+        )
+    }
+
+    /// A constant sample (min = max) has that value as its mean, std 0 and a CI of zero
+    /// width: the rounding of the sum would otherwise leave a std of about 1e-16 of the
+    /// value (printed as `5.6e-16`, not 0).
+    fn exact_if_constant(self) -> Self {
+        if self.min != self.max {
+            return self;
+        }
+        Self {
+            mean: self.min,
+            std: 0.0,
+            ci95_lo: self.min,
+            ci95_hi: self.min,
+            ..self
+        }
     }
 }
 
@@ -96,15 +115,18 @@ impl Moments {
         } else {
             0.0
         };
-        Some(Stats {
-            n: self.n,
-            mean: self.mean,
-            std,
-            min: self.min,
-            max: self.max,
-            ci95_lo: self.mean - half,
-            ci95_hi: self.mean + half,
-        })
+        Some(
+            Stats {
+                n: self.n,
+                mean: self.mean,
+                std,
+                min: self.min,
+                max: self.max,
+                ci95_lo: self.mean - half,
+                ci95_hi: self.mean + half,
+            }
+            .exact_if_constant(),
+        )
     }
 }
 
@@ -140,5 +162,16 @@ mod tests {
         assert!((w.std - s.std).abs() < 1e-15 && (w.ci95_hi - s.ci95_hi).abs() < 1e-14);
         let one = Stats::of([7.0]).unwrap();
         assert_eq!((one.std, one.ci95_lo, one.ci95_hi), (0.0, 7.0, 7.0));
+    }
+
+    #[test]
+    fn a_constant_sample_has_std_zero_and_its_value_as_mean() {
+        // 0.1 + 0.2 + 0.3 ≠ 0.6 in binary: 0.1 thrice sums to 0.30000000000000004
+        let v = [0.1; 3];
+        assert_ne!(v.iter().sum::<f64>() / 3.0, 0.1);
+        let s = Stats::of(v).unwrap();
+        assert_eq!((s.mean, s.std, s.ci95_lo, s.ci95_hi), (0.1, 0.0, 0.1, 0.1));
+        let s = Stats::of([0.8; 32]).unwrap();
+        assert_eq!((s.mean, s.std, s.ci95_lo, s.ci95_hi), (0.8, 0.0, 0.8, 0.8));
     }
 }

@@ -38,7 +38,13 @@ fn parse_shard(s: &str) -> Result<Shard, String> {
 
 /// Design, simulate and benchmark second-order sliding-mode controllers.
 #[derive(Debug, Parser)]
-#[command(name = "smcbench", version, about, propagate_version = true)]
+#[command(
+    name = "smcbench",
+    version,
+    about,
+    propagate_version = true,
+    arg_required_else_help = true
+)]
 pub struct Cli {
     /// The command.
     #[command(subcommand)]

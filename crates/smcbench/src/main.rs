@@ -30,9 +30,14 @@ fn main() -> ExitCode {
         Err(e) => {
             use clap::error::ErrorKind;
             return match e.kind() {
-                ErrorKind::DisplayHelp
-                | ErrorKind::DisplayVersion
-                | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+                // `smcbench` alone: the help, on stderr, as a usage error (exit 2)
+                ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+                    use std::io::Write;
+                    let text = e.render().to_string();
+                    let _ = std::io::stderr().lock().write_all(text.as_bytes());
+                    ExitCode::from(2)
+                }
+                ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
                     use std::io::Write;
                     let text = e.render().to_string();
                     let mut out = std::io::stdout().lock();

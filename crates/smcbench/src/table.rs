@@ -1,18 +1,69 @@
-//! Plain-text tables for the terminal.
+//! Plain-text tables for the terminal, fit to its width.
+//!
+//! No table crate: the tables here are simple (a header, left or right aligned columns), and
+//! the two things needed on a narrow terminal are small: a table with many value columns
+//! (one per controller) is split into blocks of columns that each repeat the label columns,
+//! and a long text column (a meaning) is word-wrapped inside its cell.
+
+use std::io::IsTerminal;
+
+/// The width used when stdout is not a terminal and `$COLUMNS` is not set.
+pub const PIPED_WIDTH: usize = 100;
+
+/// The narrowest width a table is fit to.
+const MIN_WIDTH: usize = 40;
+
+/// The width to fit tables to: `$COLUMNS` when set to a positive number, else the width of
+/// the terminal on stdout, else [`PIPED_WIDTH`].
+pub fn width() -> usize {
+    let columns = std::env::var("COLUMNS").ok();
+    let terminal = || {
+        let out = std::io::stdout();
+        if out.is_terminal() {
+            console::Term::stdout()
+                .size_checked()
+                .map(|(_, cols)| cols as usize)
+        } else {
+            None
+        }
+    };
+    width_from(columns.as_deref(), terminal)
+}
+
+/// [`width`] from the value of `$COLUMNS` and the terminal's width (asked only when needed).
+fn width_from(columns: Option<&str>, terminal: impl FnOnce() -> Option<usize>) -> usize {
+    columns
+        .and_then(|c| c.trim().parse::<usize>().ok())
+        .filter(|&c| c > 0)
+        .or_else(terminal)
+        .filter(|&c| c > 0)
+        .unwrap_or(PIPED_WIDTH)
+        .max(MIN_WIDTH)
+}
 
 /// A table with a header row; columns are padded to their widest cell.
 pub struct Table {
     rows: Vec<Vec<String>>,
     right: Vec<bool>,
+    keep: usize,
 }
 
 impl Table {
-    /// A table with the given header; `right\[i\]` right-aligns column i.
+    /// A table with the given header; `right\[i\]` right-aligns column i. The first column
+    /// labels the rows (see [`Table::labels`]).
     pub fn new(header: &[&str], right: &[bool]) -> Self {
         Self {
             rows: vec![header.iter().map(|s| s.to_string()).collect()],
             right: right.to_vec(),
+            keep: 1,
         }
+    }
+
+    /// The first `n` columns label the rows: when the table is split into blocks of
+    /// columns, each block repeats them.
+    pub fn labels(mut self, n: usize) -> Self {
+        self.keep = n;
+        self
     }
 
     /// Adds a row.
@@ -20,46 +71,174 @@ impl Table {
         self.rows.push(cells);
     }
 
-    /// Renders with two spaces between columns and a rule under the header.
-    pub fn render(&self) -> String {
-        let cols = self.rows.iter().map(|r| r.len()).max().unwrap_or(0);
-        let width: Vec<usize> = (0..cols)
-            .map(|c| {
-                self.rows
-                    .iter()
-                    .filter_map(|r| r.get(c))
-                    .map(|s| s.chars().count())
-                    .max()
-                    .unwrap_or(0)
-            })
-            .collect();
-        let mut out = String::new();
-        for (i, r) in self.rows.iter().enumerate() {
-            let mut line = String::new();
-            for (c, w) in width.iter().enumerate() {
-                let cell = r.get(c).map(String::as_str).unwrap_or("");
-                let pad = w - cell.chars().count();
-                if c > 0 {
-                    line.push_str("  ");
+    fn cols(&self) -> usize {
+        self.rows.iter().map(|r| r.len()).max().unwrap_or(0)
+    }
+
+    fn col_width(&self, c: usize) -> usize {
+        self.rows
+            .iter()
+            .filter_map(|r| r.get(c))
+            .map(|s| s.chars().count())
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// Renders with two spaces between columns and a rule under the header, in at most
+    /// `width` columns: the value columns are split into blocks that fit (each repeating the
+    /// label columns, blocks separated by a blank line), and a last column of left-aligned
+    /// text that still does not fit is word-wrapped. Only a single word wider than the
+    /// room makes a line longer.
+    pub fn render(&self, width: usize) -> String {
+        let cols = self.cols();
+        let keep = self.keep.min(cols);
+        let w: Vec<usize> = (0..cols).map(|c| self.col_width(c)).collect();
+        let span = |cs: &[usize]| cs.iter().map(|&c| w[c]).sum::<usize>() + 2 * cs.len() - 2;
+        let labels: Vec<usize> = (0..keep).collect();
+        let mut blocks: Vec<Vec<usize>> = Vec::new();
+        for c in keep..cols {
+            match blocks.last_mut() {
+                Some(b)
+                    if {
+                        let mut t = b.clone();
+                        t.push(c);
+                        span(&t) <= width
+                    } =>
+                {
+                    b.push(c)
                 }
-                if self.right.get(c).copied().unwrap_or(false) {
-                    line.push_str(&" ".repeat(pad));
-                    line.push_str(cell);
-                } else {
-                    line.push_str(cell);
-                    line.push_str(&" ".repeat(pad));
+                _ => {
+                    let mut b = labels.clone();
+                    b.push(c);
+                    blocks.push(b);
                 }
             }
-            out.push_str(line.trim_end());
-            out.push('\n');
+        }
+        if blocks.is_empty() {
+            blocks.push(labels);
+        }
+        let parts: Vec<String> = blocks.iter().map(|b| self.render_block(b, width)).collect();
+        parts.join("\n")
+    }
+
+    fn render_block(&self, cs: &[usize], width: usize) -> String {
+        let mut w: Vec<usize> = cs.iter().map(|&c| self.col_width(c)).collect();
+        let n = cs.len();
+        let total = |w: &[usize]| w.iter().sum::<usize>() + 2 * n.saturating_sub(1);
+        let last = n.saturating_sub(1);
+        let wrap =
+            n > 1 && total(&w) > width && !self.right.get(cs[last]).copied().unwrap_or(false);
+        if wrap {
+            let others = total(&w) - w[last];
+            w[last] = width.saturating_sub(others).max(12).min(w[last]);
+        }
+        let mut out = String::new();
+        for (i, r) in self.rows.iter().enumerate() {
+            let cell = |k: usize| r.get(cs[k]).map(String::as_str).unwrap_or("");
+            let wrapped = if wrap {
+                wrap_words(cell(last), w[last])
+            } else {
+                vec![cell(last).to_string()]
+            };
+            for (j, tail) in wrapped.iter().enumerate() {
+                let mut line = String::new();
+                for k in 0..n {
+                    let text = if k == last {
+                        tail.as_str()
+                    } else if j == 0 {
+                        cell(k)
+                    } else {
+                        ""
+                    };
+                    if k > 0 {
+                        line.push_str("  ");
+                    }
+                    let pad = w[k].saturating_sub(text.chars().count());
+                    if self.right.get(cs[k]).copied().unwrap_or(false) {
+                        line.push_str(&" ".repeat(pad));
+                        line.push_str(text);
+                    } else {
+                        line.push_str(text);
+                        line.push_str(&" ".repeat(pad));
+                    }
+                }
+                out.push_str(line.trim_end());
+                out.push('\n');
+            }
             if i == 0 {
-                let total: usize = width.iter().sum::<usize>() + 2 * cols.saturating_sub(1);
-                out.push_str(&"-".repeat(total));
+                out.push_str(&"-".repeat(total(&w)));
                 out.push('\n');
             }
         }
         out
     }
+}
+
+/// `text` broken at spaces into lines of at most `width` characters (a longer word gets a
+/// line of its own).
+fn wrap_words(text: &str, width: usize) -> Vec<String> {
+    fill(text.split_whitespace(), "", "", width)
+        .lines()
+        .map(String::from)
+        .collect()
+}
+
+/// The `tokens` joined by spaces into lines of at most `width` characters (a token wider
+/// than the room gets a line of its own), the first line starting with `first`, the others
+/// with `rest`; every line ends in a newline.
+pub fn fill<'a>(
+    tokens: impl IntoIterator<Item = &'a str>,
+    first: &str,
+    rest: &str,
+    width: usize,
+) -> String {
+    let mut out = String::new();
+    let mut line = first.to_string();
+    let mut empty = true;
+    for t in tokens {
+        let len = line.chars().count();
+        if !empty && len + 1 + t.chars().count() > width {
+            out.push_str(&line);
+            out.push('\n');
+            line = rest.to_string();
+            empty = true;
+        }
+        if !empty {
+            line.push(' ');
+        }
+        line.push_str(t);
+        empty = false;
+    }
+    out.push_str(&line);
+    out.push('\n');
+    out
+}
+
+/// The words of `text` to [`fill`]: split at spaces, except before a per cent sign (`100 %`
+/// stays on one line).
+pub fn words(text: &str) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for w in text.split(' ').filter(|w| !w.is_empty()) {
+        match out.last_mut() {
+            Some(prev) if w.starts_with('%') => {
+                prev.push(' ');
+                prev.push_str(w);
+            }
+            _ => out.push(w.to_string()),
+        }
+    }
+    out
+}
+
+/// `text` as lines of at most `width` characters, broken at spaces, each ending in a newline.
+pub fn wrap(text: &str, width: usize) -> String {
+    fill(text.split_whitespace(), "", "", width)
+}
+
+/// `n` and the noun, plural unless n = 1: "1 thread", "4000 runs".
+pub fn count(n: impl Into<u64>, singular: &str, plural: &str) -> String {
+    let n = n.into();
+    format!("{n} {}", if n == 1 { singular } else { plural })
 }
 
 #[cfg(test)]
@@ -76,6 +255,65 @@ mod tests {
         assert_eq!(opt(None), "never");
         let mut t = Table::new(&["a", "value"], &[false, true]);
         t.row(vec!["xx".into(), "1".into()]);
-        assert_eq!(t.render(), "a   value\n---------\nxx      1\n");
+        assert_eq!(t.render(100), "a   value\n---------\nxx      1\n");
+    }
+
+    #[test]
+    fn a_wide_table_splits_into_blocks_that_repeat_the_labels() {
+        let mut t = Table::new(&["metric", "unit", "aaaa", "bbbb", "cccc"], &[false; 5]).labels(2);
+        t.row(vec![
+            "energy".into(),
+            "V s".into(),
+            "1".into(),
+            "2".into(),
+            "3".into(),
+        ]);
+        // one line is 6 + 2 + 4 + 3 × (2 + 4) = 30 wide
+        assert_eq!(t.render(30).lines().count(), 3);
+        let narrow = t.render(24);
+        assert_eq!(
+            narrow,
+            "metric  unit  aaaa  bbbb\n------------------------\nenergy  V s   1     2\n\n\
+             metric  unit  cccc\n------------------\nenergy  V s   3\n"
+        );
+        assert!(narrow.lines().all(|l| l.chars().count() <= 24));
+    }
+
+    #[test]
+    fn a_long_text_column_wraps_inside_its_cell() {
+        let mut t = Table::new(&["metric", "meaning"], &[false, false]);
+        t.row(vec![
+            "ss_rms".into(),
+            "steady-state RMS of x - x_r (true position)".into(),
+        ]);
+        let s = t.render(30);
+        assert!(s.lines().all(|l| l.chars().count() <= 30), "{s}");
+        assert!(s.contains("ss_rms  steady-state RMS of x"), "{s}");
+        assert!(s.contains("\n        - x_r (true position)\n"), "{s}");
+    }
+
+    #[test]
+    fn width_is_columns_else_the_terminal_else_100() {
+        assert_eq!(width_from(Some("120"), || Some(80)), 120);
+        assert_eq!(width_from(None, || Some(80)), 80);
+        assert_eq!(width_from(Some("wide"), || None), PIPED_WIDTH);
+        assert_eq!(width_from(Some("0"), || None), PIPED_WIDTH);
+        assert_eq!(width_from(None, || None), PIPED_WIDTH);
+    }
+
+    #[test]
+    fn filled_lines_fit_and_keep_their_indent() {
+        let items = ["alpha = 1,", "beta = 2,", "gamma = 3"];
+        let s = fill(items, "   ", "   ", 24);
+        assert_eq!(s, "   alpha = 1, beta = 2,\n   gamma = 3\n");
+        assert_eq!(wrap("one two three", 7), "one two\nthree\n");
+        assert_eq!(words("share: 100 %)"), ["share:", "100 %)"]);
+    }
+
+    #[test]
+    fn counts_are_pluralized() {
+        assert_eq!(count(1u64, "thread", "threads"), "1 thread");
+        assert_eq!(count(4000u64, "run", "runs"), "4000 runs");
+        assert_eq!(count(0u64, "seed", "seeds"), "0 seeds");
     }
 }

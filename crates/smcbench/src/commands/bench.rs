@@ -5,6 +5,7 @@ use smcbench_analysis::fmt::num;
 
 use crate::cli::BenchArgs;
 use crate::error::Result;
+use crate::table::count;
 
 /// Runs the command.
 pub fn run(a: BenchArgs) -> Result<()> {
@@ -21,8 +22,10 @@ pub fn run(a: BenchArgs) -> Result<()> {
     }
     let mut text = String::new();
     text += &format!(
-        "smcbench bench on {} ({} threads), smcbench {}\n",
-        out.machine, threads, out.version
+        "smcbench bench on {} ({}), smcbench {}\n",
+        out.machine,
+        count(threads as u64, "thread", "threads"),
+        out.version
     );
     for (k, v) in &out.run_ms {
         text += &format!(
@@ -32,7 +35,8 @@ pub fn run(a: BenchArgs) -> Result<()> {
     }
     text += &format!("  Monte Carlo, 1 thread     {} runs/s\n", num(runs_per_s_1));
     text += &format!(
-        "  Monte Carlo, {threads} threads    {} runs/s ({:.2}x)\n",
+        "  Monte Carlo, {:<13}{} runs/s ({:.2}x)\n",
+        count(threads as u64, "thread", "threads"),
         num(runs_per_s_all),
         out.speedup
     );
@@ -41,9 +45,9 @@ pub fn run(a: BenchArgs) -> Result<()> {
         num(step_ns)
     );
     text += &format!(
-        "  integrator accuracy       {} m max |dx| at {} substep(s) per sample\n",
+        "  integrator accuracy       {} m max |dx| at {} per sample\n",
         num(accuracy_m),
-        out.substeps
+        count(out.substeps as u64, "substep", "substeps")
     );
     let h = &out.halving_m;
     text += &format!(

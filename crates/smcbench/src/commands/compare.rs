@@ -8,16 +8,17 @@ use smcbench_sim::METRICS;
 
 use crate::cli::CompareArgs;
 use crate::error::Result;
-use crate::table::Table;
+use crate::table::{count, fill, words, Table};
 
-/// The terminal report: metrics side by side, statistics over seeds, findings.
-pub fn render(summary: &CompareSummary) -> String {
+/// The terminal report, `width` columns wide: metrics side by side, statistics over seeds,
+/// findings.
+pub fn render(summary: &CompareSummary, width: usize) -> String {
     let names = &summary.controllers;
     let mut out = format!(
-        "smcbench {} compare: scenario \"{}\", {} seed(s) from {}\n\n",
+        "smcbench {} compare: scenario \"{}\", {} from {}\n\n",
         summary.version,
         summary.scenario.name,
-        summary.seeds.len(),
+        count(summary.seeds.len() as u64, "seed", "seeds"),
         summary.seed
     );
     let mut header = vec![
@@ -28,7 +29,7 @@ pub fn render(summary: &CompareSummary) -> String {
     let hdr: Vec<&str> = header.iter().map(String::as_str).collect();
     let mut right = vec![false, false];
     right.extend(names.iter().map(|_| true));
-    let mut t = Table::new(&hdr, &right);
+    let mut t = Table::new(&hdr, &right).labels(2);
     for m in METRICS.iter().filter(|m| m.stat) {
         let mut row = vec![m.name.to_string(), m.unit.to_string()];
         for n in names {
@@ -36,49 +37,35 @@ pub fn render(summary: &CompareSummary) -> String {
         }
         t.row(row);
     }
-    out.push_str(&t.render());
+    out.push_str(&t.render(width));
     if summary.seeds.len() > 1 {
         out.push_str(&format!(
             "\nover {} seeds: mean ± std [95 % CI of the mean]\n",
             summary.seeds.len()
         ));
-        let mut hdr = vec!["metric".to_string()];
-        hdr.extend(names.iter().cloned());
-        let h: Vec<&str> = hdr.iter().map(String::as_str).collect();
-        let mut right = vec![false];
-        right.extend(names.iter().map(|_| true));
-        let mut t = Table::new(&h, &right);
-        for m in METRICS.iter().filter(|m| m.stat) {
-            let mut row = vec![m.name.to_string()];
-            for n in names {
-                row.push(match summary.statistics[n].get(m.name).cloned().flatten() {
-                    Some(st) => format!(
-                        "{} ± {} [{}, {}]",
-                        num(st.mean),
-                        num(st.std),
-                        num(st.ci95_lo),
-                        num(st.ci95_hi)
-                    ),
-                    None => "-".into(),
-                });
-            }
-            t.row(row);
-        }
-        out.push_str(&t.render());
+        out.push_str(&statistics(summary, width));
         let settled: Vec<String> = names
             .iter()
-            .map(|n| format!("{n} {}/{}", summary.settled[n], summary.seeds.len()))
+            .enumerate()
+            .map(|(i, n)| {
+                let sep = if i + 1 < names.len() { "," } else { "" };
+                format!("{n} {}/{}{sep}", summary.settled[n], summary.seeds.len())
+            })
             .collect();
-        out.push_str(&format!("settled: {}\n", settled.join(", ")));
+        let items = std::iter::once("settled:").chain(settled.iter().map(String::as_str));
+        out.push_str(&fill(items, "", "  ", width));
     }
     if let Some(p) = &summary.prediction {
-        out.push_str(&format!(
-            "\nharmonic balance (derived bound): omega = {} rad/s, paper's eq. (27) value = {}, amplitude = {} m, on-fraction = {}\n",
+        let text = format!(
+            "harmonic balance (derived bound): omega = {} rad/s, paper's eq. (27) value = {}, amplitude = {} m, on-fraction = {}",
             num(p.omega),
             num(p.amplitude_paper),
             num(p.amplitude),
             num(p.on_fraction)
-        ));
+        );
+        out.push('\n');
+        let w = words(&text);
+        out.push_str(&fill(w.iter().map(String::as_str), "", "  ", width));
     }
     if summary.findings.is_empty() {
         out.push_str("\nfindings: not evaluated (they compare tsm with es-sosmc; list both in --controllers)\n");
@@ -86,22 +73,32 @@ pub fn render(summary: &CompareSummary) -> String {
         out.push_str("\nfindings (docs/model.md §13)\n");
     }
     for f in &summary.findings {
-        out.push_str(&format!(
-            "  {}. {} — {}",
+        let mut line = format!(
+            "{}. {} — {}",
             f.id,
             f.title,
             if f.holds { "HOLDS" } else { "does not hold" }
-        ));
+        );
         if summary.seeds.len() > 1 {
-            out.push_str(&format!(" (share of seeds: {:.0} %)", 100.0 * f.share));
+            line.push_str(&format!(" (share of seeds: {:.0} %)", 100.0 * f.share));
         }
-        out.push('\n');
+        let w = words(&line);
+        out.push_str(&fill(w.iter().map(String::as_str), "  ", "     ", width));
         let vals: Vec<String> = f
             .values
             .iter()
-            .map(|(k, v)| format!("{k} = {}", opt(*v)))
+            .enumerate()
+            .map(|(i, (k, v))| {
+                let sep = if i + 1 < f.values.len() { "," } else { "" };
+                format!("{k} = {}{sep}", opt(*v))
+            })
             .collect();
-        out.push_str(&format!("     {}\n", vals.join(", ")));
+        out.push_str(&fill(
+            vals.iter().map(String::as_str),
+            "     ",
+            "     ",
+            width,
+        ));
     }
     if !summary.robustness.is_empty() && !summary.findings.is_empty() {
         out.push_str("\nrobustness: share of seeds for which each finding holds\n");
@@ -126,16 +123,77 @@ pub fn render(summary: &CompareSummary) -> String {
             );
             t.row(row);
         }
-        out.push_str(&t.render());
+        out.push_str(&t.render(width));
     }
     out
+}
+
+/// The statistics over seeds: one column per controller (mean ± std [95 % CI]) when that
+/// fits `width`, else one row per metric and controller with the mean, std and CI in columns.
+fn statistics(summary: &CompareSummary, width: usize) -> String {
+    let names = &summary.controllers;
+    let stat = |n: &String, m: &str| summary.statistics[n].get(m).cloned().flatten();
+    let mut hdr = vec!["metric".to_string()];
+    hdr.extend(names.iter().cloned());
+    let h: Vec<&str> = hdr.iter().map(String::as_str).collect();
+    let mut right = vec![false];
+    right.extend(names.iter().map(|_| true));
+    let mut wide = Table::new(&h, &right);
+    for m in METRICS.iter().filter(|m| m.stat) {
+        let mut row = vec![m.name.to_string()];
+        for n in names {
+            row.push(match stat(n, m.name) {
+                Some(st) => format!(
+                    "{} ± {} [{}, {}]",
+                    num(st.mean),
+                    num(st.std),
+                    num(st.ci95_lo),
+                    num(st.ci95_hi)
+                ),
+                None => "-".into(),
+            });
+        }
+        wide.row(row);
+    }
+    let text = wide.render(usize::MAX);
+    if text.lines().all(|l| l.chars().count() <= width) {
+        return text;
+    }
+    let mut long = Table::new(
+        &[
+            "metric",
+            "unit",
+            "controller",
+            "mean",
+            "std",
+            "95 % CI of the mean",
+        ],
+        &[false, false, false, true, true, false],
+    )
+    .labels(3);
+    for m in METRICS.iter().filter(|m| m.stat) {
+        for (i, n) in names.iter().enumerate() {
+            let (metric, unit) = if i == 0 { (m.name, m.unit) } else { ("", "") };
+            let mut row = vec![metric.to_string(), unit.to_string(), n.clone()];
+            match stat(n, m.name) {
+                Some(st) => row.extend([
+                    num(st.mean),
+                    num(st.std),
+                    format!("[{}, {}]", num(st.ci95_lo), num(st.ci95_hi)),
+                ]),
+                None => row.extend(["-", "-", "-"].map(String::from)),
+            }
+            long.row(row);
+        }
+    }
+    long.render(width)
 }
 
 /// Runs the command.
 pub fn run(a: CompareArgs) -> Result<()> {
     let scenario = super::load_scenario(&a.scenario)?;
     let contenders: Vec<Contender> = a.controllers.iter().map(|c| c.0.into()).collect();
-    let bar = super::progress_bar("{msg} [{bar:40}] {pos}/{len} seeds, {per_sec}, eta {eta}");
+    let bar = super::progress_bar("{msg} [{bar:40}] {pos}/{len} seeds, {rate}, eta {eta}");
     let drive = super::drive(&bar);
     let opts = CompareOptions {
         seeds: a.seeds,
@@ -160,8 +218,11 @@ pub fn run(a: CompareArgs) -> Result<()> {
     if a.json {
         super::print_json(&c.summary)?;
     } else {
-        let mut text = render(&c.summary);
-        text += &format!("\nwrote {}/ (summary.json, trace-*.csv, position/energy/control/phase .svg and .png, report.html)\n", a.out.display());
+        let width = crate::table::width();
+        let mut text = render(&c.summary, width);
+        let wrote = format!("wrote {}/ (summary.json, trace-*.csv, position/energy/control/phase .svg and .png, report.html)", a.out.display());
+        text.push('\n');
+        text += &fill(words(&wrote).iter().map(String::as_str), "", "  ", width);
         super::print_out(&text)?;
     }
     Ok(())

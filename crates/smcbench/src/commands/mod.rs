@@ -9,8 +9,10 @@ mod run;
 mod sweep;
 
 use std::io::{IsTerminal, Write};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
 
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressState, ProgressStyle};
 use smcbench_sim::{Scenario, ValidScenario};
 
 use crate::cli::{Cli, Command, ScenarioArgs};
@@ -73,7 +75,9 @@ pub fn print_json(v: &impl serde::Serialize) -> Result<()> {
     print_out(&s)
 }
 
-/// A progress bar on stderr when it is a terminal, hidden otherwise.
+/// A progress bar on stderr when it is a terminal, hidden otherwise (then [`drive`] prints a
+/// few lines instead). `template` may use `{rate}`: the items per second as a whole number
+/// (`233/s`).
 pub fn progress_bar(template: &str) -> ProgressBar {
     let bar = if std::io::stderr().is_terminal() {
         ProgressBar::with_draw_target(Some(0), ProgressDrawTarget::stderr())
@@ -81,19 +85,151 @@ pub fn progress_bar(template: &str) -> ProgressBar {
         ProgressBar::hidden()
     };
     if let Ok(style) = ProgressStyle::with_template(template) {
-        bar.set_style(style.progress_chars("=> "));
+        let style = style
+            .with_key("rate", |s: &ProgressState, w: &mut dyn std::fmt::Write| {
+                let _ = std::fmt::Write::write_str(w, &rate(s.per_sec()));
+            })
+            .progress_chars("=> ");
+        bar.set_style(style);
     }
     bar
 }
 
-/// The library's progress callback driving `bar` (its message is the phase).
+/// A rate as a whole number per second: `233/s` (`0.5/s` below 1/s).
+pub fn rate(per_sec: f64) -> String {
+    if !per_sec.is_finite() || per_sec <= 0.0 {
+        "0/s".into()
+    } else if per_sec < 1.0 {
+        format!("{per_sec:.1}/s")
+    } else {
+        format!("{per_sec:.0}/s")
+    }
+}
+
+/// How long a phase runs before a piped run reports on it.
+const PIPED_AFTER: Duration = Duration::from_secs(2);
+
+/// The progress lines of a run whose stderr is not a terminal: one at each quarter of a
+/// phase (25, 50, 75 and 100 %), once the phase has run for [`PIPED_AFTER`], so that a short
+/// run stays quiet and a long one shows a few signs of life.
+#[derive(Debug)]
+pub struct PipedLines {
+    phase: String,
+    total: u64,
+    start: Instant,
+    next: u64,
+}
+
+impl PipedLines {
+    /// Nothing reported yet; the first update starts the first phase.
+    pub fn new(now: Instant) -> Self {
+        Self {
+            phase: String::new(),
+            total: 0,
+            start: now,
+            next: 1,
+        }
+    }
+
+    /// The line to print for `done` of `total` items of `phase` at `now`, if any.
+    pub fn update(&mut self, phase: &str, done: u64, total: u64, now: Instant) -> Option<String> {
+        if phase != self.phase || total != self.total {
+            *self = Self {
+                phase: phase.to_string(),
+                total,
+                start: now,
+                next: 1,
+            };
+        }
+        let mut reached = false;
+        while self.next <= 4 && total > 0 && done.saturating_mul(4) >= self.next * total {
+            self.next += 1;
+            reached = true;
+        }
+        let elapsed = now.saturating_duration_since(self.start);
+        if !reached || elapsed < PIPED_AFTER {
+            return None;
+        }
+        let per_sec = done as f64 / elapsed.as_secs_f64();
+        let eta = if per_sec > 0.0 && done < total {
+            format!(
+                ", eta {} s",
+                smcbench_analysis::fmt::compact(
+                    ((total - done.min(total)) as f64 / per_sec).round()
+                )
+            )
+        } else {
+            String::new()
+        };
+        Some(format!(
+            "smcbench: {phase}: {done}/{total} ({:.0} %), {}{eta}",
+            100.0 * done as f64 / total as f64,
+            rate(per_sec)
+        ))
+    }
+}
+
+/// The library's progress callback driving `bar` (its message is the phase); when the bar is
+/// hidden (stderr is not a terminal), a few [`PipedLines`] on stderr instead.
 pub fn drive(bar: &ProgressBar) -> impl Fn(smcbench_analysis::Progress) + Sync + '_ {
+    let piped = bar
+        .is_hidden()
+        .then(|| Mutex::new(PipedLines::new(Instant::now())));
     move |p| {
+        if let Some(lines) = &piped {
+            let line = lines
+                .lock()
+                .ok()
+                .and_then(|mut l| l.update(p.phase, p.done, p.total, Instant::now()));
+            if let Some(line) = line {
+                // a failing stderr is ignored: the run goes on
+                let _ = writeln!(std::io::stderr().lock(), "{line}");
+            }
+            return;
+        }
         if bar.length() != Some(p.total) || bar.message() != p.phase {
             bar.set_length(p.total);
             bar.set_message(p.phase.to_string());
             bar.reset();
         }
         bar.set_position(p.done);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rates_are_whole_numbers_per_second() {
+        assert_eq!(rate(233.4567), "233/s");
+        assert_eq!(rate(0.25), "0.2/s");
+        assert_eq!(rate(f64::NAN), "0/s");
+    }
+
+    #[test]
+    fn a_piped_long_phase_reports_its_quarters_and_a_short_one_nothing() {
+        let t0 = Instant::now();
+        let at = |ms: u64| t0 + Duration::from_millis(ms);
+        let mut p = PipedLines::new(t0);
+        // a short phase: done within 2 s, no line at all
+        for k in 0..=100 {
+            assert_eq!(p.update("short", k, 100, at(10 * k)), None);
+        }
+        // a long one from t = 2 s: the quarter reached before 2 s into it is skipped
+        assert_eq!(p.update("sweep", 0, 400, at(2000)), None);
+        assert_eq!(p.update("sweep", 100, 400, at(3000)), None);
+        let half = p.update("sweep", 200, 400, at(4500)).unwrap();
+        assert_eq!(half, "smcbench: sweep: 200/400 (50 %), 80/s, eta 3 s");
+        assert_eq!(p.update("sweep", 250, 400, at(5000)), None);
+        assert!(p
+            .update("sweep", 300, 400, at(6000))
+            .unwrap()
+            .contains("(75 %)"));
+        assert!(p
+            .update("sweep", 400, 400, at(7000))
+            .unwrap()
+            .contains("400/400 (100 %)"));
+        assert_eq!(p.update("sweep", 400, 400, at(7100)), None);
     }
 }

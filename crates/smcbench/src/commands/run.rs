@@ -7,27 +7,51 @@ use smcbench_sim::{Engine, RunSummary, METRICS};
 
 use crate::cli::RunArgs;
 use crate::error::{CliError, Result};
-use crate::table::Table;
+use crate::table::{count, wrap, Table};
 
-/// The human-readable summary: the registry's table metrics with unit and meaning.
-pub fn render_summary(r: &RunSummary) -> String {
+/// The mark of the chattering metrics when their spectral peak sits at the band's edge.
+pub const AT_EDGE_MARK: &str = " (edge*)";
+
+/// The human-readable summary, `width` columns wide: the registry's table metrics with unit
+/// and meaning. A chattering peak at the lower edge of the search band (`chatter_at_edge`) is
+/// flagged on its two rows and explained under the table.
+pub fn render_summary(r: &RunSummary, width: usize) -> String {
     let mut t = Table::new(
         &["metric", "value", "unit", "meaning"],
         &[false, true, false, false],
     );
     for m in METRICS.iter().filter(|m| m.table) {
         let v = (m.get)(r);
-        let text = match v {
+        let mut text = match v {
             Some(x) if m.count => format!("{x}"),
             _ => opt(v),
         };
+        if r.chatter_at_edge && v.is_some() && m.name.starts_with("chatter_") {
+            text.push_str(AT_EDGE_MARK);
+        }
         t.row(vec![m.name.into(), text, m.unit.into(), m.meaning.into()]);
     }
     let mut out = format!(
-        "smcbench {} run: {} on scenario \"{}\", seed {}, {} samples ({} s)\n\n",
-        r.version, r.controller, r.scenario.name, r.seed, r.samples, r.duration
+        "smcbench {} run: {} on scenario \"{}\", seed {}, {} ({} s)\n\n",
+        r.version,
+        r.controller,
+        r.scenario.name,
+        r.seed,
+        count(r.samples, "sample", "samples"),
+        r.duration
     );
-    out.push_str(&t.render());
+    out.push_str(&t.render(width));
+    if r.chatter_at_edge {
+        out.push_str(&wrap(
+            &format!(
+                "* chatter_at_edge: the spectral peak sits at the lower edge of the search band \
+             (metrics.chatter_min_freq = {} Hz): the spectrum rises towards it and no chattering \
+             line stands out, so chatter_freq and chatter_amp describe noise-driven wander",
+                compact(r.scenario.metrics.chatter_min_freq)
+            ),
+            width,
+        ));
+    }
     out.push_str(&format!(
         "\ndesign bound D = {} N, authority K*U = {} N{}{}\n",
         num(r.disturbance_design_bound),
@@ -51,8 +75,12 @@ pub fn render_summary(r: &RunSummary) -> String {
     }
     if r.invalid_samples > 0 {
         out.push_str(&format!(
-            "{} samples were rejected as non-finite\n",
-            r.invalid_samples
+            "{} rejected as non-finite\n",
+            if r.invalid_samples == 1 {
+                "1 sample was".to_string()
+            } else {
+                format!("{} samples were", r.invalid_samples)
+            }
         ));
     }
     out
@@ -83,7 +111,7 @@ pub fn run(a: RunArgs) -> Result<()> {
     if a.json {
         super::print_json(&summary)?;
     } else {
-        let mut text = render_summary(&summary);
+        let mut text = render_summary(&summary, crate::table::width());
         if let Some(dir) = &a.out {
             text += &format!("wrote {0}/trace.csv and {0}/summary.json\n", dir.display());
         }

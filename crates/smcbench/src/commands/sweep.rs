@@ -5,6 +5,7 @@ use smcbench_analysis::sweep::{merge as merge_dirs, run_sweep, Param, SweepDef, 
 
 use crate::cli::{MergeArgs, SweepArgs};
 use crate::error::Result;
+use crate::table::count;
 
 /// Runs the command.
 pub fn run(a: SweepArgs) -> Result<()> {
@@ -15,7 +16,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
         .map(|p| Param::parse(p))
         .collect::<std::result::Result<Vec<_>, _>>()?;
     let def = SweepDef::new(&scenario, params, a.seeds)?;
-    let bar = super::progress_bar("sweep [{bar:40}] {pos}/{len} runs, {per_sec}, eta {eta}");
+    let bar = super::progress_bar("sweep [{bar:40}] {pos}/{len} runs, {rate}, eta {eta}");
     let drive = super::drive(&bar);
     let report = run_sweep(
         &def,
@@ -34,16 +35,22 @@ pub fn run(a: SweepArgs) -> Result<()> {
     }
     let m = &report.manifest;
     let mut text = format!(
-        "smcbench sweep: {} cells x {} seeds = {} runs{}; {} run now in {:.2} s ({:.0} runs/s on {} threads), {} were already done\n",
-        m.cells,
-        def.seeds,
-        m.items_total,
-        m.shard.map(|s| format!(" (shard {s}: {} runs)", m.items)).unwrap_or_default(),
-        report.ran,
+        "smcbench sweep: {} x {} = {}{}; {} now in {:.2} s ({} runs/s on {}), {} already done\n",
+        count(m.cells, "cell", "cells"),
+        count(def.seeds, "seed", "seeds"),
+        count(m.items_total, "run", "runs"),
+        m.shard
+            .map(|s| format!(" (shard {s}: {})", count(m.items, "run", "runs")))
+            .unwrap_or_default(),
+        count(report.ran, "run", "runs"),
         report.seconds,
-        report.ran as f64 / report.seconds.max(1e-9),
-        report.threads,
-        report.already
+        (report.ran as f64 / report.seconds.max(1e-9)).round(),
+        count(report.threads as u64, "thread", "threads"),
+        if report.already == 1 {
+            "1 was".to_string()
+        } else {
+            format!("{} were", report.already)
+        }
     );
     text += &format!(
         "wrote {0}/results.csv, {0}/cells.csv, {0}/manifest.json\n",
@@ -57,9 +64,9 @@ pub fn merge(a: MergeArgs) -> Result<()> {
     let report = merge_dirs(&a.dirs, &a.out)?;
     smcbench_report::write_sweep_maps(&a.out, &report.manifest.sweep, &report.cells)?;
     super::print_out(&format!(
-        "smcbench merge: {} runs from {} directories, none missing or doubled; wrote {}\n",
-        report.manifest.items_total,
-        a.dirs.len(),
+        "smcbench merge: {} from {}, none missing or doubled; wrote {}\n",
+        count(report.manifest.items_total, "run", "runs"),
+        count(a.dirs.len() as u64, "directory", "directories"),
         a.out.display()
     ))
 }
