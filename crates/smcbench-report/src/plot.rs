@@ -1,17 +1,20 @@
 //! Figures, each rendered as SVG (text) and PNG (bytes) from one drawing routine.
 //!
 //! The PNG path rasterizes text with the DejaVu Sans font embedded in the binary
-//! (`assets/DejaVuSans.ttf`, Bitstream Vera licence), so no system font or library is needed.
+//! (`assets/DejaVuSans.ttf`, Bitstream Vera licence), so no system font or library is needed;
+//! its glyphs are placed by [`GlyphText`] (plotters' own bitmap text drops their bearings).
 
 use std::sync::Once;
 
 use smcbench_analysis::Error;
 
+use crate::text::GlyphText;
+
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
-const FONT: &[u8] = include_bytes!("../../../assets/DejaVuSans.ttf");
+pub(crate) const FONT: &[u8] = include_bytes!("../../../assets/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
 
 /// Registers the embedded font as "sans-serif" (idempotent).
@@ -670,7 +673,7 @@ pub fn png(f: &impl Drawable) -> Result<Vec<u8>, Error> {
     register_font();
     let (w, h) = f.size();
     let mut buf = vec![255u8; (w * h * 3) as usize];
-    f.draw_on(BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area())
+    f.draw_on(GlyphText(BitMapBackend::with_buffer(&mut buf, (w, h))).into_drawing_area())
         .map_err(|e| Error::Failed(format!("cannot draw {}: {e}", f.title())))?;
     let mut out = Vec::new();
     {
