@@ -5,7 +5,7 @@ use smcbench_sim::{Metrics, Sample, Scenario};
 
 use plotters::chart::SeriesLabelPosition;
 
-use crate::plot::{controller_color, decimate, Figure, Panel, Series};
+use crate::plot::{controller_color, decimate, Figure, Marker, Panel, Series};
 
 /// One controller's run, as the figures need it.
 pub struct RunView<'a> {
@@ -19,12 +19,35 @@ pub struct RunView<'a> {
 
 const MAX_POINTS: usize = 3000;
 
-fn series(i: usize, r: &RunView, f: impl Fn(&Sample) -> (f64, f64)) -> Series {
+/// The most controllers told apart by colour alone; with more, each line also gets a dash
+/// pattern and a marker ([`styled`]).
+pub const COLOUR_ONLY_UP_TO: usize = 2;
+
+/// Controller `i` of `n`'s line: its colour, and with more than [`COLOUR_ONLY_UP_TO`]
+/// controllers a dash pattern and a marker of its own, so that lines on top of each other
+/// (TSM, SOSMC and SMC1 all have E(t) = U·t) stay apart in print and for colour-blind readers.
+pub fn styled(s: Series, i: usize, n: usize) -> Series {
+    if n <= COLOUR_ONLY_UP_TO {
+        return s;
+    }
+    let s = s.marked(Marker::ALL[i % Marker::ALL.len()]);
+    match i % 3 {
+        0 => s,
+        1 => s.dash_pattern(10, 4),
+        _ => s.dash_pattern(3, 3),
+    }
+}
+
+fn series(i: usize, n: usize, r: &RunView, f: impl Fn(&Sample) -> (f64, f64)) -> Series {
     let pts: Vec<(f64, f64)> = r.trace.iter().map(f).collect();
-    Series::line(
-        r.name,
-        controller_color(r.name, i),
-        decimate(&pts, MAX_POINTS),
+    styled(
+        Series::line(
+            r.name,
+            controller_color(r.name, i),
+            decimate(&pts, MAX_POINTS),
+        ),
+        i,
+        n,
     )
 }
 
@@ -33,7 +56,7 @@ pub fn position(s: &Scenario, runs: &[RunView], seed: u64) -> Figure {
     let mut top: Vec<Series> = runs
         .iter()
         .enumerate()
-        .map(|(i, r)| series(i, r, |q| (q.t, q.x * 1e3)))
+        .map(|(i, r)| series(i, runs.len(), r, |q| (q.t, q.x * 1e3)))
         .collect();
     top.push(
         Series::line(
@@ -54,10 +77,14 @@ pub fn position(s: &Scenario, runs: &[RunView], seed: u64) -> Figure {
                 .filter(|q| q.t >= t0)
                 .map(|q| (q.t, (q.x - s.reference) * 1e6))
                 .collect();
-            Series::line(
-                r.name,
-                controller_color(r.name, i),
-                decimate(&pts, MAX_POINTS),
+            styled(
+                Series::line(
+                    r.name,
+                    controller_color(r.name, i),
+                    decimate(&pts, MAX_POINTS),
+                ),
+                i,
+                runs.len(),
             )
         })
         .collect();
@@ -105,7 +132,7 @@ pub fn energy(s: &Scenario, runs: &[RunView], seed: u64) -> Figure {
     let series: Vec<Series> = runs
         .iter()
         .enumerate()
-        .map(|(i, r)| series(i, r, |q| (q.t, q.energy)))
+        .map(|(i, r)| series(i, runs.len(), r, |q| (q.t, q.energy)))
         .collect();
     Figure {
         title: format!("Control energy E(t), scenario \"{}\", seed {seed}", s.name),
@@ -152,7 +179,9 @@ pub fn control(s: &Scenario, runs: &[RunView], seed: u64) -> Figure {
                 title: format!("{}: u_sm over [{lo:.3}, {hi:.3}] s", r.name),
                 x_label: "time t [s]".into(),
                 y_label: "u_sm [V]".into(),
-                series: vec![Series::line(r.name, controller_color(r.name, i), pts).steps()],
+                // no legend: the panel's title names the controller, and a legend box
+                // would cover the ±U pattern (the signal spans the whole panel)
+                series: vec![Series::line("", controller_color(r.name, i), pts).steps()],
                 y_range: Some((-1.25 * u, 1.25 * u)),
                 x_range: Some((lo, hi)),
                 legend: SeriesLabelPosition::UpperRight,
@@ -174,7 +203,11 @@ pub fn phase(s: &Scenario, runs: &[RunView], seed: u64, surface: Surface) -> Fig
     let mut series: Vec<Series> = runs
         .iter()
         .enumerate()
-        .map(|(i, r)| series(i, r, |q| ((q.x - s.reference) * 1e3, q.xdot * 1e3)))
+        .map(|(i, r)| {
+            series(i, runs.len(), r, |q| {
+                ((q.x - s.reference) * 1e3, q.xdot * 1e3)
+            })
+        })
         .collect();
     let vmax = runs
         .iter()
@@ -231,5 +264,27 @@ pub fn caption(name: &str) -> &'static str {
         "control" => "The sliding-mode control u_sm over a short window: TSM switches between ±U, ES-SOSMC between −U, 0 and U.",
         "phase" => "The true state (x − x_r, ẋ) of both runs and the switching surface σ = 0.",
         _ => "",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use plotters::style::RGBColor;
+
+    #[test]
+    fn six_controllers_differ_by_more_than_colour() {
+        let line = || Series::line("c", RGBColor(0, 0, 0), vec![(0.0, 0.0)]);
+        let looks: Vec<(bool, (u32, u32), Option<Marker>)> = (0..6)
+            .map(|i| styled(line(), i, 6))
+            .map(|s| (s.dashed, s.dash, s.marker))
+            .collect();
+        for (i, a) in looks.iter().enumerate() {
+            assert!(a.2.is_some());
+            assert!(looks[i + 1..].iter().all(|b| b != a), "{looks:?}");
+        }
+        // two controllers stay plain lines, told apart by colour
+        let two = styled(line(), 1, 2);
+        assert!(!two.dashed && two.marker.is_none());
     }
 }

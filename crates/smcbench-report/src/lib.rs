@@ -190,41 +190,28 @@ pub fn write_design_figures(o: &DesignOutput, dir: &Path) -> Result<()> {
             blue,
             vec![(r, r), (1.0, 1.0), (1.0, 2.0 * r - 1.0)],
         ),
+        Series::line("β₁ + β₂ = 2D/U", black, vec![(r, r), (1.0, 2.0 * r - 1.0)]).dashed(),
         Series::line(
-            "beta1 + beta2 = 2D/U",
-            black,
-            vec![(r, r), (1.0, 2.0 * r - 1.0)],
-        )
-        .dashed(),
-        Series::line(
-            "beta2 = beta1 (SOSMC)",
+            "β₂ = β₁ (SOSMC)",
             RGBColor(44, 160, 44),
             vec![(0.0, 0.0), (1.0, 1.0)],
         ),
-        Series::line("optimal beta2 (min J - J_hat)", red, optimum.clone()),
+        Series::line("optimal β₂ (min J − Ĵ)", red, optimum.clone()),
     ];
     let (b1, b2) = (o.beta1, o.beta2);
-    tri.push(Series::line(
+    tri.push(Series::points(
         &format!("evaluated pair ({}, {})", num(b1), num(b2)),
         black,
-        vec![
-            (b1 - 0.02, b2),
-            (b1 + 0.02, b2),
-            (b1, b2),
-            (b1, b2 - 0.02),
-            (b1, b2 + 0.02),
-        ],
+        vec![(b1, b2)],
+        plot::Marker::Plus,
     ));
     let fig1 = Figure {
-        title: format!(
-            "Admissible (beta1, beta2) for D/U = {} (derived bound)",
-            num(r)
-        ),
+        title: format!("Admissible (β₁, β₂) for D/U = {} (derived bound)", num(r)),
         size: (900, 760),
         panels: vec![Panel {
             title: "eq. (14)–(16) and the optimum of eq. (17)–(19)".into(),
-            x_label: "beta1 [-]".into(),
-            y_label: "beta2 [-]".into(),
+            x_label: "β₁ [-]".into(),
+            y_label: "β₂ [-]".into(),
             series: tri,
             y_range: Some((-1.0, 1.0)),
             x_range: Some((0.0, 1.0)),
@@ -241,15 +228,34 @@ pub fn write_design_figures(o: &DesignOutput, dir: &Path) -> Result<()> {
         })
         .collect();
     let cap = 8.0 * o.j_hat_min;
+    let lowest = jh.iter().copied().min_by(|a, b| a.1.total_cmp(&b.1));
     let mut s2 = vec![Series::line(
-        "J_hat(beta1)",
+        "Ĵ(β₁)",
         blue,
         jh.into_iter().filter(|p| p.1 <= cap).collect(),
     )];
+    if let Some((b, v)) = lowest {
+        s2.push(Series::points(
+            &format!("its minimum {} at β₁ = {}", num(v), num(b)),
+            blue,
+            vec![(b, v)],
+            plot::Marker::Circle,
+        ));
+    }
+    if o.beta1 > r && o.beta1 < 1.0 {
+        s2.push(
+            Series::line(
+                &format!("evaluated β₁ = {}", num(o.beta1)),
+                black,
+                vec![(o.beta1, 0.0), (o.beta1, cap)],
+            )
+            .dash_pattern(3, 3),
+        );
+    }
     if let Some(jm) = o.jhat_max {
         s2.push(
             Series::line(
-                &format!("J_hat_max = {}", num(jm)),
+                &format!("Ĵ_max = {}", num(jm)),
                 red,
                 vec![(r, jm), (1.0, jm)],
             )
@@ -258,18 +264,18 @@ pub fn write_design_figures(o: &DesignOutput, dir: &Path) -> Result<()> {
     }
     let fig2 = Figure {
         title: format!(
-            "SOSMC convergence-time factor J_hat for D/U = {} (derived bound)",
+            "SOSMC convergence-time factor Ĵ for D/U = {} (derived bound)",
             num(r)
         ),
         size: (900, 560),
         panels: vec![Panel {
-            title: "J_hat(beta1) = t_hat/(1 - sqrt(rho_hat))".into(),
-            x_label: "beta1 [-]".into(),
-            y_label: "J_hat [s/sqrt(m)]".into(),
+            title: "Ĵ(β₁) = t̂/(1 − √ρ̂)".into(),
+            x_label: "β₁ [-]".into(),
+            y_label: "Ĵ [s/√m]".into(),
             series: s2,
             y_range: Some((0.0, cap)),
             x_range: Some((r, 1.0)),
-            legend: SeriesLabelPosition::UpperRight,
+            legend: SeriesLabelPosition::UpperMiddle,
         }],
     };
     let n = 120;
@@ -319,13 +325,10 @@ pub fn write_design_figures(o: &DesignOutput, dir: &Path) -> Result<()> {
         })
         .collect();
     let fig3 = Heatmap {
-        title: format!(
-            "J - J_hat over (beta1, beta2) for D/U = {} (derived bound)",
-            num(r)
-        ),
-        x_label: "beta1 [-]".into(),
-        y_label: "beta2 [-]".into(),
-        z_label: "J - J_hat [s/sqrt(m)]".into(),
+        title: format!("J − Ĵ over (β₁, β₂) for D/U = {} (derived bound)", num(r)),
+        x_label: "β₁ [-]".into(),
+        y_label: "β₂ [-]".into(),
+        z_label: "J − Ĵ [s/√m]".into(),
         xs,
         ys,
         z,
@@ -336,7 +339,7 @@ pub fn write_design_figures(o: &DesignOutput, dir: &Path) -> Result<()> {
         partial_label: String::new(),
         diverging: true,
         z_range: None,
-        overlay: vec![Series::line("optimal beta2", black, optimum)],
+        overlay: vec![Series::line("optimal β₂", black, optimum)],
         size: (1000, 760),
     };
     let figs = render_all(vec![
@@ -347,6 +350,18 @@ pub fn write_design_figures(o: &DesignOutput, dir: &Path) -> Result<()> {
     let mut st = Staged::new(dir)?;
     stage_rendered(&mut st, &figs)?;
     st.commit()
+}
+
+/// A swept key as an axis label, with its symbol when it has one (`controller.beta1 (β₁)`).
+pub fn axis_label(key: &str) -> String {
+    let symbol = match key {
+        "controller.beta1" => "β₁",
+        "controller.beta2" => "β₂",
+        "sensor.noise_std" => "σ_n [m]",
+        "controller.amplitude" => "U [V]",
+        _ => return key.to_string(),
+    };
+    format!("{key} ({symbol})")
 }
 
 /// The legend of the settling-time map's ringed cells.
@@ -420,8 +435,8 @@ pub fn write_sweep_maps(dir: &Path, def: &SweepDef, cells: &[CellAgg]) -> Result
     };
     let map = |title: String, z_label: &str, z: Vec<Vec<f64>>, masked: &str| Heatmap {
         title,
-        x_label: px.key.clone(),
-        y_label: py.key.clone(),
+        x_label: axis_label(&px.key),
+        y_label: axis_label(&py.key),
         z_label: z_label.into(),
         xs: xs.clone(),
         ys: ys.clone(),
@@ -529,5 +544,46 @@ mod tests {
         let (settling, _) = maps_of(4);
         assert!(!settling.contains(SETTLED_ONLY_LABEL));
         assert_eq!(settling.matches("<circle").count(), 0);
+    }
+
+    #[test]
+    fn control_panels_carry_no_legend_over_the_signal() {
+        use smcbench_analysis::compare::{compare, CompareOptions};
+        use smcbench_sim::ControllerKind;
+        let mut s = ValidScenario::paper_default().into_inner();
+        s.duration = 0.2;
+        s.metrics.steady_from = 0.1;
+        let c = compare(
+            &s.validate().unwrap(),
+            &[ControllerKind::Tsm.into(), ControllerKind::EsSosmc.into()],
+            &CompareOptions {
+                robustness: false,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let figs = compare_figures(&c).unwrap();
+        let svg = |name: &str| figs.iter().find(|f| f.name == name).unwrap().svg.clone();
+        // a legend entry is a text of the controller's name alone
+        let legend = |svg: &str| svg.lines().filter(|l| l.trim() == "tsm").count();
+        assert_eq!(legend(&svg("energy")), 1);
+        assert_eq!(legend(&svg("control")), 0);
+    }
+
+    #[test]
+    fn figure_text_writes_symbols_the_embedded_font_has() {
+        assert_eq!(axis_label("controller.beta1"), "controller.beta1 (β₁)");
+        assert_eq!(axis_label("duration"), "duration");
+        let dir = tempfile::tempdir().unwrap();
+        let o = smcbench_analysis::evaluate::design(&Default::default()).unwrap();
+        write_design_figures(&o, dir.path()).unwrap();
+        for name in ["admissible", "j_hat", "j_map"] {
+            let svg = std::fs::read_to_string(dir.path().join(format!("{name}.svg"))).unwrap();
+            assert!(svg.contains("β₁"), "{name}");
+            assert!(!svg.contains("beta1") && !svg.contains("J_hat"), "{name}");
+            for c in svg.chars().filter(|c| !c.is_ascii()) {
+                assert!(crate::text::has_glyph(c), "{name}: no glyph for {c:?}");
+            }
+        }
     }
 }

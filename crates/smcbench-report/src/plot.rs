@@ -11,8 +11,10 @@ use smcbench_analysis::Error;
 use crate::text::GlyphText;
 
 use plotters::coord::Shift;
+use plotters::element::PointCollection;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
+use plotters_backend::DrawingErrorKind;
 
 pub(crate) const FONT: &[u8] = include_bytes!("../../../assets/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
@@ -27,6 +29,84 @@ pub fn register_font() {
     });
 }
 
+/// A point marker, drawn filled in the series' colour.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Marker {
+    /// ●
+    Circle,
+    /// ▲
+    Triangle,
+    /// ■
+    Square,
+    /// ◆
+    Diamond,
+    /// ✚
+    Plus,
+    /// ✖
+    Cross,
+}
+
+impl Marker {
+    /// Every marker, in the order controllers get them.
+    pub const ALL: [Marker; 6] = [
+        Marker::Circle,
+        Marker::Triangle,
+        Marker::Square,
+        Marker::Diamond,
+        Marker::Plus,
+        Marker::Cross,
+    ];
+
+    /// The outline in pixels around the marked point.
+    pub fn outline(self) -> Vec<(i32, i32)> {
+        let ring = |n: usize, r: f64, turn: f64| -> Vec<(i32, i32)> {
+            (0..n)
+                .map(|k| {
+                    let a = turn + std::f64::consts::TAU * k as f64 / n as f64;
+                    ((r * a.cos()).round() as i32, (r * a.sin()).round() as i32)
+                })
+                .collect()
+        };
+        // a plus of arm half-width 2 and reach 6, turned by 45° for the cross
+        let plus: [(f64, f64); 12] = [
+            (2.0, 6.0),
+            (2.0, 2.0),
+            (6.0, 2.0),
+            (6.0, -2.0),
+            (2.0, -2.0),
+            (2.0, -6.0),
+            (-2.0, -6.0),
+            (-2.0, -2.0),
+            (-6.0, -2.0),
+            (-6.0, 2.0),
+            (-2.0, 2.0),
+            (-2.0, 6.0),
+        ];
+        let turned = |a: f64| -> Vec<(i32, i32)> {
+            plus.iter()
+                .map(|&(x, y)| {
+                    let (c, s) = (a.cos(), a.sin());
+                    (
+                        (c * x - s * y).round() as i32,
+                        (s * x + c * y).round() as i32,
+                    )
+                })
+                .collect()
+        };
+        match self {
+            Marker::Circle => ring(16, 5.0, 0.0),
+            Marker::Triangle => ring(3, 6.0, -std::f64::consts::FRAC_PI_2),
+            Marker::Square => ring(4, 6.0, std::f64::consts::FRAC_PI_4),
+            Marker::Diamond => ring(4, 6.5, 0.0),
+            Marker::Plus => turned(0.0),
+            Marker::Cross => turned(std::f64::consts::FRAC_PI_4),
+        }
+    }
+}
+
+/// How many markers a marked line carries (spread along it).
+pub const MARKERS_PER_LINE: usize = 12;
+
 /// A line series: a name, a colour and its points.
 #[derive(Clone, Debug)]
 pub struct Series {
@@ -38,10 +118,18 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
     /// Draw dashed.
     pub dashed: bool,
+    /// The dash and the gap of a dashed line, in pixels.
+    pub dash: (u32, u32),
     /// Draw as a step function (hold each value until the next x).
     pub step: bool,
     /// Draw as a filled polygon (translucent) instead of a line.
     pub fill: bool,
+    /// A marker: at every point when `markers_only`, else [`MARKERS_PER_LINE`] of them spread
+    /// along the line (staggered by the marker's kind, so that lines on top of each other
+    /// still show each marker).
+    pub marker: Option<Marker>,
+    /// Only the markers, no line.
+    pub markers_only: bool,
 }
 
 impl Series {
@@ -52,8 +140,11 @@ impl Series {
             color,
             points,
             dashed: false,
+            dash: (8, 5),
             step: false,
             fill: false,
+            marker: None,
+            markers_only: false,
         }
     }
 
@@ -65,9 +156,31 @@ impl Series {
         }
     }
 
+    /// Markers at `points`, no line.
+    pub fn points(name: &str, color: RGBColor, points: Vec<(f64, f64)>, m: Marker) -> Self {
+        Self {
+            marker: Some(m),
+            markers_only: true,
+            ..Self::line(name, color, points)
+        }
+    }
+
     /// The same, dashed.
     pub fn dashed(mut self) -> Self {
         self.dashed = true;
+        self
+    }
+
+    /// The same, dashed with this dash and gap (pixels).
+    pub fn dash_pattern(mut self, dash: u32, gap: u32) -> Self {
+        self.dashed = true;
+        self.dash = (dash, gap);
+        self
+    }
+
+    /// The same, with markers along the line.
+    pub fn marked(mut self, m: Marker) -> Self {
+        self.marker = Some(m);
         self
     }
 
@@ -75,6 +188,102 @@ impl Series {
     pub fn steps(mut self) -> Self {
         self.step = true;
         self
+    }
+
+    /// The points that carry a marker.
+    pub fn marker_points(&self) -> Vec<(f64, f64)> {
+        let Some(m) = self.marker else {
+            return Vec::new();
+        };
+        if self.markers_only || self.points.len() <= MARKERS_PER_LINE {
+            return self.points.clone();
+        }
+        let kind = Marker::ALL.iter().position(|&k| k == m).unwrap_or(0);
+        let phase = (kind as f64 + 0.5) / Marker::ALL.len() as f64;
+        let n = self.points.len();
+        (0..MARKERS_PER_LINE)
+            .map(|k| {
+                let i = ((k as f64 + phase) / MARKERS_PER_LINE as f64 * n as f64) as usize;
+                self.points[i.min(n - 1)]
+            })
+            .collect()
+    }
+}
+
+/// The legend glyph of a series: its line as drawn (solid, or dashed with its pattern) and its
+/// marker, or only the marker; 24 px wide from its anchor.
+#[derive(Clone, Debug)]
+pub struct LegendGlyph {
+    at: (i32, i32),
+    color: RGBColor,
+    width: u32,
+    segments: Vec<(i32, i32)>,
+    marker: Option<Marker>,
+}
+
+/// The width of a legend glyph.
+pub const LEGEND_GLYPH_WIDTH: i32 = 24;
+
+impl LegendGlyph {
+    /// The glyph of `s` at `at`, its lines `width` px thick.
+    pub fn of(s: &Series, at: (i32, i32), width: u32) -> Self {
+        let len = LEGEND_GLYPH_WIDTH;
+        let mut segments = Vec::new();
+        if !s.markers_only {
+            let (d, g) = if s.dashed {
+                (s.dash.0.max(1) as i32, s.dash.1 as i32)
+            } else {
+                (len, 0)
+            };
+            let mut a = 0;
+            while a < len {
+                segments.push((a, (a + d).min(len)));
+                a += d + g;
+            }
+        }
+        Self {
+            at,
+            color: s.color,
+            width,
+            segments,
+            marker: s.marker,
+        }
+    }
+
+    /// The dashes drawn, as (from, to) offsets along the glyph.
+    pub fn segments(&self) -> &[(i32, i32)] {
+        &self.segments
+    }
+}
+
+impl<'a> PointCollection<'a, (i32, i32)> for &'a LegendGlyph {
+    type Point = &'a (i32, i32);
+    type IntoIter = std::iter::Once<&'a (i32, i32)>;
+    fn point_iter(self) -> Self::IntoIter {
+        std::iter::once(&self.at)
+    }
+}
+
+impl<DB: DrawingBackend> plotters::element::Drawable<DB> for LegendGlyph {
+    fn draw<I: Iterator<Item = (i32, i32)>>(
+        &self,
+        mut pos: I,
+        backend: &mut DB,
+        _: (u32, u32),
+    ) -> Result<(), DrawingErrorKind<DB::ErrorType>> {
+        let Some((x, y)) = pos.next() else {
+            return Ok(());
+        };
+        let style = self.color.stroke_width(self.width);
+        for &(a, b) in &self.segments {
+            backend.draw_line((x + a, y), (x + b, y), &style)?;
+        }
+        if let Some(m) = self.marker {
+            let c = LEGEND_GLYPH_WIDTH / 2;
+            let pts = m.outline().into_iter().map(|(u, v)| (x + c + u, y + v));
+            backend.fill_polygon(pts, &self.color.filled())?;
+        }
+        Ok(())
     }
 }
 
@@ -306,20 +515,46 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
             }
             continue;
         }
-        let anno = if s.dashed {
-            chart
-                .draw_series(DashedLineSeries::new(clipped, 8, 5, style))
-                .map_err(err)?
-        } else {
-            chart
-                .draw_series(LineSeries::new(clipped, style))
-                .map_err(err)?
-        };
-        if !s.name.is_empty() {
-            anno.label(&s.name).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
+        let marks: Vec<(f64, f64)> = s
+            .marker_points()
+            .into_iter()
+            .filter(|q| inside(q))
+            .collect();
+        let named = !s.name.is_empty();
+        let glyph = s.clone();
+        if !s.markers_only {
+            let anno = if s.dashed {
+                chart
+                    .draw_series(DashedLineSeries::new(clipped, s.dash.0, s.dash.1, style))
+                    .map_err(err)?
+            } else {
+                chart
+                    .draw_series(LineSeries::new(clipped, style))
+                    .map_err(err)?
+            };
+            if named && s.marker.is_none() {
+                anno.label(&s.name)
+                    .legend(move |at| LegendGlyph::of(&glyph, at, 2));
+                continue;
+            }
         }
+        if let Some(m) = s.marker {
+            let outline = m.outline();
+            let anno =
+                chart
+                    .draw_series(marks.into_iter().map(|q| {
+                        EmptyElement::at(q) + Polygon::new(outline.clone(), color.filled())
+                    }))
+                    .map_err(err)?;
+            if named {
+                let glyph = s.clone();
+                anno.label(&s.name)
+                    .legend(move |at| LegendGlyph::of(&glyph, at, 2));
+            }
+        }
+    }
+    if !p.series.iter().any(|s| !s.name.is_empty()) {
+        return Ok(());
     }
     chart
         .configure_series_labels()
@@ -370,6 +605,9 @@ pub struct Heatmap {
     /// Pixel size.
     pub size: (u32, u32),
 }
+
+/// The width of the colour bar's tick labels and title (of its 150 px).
+const COLOUR_BAR_LABELS: u32 = 100;
 
 /// Sequential colour map (dark blue → yellow, perceptually ordered) at t ∈ [0, 1].
 fn sequential(t: f64) -> RGBColor {
@@ -522,7 +760,10 @@ fn draw_heatmap<DB: DrawingBackend>(
             .map_err(err)?
             .label(&h.marked_label)
             .legend(|(x, y)| {
-                PathElement::new(vec![(x + 2, y - 5), (x + 14, y + 5)], BLACK.stroke_width(1))
+                // the cross as drawn on the cells
+                EmptyElement::at((x, y))
+                    + PathElement::new(vec![(2, -5), (14, 5)], BLACK.stroke_width(1))
+                    + PathElement::new(vec![(2, 5), (14, -5)], BLACK.stroke_width(1))
             });
     }
     let mut rings = Vec::new();
@@ -564,7 +805,12 @@ fn draw_heatmap<DB: DrawingBackend>(
         let pts = drawable(s.points.clone(), (x0, x1), (y0, y1));
         let anno = if s.dashed {
             chart
-                .draw_series(DashedLineSeries::new(pts, 8, 5, c.stroke_width(3)))
+                .draw_series(DashedLineSeries::new(
+                    pts,
+                    s.dash.0,
+                    s.dash.1,
+                    c.stroke_width(3),
+                ))
                 .map_err(err)?
         } else {
             chart
@@ -572,9 +818,9 @@ fn draw_heatmap<DB: DrawingBackend>(
                 .map_err(err)?
         };
         if !s.name.is_empty() {
-            anno.label(&s.name).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3))
-            });
+            let glyph = s.clone();
+            anno.label(&s.name)
+                .legend(move |at| LegendGlyph::of(&glyph, at, 3));
         }
     }
     chart
@@ -586,18 +832,20 @@ fn draw_heatmap<DB: DrawingBackend>(
         .draw()
         .map_err(err)?;
     // colour bar
+    // the colour bar's title runs along it (rotated), where a long one has the bar's height
     let mut cb = ChartBuilder::on(&bar)
-        .margin_top(50)
+        .margin_top(44)
         .margin_bottom(56)
         .margin_right(10)
-        .y_label_area_size(80)
-        .caption(&h.z_label, ("sans-serif", 15))
+        .y_label_area_size(COLOUR_BAR_LABELS)
         .build_cartesian_2d(0.0..1.0, lo..hi)
         .map_err(err)?;
     cb.configure_mesh()
         .disable_mesh()
         .y_labels(MAX_TICKS)
         .disable_x_axis()
+        .y_desc(&h.z_label)
+        .axis_desc_style(("sans-serif", 15))
         .label_style(("sans-serif", 14))
         .y_label_formatter(&|v| tick(*v))
         .draw()
@@ -824,5 +1072,73 @@ mod tests {
         assert_eq!(range(std::iter::empty()), (0.0, 1.0));
         let (a, b) = range([0.0, 10.0, f64::NAN].into_iter());
         assert_eq!((a, b), (-0.5, 10.5));
+    }
+
+    #[test]
+    fn legend_glyphs_draw_the_series_as_drawn() {
+        let pts = vec![(0.0, 0.0), (1.0, 1.0)];
+        let solid = Series::line("s", BLACK, pts.clone());
+        assert_eq!(LegendGlyph::of(&solid, (0, 0), 2).segments(), [(0, 24)]);
+        // a dashed line's glyph is dashed with its own pattern: 8 on, 5 off
+        let dashed = Series::line("d", BLACK, pts.clone()).dashed();
+        assert_eq!(
+            LegendGlyph::of(&dashed, (0, 0), 2).segments(),
+            [(0, 8), (13, 21)]
+        );
+        let dotted = Series::line("d", BLACK, pts.clone()).dash_pattern(3, 3);
+        assert_eq!(LegendGlyph::of(&dotted, (0, 0), 2).segments().len(), 4);
+        // a marked point is its marker alone, no line
+        let point = Series::points("p", BLACK, pts, Marker::Plus);
+        let g = LegendGlyph::of(&point, (0, 0), 2);
+        assert!(g.segments().is_empty() && g.marker == Some(Marker::Plus));
+    }
+
+    #[test]
+    fn lines_on_top_of_each_other_show_each_marker() {
+        let pts: Vec<(f64, f64)> = (0..1000).map(|k| (k as f64, 2.0 * k as f64)).collect();
+        let marks: Vec<Vec<(f64, f64)>> = Marker::ALL
+            .iter()
+            .map(|&m| {
+                Series::line("", BLACK, pts.clone())
+                    .marked(m)
+                    .marker_points()
+            })
+            .collect();
+        for (i, a) in marks.iter().enumerate() {
+            assert_eq!(a.len(), MARKERS_PER_LINE);
+            for b in &marks[i + 1..] {
+                assert!(a.iter().all(|p| !b.contains(p)), "markers coincide");
+            }
+        }
+    }
+
+    #[test]
+    fn the_colour_bar_title_runs_along_the_bar() {
+        let label = "mean steady-state RMS error [m]";
+        let h = Heatmap {
+            title: "t".into(),
+            x_label: "x".into(),
+            y_label: "y".into(),
+            z_label: label.into(),
+            xs: vec![0.0, 1.0],
+            ys: vec![0.0, 1.0],
+            z: vec![vec![1e-5, 2e-5], vec![3e-5, 4e-5]],
+            masked_label: "masked".into(),
+            marked: Vec::new(),
+            marked_label: String::new(),
+            partial: Vec::new(),
+            partial_label: String::new(),
+            diverging: false,
+            z_range: None,
+            overlay: Vec::new(),
+            size: (1000, 760),
+        };
+        let svg = svg(&h).unwrap();
+        let lines: Vec<&str> = svg.lines().collect();
+        let at = lines.iter().position(|l| l.trim() == label).unwrap();
+        assert!(lines[at - 1].contains("rotate(270"), "{}", lines[at - 1]);
+        // rotated, it has the bar's height: 760 px less the margins
+        let (_, width) = crate::text::pen_positions(label, 15.0);
+        assert!(width < 600.0, "{width}");
     }
 }

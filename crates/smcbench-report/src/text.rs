@@ -26,6 +26,11 @@ fn font() -> &'static FontRef<'static> {
     })
 }
 
+/// The embedded font has a glyph for `c`.
+pub fn has_glyph(c: char) -> bool {
+    font().glyph_id(c).0 != 0
+}
+
 /// The pen positions of `text` at `size` (plotters' scale: the font's ascent − descent is
 /// `size` pixels), kerned, from 0; and the advance of the whole line.
 pub fn pen_positions(text: &str, size: f64) -> (Vec<f32>, f32) {
