@@ -260,7 +260,7 @@ pub fn phase(s: &Scenario, runs: &[RunView], seed: u64, surface: Surface) -> Fig
 pub fn caption(name: &str) -> &'static str {
     match name {
         "position" => "Position response x(t) of both controllers with the reference x_r, and the steady-state error with ±σ_n (cf. the paper's Fig. 5a).",
-        "energy" => "Control energy E(t) = ∫|u_sm| dt (eq. (32); cf. the paper's Fig. 5b).",
+        "energy" => "Control energy E(t) = ∫|u_sm| dt of the sliding-mode part u_sm only (eq. (32); cf. the paper's Fig. 5b); energy_total, with the feed-forward u_gr, is explained under the metrics.",
         "control" => "The sliding-mode control u_sm over a short window: TSM switches between ±U, ES-SOSMC between −U, 0 and U.",
         "phase" => "The true state (x − x_r, ẋ) of both runs and the switching surface σ = 0.",
         _ => "",

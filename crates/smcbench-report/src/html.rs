@@ -46,6 +46,62 @@ fn flatten(prefix: &str, v: &serde_json::Value, out: &mut Vec<(String, String)>)
     }
 }
 
+/// What the two energies measure, with this comparison's numbers (HTML): E integrates
+/// |u_sm| only; `energy_total` integrates |u_sm + u_gr|, which, when the feed-forward u_gr is
+/// at least U, is u_gr·T plus the *signed* integral of u_sm.
+pub fn energy_note(summary: &CompareSummary) -> String {
+    let s = &summary.scenario;
+    let (u_gr, u, t) = (
+        s.plant.gravity_compensation,
+        s.controller.amplitude,
+        s.duration,
+    );
+    let mut h = format!(
+        "<b>Energy.</b> E (<code>energy</code>) = ∫|u_sm| dt integrates the sliding-mode part \
+         of the input only (eq. (32), the paper's metric). <code>energy_total</code> = \
+         ∫|u_sm + u_gr| dt adds the constant gravity feed-forward u_gr = {} V. ",
+        num(u_gr)
+    );
+    if u_gr.abs() >= u {
+        let net: Vec<String> = summary
+            .controllers
+            .iter()
+            .map(|n| {
+                let r = &summary.runs[n];
+                let net = (r.energy_total - u_gr.abs() * r.duration) * u_gr.signum();
+                format!("{} {} V·s", esc(n), num(net))
+            })
+            .collect();
+        let identity = if u_gr >= 0.0 {
+            "u_gr·T + ∫u_sm dt"
+        } else {
+            "|u_gr|·T − ∫u_sm dt"
+        };
+        let _ = write!(
+            h,
+            "Here |u_gr| ≥ U = {} V, so u = u_gr + u_sm never changes sign and \
+             energy_total = {identity}: the feed-forward's {} V·s \
+             over T = {} s plus the <em>signed</em> integral of u_sm (seed {}: {}). That is the \
+             net push of the SM part against friction, cogging and the gravity residual, not \
+             its switching effort (±U switching cancels out): a controller with a longer \
+             transient pushes more, so its energy_total can be higher while its E is lower.",
+            num(u),
+            num(u_gr.abs() * t),
+            num(t),
+            summary.seed,
+            net.join(", ")
+        );
+    } else {
+        let _ = write!(
+            h,
+            "Here |u_gr| < U = {} V, so u changes sign and energy_total counts the switching \
+             of u_sm on top of the feed-forward.",
+            num(u)
+        );
+    }
+    h
+}
+
 /// The report page for `summary`, with `(name, svg)` figures inlined.
 pub fn html(summary: &CompareSummary, figures: &[(&str, &str)]) -> String {
     let s = &summary.scenario;
@@ -115,6 +171,7 @@ pub fn html(summary: &CompareSummary, figures: &[(&str, &str)]) -> String {
         h.push_str("</tr>\n");
     }
     h.push_str("</tbody></table>\n");
+    let _ = writeln!(h, "<p id=\"energy-note\">{}</p>", energy_note(summary));
     if summary.seeds.len() > 1 {
         let _ = write!(h, "<h3>Over {} seeds</h3><p class=\"muted\">mean ± standard deviation, [min, max], 95 % confidence interval of the mean (Student t).</p><table id=\"statistics\"><thead><tr><th>metric</th>", summary.seeds.len());
         for n in names {

@@ -586,4 +586,44 @@ mod tests {
             }
         }
     }
+
+    #[test]
+    fn energy_total_is_the_feed_forward_plus_the_signed_integral_of_u_sm() {
+        use smcbench_analysis::compare::{compare, CompareOptions};
+        use smcbench_sim::ControllerKind;
+        let mut s = ValidScenario::paper_default().into_inner();
+        s.duration = 0.2;
+        s.metrics.steady_from = 0.1;
+        let c = compare(
+            &s.validate().unwrap(),
+            &[ControllerKind::Tsm.into(), ControllerKind::EsSosmc.into()],
+            &CompareOptions {
+                robustness: false,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let (u_gr, u) = (s.plant.gravity_compensation, s.controller.amplitude);
+        // the paper's plant: the feed-forward exceeds U, so u never changes sign
+        assert!(u_gr > u);
+        let note = html::energy_note(&c.summary);
+        assert!(note.contains("energy_total = u_gr·T + ∫u_sm dt"), "{note}");
+        for (name, trace) in c.summary.controllers.iter().zip(&c.traces) {
+            let ts = trace[1].t - trace[0].t;
+            let signed: f64 = trace.iter().map(|q| q.u_sm).sum::<f64>() * ts;
+            let r = &c.summary.runs[name];
+            assert!(trace.iter().all(|q| q.u > 0.0));
+            assert!(
+                (r.energy_total - (u_gr * r.duration + signed)).abs() < 1e-9,
+                "{name}: {} vs {}",
+                r.energy_total,
+                u_gr * r.duration + signed
+            );
+            // the note prints that signed integral for each controller
+            assert!(
+                note.contains(&format!("{name} {} V·s", num(signed))),
+                "{note}"
+            );
+        }
+    }
 }
