@@ -66,6 +66,38 @@ pub fn position(s: &Scenario, runs: &[RunView], seed: u64) -> Figure {
         )
         .dashed(),
     );
+    // the settling band x_r ± band·|x_r − x0| and each controller's settling time
+    let band = s.metrics.band * (s.reference - s.plant.x0).abs() * 1e3;
+    let grey = plotters::style::RGBColor(120, 120, 120);
+    let r_mm = s.reference * 1e3;
+    top.push(
+        Series::line(
+            &format!("x_r ± {} % band", s.metrics.band * 100.0),
+            grey,
+            vec![(0.0, r_mm + band), (s.duration, r_mm + band)],
+        )
+        .dash_pattern(3, 3),
+    );
+    top.push(
+        Series::line(
+            "",
+            grey,
+            vec![(0.0, r_mm - band), (s.duration, r_mm - band)],
+        )
+        .dash_pattern(3, 3),
+    );
+    for (i, r) in runs.iter().enumerate() {
+        if let Some(ts) = r.metrics.settling_time {
+            top.push(
+                Series::line(
+                    &format!("{} settles at {} s", r.name, crate::num_s(ts)),
+                    controller_color(r.name, i),
+                    vec![(ts, 0.0), (ts, r_mm)],
+                )
+                .dash_pattern(2, 4),
+            );
+        }
+    }
     let t0 = s.metrics.steady_from;
     let mut zoom: Vec<Series> = runs
         .iter()
@@ -90,7 +122,6 @@ pub fn position(s: &Scenario, runs: &[RunView], seed: u64) -> Figure {
         .collect();
     let sn = s.sensor.noise_std * 1e6;
     if sn > 0.0 {
-        let grey = plotters::style::RGBColor(120, 120, 120);
         zoom.push(
             Series::line(
                 "±σ_n (sensor noise)",
@@ -129,11 +160,12 @@ pub fn position(s: &Scenario, runs: &[RunView], seed: u64) -> Figure {
 
 /// Fig. 5b: E(t) = ∫|u_sm| dt of every run.
 pub fn energy(s: &Scenario, runs: &[RunView], seed: u64) -> Figure {
-    let series: Vec<Series> = runs
+    let mut series: Vec<Series> = runs
         .iter()
         .enumerate()
         .map(|(i, r)| series(i, runs.len(), r, |q| (q.t, q.energy)))
         .collect();
+    series.extend(energy_gaps(runs));
     Figure {
         title: format!("Control energy E(t), scenario \"{}\", seed {seed}", s.name),
         size: (1100, 520),
@@ -147,6 +179,199 @@ pub fn energy(s: &Scenario, runs: &[RunView], seed: u64) -> Figure {
             legend: SeriesLabelPosition::UpperLeft,
         }],
     }
+}
+
+/// E of `r` at time `t` (the last sample at or before it).
+fn energy_at(r: &RunView, t: f64) -> Option<f64> {
+    r.trace
+        .iter()
+        .take_while(|q| q.t <= t + 1e-12)
+        .last()
+        .map(|q| q.energy)
+}
+
+/// Finding 4 on the energy figure: the TSM − ES-SOSMC gap at the later settling time and at
+/// T, each a vertical bar between the two curves (none without both controllers).
+pub fn energy_gaps(runs: &[RunView]) -> Vec<Series> {
+    let find = |n: &str| runs.iter().find(|r| r.name == n);
+    let (Some(tsm), Some(es)) = (find("tsm"), find("es-sosmc")) else {
+        return Vec::new();
+    };
+    let end = tsm.trace.last().map_or(0.0, |q| q.t);
+    let later = match (tsm.metrics.settling_time, es.metrics.settling_time) {
+        (Some(a), Some(b)) => Some(a.max(b)),
+        _ => None,
+    };
+    let black = plotters::style::RGBColor(0, 0, 0);
+    let mut out = Vec::new();
+    for (t, at) in [(later, "the later settling time"), (Some(end), "T")] {
+        let Some(t) = t else { continue };
+        let (Some(a), Some(b)) = (energy_at(tsm, t), energy_at(es, t)) else {
+            continue;
+        };
+        out.push(Series::points(
+            &if at == "T" {
+                format!("gap {} V·s at T", crate::num_s(a - b))
+            } else {
+                format!(
+                    "gap {} V·s at {at} ({} s)",
+                    crate::num_s(a - b),
+                    crate::num_s(t)
+                )
+            },
+            black,
+            vec![(t, a), (t, b)],
+            if at == "T" {
+                Marker::Square
+            } else {
+                Marker::Diamond
+            },
+        ));
+        out.push(Series::line("", black, vec![(t, a), (t, b)]));
+    }
+    out
+}
+
+/// The paper's Fig. 4: the measured-position noise as a histogram against the fitted normal
+/// N(0, σ̂²), and the estimated velocity w against the true ẋ during the transient, from the
+/// first run (every run of a comparison has the same noise).
+pub fn noise(s: &Scenario, runs: &[RunView], seed: u64) -> Figure {
+    let first = runs.first();
+    let e: Vec<f64> = first
+        .map(|r| r.trace.iter().map(|q| (q.x_meas - q.x) * 1e6).collect())
+        .unwrap_or_default();
+    let (mean, sigma) = mean_std(&e);
+    let lo = -4.0 * sigma.max(1e-9);
+    let hi = -lo;
+    let hist = histogram(&e, lo, hi, 40);
+    let mut bars = vec![(lo, 0.0)];
+    for &(a, b, d) in &hist {
+        bars.push((a, d));
+        bars.push((b, d));
+    }
+    bars.push((hi, 0.0));
+    let pdf: Vec<(f64, f64)> = (0..=200)
+        .map(|k| {
+            let x = lo + (hi - lo) * k as f64 / 200.0;
+            let z = (x - mean) / sigma.max(1e-12);
+            (
+                x,
+                (-0.5 * z * z).exp() / (sigma.max(1e-12) * (2.0 * std::f64::consts::PI).sqrt()),
+            )
+        })
+        .collect();
+    let grey = plotters::style::RGBColor(120, 120, 120);
+    let red = plotters::style::RGBColor(214, 39, 40);
+    let top = vec![
+        Series::polygon(&format!("x_meas − x, {} samples", e.len()), grey, bars),
+        Series::line(
+            &format!(
+                "fitted N({}, σ̂²), σ̂ = {} µm (σ_n = {} µm)",
+                crate::num_s(mean),
+                crate::num_s(sigma),
+                crate::num_s(s.sensor.noise_std * 1e6)
+            ),
+            red,
+            pdf,
+        ),
+    ];
+    // the transient: up to twice the later settling time (or T/3)
+    let t_end = runs
+        .iter()
+        .filter_map(|r| r.metrics.settling_time)
+        .fold(0.0, f64::max);
+    let t_end = if t_end > 0.0 {
+        (2.0 * t_end).min(s.duration)
+    } else {
+        s.duration / 3.0
+    };
+    let mut bottom = Vec::new();
+    if let Some(r) = first {
+        let part: Vec<&smcbench_sim::Sample> = r.trace.iter().filter(|q| q.t <= t_end).collect();
+        let color = controller_color(r.name, 0);
+        bottom.push(
+            Series::line(
+                &format!("estimated w ({})", r.name),
+                color,
+                decimate(
+                    &part.iter().map(|q| (q.t, q.w * 1e3)).collect::<Vec<_>>(),
+                    MAX_POINTS,
+                ),
+            )
+            .width(1),
+        );
+        bottom.push(
+            Series::line(
+                "true ẋ",
+                plotters::style::RGBColor(0, 0, 0),
+                decimate(
+                    &part.iter().map(|q| (q.t, q.xdot * 1e3)).collect::<Vec<_>>(),
+                    MAX_POINTS,
+                ),
+            )
+            .dashed(),
+        );
+    }
+    Figure {
+        title: format!("Sensor noise and velocity estimate (cf. the paper's Fig. 4), scenario \"{}\", seed {seed}", s.name),
+        size: (1100, 820),
+        panels: vec![
+            Panel {
+                title: "measured-position noise x_meas − x: histogram and fitted normal".into(),
+                x_label: "x_meas − x [µm]".into(),
+                y_label: "density [1/µm]".into(),
+                series: top,
+                y_range: None,
+                x_range: Some((lo, hi)),
+                legend: SeriesLabelPosition::UpperRight,
+            },
+            Panel {
+                title: format!("velocity during the transient, t ≤ {} s", crate::num_s(t_end)),
+                x_label: "time t [s]".into(),
+                y_label: "velocity [mm/s]".into(),
+                series: bottom,
+                y_range: None,
+                x_range: Some((0.0, t_end)),
+                legend: SeriesLabelPosition::UpperRight,
+            },
+        ],
+    }
+}
+
+/// Mean and sample standard deviation of `v` ((0, 0) when empty).
+pub fn mean_std(v: &[f64]) -> (f64, f64) {
+    if v.is_empty() {
+        return (0.0, 0.0);
+    }
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+    (mean, var.sqrt())
+}
+
+/// The density histogram of `v` over [lo, hi] in `bins` equal bins: (from, to, density),
+/// density = count / (N · width) with N all the values (so it integrates to the share
+/// inside [lo, hi]).
+pub fn histogram(v: &[f64], lo: f64, hi: f64, bins: usize) -> Vec<(f64, f64, f64)> {
+    let w = (hi - lo) / bins as f64;
+    let mut counts = vec![0u64; bins];
+    for &x in v {
+        if x >= lo && x < hi {
+            counts[(((x - lo) / w) as usize).min(bins - 1)] += 1;
+        }
+    }
+    let n = v.len().max(1) as f64;
+    counts
+        .iter()
+        .enumerate()
+        .map(|(k, &c)| {
+            (
+                lo + w * k as f64,
+                lo + w * (k + 1) as f64,
+                c as f64 / (n * w),
+            )
+        })
+        .collect()
 }
 
 /// The window of the control figure: 20 ms around the last settling time (or T/3).
@@ -259,10 +484,11 @@ pub fn phase(s: &Scenario, runs: &[RunView], seed: u64, surface: Surface) -> Fig
 /// The caption of a compare figure (for the report and the docs).
 pub fn caption(name: &str) -> &'static str {
     match name {
-        "position" => "Position response x(t) of both controllers with the reference x_r, and the steady-state error with ±σ_n (cf. the paper's Fig. 5a).",
-        "energy" => "Control energy E(t) = ∫|u_sm| dt of the sliding-mode part u_sm only (eq. (32); cf. the paper's Fig. 5b); energy_total, with the feed-forward u_gr, is explained under the metrics.",
+        "position" => "Position response x(t) of both controllers with the reference x_r, the ±1 % settling band and each settling time, and the steady-state error with ±σ_n (cf. the paper's Fig. 5a).",
+        "energy" => "Control energy E(t) = ∫|u_sm| dt of the sliding-mode part u_sm only (eq. (32); cf. the paper's Fig. 5b), with the TSM − ES-SOSMC gap at the later settling time and at T (finding 4); energy_total, with the feed-forward u_gr, is explained under the metrics.",
         "control" => "The sliding-mode control u_sm over a short window: TSM switches between ±U, ES-SOSMC between −U, 0 and U.",
         "phase" => "The true state (x − x_r, ẋ) of both runs and the switching surface σ = 0.",
+        "noise" => "The measured-position noise x_meas − x as a histogram against the fitted normal N(0, σ̂²), and the estimated velocity w against the true ẋ during the transient (cf. the paper's Fig. 4).",
         _ => "",
     }
 }
@@ -286,5 +512,72 @@ mod tests {
         // two controllers stay plain lines, told apart by colour
         let two = styled(line(), 1, 2);
         assert!(!two.dashed && two.marker.is_none());
+    }
+
+    #[test]
+    fn a_histogram_integrates_to_the_share_inside_its_range() {
+        let v: Vec<f64> = (0..1000).map(|k| k as f64 / 100.0).collect(); // 0 … 9.99, 50 per 0.5
+        let h = histogram(&v, 0.0, 5.0, 10);
+        let area: f64 = h.iter().map(|&(a, b, d)| (b - a) * d).sum();
+        assert!((area - 0.5).abs() < 1e-12, "{area}");
+        assert!(h.iter().all(|&(_, _, d)| (d - 0.1).abs() < 1e-12), "{h:?}");
+        assert_eq!(mean_std(&[1.0, 3.0]), (2.0, 2f64.sqrt()));
+    }
+
+    #[test]
+    fn the_figures_show_finding_4s_gaps_and_the_sensor_noise() {
+        use smcbench_analysis::compare::{compare, CompareOptions};
+        use smcbench_sim::{ControllerKind, ValidScenario};
+        let s = ValidScenario::paper_default();
+        let c = compare(
+            &s,
+            &[ControllerKind::Tsm.into(), ControllerKind::EsSosmc.into()],
+            &CompareOptions {
+                robustness: false,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let views: Vec<RunView> = c
+            .summary
+            .controllers
+            .iter()
+            .zip(&c.traces)
+            .zip(&c.metrics)
+            .map(|((name, trace), metrics)| RunView {
+                name,
+                trace,
+                metrics,
+            })
+            .collect();
+        // the energy figure marks the gaps finding 4 compares
+        let f4 = c.summary.findings.iter().find(|f| f.id == 4).unwrap();
+        let value = |k: &str| f4.values.iter().find(|(n, _)| *n == k).unwrap().1.unwrap();
+        let names: Vec<String> = energy_gaps(&views).into_iter().map(|s| s.name).collect();
+        for (key, at) in [("gap_at_settling", "settling"), ("gap_at_end", "at T")] {
+            let label = format!("gap {} V·s", crate::num_s(value(key)));
+            assert!(
+                names
+                    .iter()
+                    .any(|n| n.starts_with(&label) && n.contains(at)),
+                "{label} not in {names:?}"
+            );
+        }
+        // Fig. 4: the fitted σ̂ of x_meas − x is the scenario's σ_n (10,000 samples)
+        let e: Vec<f64> = c.traces[0].iter().map(|q| q.x_meas - q.x).collect();
+        let (_, sigma) = mean_std(&e);
+        let sn = s.sensor.noise_std;
+        assert!((sigma - sn).abs() < 0.05 * sn, "{sigma} vs {sn}");
+        let fig = noise(&s, &views, 1);
+        assert!(fig.panels[0].series[1]
+            .name
+            .contains(&format!("σ̂ = {} µm", crate::num_s(sigma * 1e6))));
+        // and the position figure the settling times
+        let pos = position(&s, &views, 1);
+        let ts = views[0].metrics.settling_time.unwrap();
+        assert!(pos.panels[0]
+            .series
+            .iter()
+            .any(|l| l.name == format!("tsm settles at {} s", crate::num_s(ts))));
     }
 }

@@ -112,7 +112,13 @@ fn stage_rendered(st: &mut Staged, figs: &[Rendered]) -> Result<()> {
     Ok(())
 }
 
-/// The four compare figures of a comparison (first seed), rendered.
+/// A number for figure text: four significant digits, trailing zeros trimmed.
+pub(crate) fn num_s(v: f64) -> String {
+    plot::tick(v)
+}
+
+/// The five compare figures of a comparison (first seed), rendered: position, energy,
+/// control, phase and noise (the paper's Fig. 4).
 pub fn compare_figures(c: &Comparison) -> Result<Vec<Rendered>> {
     let s = &c.summary.scenario;
     let seed = c.summary.seed;
@@ -136,11 +142,13 @@ pub fn compare_figures(c: &Comparison) -> Result<Vec<Rendered>> {
     let energy = figures::energy(s, &views, seed);
     let control = figures::control(s, &views, seed);
     let phase = figures::phase(s, &views, seed, surface);
+    let noise = figures::noise(s, &views, seed);
     render_all(vec![
         ("position".into(), Fig::Line(position)),
         ("energy".into(), Fig::Line(energy)),
         ("control".into(), Fig::Line(control)),
         ("phase".into(), Fig::Line(phase)),
+        ("noise".into(), Fig::Line(noise)),
     ])
 }
 

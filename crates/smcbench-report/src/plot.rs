@@ -130,6 +130,9 @@ pub struct Series {
     pub marker: Option<Marker>,
     /// Only the markers, no line.
     pub markers_only: bool,
+    /// Line width in pixels (1 for a noisy signal: plotters joins thick zigzags with
+    /// spikes).
+    pub width: u32,
 }
 
 impl Series {
@@ -145,7 +148,14 @@ impl Series {
             fill: false,
             marker: None,
             markers_only: false,
+            width: 2,
         }
+    }
+
+    /// The same, `width` pixels wide.
+    pub fn width(mut self, width: u32) -> Self {
+        self.width = width;
+        self
     }
 
     /// A filled, translucent polygon.
@@ -479,7 +489,7 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
         .draw()
         .map_err(err)?;
     for s in &p.series {
-        let style = ShapeStyle::from(&s.color).stroke_width(2);
+        let style = ShapeStyle::from(&s.color).stroke_width(s.width);
         let pts: Vec<(f64, f64)> = if s.step {
             let mut v = Vec::with_capacity(2 * s.points.len());
             for (i, &(x, y)) in s.points.iter().enumerate() {

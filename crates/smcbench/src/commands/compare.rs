@@ -220,7 +220,7 @@ pub fn run(a: CompareArgs) -> Result<()> {
     } else {
         let width = crate::table::width();
         let mut text = render(&c.summary, width);
-        let wrote = format!("wrote {}/ (summary.json, trace-*.csv, position/energy/control/phase .svg and .png, report.html)", a.out.display());
+        let wrote = format!("wrote {}/ (summary.json, trace-*.csv, position/energy/control/phase/noise .svg and .png, report.html)", a.out.display());
         text.push('\n');
         text += &fill(words(&wrote).iter().map(String::as_str), "", "  ", width);
         super::print_out(&text)?;
