@@ -25,7 +25,8 @@ th{background:#f3f3f3}td.num{text-align:right;font-variant-numeric:tabular-nums}
 .holds{color:#1a7f37;font-weight:600}.fails{color:#c62828;font-weight:600}\
 figure{margin:1.5em 0}figure svg{width:100%;height:auto;border:1px solid #eee}figcaption{color:#555;font-size:.92em}\
 .muted{color:#666}code{background:#f5f5f5;padding:0 .2em}\
-table#statistics td.num span{display:block;white-space:nowrap}table#statistics{font-size:.85em}section{overflow-x:auto}";
+table#statistics td.num span{display:block;white-space:nowrap}table#statistics{font-size:.85em}\
+table{display:block;max-width:100%;overflow-x:auto}td{overflow-wrap:anywhere}figure{max-width:100%}";
 
 fn flatten(prefix: &str, v: &serde_json::Value, out: &mut Vec<(String, String)>) {
     match v {
@@ -44,6 +45,78 @@ fn flatten(prefix: &str, v: &serde_json::Value, out: &mut Vec<(String, String)>)
             other.to_string().trim_matches('"').to_string(),
         )),
     }
+}
+
+/// The unit of a finding's value, from its key: a metric's (`energy_tsm` → V·s), or that of
+/// the other quantities findings compare; `None` for the paper's eq. (27) value, whose unit
+/// is the paper's.
+pub fn value_unit(key: &str) -> Option<&'static str> {
+    let metric = METRICS
+        .iter()
+        .filter(|m| key == m.name || key.starts_with(&format!("{}_", m.name)))
+        .max_by_key(|m| m.name.len());
+    let unit = match key {
+        "noise_std" => "m",
+        k if k.starts_with("gap_") => "V s",
+        "later_settling_time" => "s",
+        "predicted_amplitude" => "m",
+        "predicted_omega" => "rad/s",
+        "predicted_amplitude_paper" => return None,
+        _ => metric?.unit,
+    };
+    Some(match unit {
+        "V s" => "V·s",
+        "-" => return None,
+        u => u,
+    })
+}
+
+/// The unit of every scenario key (`plant.mass` → `kg`), read from the comments of the
+/// embedded default scenario (`mass = 0.538  # m [kg]`): the first `[…]` of a key's comment.
+pub fn scenario_units() -> std::collections::HashMap<String, String> {
+    let mut out = std::collections::HashMap::new();
+    let mut section = String::new();
+    for line in smcbench_sim::DEFAULT_SCENARIO.lines() {
+        let line = line.trim();
+        if let Some(rest) = line.strip_prefix('[') {
+            section = rest.split(']').next().unwrap_or("").trim().to_string();
+            continue;
+        }
+        let (Some((key, _)), Some((_, comment))) = (line.split_once('='), line.split_once('#'))
+        else {
+            continue;
+        };
+        let key = key.trim();
+        if key.starts_with('#') || key.contains(' ') {
+            continue;
+        }
+        let unit = comment
+            .split_once('[')
+            .and_then(|(_, r)| r.split_once(']'))
+            .map(|(u, _)| u.trim().to_string());
+        if let Some(u) = unit.filter(|u| !u.is_empty() && u != "-") {
+            let full = if section.is_empty() {
+                key.to_string()
+            } else {
+                format!("{section}.{key}")
+            };
+            out.insert(full, u);
+        }
+    }
+    out
+}
+
+/// `text` percent-encoded for a `data:` URI (every byte but the unreserved ones).
+pub fn percent_encode(text: &str) -> String {
+    let mut out = String::with_capacity(text.len() * 3);
+    for b in text.bytes() {
+        if b.is_ascii_alphanumeric() || b"-_.~".contains(&b) {
+            out.push(b as char);
+        } else {
+            let _ = write!(out, "%{b:02X}");
+        }
+    }
+    out
 }
 
 /// What the two energies measure, with this comparison's numbers (HTML): E integrates
@@ -115,11 +188,15 @@ pub fn html(summary: &CompareSummary, figures: &[(&str, &str)]) -> String {
     );
     let _ = writeln!(
         h,
-        "<header><h1>smcbench benchmark report</h1><p class=\"muted\">scenario <b>{}</b> · controllers {} · {} seed(s) from {} · smcbench {}</p>\
+        "<header><h1>smcbench benchmark report</h1><p class=\"muted\">scenario <b>{}</b> · controllers {} · {} from {} · smcbench {}</p>\
 <p>The paper's benchmark (Ruderman, IEEE VSS 2024) in simulation: {} on the same scenario and the same noise realization.</p></header>",
         esc(&s.name),
         esc(&names.join(", ")),
-        summary.seeds.len(),
+        if summary.seeds.len() == 1 {
+            "1 seed".to_string()
+        } else {
+            format!("{} seeds", summary.seeds.len())
+        },
         summary.seed,
         esc(&summary.version),
         esc(&names.join(" vs "))
@@ -130,7 +207,10 @@ pub fn html(summary: &CompareSummary, figures: &[(&str, &str)]) -> String {
         let vals: Vec<String> = f
             .values
             .iter()
-            .map(|(k, v)| format!("{} = {}", esc(k), opt(*v)))
+            .map(|(k, v)| match (value_unit(k), v) {
+                (Some(u), Some(_)) => format!("{} = {} {}", esc(k), opt(*v), esc(u)),
+                _ => format!("{} = {}", esc(k), opt(*v)),
+            })
             .collect();
         let _ = writeln!(
             h,
@@ -248,13 +328,29 @@ pub fn html(summary: &CompareSummary, figures: &[(&str, &str)]) -> String {
     }
     h.push_str("</section>\n");
     // scenario
-    h.push_str("<section><h2>Scenario</h2><p class=\"muted\">Every parameter of the run (SI units); <code>smcbench compare --scenario FILE</code> with these values reproduces it.</p><table id=\"scenario\"><thead><tr><th>key</th><th>value</th></tr></thead><tbody>\n");
+    let _ = writeln!(
+        h,
+        "<section><h2>Scenario</h2><p class=\"muted\">Every parameter of the run (SI units); \
+         <a id=\"download-scenario\" download=\"{}.toml\" href=\"data:application/toml;charset=utf-8,{}\">download the scenario</a> \
+         (TOML, with its unit comments) and <code>smcbench compare --scenario FILE</code> reproduces it.</p>\
+         <table id=\"scenario\"><thead><tr><th>key</th><th>value</th><th>unit</th></tr></thead><tbody>",
+        esc(&s.name.replace(|c: char| !c.is_ascii_alphanumeric() && c != '-' && c != '_', "_")),
+        percent_encode(&s.to_annotated_toml())
+    );
     let mut rows = Vec::new();
     if let Ok(v) = serde_json::to_value(s) {
         flatten("", &v, &mut rows);
     }
+    let units = scenario_units();
     for (k, v) in rows {
-        let _ = writeln!(h, "<tr><td>{}</td><td>{}</td></tr>", esc(&k), esc(&v));
+        let unit = units.get(&k).map(String::as_str).unwrap_or("");
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td><td class=\"num\">{}</td><td>{}</td></tr>",
+            esc(&k),
+            esc(&v),
+            esc(unit)
+        );
     }
     h.push_str("</tbody></table></section>\n</body></html>\n");
     h
@@ -267,5 +363,79 @@ mod tests {
     #[test]
     fn escaping() {
         assert_eq!(esc("a<b & \"c\">"), "a&lt;b &amp; &quot;c&quot;&gt;");
+    }
+
+    fn percent_decode(s: &str) -> String {
+        let b = s.as_bytes();
+        let mut out = Vec::new();
+        let mut i = 0;
+        while i < b.len() {
+            if b[i] == b'%' {
+                out.push(u8::from_str_radix(&s[i + 1..i + 3], 16).unwrap());
+                i += 3;
+            } else {
+                out.push(b[i]);
+                i += 1;
+            }
+        }
+        String::from_utf8(out).unwrap()
+    }
+
+    fn report() -> (CompareSummary, String) {
+        use smcbench_analysis::compare::{compare, CompareOptions};
+        use smcbench_sim::{ControllerKind, ValidScenario};
+        let mut s = ValidScenario::paper_default().into_inner();
+        s.duration = 0.2;
+        s.metrics.steady_from = 0.1;
+        s.seed = 7;
+        let c = compare(
+            &s.validate().unwrap(),
+            &[ControllerKind::Tsm.into(), ControllerKind::EsSosmc.into()],
+            &CompareOptions {
+                robustness: false,
+                traces: false,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let page = html(&c.summary, &[]);
+        (c.summary, page)
+    }
+
+    #[test]
+    fn the_download_link_gives_back_the_scenario_of_the_report() {
+        let (summary, page) = report();
+        let href = page
+            .split("id=\"download-scenario\"")
+            .nth(1)
+            .and_then(|r| {
+                r.split("href=\"data:application/toml;charset=utf-8,")
+                    .nth(1)
+            })
+            .and_then(|r| r.split('"').next())
+            .unwrap();
+        let toml = percent_decode(href);
+        assert!(toml.contains("# T [s]"), "the unit comments are kept");
+        let back = smcbench_sim::Scenario::from_toml(&toml, "download", &[]).unwrap();
+        assert_eq!(back.into_inner(), summary.scenario);
+    }
+
+    #[test]
+    fn numbers_in_the_report_carry_their_units() {
+        let (_, page) = report();
+        for row in [
+            "<td>duration</td><td class=\"num\">0.2</td><td>s</td>",
+            "<td>plant.mass</td><td class=\"num\">0.538</td><td>kg</td>",
+            "<td>sensor.noise_std</td><td class=\"num\">0.0000458</td><td>m</td>",
+        ] {
+            assert!(page.contains(row), "{row}");
+        }
+        assert_eq!(value_unit("energy_tsm"), Some("V·s"));
+        assert_eq!(value_unit("ss_rms_measured_es_sosmc"), Some("m"));
+        assert_eq!(value_unit("chatter_freq_tsm"), Some("rad/s"));
+        assert_eq!(value_unit("gap_at_end"), Some("V·s"));
+        assert!(page.contains(" V·s<br>") || page.contains(" V·s</td>"));
+        // every table scrolls inside itself, so the page never scrolls sideways
+        assert!(STYLE.contains("table{display:block;max-width:100%;overflow-x:auto}"));
     }
 }
