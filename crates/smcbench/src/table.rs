@@ -122,6 +122,9 @@ impl Table {
     }
 
     fn render_block(&self, cs: &[usize], width: usize) -> String {
+        if cs.is_empty() {
+            return String::new();
+        }
         let mut w: Vec<usize> = cs.iter().map(|&c| self.col_width(c)).collect();
         let n = cs.len();
         let total = |w: &[usize]| w.iter().sum::<usize>() + 2 * n.saturating_sub(1);
@@ -308,6 +311,11 @@ mod tests {
         assert_eq!(s, "   alpha = 1, beta = 2,\n   gamma = 3\n");
         assert_eq!(wrap("one two three", 7), "one two\nthree\n");
         assert_eq!(words("share: 100 %)"), ["share:", "100 %)"]);
+    }
+
+    #[test]
+    fn a_table_without_columns_renders_nothing() {
+        assert_eq!(Table::new(&[], &[]).render(80), "");
     }
 
     #[test]
