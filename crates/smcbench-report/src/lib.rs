@@ -24,6 +24,7 @@
 pub mod figures;
 pub mod html;
 pub mod plot;
+pub mod text;
 
 use std::path::Path;
 
@@ -111,7 +112,13 @@ fn stage_rendered(st: &mut Staged, figs: &[Rendered]) -> Result<()> {
     Ok(())
 }
 
-/// The four compare figures of a comparison (first seed), rendered.
+/// A number for figure text: four significant digits, trailing zeros trimmed.
+pub(crate) fn num_s(v: f64) -> String {
+    plot::tick(v)
+}
+
+/// The five compare figures of a comparison (first seed), rendered: position, energy,
+/// control, phase and noise (the paper's Fig. 4).
 pub fn compare_figures(c: &Comparison) -> Result<Vec<Rendered>> {
     let s = &c.summary.scenario;
     let seed = c.summary.seed;
@@ -135,11 +142,13 @@ pub fn compare_figures(c: &Comparison) -> Result<Vec<Rendered>> {
     let energy = figures::energy(s, &views, seed);
     let control = figures::control(s, &views, seed);
     let phase = figures::phase(s, &views, seed, surface);
+    let noise = figures::noise(s, &views, seed);
     render_all(vec![
         ("position".into(), Fig::Line(position)),
         ("energy".into(), Fig::Line(energy)),
         ("control".into(), Fig::Line(control)),
         ("phase".into(), Fig::Line(phase)),
+        ("noise".into(), Fig::Line(noise)),
     ])
 }
 
@@ -189,41 +198,28 @@ pub fn write_design_figures(o: &DesignOutput, dir: &Path) -> Result<()> {
             blue,
             vec![(r, r), (1.0, 1.0), (1.0, 2.0 * r - 1.0)],
         ),
+        Series::line("β₁ + β₂ = 2D/U", black, vec![(r, r), (1.0, 2.0 * r - 1.0)]).dashed(),
         Series::line(
-            "beta1 + beta2 = 2D/U",
-            black,
-            vec![(r, r), (1.0, 2.0 * r - 1.0)],
-        )
-        .dashed(),
-        Series::line(
-            "beta2 = beta1 (SOSMC)",
+            "β₂ = β₁ (SOSMC)",
             RGBColor(44, 160, 44),
             vec![(0.0, 0.0), (1.0, 1.0)],
         ),
-        Series::line("optimal beta2 (min J - J_hat)", red, optimum.clone()),
+        Series::line("optimal β₂ (min J − Ĵ)", red, optimum.clone()),
     ];
     let (b1, b2) = (o.beta1, o.beta2);
-    tri.push(Series::line(
+    tri.push(Series::points(
         &format!("evaluated pair ({}, {})", num(b1), num(b2)),
         black,
-        vec![
-            (b1 - 0.02, b2),
-            (b1 + 0.02, b2),
-            (b1, b2),
-            (b1, b2 - 0.02),
-            (b1, b2 + 0.02),
-        ],
+        vec![(b1, b2)],
+        plot::Marker::Plus,
     ));
     let fig1 = Figure {
-        title: format!(
-            "Admissible (beta1, beta2) for D/U = {} (derived bound)",
-            num(r)
-        ),
+        title: format!("Admissible (β₁, β₂) for D/U = {} (derived bound)", num(r)),
         size: (900, 760),
         panels: vec![Panel {
             title: "eq. (14)–(16) and the optimum of eq. (17)–(19)".into(),
-            x_label: "beta1 [-]".into(),
-            y_label: "beta2 [-]".into(),
+            x_label: "β₁ [-]".into(),
+            y_label: "β₂ [-]".into(),
             series: tri,
             y_range: Some((-1.0, 1.0)),
             x_range: Some((0.0, 1.0)),
@@ -240,15 +236,34 @@ pub fn write_design_figures(o: &DesignOutput, dir: &Path) -> Result<()> {
         })
         .collect();
     let cap = 8.0 * o.j_hat_min;
+    let lowest = jh.iter().copied().min_by(|a, b| a.1.total_cmp(&b.1));
     let mut s2 = vec![Series::line(
-        "J_hat(beta1)",
+        "Ĵ(β₁)",
         blue,
         jh.into_iter().filter(|p| p.1 <= cap).collect(),
     )];
+    if let Some((b, v)) = lowest {
+        s2.push(Series::points(
+            &format!("its minimum {} at β₁ = {}", num(v), num(b)),
+            blue,
+            vec![(b, v)],
+            plot::Marker::Circle,
+        ));
+    }
+    if o.beta1 > r && o.beta1 < 1.0 {
+        s2.push(
+            Series::line(
+                &format!("evaluated β₁ = {}", num(o.beta1)),
+                black,
+                vec![(o.beta1, 0.0), (o.beta1, cap)],
+            )
+            .dash_pattern(3, 3),
+        );
+    }
     if let Some(jm) = o.jhat_max {
         s2.push(
             Series::line(
-                &format!("J_hat_max = {}", num(jm)),
+                &format!("Ĵ_max = {}", num(jm)),
                 red,
                 vec![(r, jm), (1.0, jm)],
             )
@@ -257,18 +272,18 @@ pub fn write_design_figures(o: &DesignOutput, dir: &Path) -> Result<()> {
     }
     let fig2 = Figure {
         title: format!(
-            "SOSMC convergence-time factor J_hat for D/U = {} (derived bound)",
+            "SOSMC convergence-time factor Ĵ for D/U = {} (derived bound)",
             num(r)
         ),
         size: (900, 560),
         panels: vec![Panel {
-            title: "J_hat(beta1) = t_hat/(1 - sqrt(rho_hat))".into(),
-            x_label: "beta1 [-]".into(),
-            y_label: "J_hat [s/sqrt(m)]".into(),
+            title: "Ĵ(β₁) = t̂/(1 − √ρ̂)".into(),
+            x_label: "β₁ [-]".into(),
+            y_label: "Ĵ [s/√m]".into(),
             series: s2,
             y_range: Some((0.0, cap)),
             x_range: Some((r, 1.0)),
-            legend: SeriesLabelPosition::UpperRight,
+            legend: SeriesLabelPosition::UpperMiddle,
         }],
     };
     let n = 120;
@@ -318,21 +333,21 @@ pub fn write_design_figures(o: &DesignOutput, dir: &Path) -> Result<()> {
         })
         .collect();
     let fig3 = Heatmap {
-        title: format!(
-            "J - J_hat over (beta1, beta2) for D/U = {} (derived bound)",
-            num(r)
-        ),
-        x_label: "beta1 [-]".into(),
-        y_label: "beta2 [-]".into(),
-        z_label: "J - J_hat [s/sqrt(m)]".into(),
+        title: format!("J − Ĵ over (β₁, β₂) for D/U = {} (derived bound)", num(r)),
+        x_label: "β₁ [-]".into(),
+        y_label: "β₂ [-]".into(),
+        z_label: "J − Ĵ [s/√m]".into(),
         xs,
         ys,
         z,
         masked_label: "inadmissible".into(),
         marked: Vec::new(),
         marked_label: String::new(),
+        partial: Vec::new(),
+        partial_label: String::new(),
         diverging: true,
-        overlay: vec![Series::line("optimal beta2", black, optimum)],
+        z_range: None,
+        overlay: vec![Series::line("optimal β₂", black, optimum)],
         size: (1000, 760),
     };
     let figs = render_all(vec![
@@ -345,9 +360,32 @@ pub fn write_design_figures(o: &DesignOutput, dir: &Path) -> Result<()> {
     st.commit()
 }
 
+/// A swept key as an axis label, with its symbol when it has one (`controller.beta1 (β₁)`).
+pub fn axis_label(key: &str) -> String {
+    let symbol = match key {
+        "controller.beta1" => "β₁",
+        "controller.beta2" => "β₂",
+        "sensor.noise_std" => "σ_n [m]",
+        "controller.amplitude" => "U [V]",
+        _ => return key.to_string(),
+    };
+    format!("{key} ({symbol})")
+}
+
+/// The legend of the settling-time map's ringed cells.
+pub const SETTLED_ONLY_LABEL: &str = "not every seed settled: mean of the settled ones";
+
+/// The runs of `c` that settled (`settle`: the settling time's index in the registry).
+fn settled(c: &CellAgg, settle: usize) -> u64 {
+    c.moments[settle].stats().map_or(0, |s| s.n as u64)
+}
+
 /// The heat maps of a sweep over two ranges (every cell aggregated): one per metric with a
-/// map title in the registry (`map-energy`, `map-settling_time`, `map-ss_rms`), written to
-/// `dir`. Inadmissible (β₁, β₂) cells are crossed; invalid or never-settled cells are grey.
+/// map title in the registry (`map-energy`, `map-settling_time`, `map-ss_rms`) and the share
+/// of seeds that settled (`map-settled_share`), written to `dir`. Inadmissible (β₁, β₂)
+/// cells are crossed; invalid or never-settled cells are grey. The settling time is a mean
+/// over the seeds that settled, so the cells where some never did are ringed
+/// ([`SETTLED_ONLY_LABEL`]); their share is on `map-settled_share`.
 /// Returns `false` (and writes nothing) when the sweep is not such a grid.
 pub fn write_sweep_maps(dir: &Path, def: &SweepDef, cells: &[CellAgg]) -> Result<bool> {
     let wanted = def.params.len() == 2
@@ -367,51 +405,233 @@ pub fn write_sweep_maps(dir: &Path, def: &SweepDef, cells: &[CellAgg]) -> Result
         return Ok(false);
     }
     let cell = |ix: usize, iy: usize| cells.get(ix * ys.len() + iy);
+    let grid = |f: &dyn Fn(Option<&CellAgg>) -> f64| -> Vec<Vec<f64>> {
+        (0..ys.len())
+            .map(|iy| (0..xs.len()).map(|ix| f(cell(ix, iy))).collect())
+            .collect()
+    };
+    let marked: Vec<Vec<bool>> = (0..ys.len())
+        .map(|iy| {
+            (0..xs.len())
+                .map(|ix| cell(ix, iy).is_some_and(|c| !c.admissible))
+                .collect()
+        })
+        .collect();
+    let settle = METRICS
+        .iter()
+        .position(|m| m.name == "settling_time")
+        .expect("settling_time is a metric");
+    // a cell's mean settling time is over the seeds that settled: mark the cells where some
+    // seeds never did (censored at T), and give the settled share its own map
+    let partial: Vec<Vec<bool>> = (0..ys.len())
+        .map(|iy| {
+            (0..xs.len())
+                .map(|ix| {
+                    cell(ix, iy).is_some_and(|c| {
+                        let n = settled(c, settle);
+                        c.errors == 0 && n > 0 && n < c.runs
+                    })
+                })
+                .collect()
+        })
+        .collect();
+    let title = |label: &str| {
+        format!(
+            "{label} over {} seeds, scenario \"{}\", seeds from {}",
+            def.seeds, def.scenario.name, def.base_seed
+        )
+    };
+    let map = |title: String, z_label: &str, z: Vec<Vec<f64>>, masked: &str| Heatmap {
+        title,
+        x_label: axis_label(&px.key),
+        y_label: axis_label(&py.key),
+        z_label: z_label.into(),
+        xs: xs.clone(),
+        ys: ys.clone(),
+        z,
+        masked_label: masked.into(),
+        marked: marked.clone(),
+        marked_label: "inadmissible (eq. (14)–(16))".into(),
+        partial: Vec::new(),
+        partial_label: String::new(),
+        diverging: false,
+        z_range: None,
+        overlay: Vec::new(),
+        size: (1000, 760),
+    };
     let mut maps = Vec::new();
     for (k, m) in METRICS.iter().enumerate() {
         let Some(label) = m.map else { continue };
-        let z: Vec<Vec<f64>> = (0..ys.len())
-            .map(|iy| {
-                (0..xs.len())
-                    .map(|ix| match cell(ix, iy) {
-                        Some(c) if c.errors == 0 => {
-                            c.moments[k].stats().map(|s| s.mean).unwrap_or(f64::NAN)
-                        }
-                        _ => f64::NAN,
-                    })
-                    .collect()
-            })
-            .collect();
-        let marked: Vec<Vec<bool>> = (0..ys.len())
-            .map(|iy| {
-                (0..xs.len())
-                    .map(|ix| cell(ix, iy).is_some_and(|c| !c.admissible))
-                    .collect()
-            })
-            .collect();
-        maps.push((
-            format!("map-{}", m.name),
-            Fig::Map(Box::new(Heatmap {
-                title: format!(
-                    "{label} over {} seeds, scenario \"{}\", seeds from {}",
-                    def.seeds, def.scenario.name, def.base_seed
-                ),
-                x_label: px.key.clone(),
-                y_label: py.key.clone(),
-                z_label: label.into(),
-                xs: xs.clone(),
-                ys: ys.clone(),
-                z,
-                masked_label: "invalid or never settled".into(),
-                marked,
-                marked_label: "inadmissible (eq. (14)–(16))".into(),
-                diverging: false,
-                overlay: Vec::new(),
-                size: (1000, 760),
-            })),
-        ));
+        let z = grid(&|c| match c {
+            Some(c) if c.errors == 0 => c.moments[k].stats().map(|s| s.mean).unwrap_or(f64::NAN),
+            _ => f64::NAN,
+        });
+        let mut h = map(title(label), label, z, "invalid or never settled");
+        if k == settle {
+            h.title = title(&format!("{label}, of the seeds that settled,"));
+            h.partial = partial.clone();
+            h.partial_label = SETTLED_ONLY_LABEL.into();
+        }
+        maps.push((format!("map-{}", m.name), Fig::Map(Box::new(h))));
     }
+    let share = grid(&|c| match c {
+        Some(c) if c.errors == 0 && c.runs > 0 => settled(c, settle) as f64 / c.runs as f64,
+        _ => f64::NAN,
+    });
+    maps.push((
+        "map-settled_share".into(),
+        Fig::Map(Box::new(Heatmap {
+            z_range: Some((0.0, 1.0)),
+            ..map(
+                title("share of the seeds that settled"),
+                "settled share [-]",
+                share,
+                "invalid (a run failed)",
+            )
+        })),
+    ));
     let figs = render_all(maps)?;
     write_rendered(dir, &figs)?;
     Ok(true)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use smcbench_analysis::stats::Moments;
+    use smcbench_analysis::sweep::Param;
+    use smcbench_sim::ValidScenario;
+
+    /// A 2 × 2 (β₁, β₂) sweep of 4 seeds whose cells settled 4, `partial`, 0 and 4 times.
+    fn maps_of(partial: u64) -> (String, String) {
+        let params = vec![
+            Param::parse("controller.beta1=0.6:0.9:2").unwrap(),
+            Param::parse("controller.beta2=0:0.5:2").unwrap(),
+        ];
+        let def = SweepDef::new(&ValidScenario::paper_default(), params, 4).unwrap();
+        let settle = METRICS
+            .iter()
+            .position(|m| m.name == "settling_time")
+            .unwrap();
+        let cells: Vec<CellAgg> = [4, partial, 0, 4]
+            .iter()
+            .enumerate()
+            .map(|(i, &n)| {
+                let mut moments = vec![Moments::default(); METRICS.len()];
+                for j in 0..4 {
+                    moments[0].push(0.6 + 0.01 * j as f64);
+                }
+                for j in 0..n {
+                    moments[settle].push(0.2 + 0.1 * j as f64);
+                }
+                CellAgg {
+                    cell: i as u64,
+                    controller: "es-sosmc".into(),
+                    admissible: true,
+                    errors: 0,
+                    runs: 4,
+                    moments,
+                }
+            })
+            .collect();
+        let dir = tempfile::tempdir().unwrap();
+        assert!(write_sweep_maps(dir.path(), &def, &cells).unwrap());
+        let read = |f: &str| std::fs::read_to_string(dir.path().join(f)).unwrap();
+        assert!(dir.path().join("map-settled_share.png").is_file());
+        (read("map-settling_time.svg"), read("map-settled_share.svg"))
+    }
+
+    #[test]
+    fn settling_map_rings_the_cells_where_some_seeds_never_settled() {
+        let (settling, share) = maps_of(2);
+        assert!(settling.contains(SETTLED_ONLY_LABEL));
+        // the ringed cell (two circles) and the legend's glyph (two more)
+        assert_eq!(settling.matches("<circle").count(), 4);
+        assert!(share.contains("settled share [-]"));
+        // every seed of a cell settled or none did: nothing to ring
+        let (settling, _) = maps_of(4);
+        assert!(!settling.contains(SETTLED_ONLY_LABEL));
+        assert_eq!(settling.matches("<circle").count(), 0);
+    }
+
+    #[test]
+    fn control_panels_carry_no_legend_over_the_signal() {
+        use smcbench_analysis::compare::{compare, CompareOptions};
+        use smcbench_sim::ControllerKind;
+        let mut s = ValidScenario::paper_default().into_inner();
+        s.duration = 0.2;
+        s.metrics.steady_from = 0.1;
+        let c = compare(
+            &s.validate().unwrap(),
+            &[ControllerKind::Tsm.into(), ControllerKind::EsSosmc.into()],
+            &CompareOptions {
+                robustness: false,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let figs = compare_figures(&c).unwrap();
+        let svg = |name: &str| figs.iter().find(|f| f.name == name).unwrap().svg.clone();
+        // a legend entry is a text of the controller's name alone
+        let legend = |svg: &str| svg.lines().filter(|l| l.trim() == "tsm").count();
+        assert_eq!(legend(&svg("energy")), 1);
+        assert_eq!(legend(&svg("control")), 0);
+    }
+
+    #[test]
+    fn figure_text_writes_symbols_the_embedded_font_has() {
+        assert_eq!(axis_label("controller.beta1"), "controller.beta1 (β₁)");
+        assert_eq!(axis_label("duration"), "duration");
+        let dir = tempfile::tempdir().unwrap();
+        let o = smcbench_analysis::evaluate::design(&Default::default()).unwrap();
+        write_design_figures(&o, dir.path()).unwrap();
+        for name in ["admissible", "j_hat", "j_map"] {
+            let svg = std::fs::read_to_string(dir.path().join(format!("{name}.svg"))).unwrap();
+            assert!(svg.contains("β₁"), "{name}");
+            assert!(!svg.contains("beta1") && !svg.contains("J_hat"), "{name}");
+            for c in svg.chars().filter(|c| !c.is_ascii()) {
+                assert!(crate::text::has_glyph(c), "{name}: no glyph for {c:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn energy_total_is_the_feed_forward_plus_the_signed_integral_of_u_sm() {
+        use smcbench_analysis::compare::{compare, CompareOptions};
+        use smcbench_sim::ControllerKind;
+        let mut s = ValidScenario::paper_default().into_inner();
+        s.duration = 0.2;
+        s.metrics.steady_from = 0.1;
+        let c = compare(
+            &s.validate().unwrap(),
+            &[ControllerKind::Tsm.into(), ControllerKind::EsSosmc.into()],
+            &CompareOptions {
+                robustness: false,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let (u_gr, u) = (s.plant.gravity_compensation, s.controller.amplitude);
+        // the paper's plant: the feed-forward exceeds U, so u never changes sign
+        assert!(u_gr > u);
+        let note = html::energy_note(&c.summary);
+        assert!(note.contains("energy_total = u_gr·T + ∫u_sm dt"), "{note}");
+        for (name, trace) in c.summary.controllers.iter().zip(&c.traces) {
+            let ts = trace[1].t - trace[0].t;
+            let signed: f64 = trace.iter().map(|q| q.u_sm).sum::<f64>() * ts;
+            let r = &c.summary.runs[name];
+            assert!(trace.iter().all(|q| q.u > 0.0));
+            assert!(
+                (r.energy_total - (u_gr * r.duration + signed)).abs() < 1e-9,
+                "{name}: {} vs {}",
+                r.energy_total,
+                u_gr * r.duration + signed
+            );
+            // the note prints that signed integral for each controller
+            assert!(
+                note.contains(&format!("{name} {} V·s", num(signed))),
+                "{note}"
+            );
+        }
+    }
 }
