@@ -51,13 +51,41 @@ fn series(i: usize, n: usize, r: &RunView, f: impl Fn(&Sample) -> (f64, f64)) ->
     )
 }
 
-/// Fig. 5a: x(t) of every run with x_r, and a zoom on the steady-state error.
-pub fn position(s: &Scenario, runs: &[RunView], seed: u64) -> Figure {
-    let mut top: Vec<Series> = runs
-        .iter()
-        .enumerate()
-        .map(|(i, r)| series(i, runs.len(), r, |q| (q.t, q.x * 1e3)))
-        .collect();
+/// Fig. 5a: x(t) of every run with x_r, and a zoom on the steady-state error; with `measured`
+/// the measured position x_meas of every run too, thin and pale behind the true one (what
+/// the controller saw: the true position plus the sensor noise).
+pub fn position(s: &Scenario, runs: &[RunView], seed: u64, measured: bool) -> Figure {
+    // x_meas of every run, thin and pale, drawn first (behind the true position)
+    let measured_series = |from: f64, f: &dyn Fn(&Sample) -> f64, what: &str| -> Vec<Series> {
+        if !measured {
+            return Vec::new();
+        }
+        runs.iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let plotters::style::RGBColor(red, green, blue) = controller_color(r.name, i);
+                let pale = |c: u8| ((u16::from(c) + 2 * 255) / 3) as u8;
+                let pts: Vec<(f64, f64)> = r
+                    .trace
+                    .iter()
+                    .filter(|q| q.t >= from)
+                    .map(|q| (q.t, f(q)))
+                    .collect();
+                Series::line(
+                    &format!("{} {what} (measured)", r.name),
+                    plotters::style::RGBColor(pale(red), pale(green), pale(blue)),
+                    decimate(&pts, MAX_POINTS),
+                )
+                .width(1)
+            })
+            .collect()
+    };
+    let mut top = measured_series(0.0, &|q| q.x_meas * 1e3, "x_meas");
+    top.extend(
+        runs.iter()
+            .enumerate()
+            .map(|(i, r)| series(i, runs.len(), r, |q| (q.t, q.x * 1e3))),
+    );
     top.push(
         Series::line(
             "x_r",
@@ -99,27 +127,24 @@ pub fn position(s: &Scenario, runs: &[RunView], seed: u64) -> Figure {
         }
     }
     let t0 = s.metrics.steady_from;
-    let mut zoom: Vec<Series> = runs
-        .iter()
-        .enumerate()
-        .map(|(i, r)| {
-            let pts: Vec<(f64, f64)> = r
-                .trace
-                .iter()
-                .filter(|q| q.t >= t0)
-                .map(|q| (q.t, (q.x - s.reference) * 1e6))
-                .collect();
-            styled(
-                Series::line(
-                    r.name,
-                    controller_color(r.name, i),
-                    decimate(&pts, MAX_POINTS),
-                ),
-                i,
-                runs.len(),
-            )
-        })
-        .collect();
+    let mut zoom = measured_series(t0, &|q| (q.x_meas - s.reference) * 1e6, "x_meas − x_r");
+    zoom.extend(runs.iter().enumerate().map(|(i, r)| {
+        let pts: Vec<(f64, f64)> = r
+            .trace
+            .iter()
+            .filter(|q| q.t >= t0)
+            .map(|q| (q.t, (q.x - s.reference) * 1e6))
+            .collect();
+        styled(
+            Series::line(
+                r.name,
+                controller_color(r.name, i),
+                decimate(&pts, MAX_POINTS),
+            ),
+            i,
+            runs.len(),
+        )
+    }));
     let sn = s.sensor.noise_std * 1e6;
     if sn > 0.0 {
         zoom.push(
@@ -137,7 +162,11 @@ pub fn position(s: &Scenario, runs: &[RunView], seed: u64) -> Figure {
         size: (1100, 820),
         panels: vec![
             Panel {
-                title: "x(t), true position".into(),
+                title: if measured {
+                    "x(t), true and measured position".into()
+                } else {
+                    "x(t), true position".into()
+                },
                 x_label: "time t [s]".into(),
                 y_label: "position x [mm]".into(),
                 series: top,
@@ -146,7 +175,11 @@ pub fn position(s: &Scenario, runs: &[RunView], seed: u64) -> Figure {
                 legend: SeriesLabelPosition::LowerRight,
             },
             Panel {
-                title: format!("steady state from t = {t0} s: true error"),
+                title: if measured {
+                    format!("steady state from t = {t0} s: true and measured error")
+                } else {
+                    format!("steady state from t = {t0} s: true error")
+                },
                 x_label: "time t [s]".into(),
                 y_label: "x − x_r [µm]".into(),
                 series: zoom,
@@ -573,7 +606,7 @@ mod tests {
             .name
             .contains(&format!("σ̂ = {} µm", crate::num_s(sigma * 1e6))));
         // and the position figure the settling times
-        let pos = position(&s, &views, 1);
+        let pos = position(&s, &views, 1, false);
         let ts = views[0].metrics.settling_time.unwrap();
         assert!(pos.panels[0]
             .series

@@ -117,9 +117,21 @@ pub(crate) fn num_s(v: f64) -> String {
     plot::tick(v)
 }
 
+/// Choices for the compare figures.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FigureOptions {
+    /// Draw the measured position x_meas beside the true one in the position figure.
+    pub measured: bool,
+}
+
 /// The five compare figures of a comparison (first seed), rendered: position, energy,
 /// control, phase and noise (the paper's Fig. 4).
 pub fn compare_figures(c: &Comparison) -> Result<Vec<Rendered>> {
+    compare_figures_with(c, &FigureOptions::default())
+}
+
+/// [`compare_figures`] with `opts`.
+pub fn compare_figures_with(c: &Comparison, opts: &FigureOptions) -> Result<Vec<Rendered>> {
     let s = &c.summary.scenario;
     let seed = c.summary.seed;
     let views: Vec<RunView> = c
@@ -138,7 +150,7 @@ pub fn compare_figures(c: &Comparison) -> Result<Vec<Rendered>> {
         .parts()
         .surface()
         .map_err(|e| Error::input(e.to_string()))?;
-    let position = figures::position(s, &views, seed);
+    let position = figures::position(s, &views, seed, opts.measured);
     let energy = figures::energy(s, &views, seed);
     let control = figures::control(s, &views, seed);
     let phase = figures::phase(s, &views, seed, surface);
@@ -155,11 +167,16 @@ pub fn compare_figures(c: &Comparison) -> Result<Vec<Rendered>> {
 /// Writes everything `smcbench compare` writes into `dir`: `summary.json`, one
 /// `trace-<controller>.csv` per controller, the figures (SVG, PNG) and `report.html`.
 pub fn write_compare(dir: &Path, c: &Comparison) -> Result<()> {
+    write_compare_with(dir, c, &FigureOptions::default())
+}
+
+/// [`write_compare`] with the figures drawn with `opts`.
+pub fn write_compare_with(dir: &Path, c: &Comparison, opts: &FigureOptions) -> Result<()> {
     let json = serde_json::to_vec_pretty(&c.summary).map_err(|e| Error::Failed(e.to_string()))?;
     let figs = if c.traces.is_empty() {
         Vec::new()
     } else {
-        compare_figures(c)?
+        compare_figures_with(c, opts)?
     };
     let svgs: Vec<(&str, &str)> = figs
         .iter()
@@ -552,6 +569,41 @@ mod tests {
         let (settling, _) = maps_of(4);
         assert!(!settling.contains(SETTLED_ONLY_LABEL));
         assert_eq!(settling.matches("<circle").count(), 0);
+    }
+
+    #[test]
+    fn measured_position_is_drawn_only_when_asked() {
+        use smcbench_analysis::compare::{compare, CompareOptions};
+        use smcbench_sim::ControllerKind;
+        let mut s = ValidScenario::paper_default().into_inner();
+        s.duration = 0.2;
+        s.metrics.steady_from = 0.1;
+        let c = compare(
+            &s.validate().unwrap(),
+            &[ControllerKind::Tsm.into(), ControllerKind::EsSosmc.into()],
+            &CompareOptions {
+                robustness: false,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let position = |measured| {
+            compare_figures_with(&c, &FigureOptions { measured })
+                .unwrap()
+                .into_iter()
+                .find(|f| f.name == "position")
+                .unwrap()
+                .svg
+        };
+        let (plain, with) = (position(false), position(true));
+        assert!(!plain.contains("x_meas"));
+        for name in ["tsm", "es-sosmc"] {
+            assert!(
+                with.contains(&format!("{name} x_meas (measured)")),
+                "{name}"
+            );
+        }
+        assert!(with.len() > plain.len());
     }
 
     #[test]

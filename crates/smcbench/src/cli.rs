@@ -145,6 +145,10 @@ pub struct CompareArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Also draw the measured position x_meas (true position plus sensor noise) beside the
+    /// true one in the position figure.
+    #[arg(long)]
+    pub measured: bool,
 }
 
 /// `smcbench design`.

@@ -204,7 +204,13 @@ pub fn run(a: CompareArgs) -> Result<()> {
     };
     let c = compare(&scenario, &contenders, &opts)?;
     bar.finish_and_clear();
-    smcbench_report::write_compare(&a.out, &c)?;
+    smcbench_report::write_compare_with(
+        &a.out,
+        &c,
+        &smcbench_report::FigureOptions {
+            measured: a.measured,
+        },
+    )?;
     // a diverged controller is a result (its findings fail), not a failure of the command
     for (name, r) in &c.summary.runs {
         if let Some(t) = r.diverged_at {
