@@ -253,13 +253,13 @@ pub fn html(summary: &CompareSummary, figures: &[(&str, &str)]) -> String {
     h.push_str("</tbody></table>\n");
     let _ = writeln!(h, "<p id=\"energy-note\">{}</p>", energy_note(summary));
     if summary.seeds.len() > 1 {
-        let _ = write!(h, "<h3>Over {} seeds</h3><p class=\"muted\">mean ± standard deviation, [min, max], 95 % confidence interval of the mean (Student t).</p><table id=\"statistics\"><thead><tr><th>metric</th>", summary.seeds.len());
+        let _ = write!(h, "<h3>Over {} seeds</h3><p class=\"muted\">mean ± standard deviation, [min, max], 95 % confidence interval of the mean (Student t).</p><table id=\"statistics\"><thead><tr><th>metric</th><th>unit</th>", summary.seeds.len());
         for n in names {
             let _ = write!(h, "<th>{}</th>", esc(n));
         }
         h.push_str("</tr></thead><tbody>\n");
         for m in METRICS.iter().filter(|m| m.stat) {
-            let _ = write!(h, "<tr><td>{}</td>", m.name);
+            let _ = write!(h, "<tr><td>{}</td><td>{}</td>", m.name, esc(m.unit));
             for n in names {
                 let cell = match summary.statistics[n].get(m.name).cloned().flatten() {
                     Some(st) => format!(
@@ -382,6 +382,10 @@ mod tests {
     }
 
     fn report() -> (CompareSummary, String) {
+        report_over(1)
+    }
+
+    fn report_over(seeds: u64) -> (CompareSummary, String) {
         use smcbench_analysis::compare::{compare, CompareOptions};
         use smcbench_sim::{ControllerKind, ValidScenario};
         let mut s = ValidScenario::paper_default().into_inner();
@@ -392,6 +396,7 @@ mod tests {
             &s.validate().unwrap(),
             &[ControllerKind::Tsm.into(), ControllerKind::EsSosmc.into()],
             &CompareOptions {
+                seeds,
                 robustness: false,
                 traces: false,
                 ..Default::default()
@@ -400,6 +405,19 @@ mod tests {
         .unwrap();
         let page = html(&c.summary, &[]);
         (c.summary, page)
+    }
+
+    #[test]
+    fn statistics_over_seeds_carry_their_units() {
+        let (_, page) = report_over(3);
+        let stats = &page[page.find("id=\"statistics\"").expect("a statistics table")..];
+        assert!(stats.starts_with("id=\"statistics\"><thead><tr><th>metric</th><th>unit</th>"));
+        for row in [
+            "<tr><td>energy</td><td>V·s</td>",
+            "<tr><td>settling_time</td><td>s</td>",
+        ] {
+            assert!(stats.contains(row), "{row}: {}", &stats[..600]);
+        }
     }
 
     #[test]
