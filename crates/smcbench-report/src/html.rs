@@ -413,7 +413,7 @@ mod tests {
         let stats = &page[page.find("id=\"statistics\"").expect("a statistics table")..];
         assert!(stats.starts_with("id=\"statistics\"><thead><tr><th>metric</th><th>unit</th>"));
         for row in [
-            "<tr><td>energy</td><td>V·s</td>",
+            "<tr><td>energy</td><td>V s</td>",
             "<tr><td>settling_time</td><td>s</td>",
         ] {
             assert!(stats.contains(row), "{row}: {}", &stats[..600]);
