@@ -571,14 +571,14 @@ mod tests {
         assert_eq!(settling.matches("<circle").count(), 0);
     }
 
-    #[test]
-    fn measured_position_is_drawn_only_when_asked() {
+    /// TSM against ES-SOSMC on a 0.2 s run of the paper's scenario, one seed, with traces.
+    fn short_comparison() -> Comparison {
         use smcbench_analysis::compare::{compare, CompareOptions};
         use smcbench_sim::ControllerKind;
         let mut s = ValidScenario::paper_default().into_inner();
         s.duration = 0.2;
         s.metrics.steady_from = 0.1;
-        let c = compare(
+        compare(
             &s.validate().unwrap(),
             &[ControllerKind::Tsm.into(), ControllerKind::EsSosmc.into()],
             &CompareOptions {
@@ -586,7 +586,12 @@ mod tests {
                 ..Default::default()
             },
         )
-        .unwrap();
+        .unwrap()
+    }
+
+    #[test]
+    fn measured_position_is_drawn_only_when_asked() {
+        let c = short_comparison();
         let position = |measured| {
             compare_figures_with(&c, &FigureOptions { measured })
                 .unwrap()
@@ -608,20 +613,7 @@ mod tests {
 
     #[test]
     fn control_panels_carry_no_legend_over_the_signal() {
-        use smcbench_analysis::compare::{compare, CompareOptions};
-        use smcbench_sim::ControllerKind;
-        let mut s = ValidScenario::paper_default().into_inner();
-        s.duration = 0.2;
-        s.metrics.steady_from = 0.1;
-        let c = compare(
-            &s.validate().unwrap(),
-            &[ControllerKind::Tsm.into(), ControllerKind::EsSosmc.into()],
-            &CompareOptions {
-                robustness: false,
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        let c = short_comparison();
         let figs = compare_figures(&c).unwrap();
         let svg = |name: &str| figs.iter().find(|f| f.name == name).unwrap().svg.clone();
         // a legend entry is a text of the controller's name alone
@@ -649,20 +641,8 @@ mod tests {
 
     #[test]
     fn energy_total_is_the_feed_forward_plus_the_signed_integral_of_u_sm() {
-        use smcbench_analysis::compare::{compare, CompareOptions};
-        use smcbench_sim::ControllerKind;
-        let mut s = ValidScenario::paper_default().into_inner();
-        s.duration = 0.2;
-        s.metrics.steady_from = 0.1;
-        let c = compare(
-            &s.validate().unwrap(),
-            &[ControllerKind::Tsm.into(), ControllerKind::EsSosmc.into()],
-            &CompareOptions {
-                robustness: false,
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        let c = short_comparison();
+        let s = &c.summary.scenario;
         let (u_gr, u) = (s.plant.gravity_compensation, s.controller.amplitude);
         // the paper's plant: the feed-forward exceeds U, so u never changes sign
         assert!(u_gr > u);
