@@ -17,6 +17,23 @@ pub struct RunView<'a> {
     pub metrics: &'a Metrics,
 }
 
+impl<'a> RunView<'a> {
+    /// Every controller's run of a comparison (its first seed, with traces).
+    pub fn all(c: &'a smcbench_analysis::Comparison) -> Vec<Self> {
+        c.summary
+            .controllers
+            .iter()
+            .zip(&c.traces)
+            .zip(&c.metrics)
+            .map(|((name, trace), metrics)| RunView {
+                name,
+                trace,
+                metrics,
+            })
+            .collect()
+    }
+}
+
 const MAX_POINTS: usize = 3000;
 
 /// The most controllers told apart by colour alone; with more, each line also gets a dash
@@ -571,18 +588,7 @@ mod tests {
             },
         )
         .unwrap();
-        let views: Vec<RunView> = c
-            .summary
-            .controllers
-            .iter()
-            .zip(&c.traces)
-            .zip(&c.metrics)
-            .map(|((name, trace), metrics)| RunView {
-                name,
-                trace,
-                metrics,
-            })
-            .collect();
+        let views = RunView::all(&c);
         // the energy figure marks the gaps finding 4 compares
         let f4 = c.summary.findings.iter().find(|f| f.id == 4).unwrap();
         let value = |k: &str| f4.values.iter().find(|(n, _)| *n == k).unwrap().1.unwrap();

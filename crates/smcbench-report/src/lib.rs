@@ -134,18 +134,7 @@ pub fn compare_figures(c: &Comparison) -> Result<Vec<Rendered>> {
 pub fn compare_figures_with(c: &Comparison, opts: &FigureOptions) -> Result<Vec<Rendered>> {
     let s = &c.summary.scenario;
     let seed = c.summary.seed;
-    let views: Vec<RunView> = c
-        .summary
-        .controllers
-        .iter()
-        .zip(&c.traces)
-        .zip(&c.metrics)
-        .map(|((name, t), m)| RunView {
-            name,
-            trace: t,
-            metrics: m,
-        })
-        .collect();
+    let views = RunView::all(c);
     let surface = s
         .parts()
         .surface()
