@@ -47,35 +47,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .split_whitespace()
             .next()
             .ok_or_else(|| format!("line {}: empty", i + 1))?;
-        if single {
+        // the five floats as hex bit patterns (8 digits for f32, 16 for f64), then branch, valid
+        let (bits, width, branch, valid) = if single {
             let e = f32::from_bits(u32::from_str_radix(first, 16)?);
             let s = l32.update(e);
-            writeln!(
-                out,
-                "{:08x} {:08x} {:08x} {:08x} {:08x} {} {}",
-                e.to_bits(),
-                s.u_sm.to_bits(),
-                s.sigma.to_bits(),
-                s.w.to_bits(),
-                s.sigma_m.to_bits(),
-                s.branch.code(),
-                s.valid as i32
-            )?;
+            let b = [e, s.u_sm, s.sigma, s.w, s.sigma_m].map(|v| u64::from(v.to_bits()));
+            (b, 8, s.branch, s.valid)
         } else {
             let e = f64::from_bits(u64::from_str_radix(first, 16)?);
             let s = l64.update(e);
-            writeln!(
-                out,
-                "{:016x} {:016x} {:016x} {:016x} {:016x} {} {}",
-                e.to_bits(),
-                s.u_sm.to_bits(),
-                s.sigma.to_bits(),
-                s.w.to_bits(),
-                s.sigma_m.to_bits(),
-                s.branch.code(),
-                s.valid as i32
-            )?;
+            let b = [e, s.u_sm, s.sigma, s.w, s.sigma_m].map(f64::to_bits);
+            (b, 16, s.branch, s.valid)
+        };
+        for b in bits {
+            write!(out, "{b:0width$x} ")?;
         }
+        writeln!(out, "{} {}", branch.code(), valid as i32)?;
     }
     out.flush()?;
     Ok(())
