@@ -8,6 +8,7 @@ use std::f64::consts::PI;
 
 use serde::{Deserialize, Serialize};
 
+use crate::lanes::V;
 use crate::scenario::Scenario;
 
 /// The deterministic part of the disturbance, with precomputed constants.
@@ -51,7 +52,7 @@ impl Disturbance {
     #[inline(always)]
     pub fn force(&self, x: f64, xdot: f64) -> f64 {
         let cog = if self.cogging != 0.0 {
-            libm::sin(self.cogging_wavenumber * x)
+            crate::kernels::sin(self.cogging_wavenumber * x)
         } else {
             0.0
         };
@@ -61,9 +62,15 @@ impl Disturbance {
     /// d(x, ẋ) given s = sin(2πx/p_cog) (the integrator computes it incrementally).
     #[inline(always)]
     pub fn force_with_cogging_sine(&self, sine: f64, xdot: f64) -> f64 {
+        self.force_lanes(V([sine]), V([xdot])).0[0]
+    }
+
+    /// [`Disturbance::force_with_cogging_sine`] on every lane.
+    #[inline(always)]
+    pub fn force_lanes<const L: usize>(&self, sine: V<L>, xdot: V<L>) -> V<L> {
         let mut f = self.constant - self.viscous * xdot + self.cogging * sine;
         if self.coulomb != 0.0 {
-            f -= self.coulomb * tanh(xdot * self.inv_coulomb_velocity);
+            f = f - self.coulomb * (xdot * self.inv_coulomb_velocity).map(tanh);
         }
         f
     }
@@ -71,57 +78,70 @@ impl Disturbance {
     /// The relative gain K(x)/K \[-\].
     #[inline(always)]
     pub fn gain_factor(&self, x: f64) -> f64 {
+        self.gain_factor_lanes(V([x])).0[0]
+    }
+
+    /// [`Disturbance::gain_factor`] on every lane.
+    #[inline(always)]
+    pub fn gain_factor_lanes<const L: usize>(&self, x: V<L>) -> V<L> {
         if self.gain_ripple == 0.0 {
-            1.0
+            V::splat(1.0)
         } else {
-            1.0 + self.gain_ripple * libm::sin(self.ripple_wavenumber * x)
+            1.0 + self.gain_ripple * (self.ripple_wavenumber * x).map(crate::kernels::sin)
         }
     }
 }
 
-/// tanh(z) = 1 − 2/(e^{2|z|} + 1) (sign restored), exact ±1 beyond |z| > 19.1, where tanh
-/// rounds to ±1 in double precision. The absolute error is below 4e-16 everywhere (the
-/// friction force F_c·tanh is then exact to 1e-16 N); about twice as fast as `libm::tanh`,
-/// which matters: the Coulomb term is evaluated four times per step on the critical path.
+/// tanh(z): the deterministic kernel [`crate::kernels::tanh`] (pure arithmetic, the same
+/// bits in a single run and in every lane of a batch; absolute error below 4e-16, so the
+/// friction force F_c·tanh is exact to 1e-16 N).
 #[inline(always)]
 pub fn tanh(z: f64) -> f64 {
-    let a = z.abs();
-    if a > 19.1 {
-        return z.signum();
-    }
-    let r = 1.0 - 2.0 / (libm::exp(2.0 * a) + 1.0);
-    if z < 0.0 {
-        -r
-    } else {
-        r
-    }
+    crate::kernels::tanh(z)
 }
 
-/// Incremental sine: sin(θ₀ + δ) = sin θ₀·cos δ + cos θ₀·sin δ with Taylor series for a small
-/// δ (|δ| ≤ 0.05: truncation below 1e-17), `libm::sin` otherwise. The RK stages of one step sit
-/// within |δ| ≈ 0.02 rad of the step's start on the cogging wave.
+/// Incremental sine, per lane: sin(θ₀ + δ) = sin θ₀·cos δ + cos θ₀·sin δ with Taylor series
+/// for a small δ (|δ| ≤ 0.05: truncation below 1e-17), the full kernel
+/// [`crate::kernels::sin`] otherwise. The RK stages of one step sit within |δ| ≈ 0.02 rad of
+/// the step's start on the cogging wave. `SineAt` (one lane) is a single run's; a batch
+/// uses `SineAt<L>`, which computes the same value on each lane.
 #[derive(Clone, Copy, Debug)]
-pub struct SineAt {
-    theta: f64,
-    s: f64,
-    c: f64,
+pub struct SineAt<const L: usize = 1> {
+    theta: V<L>,
+    s: V<L>,
+    c: V<L>,
 }
 
-impl SineAt {
+impl SineAt<1> {
     /// Anchors at θ₀.
     #[inline(always)]
     pub fn new(theta: f64) -> Self {
-        let (s, c) = libm::sincos(theta);
-        Self { theta, s, c }
+        Self::lanes(V([theta]))
     }
 
     /// sin θ.
     #[inline(always)]
     pub fn sin(&self, theta: f64) -> f64 {
-        let d = theta - self.theta;
-        if d.abs() > 0.05 {
-            return libm::sin(theta);
+        self.sin_lanes(V([theta])).0[0]
+    }
+}
+
+impl<const L: usize> SineAt<L> {
+    /// Anchors lane i at θ₀\[i\].
+    #[inline(always)]
+    pub fn lanes(theta: V<L>) -> Self {
+        let mut s = theta;
+        let mut c = theta;
+        for i in 0..L {
+            (s.0[i], c.0[i]) = crate::kernels::sincos(theta.0[i]);
         }
+        Self { theta, s, c }
+    }
+
+    /// sin θ\[i\] on every lane.
+    #[inline(always)]
+    pub fn sin_lanes(&self, theta: V<L>) -> V<L> {
+        let d = theta - self.theta;
         // Horner forms of the Taylor series with reciprocal constants (no division in the
         // hot path): sin δ = δ(1 − δ²/6(1 − δ²/20(1 − δ²/42(1 − δ²/72)))), cos δ likewise
         const S: [f64; 4] = [1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0, 1.0 / 72.0];
@@ -129,7 +149,18 @@ impl SineAt {
         let d2 = d * d;
         let sd = d * (1.0 - d2 * S[0] * (1.0 - d2 * S[1] * (1.0 - d2 * S[2] * (1.0 - d2 * S[3]))));
         let cd = 1.0 - d2 * C[0] * (1.0 - d2 * C[1] * (1.0 - d2 * C[2] * (1.0 - d2 * C[3])));
-        self.s * cd + self.c * sd
+        let mut out = self.s * cd + self.c * sd;
+        // far from the anchor (fast motion): the full kernel on those lanes; the branch is
+        // taken for the whole batch, the value chosen per lane, so a lane never depends on
+        // another
+        if d.0.iter().any(|d| d.abs() > 0.05) {
+            for i in 0..L {
+                if d.0[i].abs() > 0.05 {
+                    out.0[i] = crate::kernels::sin(theta.0[i]);
+                }
+            }
+        }
+        out
     }
 }
 

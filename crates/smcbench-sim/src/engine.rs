@@ -108,14 +108,14 @@ impl Controller for Box<dyn DynController> {
 /// ([`Engine::custom`]).
 #[derive(Clone, Debug)]
 pub struct Engine<C = AnyController> {
-    scenario: ValidScenario,
+    pub(crate) scenario: ValidScenario,
     name: String,
     kind: Option<ControllerKind>,
-    plant: Plant,
-    control: ControlLoop<C>,
+    pub(crate) plant: Plant,
+    pub(crate) control: ControlLoop<C>,
     /// The single-precision loop that replaces `control` when a built-in kind runs with
     /// `controller.precision = "f32"`.
-    control32: Option<ControlLoop32<AnyController32>>,
+    pub(crate) control32: Option<ControlLoop32<AnyController32>>,
 }
 
 impl Engine<AnyController> {

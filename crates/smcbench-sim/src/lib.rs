@@ -13,9 +13,12 @@
 //! # Ok::<(), smcbench_sim::ScenarioError>(())
 //! ```
 
+pub mod batch;
 pub mod controllers;
 pub mod disturbance;
 pub mod engine;
+pub mod kernels;
+pub mod lanes;
 pub mod metrics;
 pub mod plant;
 pub mod rng;

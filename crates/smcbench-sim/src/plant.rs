@@ -26,6 +26,7 @@
 //! The input u is held over each control period (ZOH), so one period is a smooth problem.
 
 use crate::disturbance::{Disturbance, SineAt};
+use crate::lanes::V;
 use crate::scenario::Scenario;
 
 /// The plant state.
@@ -112,7 +113,7 @@ impl Flow {
 
     /// Φ_t(y) = e^{At}y + ψ(t)b.
     #[inline(always)]
-    fn flow(&self, y: [f64; 3], b2: f64, b3: f64) -> [f64; 3] {
+    fn flow<const L: usize>(&self, y: [V<L>; 3], b2: V<L>, b3: V<L>) -> [V<L>; 3] {
         [
             y[0] + self.t * y[1] + self.e02 * y[2] + self.cx2 * b2 + self.cx3 * b3,
             y[1] + self.e12 * y[2] + self.cv2 * b2 + self.cv3 * b3,
@@ -122,7 +123,7 @@ impl Flow {
 
     /// e^{At}·(0, n₂, n₃).
     #[inline(always)]
-    fn apply(&self, n2: f64, n3: f64) -> [f64; 3] {
+    fn apply<const L: usize>(&self, n2: V<L>, n3: V<L>) -> [V<L>; 3] {
         [
             self.t * n2 + self.e02 * n3,
             n2 + self.e12 * n3,
@@ -201,20 +202,20 @@ impl Plant {
     /// n(y): the disturbance part of the right-hand side, (n₂, n₃); `cog` anchors the
     /// cogging sine at the step's start.
     #[inline(always)]
-    fn n(&self, y: [f64; 3], u: f64, fr: f64, cog: &SineAt) -> (f64, f64) {
+    fn n<const L: usize>(&self, y: [V<L>; 3], u: V<L>, fr: V<L>, cog: &SineAt<L>) -> (V<L>, V<L>) {
         let sine = if self.disturbance.cogging != 0.0 {
-            cog.sin(self.disturbance.cogging_wavenumber * y[0])
+            cog.sin_lanes(self.disturbance.cogging_wavenumber * y[0])
         } else {
-            0.0
+            V::splat(0.0)
         };
-        let d = self.disturbance.force_with_cogging_sine(sine, y[1]) + fr;
+        let d = self.disturbance.force_lanes(sine, y[1]) + fr;
         let ripple = if self.disturbance.gain_ripple == 0.0 {
-            0.0
+            V::splat(0.0)
         } else {
-            self.gain * (self.disturbance.gain_factor(y[0]) - 1.0) * u
+            self.gain * (self.disturbance.gain_factor_lanes(y[0]) - 1.0) * u
         };
         if self.lag == 0.0 {
-            ((d + ripple) * self.inv_mass, 0.0)
+            ((d + ripple) * self.inv_mass, V::splat(0.0))
         } else {
             (d * self.inv_mass, ripple * self.inv_lag)
         }
@@ -223,22 +224,47 @@ impl Plant {
     /// Integrates one control period with the input u \[V\] and random force f_r \[N\] held.
     #[inline]
     pub fn step(&self, state: &mut State, u: f64, fr: f64) {
+        let (mut x, mut xdot, mut v) = ([state.x], [state.xdot], [state.v]);
+        self.step_lanes(&mut x, &mut xdot, &mut v, &[u], &[fr]);
+        (state.x, state.xdot, state.v) = (x[0], xdot[0], v[0]);
+    }
+
+    /// [`Plant::step`] on L runs at once, the state as structure of arrays: lane i computes
+    /// bit for bit what `step` computes on (x\[i\], ẋ\[i\], v\[i\]), u\[i\], f_r\[i\] (the
+    /// same operations in the same order; see [`crate::lanes`]).
+    #[inline(always)]
+    pub fn step_lanes<const L: usize>(
+        &self,
+        x: &mut [f64; L],
+        xdot: &mut [f64; L],
+        v: &mut [f64; L],
+        u: &[f64; L],
+        fr: &[f64; L],
+    ) {
+        let (u, fr) = (V(*u), V(*fr));
         let (b2, b3) = if self.lag == 0.0 {
-            ((self.gain * u - self.gravity) * self.inv_mass, 0.0)
+            (
+                (self.gain * u - self.gravity) * self.inv_mass,
+                V::splat(0.0),
+            )
         } else {
-            (-self.gravity * self.inv_mass, self.gain * u * self.inv_lag)
+            (
+                V::splat(-self.gravity * self.inv_mass),
+                self.gain * u * self.inv_lag,
+            )
         };
-        let mut y = [state.x, state.xdot, state.v];
+        let mut y = [V(*x), V(*xdot), V(*v)];
         let h = self.h;
         let h6 = h * (1.0 / 6.0);
+        let zero = V::splat(0.0);
         for _ in 0..self.substeps {
-            let cog = SineAt::new(self.disturbance.cogging_wavenumber * y[0]);
+            let cog = SineAt::lanes(self.disturbance.cogging_wavenumber * y[0]);
             let k1 = self.n(y, u, fr, &cog);
             let yh = self.half.flow(y, b2, b3);
             let a1 = self.half.apply(k1.0, k1.1);
             let y2 = add(yh, a1, 0.5 * h);
             let k2 = self.n(y2, u, fr, &cog);
-            let y3 = add(yh, [0.0, k2.0, k2.1], 0.5 * h);
+            let y3 = add(yh, [zero, k2.0, k2.1], 0.5 * h);
             let k3 = self.n(y3, u, fr, &cog);
             let yf = self.full.flow(y, b2, b3);
             let a3 = self.half.apply(k3.0, k3.1);
@@ -246,27 +272,23 @@ impl Plant {
             let k4 = self.n(y4, u, fr, &cog);
             let f1 = self.full.apply(k1.0, k1.1);
             let m23 = self.half.apply(k2.0 + k3.0, k2.1 + k3.1);
+            let k4v = [zero, k4.0, k4.1];
             for i in 0..3 {
-                let k4i = match i {
-                    0 => 0.0,
-                    1 => k4.0,
-                    _ => k4.1,
-                };
-                y[i] = yf[i] + h6 * (f1[i] + 2.0 * m23[i] + k4i);
+                y[i] = yf[i] + h6 * (f1[i] + 2.0 * m23[i] + k4v[i]);
             }
         }
-        state.x = y[0];
-        state.xdot = y[1];
-        state.v = if self.lag == 0.0 {
-            self.gain * self.disturbance.gain_factor(y[0]) * u
+        *x = y[0].0;
+        *xdot = y[1].0;
+        *v = if self.lag == 0.0 {
+            (self.gain * self.disturbance.gain_factor_lanes(y[0]) * u).0
         } else {
-            y[2]
+            y[2].0
         };
     }
 }
 
 #[inline(always)]
-fn add(a: [f64; 3], b: [f64; 3], s: f64) -> [f64; 3] {
+fn add<const L: usize>(a: [V<L>; 3], b: [V<L>; 3], s: f64) -> [V<L>; 3] {
     [a[0] + s * b[0], a[1] + s * b[1], a[2] + s * b[2]]
 }
 

@@ -1,0 +1,192 @@
+//! The batched engine: L runs of one engine (different seeds) advance in lock-step, the plant
+//! states as structure of arrays in SIMD lanes.
+//!
+//! Per sample, each lane's sensor (its own noise stream), controller, metrics accumulator and
+//! random force run as in a single run (scalar, on that lane's data); then one call integrates
+//! the L plants over the period with [`Plant::step_lanes`], the work that dominates a run.
+//! That call is dispatched at run time to the widest instruction set the processor has
+//! (AVX-512: 8 lanes of `f64` per instruction; AVX2, SSE2, NEON, or the portable code
+//! elsewhere, e.g. on `wasm32`), through `pulp`, which keeps this crate free of `unsafe`.
+//!
+//! Every lane computes exactly the operations of [`Engine::run`] on its own data (see
+//! [`crate::lanes`] and [`crate::kernels`]), so a run's metrics are bit for bit the same
+//! alone, in a batch, on any lane, at any instruction-set level. A lane whose state goes
+//! non-finite stops as a single run does (the same `diverged_at` and metrics); the others go
+//! on.
+
+use pulp::{Arch, Simd, WithSimd};
+use smcbench_core::Controller;
+
+use crate::engine::Engine;
+use crate::metrics::{Accumulator, Metrics};
+use crate::plant::Plant;
+use crate::sensor::{RandomForce, Sensor};
+
+/// Runs per batch: 8 `f64` lanes fill one AVX-512 register.
+pub const LANES: usize = 8;
+
+/// The instruction set the batched plant step dispatches to on this machine, e.g.
+/// `"x86-64-v4 (AVX-512)"`.
+pub fn instruction_set() -> &'static str {
+    // `Arch` is an enum of the levels pulp detected
+    let name = format!("{:?}", Arch::new());
+    if name.starts_with("V4") {
+        "x86-64-v4 (AVX-512)"
+    } else if name.starts_with("V3") {
+        "x86-64-v3 (AVX2)"
+    } else if name.starts_with("Neon") {
+        "aarch64 NEON"
+    } else {
+        "portable"
+    }
+}
+
+/// SIMD lanes of `f64` the dispatched plant step uses per instruction on this machine.
+pub fn simd_width() -> usize {
+    match instruction_set() {
+        "x86-64-v4 (AVX-512)" => 8,
+        "x86-64-v3 (AVX2)" => 4,
+        "portable" => 1,
+        _ => 2,
+    }
+}
+
+struct StepOp<'a, const L: usize> {
+    plant: &'a Plant,
+    x: &'a mut [f64; L],
+    xdot: &'a mut [f64; L],
+    v: &'a mut [f64; L],
+    u: &'a [f64; L],
+    fr: &'a [f64; L],
+}
+
+impl<const L: usize> WithSimd for StepOp<'_, L> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) {
+        // `vectorize` compiles the closure with the level's target features enabled, where
+        // the element loops of the step become vector instructions
+        simd.vectorize(
+            #[inline(always)]
+            || {
+                self.plant
+                    .step_lanes(self.x, self.xdot, self.v, self.u, self.fr)
+            },
+        )
+    }
+}
+
+impl<C: Controller + Clone> Engine<C> {
+    /// The metrics of one run per seed, in the order of `seeds`: element i is bit for bit
+    /// `self.run(seeds[i], &mut ())`. The runs go through the batched engine in groups of
+    /// [`LANES`] (a last group of 2–4 in 4 lanes, a single one alone); no trace is kept.
+    /// Sequential: parallelize over groups of seeds (e.g. `par_chunks(LANES)`).
+    pub fn run_many(&self, seeds: &[u64]) -> Vec<Metrics> {
+        let arch = Arch::new();
+        let mut out = Vec::with_capacity(seeds.len());
+        for chunk in seeds.chunks(LANES) {
+            match chunk.len() {
+                5.. => self.run_lanes::<8>(arch, chunk, &mut out),
+                2.. => self.run_lanes::<4>(arch, chunk, &mut out),
+                _ => out.extend(chunk.iter().map(|&s| self.run(s, &mut ()))),
+            }
+        }
+        out
+    }
+
+    /// Up to L runs in L lanes (unused lanes idle).
+    fn run_lanes<const L: usize>(&self, arch: Arch, seeds: &[u64], out: &mut Vec<Metrics>) {
+        let s = &self.scenario;
+        let m = seeds.len().min(L);
+        let seeds = &seeds[..m];
+        let n = s.samples();
+        let rate = s.sensor.rate;
+        let x_r = s.reference;
+        let u_gr = s.plant.gravity_compensation;
+        let band = s.metrics.band * s.step_size();
+        let mut control: Vec<_> = seeds
+            .iter()
+            .map(|_| {
+                let mut c = self.control.clone();
+                c.reset();
+                c
+            })
+            .collect();
+        let mut control32: Vec<_> = seeds
+            .iter()
+            .map(|_| {
+                let mut c = self.control32;
+                if let Some(c) = &mut c {
+                    c.reset();
+                }
+                c
+            })
+            .collect();
+        let mut sensor: Vec<Sensor> = seeds.iter().map(|&q| Sensor::new(s, q)).collect();
+        let mut random: Vec<RandomForce> = seeds.iter().map(|&q| RandomForce::new(s, q)).collect();
+        let mut acc: Vec<Accumulator> = seeds
+            .iter()
+            .map(|_| {
+                Accumulator::new(
+                    n,
+                    rate,
+                    x_r,
+                    band,
+                    s.metrics.steady_from,
+                    s.metrics.chatter_min_freq,
+                )
+            })
+            .collect();
+        let y0 = Plant::initial_state(s);
+        let (mut x, mut xdot, mut v) = ([y0.x; L], [y0.xdot; L], [y0.v; L]);
+        let (mut u, mut fr) = ([0.0; L], [0.0; L]);
+        let mut live = [false; L];
+        live[..m].fill(true);
+        for k in 0..n {
+            let mut any = false;
+            for i in 0..m {
+                if !live[i] {
+                    continue;
+                }
+                if !(x[i].is_finite() && xdot[i].is_finite() && v[i].is_finite()) {
+                    acc[i].diverge(k);
+                    live[i] = false;
+                    // an idle lane integrates a harmless state
+                    (x[i], xdot[i], v[i], u[i], fr[i]) = (y0.x, y0.xdot, y0.v, 0.0, 0.0);
+                    continue;
+                }
+                any = true;
+                let x_meas = sensor[i].measure(x[i]);
+                let e = x_meas - x_r;
+                let step = match &mut control32[i] {
+                    Some(c) => c.update(e as f32).cast::<f64>(),
+                    None => control[i].update(e),
+                };
+                u[i] = step.u_sm + u_gr;
+                acc[i].push(
+                    k,
+                    x[i],
+                    xdot[i],
+                    x_meas,
+                    step.u_sm,
+                    u[i],
+                    step.sigma_m_updated,
+                    step.valid,
+                );
+                fr[i] = random[i].next_force();
+            }
+            if !any {
+                break;
+            }
+            arch.dispatch(StepOp {
+                plant: &self.plant,
+                x: &mut x,
+                xdot: &mut xdot,
+                v: &mut v,
+                u: &u,
+                fr: &fr,
+            });
+        }
+        out.extend(acc.into_iter().map(|a| a.finish(rate)));
+    }
+}
