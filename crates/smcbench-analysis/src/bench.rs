@@ -1,8 +1,10 @@
 //! The figures a user needs to plan a study on this machine (`smcbench bench`).
 //!
 //! - `run_ms`: median wall time of one 1 s default run (no trace), per controller;
-//! - `runs_per_s_1`, `runs_per_s_all`: Monte Carlo throughput (ES-SOSMC, distinct seeds) on
-//!   one thread and on all `threads`;
+//! - `runs_per_s_1`, `runs_per_s_all`: Monte Carlo throughput (ES-SOSMC, distinct seeds) of
+//!   the batched engine (`lanes` runs per batch in SIMD lanes, `simd` the instruction set it
+//!   dispatched to) on one thread and on all `threads`; every run is simulated (nothing is
+//!   refused in this scenario), and `single_runs_per_s_1` is the one-run-at-a-time rate;
 //! - `step_ns`: one ES-SOSMC step including velocity estimation and σ_M detection;
 //! - `accuracy_m`: the integrator's max |Δx| on the default run against a 64-substep
 //!   reference, at the scenario's setting (recorded inputs replayed open loop).
@@ -13,6 +15,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 use serde::Serialize;
+use smcbench_sim::batch::LANES;
 use smcbench_sim::{integrator_accuracy, ControllerKind, Engine, ValidScenario};
 
 use crate::error::{Error, Result};
@@ -26,6 +29,12 @@ pub struct BenchOutput {
     pub runs_per_s_1: f64,
     /// Runs per second on all threads.
     pub runs_per_s_all: f64,
+    /// Runs per batch of the batched engine (SIMD lanes of `f64`).
+    pub lanes: usize,
+    /// The instruction set the batched plant step dispatched to on this machine.
+    pub simd: String,
+    /// Runs per second on one thread, one run at a time (not batched).
+    pub single_runs_per_s_1: f64,
     /// The thread count of `runs_per_s_all`.
     pub threads: usize,
     /// runs_per_s_all / runs_per_s_1.
@@ -59,17 +68,27 @@ fn cpu() -> String {
         .unwrap_or_else(|| std::env::consts::ARCH.to_string())
 }
 
-fn throughput(engine: &Engine, threads: usize, runs: u64) -> Result<f64> {
+/// Runs per second of `runs` distinct seeds on `threads`, batched (groups of [`LANES`]) or
+/// one at a time.
+fn throughput(engine: &Engine, threads: usize, runs: u64, batched: bool) -> Result<f64> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .map_err(|e| Error::Failed(e.to_string()))?;
+    let seeds: Vec<u64> = (0..runs).collect();
     let start = Instant::now();
     let energy: f64 = pool.install(|| {
-        (0..runs)
-            .into_par_iter()
-            .map(|seed| engine.run(seed, &mut ()).energy)
-            .sum()
+        if batched {
+            seeds
+                .par_chunks(LANES)
+                .map(|c| engine.run_many(c).iter().map(|m| m.energy).sum::<f64>())
+                .sum()
+        } else {
+            seeds
+                .par_iter()
+                .map(|&seed| engine.run(seed, &mut ()).energy)
+                .sum()
+        }
     });
     black_box(energy);
     Ok(runs as f64 / start.elapsed().as_secs_f64())
@@ -95,9 +114,10 @@ pub fn bench(quick: bool) -> Result<BenchOutput> {
     }
     let es = Engine::new(&s, ControllerKind::EsSosmc)?;
     let threads = rayon::current_num_threads();
-    let n1 = if quick { 40 } else { 400 };
-    let runs_per_s_1 = throughput(&es, 1, n1)?;
-    let runs_per_s_all = throughput(&es, threads, n1 * threads as u64)?;
+    let n1 = if quick { 80 } else { 1600 };
+    let single_runs_per_s_1 = throughput(&es, 1, n1 / 4, false)?;
+    let runs_per_s_1 = throughput(&es, 1, n1, true)?;
+    let runs_per_s_all = throughput(&es, threads, n1 * threads as u64, true)?;
     // controller step: the loop on a recorded measurement sequence
     let mut trace = Vec::new();
     es.run(1, &mut trace);
@@ -129,6 +149,9 @@ pub fn bench(quick: bool) -> Result<BenchOutput> {
         run_ms,
         runs_per_s_1,
         runs_per_s_all,
+        lanes: LANES,
+        simd: smcbench_sim::batch::instruction_set().into(),
+        single_runs_per_s_1,
         threads,
         speedup: runs_per_s_all / runs_per_s_1,
         step_ns,

@@ -20,6 +20,7 @@ use std::collections::BTreeMap;
 
 use rayon::prelude::*;
 use serde::Serialize;
+use smcbench_sim::batch::LANES;
 use smcbench_sim::{ControllerKind, Metrics, RunSummary, Sample, Scenario, ValidScenario, METRICS};
 
 use crate::contender::{check_contenders, Contender, Runner};
@@ -169,66 +170,101 @@ fn run_seeds(
     // Ctrl-C) stops the runs not yet started; its payload is resumed once the workers return
     let aborted = std::sync::atomic::AtomicBool::new(false);
     let payload = std::sync::Mutex::new(None);
-    let runs: Vec<Option<SeedRuns>> = seeds
+    // groups of LANES seeds run in the batched engine (SIMD lanes, bit for bit the single
+    // runs); the first seed of a comparison that keeps traces runs alone with its observer
+    let groups: Vec<(usize, &[u64])> = {
+        let mut g = Vec::new();
+        let mut i = 0;
+        if keep_first && !seeds.is_empty() {
+            g.push((0, &seeds[..1]));
+            i = 1;
+        }
+        while i < seeds.len() {
+            let j = (i + LANES).min(seeds.len());
+            g.push((i, &seeds[i..j]));
+            i = j;
+        }
+        g
+    };
+    let runs: Vec<Option<SeedRuns>> = groups
         .par_iter()
-        .enumerate()
-        .map(|(i, &seed)| {
-            if aborted.load(std::sync::atomic::Ordering::Relaxed) {
-                return None;
-            }
-            let keep = keep_first && i == 0;
-            let mut traces = Vec::new();
-            let mut metrics: Vec<Metrics> = engines
+        .flat_map_iter(|&(i0, group)| {
+            let skip = aborted.load(std::sync::atomic::Ordering::Relaxed)
+                // the group of a kept first seed runs below, with traces
+                || (keep_first && i0 == 0);
+            let batch: Vec<Vec<Metrics>> = if skip {
+                Vec::new()
+            } else {
+                engines.iter().map(|e| e.run_many(group)).collect()
+            };
+            let out: Vec<Option<SeedRuns>> = group
                 .iter()
-                .map(|e| {
-                    if keep {
-                        let mut t = Vec::with_capacity(e.scenario().samples() as usize);
-                        let m = e.run(seed, &mut t);
-                        traces.push(t);
-                        m
-                    } else {
-                        e.run(seed, &mut ())
+                .enumerate()
+                .map(|(j, &seed)| {
+                    let i = i0 + j;
+                    if aborted.load(std::sync::atomic::Ordering::Relaxed) {
+                        return None;
                     }
+                    let keep = keep_first && i == 0;
+                    let mut traces = Vec::new();
+                    let mut metrics: Vec<Metrics> = if keep {
+                        engines
+                            .iter()
+                            .map(|e| {
+                                let mut t = Vec::with_capacity(e.scenario().samples() as usize);
+                                let m = e.run(seed, &mut t);
+                                traces.push(t);
+                                m
+                            })
+                            .collect()
+                    } else if batch.is_empty() {
+                        return None;
+                    } else {
+                        batch.iter().map(|ms| ms[j].clone()).collect()
+                    };
+                    let findings = match pair {
+                        (Some(t), Some(e)) => evaluate_findings(s, &metrics[t], &metrics[e]),
+                        _ => Vec::new(),
+                    };
+                    let summaries = engines
+                        .iter()
+                        .zip(&metrics)
+                        .map(|(e, m)| e.summary(seed, m))
+                        .collect();
+                    if i != 0 {
+                        for m in &mut metrics {
+                            m.energy_series = Vec::new();
+                        }
+                    }
+                    let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                    if let Some(p) = progress {
+                        let report = || {
+                            p(Progress {
+                                phase,
+                                done: n,
+                                total,
+                            })
+                        };
+                        if let Err(e) =
+                            std::panic::catch_unwind(std::panic::AssertUnwindSafe(report))
+                        {
+                            aborted.store(true, std::sync::atomic::Ordering::Relaxed);
+                            payload
+                                .lock()
+                                .unwrap_or_else(std::sync::PoisonError::into_inner)
+                                .get_or_insert(e);
+                            return None;
+                        }
+                    }
+                    Some(SeedRuns {
+                        metrics,
+                        summaries,
+                        findings,
+                        traces: keep.then_some(traces),
+                    })
                 })
                 .collect();
-            let findings = match pair {
-                (Some(t), Some(e)) => evaluate_findings(s, &metrics[t], &metrics[e]),
-                _ => Vec::new(),
-            };
-            let summaries = engines
-                .iter()
-                .zip(&metrics)
-                .map(|(e, m)| e.summary(seed, m))
-                .collect();
-            if i != 0 {
-                for m in &mut metrics {
-                    m.energy_series = Vec::new();
-                }
-            }
-            let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-            if let Some(p) = progress {
-                let report = || {
-                    p(Progress {
-                        phase,
-                        done: n,
-                        total,
-                    })
-                };
-                if let Err(e) = std::panic::catch_unwind(std::panic::AssertUnwindSafe(report)) {
-                    aborted.store(true, std::sync::atomic::Ordering::Relaxed);
-                    payload
-                        .lock()
-                        .unwrap_or_else(std::sync::PoisonError::into_inner)
-                        .get_or_insert(e);
-                    return None;
-                }
-            }
-            Some(SeedRuns {
-                metrics,
-                summaries,
-                findings,
-                traces: keep.then_some(traces),
-            })
+            out
         })
         .collect();
     if let Some(e) = payload

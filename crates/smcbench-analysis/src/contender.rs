@@ -138,6 +138,15 @@ impl Runner {
         }
     }
 
+    /// The metrics of one run per seed through the batched engine (bit for bit
+    /// [`Runner::run`] per seed; see `smcbench_sim::batch`).
+    pub fn run_many(&self, seeds: &[u64]) -> Vec<Metrics> {
+        match self {
+            Self::Builtin(e) => e.run_many(seeds),
+            Self::Custom(e) => e.run_many(seeds),
+        }
+    }
+
     /// The summary of a run's metrics.
     pub fn summary(&self, seed: u64, m: &Metrics) -> RunSummary {
         match self {

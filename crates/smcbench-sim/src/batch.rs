@@ -63,16 +63,12 @@ struct StepOp<'a, const L: usize> {
 impl<const L: usize> WithSimd for StepOp<'_, L> {
     type Output = ();
     #[inline(always)]
-    fn with_simd<S: Simd>(self, simd: S) {
-        // `vectorize` compiles the closure with the level's target features enabled, where
-        // the element loops of the step become vector instructions
-        simd.vectorize(
-            #[inline(always)]
-            || {
-                self.plant
-                    .step_lanes(self.x, self.xdot, self.v, self.u, self.fr)
-            },
-        )
+    fn with_simd<S: Simd>(self, _simd: S) {
+        // `Arch::dispatch` calls this inside a function compiled with the level's target
+        // features; inlined there, the element loops of the step become its vector
+        // instructions
+        self.plant
+            .step_lanes(self.x, self.xdot, self.v, self.u, self.fr)
     }
 }
 

@@ -100,7 +100,7 @@ fn counts_are_pluralized_and_the_rate_is_per_second() {
     assert!(o.status.success(), "{}", stderr(&o));
     let out = stdout(&o);
     assert!(
-        out.contains("2 cells x 1 seed = 2 runs; 2 runs now in "),
+        out.contains("2 cells x 1 seed = 2 runs; 2 runs simulated now in "),
         "{out}"
     );
     assert!(

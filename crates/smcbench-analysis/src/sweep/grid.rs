@@ -411,54 +411,74 @@ impl SweepDef {
     /// Runs item `id` with the cell's built-in controller (`controller.kind`), or with
     /// `custom` when given, and returns its row.
     pub fn run_item(&self, id: u64, custom: Option<&CustomController>) -> Row {
-        let (cell, j) = (id / self.seeds, id % self.seeds);
-        let seed = self.base_seed.wrapping_add(j);
-        let idx = self.indices(cell);
-        let values: Vec<String> = self
-            .params
-            .iter()
-            .zip(&idx)
-            .map(|(p, &i)| p.text(i))
-            .collect();
-        let empty = |controller: String, admissible: bool, error: String| Row {
-            cell,
-            seed,
-            values: values.clone(),
-            controller,
-            admissible,
-            error,
-            metrics: vec![None; METRICS.len()],
-        };
-        let s = match self.cell_scenario(cell) {
-            Ok(s) => s,
-            Err(e) => return empty(String::new(), false, e.to_string()),
-        };
-        let contender = match custom {
-            Some(c) => Contender::Custom(c.clone()),
-            None => Contender::Builtin(s.controller.kind),
-        };
-        let admissible = match contender.kind() {
-            Some(ControllerKind::EsSosmc) => {
-                smcbench_core::admissible(s.controller.beta1, s.controller.beta2, s.ratio()).is_ok()
+        let mut rows = self.run_items(&[id], custom);
+        rows.swap_remove(0)
+    }
+
+    /// Runs items `ids` and returns their rows in the same order. Consecutive items of one
+    /// cell run together in the batched engine (SIMD lanes; each row bit for bit what
+    /// [`SweepDef::run_item`] gives alone). An empty `ids` gives no rows.
+    pub fn run_items(&self, ids: &[u64], custom: Option<&CustomController>) -> Vec<Row> {
+        let mut out = Vec::with_capacity(ids.len());
+        for group in ids.chunk_by(|a, b| a / self.seeds == b / self.seeds) {
+            let cell = group[0] / self.seeds;
+            let seeds: Vec<u64> = group
+                .iter()
+                .map(|id| self.base_seed.wrapping_add(id % self.seeds))
+                .collect();
+            let idx = self.indices(cell);
+            let values: Vec<String> = self
+                .params
+                .iter()
+                .zip(&idx)
+                .map(|(p, &i)| p.text(i))
+                .collect();
+            let row = |seed: u64, controller: &str, admissible: bool, error: &str, m: Vec<_>| Row {
+                cell,
+                seed,
+                values: values.clone(),
+                controller: controller.into(),
+                admissible,
+                error: error.into(),
+                metrics: m,
+            };
+            let none = || vec![None; METRICS.len()];
+            let s = match self.cell_scenario(cell) {
+                Ok(s) => s,
+                Err(e) => {
+                    let e = e.to_string();
+                    out.extend(seeds.iter().map(|&q| row(q, "", false, &e, none())));
+                    continue;
+                }
+            };
+            let contender = match custom {
+                Some(c) => Contender::Custom(c.clone()),
+                None => Contender::Builtin(s.controller.kind),
+            };
+            let admissible = match contender.kind() {
+                Some(ControllerKind::EsSosmc) => {
+                    smcbench_core::admissible(s.controller.beta1, s.controller.beta2, s.ratio())
+                        .is_ok()
+                }
+                Some(ControllerKind::Sosmc) => s.controller.beta > s.ratio(),
+                _ => true,
+            };
+            let engine = match contender.engine(&s) {
+                Ok(e) => e,
+                Err(e) => {
+                    let e = e.to_string();
+                    let name = contender.name();
+                    out.extend(seeds.iter().map(|&q| row(q, name, admissible, &e, none())));
+                    continue;
+                }
+            };
+            for (m, &seed) in engine.run_many(&seeds).iter().zip(&seeds) {
+                let r = engine.summary(seed, m);
+                let metrics = METRICS.iter().map(|m| (m.get)(&r)).collect();
+                out.push(row(seed, contender.name(), admissible, "", metrics));
             }
-            Some(ControllerKind::Sosmc) => s.controller.beta > s.ratio(),
-            _ => true,
-        };
-        let engine = match contender.engine(&s) {
-            Ok(e) => e,
-            Err(e) => return empty(contender.name().into(), admissible, e.to_string()),
-        };
-        let m = engine.run(seed, &mut ());
-        let r = engine.summary(seed, &m);
-        Row {
-            cell,
-            seed,
-            values,
-            controller: contender.name().into(),
-            admissible,
-            error: String::new(),
-            metrics: METRICS.iter().map(|m| (m.get)(&r)).collect(),
         }
+        out
     }
 }
 

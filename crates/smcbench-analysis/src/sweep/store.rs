@@ -16,6 +16,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use smcbench_sim::batch::LANES;
 use smcbench_sim::METRICS;
 
 use super::grid::{shard_items, Row, SweepDef};
@@ -389,8 +390,10 @@ pub struct SweepOptions<'a> {
 pub struct SweepReport {
     /// The manifest written (or matched).
     pub manifest: Manifest,
-    /// Runs made by this call.
+    /// Rows written by this call (simulated runs plus `refused`).
     pub ran: u64,
+    /// Of `ran`, the runs refused by validation (the row says why; nothing was simulated).
+    pub refused: u64,
     /// Runs found done in the directory.
     pub already: u64,
     /// Wall time of the runs \[s\].
@@ -481,37 +484,54 @@ pub fn run_sweep(def: &SweepDef, dir: &Path, opts: &SweepOptions<'_>) -> Result<
         .open(&rpath)
         .map_err(|e| Error::io(&rpath, e))?;
     let start = Instant::now();
-    let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<u8>>(1024);
+    // a message per row: its CSV line and whether validation refused the run
+    let (tx, rx) = std::sync::mpsc::sync_channel::<(Vec<u8>, bool)>(1024);
     let threads = opts.threads.unwrap_or_else(rayon::current_num_threads);
     let custom = opts.custom;
     // set by the writer on its first error: the workers then stop taking runs
     let abort = AtomicBool::new(false);
-    let written = std::thread::scope(|scope| -> Result<u64> {
+    let (written, refused) = std::thread::scope(|scope| -> Result<(u64, u64)> {
         let (done, abort, ids) = (&done, &abort, manifest.item_ids());
+        let seeds = def.seeds;
         let runner = scope.spawn(move || {
             in_pool(Some(threads), || {
-                // the runs still to do, as a lazy stream (no list of ids in memory)
-                let _ = ids
-                    .filter(|&id| !done.get(id))
-                    .par_bridge()
-                    .try_for_each_with(tx, |tx, id| {
-                        if abort.load(Ordering::Relaxed) {
-                            return Err(());
+                // the runs still to do, as a lazy stream (no list of ids in memory), in
+                // groups of up to LANES consecutive runs of one cell for the batched engine
+                let mut todo = ids.filter(|&id| !done.get(id)).peekable();
+                let groups = std::iter::from_fn(move || {
+                    let first = todo.next()?;
+                    let mut g = vec![first];
+                    while g.len() < LANES {
+                        match todo.next_if(|&id| id / seeds == first / seeds) {
+                            Some(id) => g.push(id),
+                            None => break,
                         }
-                        let line = csv_line(&def.run_item(id, custom).fields());
-                        tx.send(line).map_err(|_| ())
-                    });
+                    }
+                    Some(g)
+                });
+                let _ = groups.par_bridge().try_for_each_with(tx, |tx, group| {
+                    if abort.load(Ordering::Relaxed) {
+                        return Err(());
+                    }
+                    for row in def.run_items(&group, custom) {
+                        let refused = !row.error.is_empty();
+                        tx.send((csv_line(&row.fields()), refused))
+                            .map_err(|_| ())?;
+                    }
+                    Ok(())
+                });
             })
         });
-        let mut n = 0u64;
+        let (mut n, mut refused) = (0u64, 0u64);
         let mut error = None;
-        for line in rx.iter() {
+        for (line, bad) in rx.iter() {
             if let Err(e) = file.write_all(&line) {
                 abort.store(true, Ordering::Relaxed);
                 error = Some(Error::io(&rpath, e));
                 break;
             }
             n += 1;
+            refused += bad as u64;
             if let Some(p) = opts.progress {
                 p(Progress {
                     phase: "sweep",
@@ -526,7 +546,7 @@ pub fn run_sweep(def: &SweepDef, dir: &Path, opts: &SweepOptions<'_>) -> Result<
             .map_err(|_| Error::Failed("a sweep worker panicked".into()))??;
         match error {
             Some(e) => Err(e),
-            None => Ok(n),
+            None => Ok((n, refused)),
         }
     })?;
     let seconds = start.elapsed().as_secs_f64();
@@ -534,6 +554,7 @@ pub fn run_sweep(def: &SweepDef, dir: &Path, opts: &SweepOptions<'_>) -> Result<
     Ok(SweepReport {
         manifest,
         ran: written,
+        refused,
         already,
         seconds,
         threads,

@@ -33,7 +33,16 @@ pub fn run(a: BenchArgs) -> Result<()> {
             num(*v)
         );
     }
-    text += &format!("  Monte Carlo, 1 thread     {} runs/s\n", num(runs_per_s_1));
+    text += &format!(
+        "  single runs, 1 thread     {} runs/s (one at a time)\n",
+        num(out.single_runs_per_s_1)
+    );
+    text += &format!(
+        "  Monte Carlo, 1 thread     {} runs/s ({} runs per batch in SIMD lanes, {})\n",
+        num(runs_per_s_1),
+        out.lanes,
+        out.simd
+    );
     text += &format!(
         "  Monte Carlo, {:<13}{} runs/s ({:.2}x)\n",
         count(threads as u64, "thread", "threads"),

@@ -34,18 +34,26 @@ pub fn run(a: SweepArgs) -> Result<()> {
         smcbench_report::write_sweep_maps(&a.out, &def, &report.cells)?;
     }
     let m = &report.manifest;
+    // honest throughput: only simulated runs count; runs refused by validation are listed
+    // apart
+    let simulated = report.ran - report.refused;
     let mut text = format!(
-        "smcbench sweep: {} x {} = {}{}; {} now in {:.2} s ({} runs/s on {}), {} already done\n",
+        "smcbench sweep: {} x {} = {}{}; {} simulated now in {:.2} s ({} runs/s on {}){}, {} already done\n",
         count(m.cells, "cell", "cells"),
         count(def.seeds, "seed", "seeds"),
         count(m.items_total, "run", "runs"),
         m.shard
             .map(|s| format!(" (shard {s}: {})", count(m.items, "run", "runs")))
             .unwrap_or_default(),
-        count(report.ran, "run", "runs"),
+        count(simulated, "run", "runs"),
         report.seconds,
-        (report.ran as f64 / report.seconds.max(1e-9)).round(),
+        (simulated as f64 / report.seconds.max(1e-9)).round(),
         count(report.threads as u64, "thread", "threads"),
+        if report.refused > 0 {
+            format!(", {} refused by validation", count(report.refused, "run", "runs"))
+        } else {
+            String::new()
+        },
         if report.already == 1 {
             "1 was".to_string()
         } else {
