@@ -110,6 +110,39 @@ fn counts_are_pluralized_and_the_rate_is_per_second() {
 }
 
 #[test]
+fn the_sweep_rate_counts_only_simulated_runs() {
+    // β₂ = 0.95 > β₁: refused by validation, listed apart, not in runs/s
+    let o = with_columns(
+        None,
+        &[
+            "sweep",
+            "--param",
+            "controller.beta2=0.1,0.95",
+            "--seeds",
+            "3",
+            "--threads",
+            "1",
+            "--out",
+            "s",
+            "--set",
+            "duration=0.1",
+            "--set",
+            "metrics.steady_from=0.05",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(
+        out.contains("2 cells x 3 seeds = 6 runs; 3 runs simulated now in "),
+        "{out}"
+    );
+    assert!(
+        out.contains(" thread), 3 runs refused by validation, 0 were already done"),
+        "{out}"
+    );
+}
+
+#[test]
 fn the_run_table_flags_a_chattering_peak_at_the_band_edge() {
     // with the paper's sensor noise the steady-state peak sits at the 10 Hz edge
     let o = with_columns(None, &["run"]);
