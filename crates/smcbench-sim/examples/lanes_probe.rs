@@ -17,7 +17,10 @@ fn main() {
     for q in 0..20 {
         std::hint::black_box(e.run(q, &mut ()));
     }
-    println!("single: {:.3} ms/run", t.elapsed().as_secs_f64() * 1e3 / 20.0);
+    println!(
+        "single: {:.3} ms/run",
+        t.elapsed().as_secs_f64() * 1e3 / 20.0
+    );
     let seeds: Vec<u64> = (0..runs).collect();
     let t = Instant::now();
     std::hint::black_box(e.run_many(&seeds));

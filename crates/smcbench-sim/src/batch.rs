@@ -36,6 +36,8 @@ pub fn instruction_set() -> &'static str {
         "x86-64-v3 (AVX2)"
     } else if name.starts_with("Neon") {
         "aarch64 NEON"
+    } else if name.starts_with("Simd128") {
+        "wasm32 simd128"
     } else {
         "portable"
     }
