@@ -79,7 +79,14 @@ impl<C: Controller + Clone> Engine<C> {
     /// `self.run(seeds[i], &mut ())`. The runs go through the batched engine in groups of
     /// [`LANES`] (a last group of 2–4 in 4 lanes, a single one alone); no trace is kept.
     /// Sequential: parallelize over groups of seeds (e.g. `par_chunks(LANES)`).
+    ///
+    /// A custom controller ([`Engine::custom`]) runs one seed after the other instead
+    /// (1 lane): its copies may share state (a Python object, an `Arc`), which interleaved
+    /// runs would mix.
     pub fn run_many(&self, seeds: &[u64]) -> Vec<Metrics> {
+        if self.builtin().is_none() {
+            return seeds.iter().map(|&s| self.run(s, &mut ())).collect();
+        }
         let arch = Arch::new();
         let mut out = Vec::with_capacity(seeds.len());
         for chunk in seeds.chunks(LANES) {
