@@ -15,7 +15,7 @@
 //! on.
 
 use pulp::{Arch, Simd, WithSimd};
-use smcbench_core::Controller;
+use smcbench_core::{Controller, Step};
 
 use crate::engine::Engine;
 use crate::metrics::{Accumulator, Metrics};
@@ -99,76 +99,97 @@ impl<C: Controller + Clone> Engine<C> {
         out
     }
 
-    /// Up to L runs in L lanes (unused lanes idle).
+    /// Up to L runs in L lanes (unused lanes idle), in the precision of the controller.
     fn run_lanes<const L: usize>(&self, arch: Arch, seeds: &[u64], out: &mut Vec<Metrics>) {
+        match self.control32 {
+            // the measured error rounded to f32 once, the outputs widened exactly (as `run`)
+            Some(c32) => self.lanes_with::<L, _>(
+                arch,
+                seeds,
+                out,
+                || {
+                    let mut c = c32;
+                    c.reset();
+                    c
+                },
+                |c, e| c.update(e as f32).cast::<f64>(),
+            ),
+            None => self.lanes_with::<L, _>(
+                arch,
+                seeds,
+                out,
+                || {
+                    let mut c = self.control.clone();
+                    c.reset();
+                    c
+                },
+                |c, e| c.update(e),
+            ),
+        }
+    }
+
+    #[inline(always)]
+    fn lanes_with<const L: usize, K>(
+        &self,
+        arch: Arch,
+        seeds: &[u64],
+        out: &mut Vec<Metrics>,
+        fresh: impl Fn() -> K,
+        update: impl Fn(&mut K, f64) -> Step,
+    ) {
         let s = &self.scenario;
-        let m = seeds.len().min(L);
-        let seeds = &seeds[..m];
+        let seeds = &seeds[..seeds.len().min(L)];
         let n = s.samples();
         let rate = s.sensor.rate;
         let x_r = s.reference;
         let u_gr = s.plant.gravity_compensation;
         let band = s.metrics.band * s.step_size();
-        let mut control: Vec<_> = seeds
+        // each lane's own scalar parts, side by side
+        struct Lane<K> {
+            control: K,
+            sensor: Sensor,
+            random: RandomForce,
+            acc: Accumulator,
+            live: bool,
+        }
+        let mut lanes: Vec<Lane<K>> = seeds
             .iter()
-            .map(|_| {
-                let mut c = self.control.clone();
-                c.reset();
-                c
-            })
-            .collect();
-        let mut control32: Vec<_> = seeds
-            .iter()
-            .map(|_| {
-                let mut c = self.control32;
-                if let Some(c) = &mut c {
-                    c.reset();
-                }
-                c
-            })
-            .collect();
-        let mut sensor: Vec<Sensor> = seeds.iter().map(|&q| Sensor::new(s, q)).collect();
-        let mut random: Vec<RandomForce> = seeds.iter().map(|&q| RandomForce::new(s, q)).collect();
-        let mut acc: Vec<Accumulator> = seeds
-            .iter()
-            .map(|_| {
-                Accumulator::new(
+            .map(|&q| Lane {
+                control: fresh(),
+                sensor: Sensor::new(s, q),
+                random: RandomForce::new(s, q),
+                acc: Accumulator::new(
                     n,
                     rate,
                     x_r,
                     band,
                     s.metrics.steady_from,
                     s.metrics.chatter_min_freq,
-                )
+                ),
+                live: true,
             })
             .collect();
         let y0 = Plant::initial_state(s);
         let (mut x, mut xdot, mut v) = ([y0.x; L], [y0.xdot; L], [y0.v; L]);
         let (mut u, mut fr) = ([0.0; L], [0.0; L]);
-        let mut live = [false; L];
-        live[..m].fill(true);
         for k in 0..n {
             let mut any = false;
-            for i in 0..m {
-                if !live[i] {
+            for (i, lane) in lanes.iter_mut().enumerate() {
+                if !lane.live {
                     continue;
                 }
                 if !(x[i].is_finite() && xdot[i].is_finite() && v[i].is_finite()) {
-                    acc[i].diverge(k);
-                    live[i] = false;
+                    lane.acc.diverge(k);
+                    lane.live = false;
                     // an idle lane integrates a harmless state
                     (x[i], xdot[i], v[i], u[i], fr[i]) = (y0.x, y0.xdot, y0.v, 0.0, 0.0);
                     continue;
                 }
                 any = true;
-                let x_meas = sensor[i].measure(x[i]);
-                let e = x_meas - x_r;
-                let step = match &mut control32[i] {
-                    Some(c) => c.update(e as f32).cast::<f64>(),
-                    None => control[i].update(e),
-                };
+                let x_meas = lane.sensor.measure(x[i]);
+                let step = update(&mut lane.control, x_meas - x_r);
                 u[i] = step.u_sm + u_gr;
-                acc[i].push(
+                lane.acc.push(
                     k,
                     x[i],
                     xdot[i],
@@ -178,7 +199,7 @@ impl<C: Controller + Clone> Engine<C> {
                     step.sigma_m_updated,
                     step.valid,
                 );
-                fr[i] = random[i].next_force();
+                fr[i] = lane.random.next_force();
             }
             if !any {
                 break;
@@ -192,6 +213,6 @@ impl<C: Controller + Clone> Engine<C> {
                 fr: &fr,
             });
         }
-        out.extend(acc.into_iter().map(|a| a.finish(rate)));
+        out.extend(lanes.into_iter().map(|l| l.acc.finish(rate)));
     }
 }
