@@ -172,7 +172,9 @@ fn max_abs_sin(k: f64, lo: f64, hi: f64) -> f64 {
     if PI / 2.0 + n * PI <= b {
         1.0
     } else {
-        a.sin().abs().max(b.sin().abs())
+        crate::kernels::sin(a)
+            .abs()
+            .max(crate::kernels::sin(b).abs())
     }
 }
 

@@ -18,12 +18,12 @@
 //!   computed over a truncated, blown-up trajectory would be wrong, not just imprecise. The
 //!   energies, on-fraction, counts and ranges cover the samples before the divergence.
 
-use rustfft::{num_complex::Complex, FftPlanner};
+use rustfft::{num_complex::Complex, FftPlannerScalar};
 
 thread_local! {
     /// One FFT planner per thread: plans are cached across runs (planning a 2¹³-point FFT
     /// costs more than executing it).
-    static PLANNER: std::cell::RefCell<FftPlanner<f64>> = std::cell::RefCell::new(FftPlanner::new());
+    static PLANNER: std::cell::RefCell<FftPlannerScalar<f64>> = std::cell::RefCell::new(FftPlannerScalar::new());
 }
 
 /// The largest steady-state window analysed for chattering, in samples (2¹⁸: 26 s at 10 kHz).
@@ -66,7 +66,7 @@ pub fn spectral_peak(xs: &[f64], rate: f64, min_freq: f64) -> Option<SpectralPea
     let mut buf = vec![Complex::new(0.0, 0.0); len];
     let mut wsum = 0.0;
     for (k, &x) in xs.iter().enumerate() {
-        let w = 0.5 - 0.5 * (2.0 * std::f64::consts::PI * k as f64 / (nf - 1.0)).cos();
+        let w = 0.5 - 0.5 * crate::kernels::cos(2.0 * std::f64::consts::PI * k as f64 / (nf - 1.0));
         wsum += w;
         buf[k].re = w * (x - xbar - slope * (k as f64 - kbar));
     }
