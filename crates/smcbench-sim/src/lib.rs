@@ -12,6 +12,18 @@
 //! assert!(summary.energy < 0.8 && summary.settling_time.is_some());
 //! # Ok::<(), smcbench_sim::ScenarioError>(())
 //! ```
+//!
+//! Many seeds of one engine: [`Engine::run_many`] runs them 8 at a time in SIMD lanes
+//! ([`batch`]), each bit for bit the single run:
+//!
+//! ```
+//! # use smcbench_sim::{ControllerKind, Engine, ValidScenario};
+//! let engine = Engine::new(&ValidScenario::paper_default(), ControllerKind::Tsm)?;
+//! let seeds: Vec<u64> = (1..=10).collect();
+//! let runs = engine.run_many(&seeds);
+//! assert_eq!(format!("{:?}", runs[2]), format!("{:?}", engine.run(3, &mut ())));
+//! # Ok::<(), smcbench_sim::ScenarioError>(())
+//! ```
 
 pub mod batch;
 pub mod controllers;
