@@ -7,7 +7,6 @@
 use super::{check_amplitude, Branch, Controller, Extremum, Step};
 use crate::detector::DetectorKind;
 use crate::error::{check, ParamError};
-use crate::math::sign;
 use crate::real::{cast, Real};
 use crate::surface::Surface;
 
@@ -113,13 +112,20 @@ impl<F: Real> Controller<F> for EsSosmc<F> {
         let (u, b1, b2) = (self.u, self.beta1, self.beta2);
         self.extremum
             .step(&self.surface, u, e, w, |sigma, sigma_m| {
-                let s1 = sign(sigma - b1 * sigma_m);
-                let s2 = sign(sigma - b2 * sigma_m);
-                if s1 == s2 && s1 != F::ZERO {
-                    (-u * s1, Branch::On)
+                // sign(σ − β₁σ_M) = sign(σ − β₂σ_M) ≠ 0, as selects (no data-dependent
+                // branch: the relay's decision flips with the noise, which a branch
+                // predictor cannot follow); a NaN difference is neither > 0 nor < 0: off
+                let (a, b) = (sigma - b1 * sigma_m, sigma - b2 * sigma_m);
+                let above = (a > F::ZERO) & (b > F::ZERO);
+                let below = (a < F::ZERO) & (b < F::ZERO);
+                let v = if above { -u } else { F::ZERO };
+                let v = if below { u } else { v };
+                let branch = if above | below {
+                    Branch::On
                 } else {
-                    (F::ZERO, Branch::Off)
-                }
+                    Branch::Off
+                };
+                (v, branch)
             })
     }
 
