@@ -325,9 +325,8 @@ impl Accumulator {
         self.sum_abs_u_sm += u_sm.abs();
         self.sum_abs_u += u.abs();
         self.on += (u_sm != 0.0) as u64;
-        if k > 0 && u_sm != self.last_u_sm {
-            self.commutations += 1;
-        }
+        // counted without a branch: a switching relay flips this test with the noise
+        self.commutations += ((k > 0) & (u_sm != self.last_u_sm)) as u64;
         self.last_u_sm = u_sm;
         if !(x.is_finite() && xdot.is_finite()) {
             self.diverge(k);
