@@ -141,7 +141,8 @@ fn max_abs_sin(k: f64, lo: f64, hi: f64) -> f64 {
     if PI / 2.0 + n * PI <= b {
         1.0
     } else {
-        a.sin().abs().max(b.sin().abs())
+        // libm: the same bits on every target (the tuner in wasm prints this bound too)
+        libm::sin(a).abs().max(libm::sin(b).abs())
     }
 }
 

@@ -16,6 +16,7 @@
 pub mod controllers;
 pub mod disturbance;
 pub mod engine;
+pub mod fft;
 pub mod metrics;
 pub mod plant;
 pub mod rng;

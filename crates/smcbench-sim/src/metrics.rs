@@ -18,13 +18,7 @@
 //!   computed over a truncated, blown-up trajectory would be wrong, not just imprecise. The
 //!   energies, on-fraction, counts and ranges cover the samples before the divergence.
 
-use rustfft::{num_complex::Complex, FftPlanner};
-
-thread_local! {
-    /// One FFT planner per thread: plans are cached across runs (planning a 2¹³-point FFT
-    /// costs more than executing it).
-    static PLANNER: std::cell::RefCell<FftPlanner<f64>> = std::cell::RefCell::new(FftPlanner::new());
-}
+use crate::fft::fft_forward;
 
 /// The largest steady-state window analysed for chattering, in samples (2¹⁸: 26 s at 10 kHz).
 pub const CHATTER_WINDOW_MAX: usize = 1 << 18;
@@ -63,18 +57,20 @@ pub fn spectral_peak(xs: &[f64], rate: f64, min_freq: f64) -> Option<SpectralPea
     }
     let slope = sxy / sxx;
     let len = (2 * n).next_power_of_two();
-    let mut buf = vec![Complex::new(0.0, 0.0); len];
+    let mut buf = vec![(0.0, 0.0); len];
     let mut wsum = 0.0;
     for (k, &x) in xs.iter().enumerate() {
-        let w = 0.5 - 0.5 * (2.0 * std::f64::consts::PI * k as f64 / (nf - 1.0)).cos();
+        // libm, not the platform's cos: the same bits on every target (see crate::fft)
+        let w = 0.5 - 0.5 * libm::cos(2.0 * std::f64::consts::PI * k as f64 / (nf - 1.0));
         wsum += w;
-        buf[k].re = w * (x - xbar - slope * (k as f64 - kbar));
+        buf[k].0 = w * (x - xbar - slope * (k as f64 - kbar));
     }
-    PLANNER
-        .with(|p| p.borrow_mut().plan_fft_forward(len))
-        .process(&mut buf);
+    fft_forward(&mut buf);
     // squared magnitudes for the search (no square root per bin), magnitudes at the peak
-    let pow: Vec<f64> = buf[..len / 2].iter().map(|c| c.norm_sqr()).collect();
+    let pow: Vec<f64> = buf[..len / 2]
+        .iter()
+        .map(|c| c.0 * c.0 + c.1 * c.1)
+        .collect();
     // two cycles per window (bin 2·len/n), and at least min_freq
     let first = (2 * len)
         .div_ceil(n)

@@ -70,6 +70,20 @@ pub enum Command {
     Merge(MergeArgs),
     /// Measure run time, Monte Carlo throughput, controller step time and integrator accuracy.
     Bench(BenchArgs),
+    /// The interactive tuner: one self-contained HTML page (the simulator compiled to
+    /// WebAssembly, inlined) that reruns the benchmark live as sliders move.
+    Tuner(TunerArgs),
+}
+
+/// `smcbench tuner`.
+#[derive(Debug, Args)]
+pub struct TunerArgs {
+    /// The scenario the page starts from (its hash holds the changes to it).
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// The HTML file to write.
+    #[arg(long, value_name = "FILE", default_value = "tuner.html")]
+    pub out: PathBuf,
 }
 
 /// Where a scenario comes from and how it is changed.

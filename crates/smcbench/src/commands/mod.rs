@@ -7,6 +7,7 @@ mod config;
 mod design;
 mod run;
 mod sweep;
+mod tuner;
 
 use std::io::{IsTerminal, Write};
 use std::sync::Mutex;
@@ -29,6 +30,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Sweep(a) => sweep::run(a),
         Command::Merge(a) => sweep::merge(a),
         Command::Bench(a) => bench::run(a),
+        Command::Tuner(a) => tuner::run(a),
     }
 }
 

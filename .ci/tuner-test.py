@@ -1,0 +1,353 @@
+#!/usr/bin/env python3
+"""The tuner in a real browser: `smcbench tuner --out tuner.html`, opened from file:// in
+headless Chromium and driven over the DevTools protocol (a minimal stdlib websocket client
+below, no packages). For three hashes every data-value in the page must equal, as text, the
+value `smcbench run --json --controller C --set k=v ...` prints for the same state. Then a
+slider is moved (the update and the hash are checked against the CLI again), invalid values
+are fed (the CLI's message must appear beside the field, the last valid numbers stay), the
+"download scenario" button saves a TOML that `smcbench compare --scenario` reproduces the
+page's numbers from, and a screenshot is saved.
+
+    .ci/tuner-test.py path/to/smcbench [--screenshot docs/tuner.png]
+"""
+import base64
+import json
+import os
+import shutil
+import socket
+import struct
+import subprocess
+import sys
+import tempfile
+import time
+import urllib.request
+
+EXE = os.path.abspath(sys.argv[1])
+SHOT = None
+if "--screenshot" in sys.argv:
+    SHOT = os.path.abspath(sys.argv[sys.argv.index("--screenshot") + 1])
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+WORK = tempfile.mkdtemp(prefix="tuner-test-")
+HASHES = [
+    "",
+    "controller.beta2=0.3&sensor.noise_std=0&seed=7",
+    "controllers=tsm,es-sosmc,sosmc,pd&disturbance.constant=0.4&plant.lag=0.002"
+    "&estimator.cutoff=500&controller.detector=adaptive&disturbance.random=0.2&seed=3",
+]
+failures = []
+
+
+def check(ok, what):
+    if not ok:
+        failures.append(what)
+        print("FAIL:", what)
+
+
+# ---------------------------------------------------------------- websocket + DevTools
+class WebSocket:
+    def __init__(self, url):
+        assert url.startswith("ws://")
+        hostport, path = url[5:].split("/", 1)
+        host, port = hostport.split(":")
+        self.sock = socket.create_connection((host, int(port)), timeout=60)
+        key = base64.b64encode(os.urandom(16)).decode()
+        self.sock.sendall((f"GET /{path} HTTP/1.1\r\nHost: {hostport}\r\nUpgrade: websocket\r\n"
+                           f"Connection: Upgrade\r\nSec-WebSocket-Key: {key}\r\n"
+                           "Sec-WebSocket-Version: 13\r\n\r\n").encode())
+        head = b""
+        while b"\r\n\r\n" not in head:
+            chunk = self.sock.recv(1)
+            if not chunk:
+                raise RuntimeError("websocket handshake failed")
+            head += chunk
+        if b" 101 " not in head.split(b"\r\n")[0]:
+            raise RuntimeError("websocket handshake refused: " + head.decode(errors="replace"))
+
+    def send(self, text):
+        data = text.encode()
+        mask = os.urandom(4)
+        n = len(data)
+        if n < 126:
+            header = struct.pack("!BB", 0x81, 0x80 | n)
+        elif n < 65536:
+            header = struct.pack("!BBH", 0x81, 0x80 | 126, n)
+        else:
+            header = struct.pack("!BBQ", 0x81, 0x80 | 127, n)
+        masked = bytes(b ^ mask[i % 4] for i, b in enumerate(data))
+        self.sock.sendall(header + mask + masked)
+
+    def _exact(self, n):
+        buf = bytearray()
+        while len(buf) < n:
+            chunk = self.sock.recv(n - len(buf))
+            if not chunk:
+                raise RuntimeError("websocket closed")
+            buf += chunk
+        return bytes(buf)
+
+    def recv(self):
+        message = b""
+        while True:
+            b0, b1 = self._exact(2)
+            n = b1 & 0x7F
+            if n == 126:
+                n = struct.unpack("!H", self._exact(2))[0]
+            elif n == 127:
+                n = struct.unpack("!Q", self._exact(8))[0]
+            payload = self._exact(n)
+            opcode = b0 & 0x0F
+            if opcode == 8:
+                raise RuntimeError("websocket closed by the browser")
+            if opcode in (0, 1, 2):
+                message += payload
+                if b0 & 0x80:
+                    return message.decode()
+
+
+class DevTools:
+    def __init__(self, ws):
+        self.ws, self.next_id = ws, 0
+
+    def call(self, method, **params):
+        self.next_id += 1
+        my = self.next_id
+        self.ws.send(json.dumps({"id": my, "method": method, "params": params}))
+        while True:
+            msg = json.loads(self.ws.recv())
+            if msg.get("id") == my:
+                if "error" in msg:
+                    raise RuntimeError(f"{method}: {msg['error']}")
+                return msg["result"]
+
+    def js(self, expr):
+        r = self.call("Runtime.evaluate", expression=expr, returnByValue=True, awaitPromise=True)
+        if "exceptionDetails" in r:
+            raise RuntimeError(f"page script failed: {expr[:80]}: {r['exceptionDetails']}")
+        return r["result"].get("value")
+
+    def wait(self, expr, what, timeout=60):
+        end = time.time() + timeout
+        while time.time() < end:
+            if self.js(expr):
+                return True
+            time.sleep(0.05)
+        raise RuntimeError("timed out waiting for " + what)
+
+
+# ---------------------------------------------------------------- CLI side
+class Num(str):
+    """A JSON number kept as its text."""
+
+
+def scalars(obj, prefix=""):
+    out = {}
+    for k, v in obj.items():
+        key = prefix + k
+        if isinstance(v, dict):
+            out.update(scalars(v, key + "."))
+        elif isinstance(v, Num):
+            out[key] = str(v)
+        elif v is None:
+            out[key] = "null"
+        elif isinstance(v, bool):
+            out[key] = "true" if v else "false"
+    return out
+
+
+def parse(text):
+    return json.loads(text, parse_float=Num, parse_int=Num)
+
+
+def split_hash(h):
+    controllers, sets = ["tsm", "es-sosmc"], []
+    for part in filter(None, h.split("&")):
+        k, v = part.split("=", 1)
+        if k == "controllers":
+            controllers = v.split(",")
+        else:
+            sets += ["--set", f"{k}={urllib.request.unquote(v)}"]
+    return controllers, sets
+
+
+def cli_run(controller, sets):
+    p = subprocess.run([EXE, "run", "--json", "--controller", controller, *sets],
+                       capture_output=True, text=True, timeout=120)
+    if p.returncode != 0:
+        raise RuntimeError(f"smcbench run failed: {p.stderr}")
+    s = parse(p.stdout)
+    s.pop("scenario")
+    return scalars(s)
+
+
+def cli_error(sets):
+    p = subprocess.run([EXE, "run", "--json", *sets], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2, p
+    return p.stderr.strip().removeprefix("smcbench: error: ")
+
+
+# ---------------------------------------------------------------- page side
+READ_VALUES = """JSON.stringify([...document.querySelectorAll('[data-value]')].map(
+  e => [e.dataset.controller, e.dataset.metric, e.dataset.value]))"""
+
+
+def page_values(dt):
+    out = {}
+    for c, m, v in json.loads(dt.js(READ_VALUES)):
+        out.setdefault(c, {})[m] = v
+    return out
+
+
+def compare_with_cli(values, controllers, sets, label):
+    check(sorted(values) == sorted(controllers), f"{label}: controllers shown {sorted(values)}")
+    n = 0
+    for c in controllers:
+        cli = cli_run(c, sets)
+        page = values.get(c, {})
+        check(set(page) == set(cli),
+              f"{label} {c}: metric sets differ: page-only {set(page) - set(cli)}, "
+              f"CLI-only {set(cli) - set(page)}")
+        for m, v in cli.items():
+            n += 1
+            check(page.get(m) == v, f"{label} {c} {m}: page {page.get(m)!r} != CLI {v!r}")
+    return n
+
+
+def load(dt, url, h):
+    dt.call("Page.navigate", url="about:blank")
+    time.sleep(0.2)
+    dt.call("Page.navigate", url=url + ("#" + h if h else ""))
+    dt.wait("document.body && document.body.dataset.ready === 'true' && "
+            "document.body.dataset.valid === 'true'", "the page to compute")
+
+
+def edit(dt, selector, value):
+    before = int(dt.js("document.body.dataset.computed"))
+    dt.js(f"""(() => {{ const e = document.querySelector({json.dumps(selector)});
+      e.value = {json.dumps(value)}; e.dispatchEvent(new Event('input', {{bubbles: true}})); }})()""")
+    dt.wait(f"Number(document.body.dataset.computed) > {before}", "the page to recompute")
+
+
+def main():
+    page = os.path.join(WORK, "tuner.html")
+    p = subprocess.run([EXE, "tuner", "--out", page], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0, p.stderr
+    url = "file://" + page
+    profile = os.path.join(WORK, "profile")
+    browser = subprocess.Popen(
+        [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+         "--no-first-run", "--disable-background-networking", "--disable-component-update",
+         "--disable-sync", "--user-data-dir=" + profile, "--remote-debugging-port=0",
+         "--window-size=1400,1000", "about:blank"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        port_file = os.path.join(profile, "DevToolsActivePort")
+        end = time.time() + 60
+        while not (os.path.exists(port_file) and len(open(port_file).read().split()) >= 2):
+            if time.time() > end or browser.poll() is not None:
+                raise RuntimeError(f"Chromium did not start ({CHROMIUM})")
+            time.sleep(0.1)
+        port = open(port_file).read().split()[0]
+        targets = json.load(urllib.request.urlopen(f"http://127.0.0.1:{port}/json/list", timeout=30))
+        target = next(t for t in targets if t["type"] == "page")
+        dt = DevTools(WebSocket(target["webSocketDebuggerUrl"]))
+        dt.call("Page.enable")
+        dt.call("Runtime.enable")
+        dt.call("Emulation.setDeviceMetricsOverride", width=1400, height=1000,
+                deviceScaleFactor=1, mobile=False)
+
+        total = 0
+        for h in HASHES:
+            load(dt, url, h)
+            controllers, sets = split_hash(h)
+            total += compare_with_cli(page_values(dt), controllers, sets, f"hash #{h}")
+            check(dt.js("document.body.dataset.hash") == h, f"hash #{h}: restored as "
+                  f"{dt.js('document.body.dataset.hash')!r}")
+            ms = float(dt.js("document.getElementById('runtime').dataset.ms"))
+            print(f"hash #{h}: {len(controllers)} controllers, page run time {ms:.1f} ms")
+            check(ms < 100, f"hash #{h}: recompute took {ms} ms (>= 100 ms)")
+        print(f"{total} data-values equal the CLI's JSON text over {len(HASHES)} hashes")
+
+        # a slider: the update, the hash, and the CLI again
+        load(dt, url, HASHES[1])
+        old = page_values(dt)
+        edit(dt, 'input[data-role=slider][data-key="controller.beta2"]', "0.2")
+        h = dt.js("document.body.dataset.hash")
+        check("controller.beta2=0.2" in h and "seed=7" in h, f"slider: hash is {h!r}")
+        check(dt.js("location.hash") == "#" + h, f"slider: location.hash {dt.js('location.hash')!r}")
+        new = page_values(dt)
+        check(new["es-sosmc"]["energy"] != old["es-sosmc"]["energy"], "slider: energy unchanged")
+        controllers, sets = split_hash(h)
+        compare_with_cli(new, controllers, sets, "after the slider")
+        ms = float(dt.js("document.getElementById('runtime').dataset.ms"))
+        print(f"slider moved: hash #{h}, recomputed in {ms:.1f} ms")
+
+        # invalid values: the CLI's message beside the field, the last valid numbers stay
+        for key, bad, extra in [("controller.beta2", "0.95", []), ("plant.mass", "-1", []),
+                                ("controller.beta1", "0.3", [])]:
+            load(dt, url, h)
+            edit(dt, f'input[data-role=value][data-key="{key}"]', bad)
+            check(dt.js("document.body.dataset.valid") == "false", f"{key}={bad}: accepted")
+            shown = dt.js(f"document.querySelector('[data-error-for=\"{key}\"]').textContent")
+            if key == "controller.beta1":
+                # the CLI runs an inadmissible pair; the tuner refuses it with the design
+                # check's message (eq. (14)), shown beside beta2
+                shown = dt.js("document.querySelector('[data-error-for=\"controller.beta2\"]').textContent")
+                check("eq. (14)" in shown, f"{key}={bad}: message {shown!r}")
+            else:
+                want = cli_error(sets + ["--set", f"{key}={bad}"])
+                check(shown == want, f"{key}={bad}: page says {shown!r}, CLI says {want!r}")
+            check(page_values(dt) == new, f"{key}={bad}: the last valid result changed")
+            check(dt.js("document.body.dataset.hash") == h, f"{key}={bad}: the hash changed")
+            print(f"{key}={bad}: {shown}")
+
+        # download scenario -> smcbench compare --scenario reproduces the numbers
+        load(dt, url, h)
+        downloads = os.path.join(WORK, "downloads")
+        os.makedirs(downloads)
+        dt.call("Browser.setDownloadBehavior", behavior="allow", downloadPath=downloads)
+        dt.js("document.getElementById('download').click()")
+        end = time.time() + 30
+        while not [f for f in os.listdir(downloads) if f.endswith(".toml")]:
+            if time.time() > end:
+                raise RuntimeError("the scenario download did not arrive")
+            time.sleep(0.1)
+        time.sleep(0.3)
+        toml = os.path.join(downloads, [f for f in os.listdir(downloads) if f.endswith(".toml")][0])
+        out = os.path.join(WORK, "compare")
+        p = subprocess.run([EXE, "compare", "--scenario", toml, "--json", "--no-robustness",
+                            "--out", out], capture_output=True, text=True, timeout=300)
+        assert p.returncode == 0, p.stderr
+        runs = parse(p.stdout)["runs"]
+        n = 0
+        for c in ("tsm", "es-sosmc"):
+            run = dict(runs[c])
+            run.pop("scenario")
+            for m, v in scalars(run).items():
+                n += 1
+                check(new[c].get(m) == v, f"download: compare {c} {m} = {v!r}, page {new[c].get(m)!r}")
+        print(f"downloaded {os.path.basename(toml)}: smcbench compare --scenario reproduces "
+              f"{n} values")
+
+        if SHOT:
+            load(dt, url, "")
+            height = dt.js("document.documentElement.scrollHeight")
+            dt.call("Emulation.setDeviceMetricsOverride", width=1400, height=int(height),
+                    deviceScaleFactor=1, mobile=False)
+            dt.js("new Promise(r => { dispatchEvent(new Event('resize')); setTimeout(r, 300); })")
+            png = dt.call("Page.captureScreenshot", format="png")["data"]
+            os.makedirs(os.path.dirname(SHOT), exist_ok=True)
+            with open(SHOT, "wb") as f:
+                f.write(base64.b64decode(png))
+            print(f"screenshot: {SHOT} (1400 x {height})")
+    finally:
+        browser.terminate()
+        try:
+            browser.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            browser.kill()
+    if failures:
+        sys.exit(f"tuner-test: {len(failures)} FAILED checks ({WORK})")
+    print(f"tuner-test: ok ({WORK})")
+
+
+main()
