@@ -23,11 +23,11 @@ import time
 import urllib.request
 
 EXE = os.path.abspath(sys.argv[1])
-SHOT = None
-if "--screenshot" in sys.argv:
-    SHOT = os.path.abspath(sys.argv[sys.argv.index("--screenshot") + 1])
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 WORK = tempfile.mkdtemp(prefix="tuner-test-")
+SHOT = os.path.join(WORK, "tuner.png")
+if "--screenshot" in sys.argv:
+    SHOT = os.path.abspath(sys.argv[sys.argv.index("--screenshot") + 1])
 HASHES = [
     "",
     "controller.beta2=0.3&sensor.noise_std=0&seed=7",
@@ -125,6 +125,9 @@ class DevTools:
             raise RuntimeError(f"page script failed: {expr[:80]}: {r['exceptionDetails']}")
         return r["result"].get("value")
 
+    def navigate(self, url):
+        self.call("Page.navigate", url=url)
+
     def wait(self, expr, what, timeout=60):
         end = time.time() + timeout
         while time.time() < end:
@@ -132,6 +135,36 @@ class DevTools:
                 return True
             time.sleep(0.05)
         raise RuntimeError("timed out waiting for " + what)
+
+
+class BiDi(DevTools):
+    """The same calls over WebDriver BiDi (Firefox)."""
+
+    def __init__(self, ws):
+        super().__init__(ws)
+        self.call("session.new", capabilities={})
+        self.context = self.call("browsingContext.getTree")["contexts"][0]["context"]
+
+    def call(self, method, **params):
+        self.next_id += 1
+        my = self.next_id
+        self.ws.send(json.dumps({"id": my, "method": method, "params": params}))
+        while True:
+            msg = json.loads(self.ws.recv())
+            if msg.get("id") == my:
+                if msg.get("type") == "error":
+                    raise RuntimeError(f"{method}: {msg.get('error')}: {msg.get('message')}")
+                return msg["result"]
+
+    def js(self, expr):
+        r = self.call("script.evaluate", expression=expr, awaitPromise=True,
+                      target={"context": self.context})
+        if r.get("type") != "success":
+            raise RuntimeError(f"page script failed: {expr[:80]}: {r}")
+        return r["result"].get("value")
+
+    def navigate(self, url):
+        self.call("browsingContext.navigate", context=self.context, url=url, wait="complete")
 
 
 # ---------------------------------------------------------------- CLI side
@@ -213,9 +246,9 @@ def compare_with_cli(values, controllers, sets, label):
 
 
 def load(dt, url, h):
-    dt.call("Page.navigate", url="about:blank")
+    dt.navigate("about:blank")
     time.sleep(0.2)
-    dt.call("Page.navigate", url=url + ("#" + h if h else ""))
+    dt.navigate(url + ("#" + h if h else ""))
     dt.wait("document.body && document.body.dataset.ready === 'true' && "
             "document.body.dataset.valid === 'true'", "the page to compute")
 
@@ -225,6 +258,143 @@ def edit(dt, selector, value):
     dt.js(f"""(() => {{ const e = document.querySelector({json.dumps(selector)});
       e.value = {json.dumps(value)}; e.dispatchEvent(new Event('input', {{bubbles: true}})); }})()""")
     dt.wait(f"Number(document.body.dataset.computed) > {before}", "the page to recompute")
+
+
+def checks(dt, url, name, full):
+    """The page in one browser: three hashes against the CLI, a slider, invalid values; with
+    `full` also the scenario download and the screenshot."""
+    print(f"== {name}")
+    total = 0
+    for h in HASHES:
+        load(dt, url, h)
+        controllers, sets = split_hash(h)
+        total += compare_with_cli(page_values(dt), controllers, sets, f"hash #{h}")
+        check(dt.js("document.body.dataset.hash") == h, f"hash #{h}: restored as "
+              f"{dt.js('document.body.dataset.hash')!r}")
+        first = float(dt.js("document.getElementById('runtime').dataset.ms"))
+        # an edit's recompute: the median of five (the seed field, changed and put back),
+        # after the page's first run (which may still run in the browser's baseline tier)
+        seed = dt.js("document.querySelector('input[data-role=value][data-key=\"seed\"]').value")
+        times = []
+        for s in ["99", seed, "98", seed, "97"]:
+            edit(dt, 'input[data-role=value][data-key="seed"]', s)
+            times.append(float(dt.js("document.getElementById('runtime').dataset.ms")))
+        median = sorted(times)[2]
+        print(f"hash #{h}: {len(controllers)} controllers; first run {first:.1f} ms, "
+              f"edits {', '.join(f'{t:.1f}' for t in times)} ms")
+        check(median < 100, f"hash #{h}: an edit's recompute takes {median} ms (>= 100 ms)")
+    print(f"{total} data-values equal the CLI's JSON text over {len(HASHES)} hashes")
+
+    # a slider: the update, the hash, and the CLI again
+    load(dt, url, HASHES[1])
+    old = page_values(dt)
+    edit(dt, 'input[data-role=slider][data-key="controller.beta2"]', "0.2")
+    h = dt.js("document.body.dataset.hash")
+    check("controller.beta2=0.2" in h and "seed=7" in h, f"slider: hash is {h!r}")
+    check(dt.js("location.hash") == "#" + h, f"slider: location.hash {dt.js('location.hash')!r}")
+    new = page_values(dt)
+    check(new["es-sosmc"]["energy"] != old["es-sosmc"]["energy"], "slider: energy unchanged")
+    controllers, sets = split_hash(h)
+    compare_with_cli(new, controllers, sets, "after the slider")
+    ms = float(dt.js("document.getElementById('runtime').dataset.ms"))
+    print(f"slider moved: hash #{h}, recomputed in {ms:.1f} ms")
+
+    # invalid values: the CLI's message beside the field, the last valid numbers stay
+    for key, bad, extra in [("controller.beta2", "0.95", []), ("plant.mass", "-1", []),
+                            ("controller.beta1", "0.3", [])]:
+        load(dt, url, h)
+        edit(dt, f'input[data-role=value][data-key="{key}"]', bad)
+        check(dt.js("document.body.dataset.valid") == "false", f"{key}={bad}: accepted")
+        shown = dt.js(f"document.querySelector('[data-error-for=\"{key}\"]').textContent")
+        if key == "controller.beta1":
+            # the CLI runs an inadmissible pair; the tuner refuses it with the design
+            # check's message (eq. (14)), shown beside beta2
+            shown = dt.js("document.querySelector('[data-error-for=\"controller.beta2\"]').textContent")
+            check("eq. (14)" in shown, f"{key}={bad}: message {shown!r}")
+        else:
+            want = cli_error(sets + ["--set", f"{key}={bad}"])
+            check(shown == want, f"{key}={bad}: page says {shown!r}, CLI says {want!r}")
+        check(page_values(dt) == new, f"{key}={bad}: the last valid result changed")
+        check(dt.js("document.body.dataset.hash") == h, f"{key}={bad}: the hash changed")
+        print(f"{key}={bad}: {shown}")
+
+    if full:
+        # download scenario -> smcbench compare --scenario reproduces the numbers
+        load(dt, url, h)
+        downloads = os.path.join(WORK, "downloads")
+        os.makedirs(downloads)
+        dt.call("Browser.setDownloadBehavior", behavior="allow", downloadPath=downloads)
+        dt.js("document.getElementById('download').click()")
+        end = time.time() + 30
+        while not [f for f in os.listdir(downloads) if f.endswith(".toml")]:
+            if time.time() > end:
+                raise RuntimeError("the scenario download did not arrive")
+            time.sleep(0.1)
+        time.sleep(0.3)
+        toml = os.path.join(downloads, [f for f in os.listdir(downloads) if f.endswith(".toml")][0])
+        out = os.path.join(WORK, "compare")
+        p = subprocess.run([EXE, "compare", "--scenario", toml, "--json", "--no-robustness",
+                            "--out", out], capture_output=True, text=True, timeout=300)
+        assert p.returncode == 0, p.stderr
+        runs = parse(p.stdout)["runs"]
+        n = 0
+        for c in ("tsm", "es-sosmc"):
+            run = dict(runs[c])
+            run.pop("scenario")
+            for m, v in scalars(run).items():
+                n += 1
+                check(new[c].get(m) == v, f"download: compare {c} {m} = {v!r}, page {new[c].get(m)!r}")
+        print(f"downloaded {os.path.basename(toml)}: smcbench compare --scenario reproduces "
+              f"{n} values")
+
+        # the screenshot (docs/tuner.png in the README comes from here)
+        if SHOT:
+            load(dt, url, "")
+            height = dt.js("document.documentElement.scrollHeight")
+            dt.call("Emulation.setDeviceMetricsOverride", width=1400, height=int(height),
+                    deviceScaleFactor=1, mobile=False)
+            dt.js("new Promise(r => { dispatchEvent(new Event('resize')); setTimeout(r, 300); })")
+            png = dt.call("Page.captureScreenshot", format="png")["data"]
+            os.makedirs(os.path.dirname(SHOT), exist_ok=True)
+            with open(SHOT, "wb") as f:
+                f.write(base64.b64decode(png))
+            print(f"screenshot: {SHOT} (1400 x {height})")
+
+
+def firefox(url):
+    """The same checks in headless Firefox over WebDriver BiDi, when Firefox is installed."""
+    exe = shutil.which("firefox") or shutil.which("firefox-esr")
+    if not exe:
+        print("== Firefox: not installed, skipped")
+        return
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    profile = os.path.join(WORK, "firefox-profile")
+    os.makedirs(profile)
+    browser = subprocess.Popen([exe, "--headless", "--no-remote", "--profile", profile,
+                                f"--remote-debugging-port={port}", "--width=1400",
+                                "--height=1000", "about:blank"],
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        end = time.time() + 90
+        while True:
+            try:
+                ws = WebSocket(f"ws://127.0.0.1:{port}/session")
+                break
+            except (OSError, RuntimeError):
+                if time.time() > end or browser.poll() is not None:
+                    raise RuntimeError("Firefox did not start its WebDriver BiDi server")
+                time.sleep(0.3)
+        dt = BiDi(ws)
+        version = subprocess.run([exe, "--version"], capture_output=True, text=True).stdout.strip()
+        checks(dt, url, version, False)
+    finally:
+        browser.terminate()
+        try:
+            browser.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            browser.kill()
 
 
 def main():
@@ -254,97 +424,14 @@ def main():
         dt.call("Runtime.enable")
         dt.call("Emulation.setDeviceMetricsOverride", width=1400, height=1000,
                 deviceScaleFactor=1, mobile=False)
-
-        total = 0
-        for h in HASHES:
-            load(dt, url, h)
-            controllers, sets = split_hash(h)
-            total += compare_with_cli(page_values(dt), controllers, sets, f"hash #{h}")
-            check(dt.js("document.body.dataset.hash") == h, f"hash #{h}: restored as "
-                  f"{dt.js('document.body.dataset.hash')!r}")
-            ms = float(dt.js("document.getElementById('runtime').dataset.ms"))
-            print(f"hash #{h}: {len(controllers)} controllers, page run time {ms:.1f} ms")
-            check(ms < 100, f"hash #{h}: recompute took {ms} ms (>= 100 ms)")
-        print(f"{total} data-values equal the CLI's JSON text over {len(HASHES)} hashes")
-
-        # a slider: the update, the hash, and the CLI again
-        load(dt, url, HASHES[1])
-        old = page_values(dt)
-        edit(dt, 'input[data-role=slider][data-key="controller.beta2"]', "0.2")
-        h = dt.js("document.body.dataset.hash")
-        check("controller.beta2=0.2" in h and "seed=7" in h, f"slider: hash is {h!r}")
-        check(dt.js("location.hash") == "#" + h, f"slider: location.hash {dt.js('location.hash')!r}")
-        new = page_values(dt)
-        check(new["es-sosmc"]["energy"] != old["es-sosmc"]["energy"], "slider: energy unchanged")
-        controllers, sets = split_hash(h)
-        compare_with_cli(new, controllers, sets, "after the slider")
-        ms = float(dt.js("document.getElementById('runtime').dataset.ms"))
-        print(f"slider moved: hash #{h}, recomputed in {ms:.1f} ms")
-
-        # invalid values: the CLI's message beside the field, the last valid numbers stay
-        for key, bad, extra in [("controller.beta2", "0.95", []), ("plant.mass", "-1", []),
-                                ("controller.beta1", "0.3", [])]:
-            load(dt, url, h)
-            edit(dt, f'input[data-role=value][data-key="{key}"]', bad)
-            check(dt.js("document.body.dataset.valid") == "false", f"{key}={bad}: accepted")
-            shown = dt.js(f"document.querySelector('[data-error-for=\"{key}\"]').textContent")
-            if key == "controller.beta1":
-                # the CLI runs an inadmissible pair; the tuner refuses it with the design
-                # check's message (eq. (14)), shown beside beta2
-                shown = dt.js("document.querySelector('[data-error-for=\"controller.beta2\"]').textContent")
-                check("eq. (14)" in shown, f"{key}={bad}: message {shown!r}")
-            else:
-                want = cli_error(sets + ["--set", f"{key}={bad}"])
-                check(shown == want, f"{key}={bad}: page says {shown!r}, CLI says {want!r}")
-            check(page_values(dt) == new, f"{key}={bad}: the last valid result changed")
-            check(dt.js("document.body.dataset.hash") == h, f"{key}={bad}: the hash changed")
-            print(f"{key}={bad}: {shown}")
-
-        # download scenario -> smcbench compare --scenario reproduces the numbers
-        load(dt, url, h)
-        downloads = os.path.join(WORK, "downloads")
-        os.makedirs(downloads)
-        dt.call("Browser.setDownloadBehavior", behavior="allow", downloadPath=downloads)
-        dt.js("document.getElementById('download').click()")
-        end = time.time() + 30
-        while not [f for f in os.listdir(downloads) if f.endswith(".toml")]:
-            if time.time() > end:
-                raise RuntimeError("the scenario download did not arrive")
-            time.sleep(0.1)
-        time.sleep(0.3)
-        toml = os.path.join(downloads, [f for f in os.listdir(downloads) if f.endswith(".toml")][0])
-        out = os.path.join(WORK, "compare")
-        p = subprocess.run([EXE, "compare", "--scenario", toml, "--json", "--no-robustness",
-                            "--out", out], capture_output=True, text=True, timeout=300)
-        assert p.returncode == 0, p.stderr
-        runs = parse(p.stdout)["runs"]
-        n = 0
-        for c in ("tsm", "es-sosmc"):
-            run = dict(runs[c])
-            run.pop("scenario")
-            for m, v in scalars(run).items():
-                n += 1
-                check(new[c].get(m) == v, f"download: compare {c} {m} = {v!r}, page {new[c].get(m)!r}")
-        print(f"downloaded {os.path.basename(toml)}: smcbench compare --scenario reproduces "
-              f"{n} values")
-
-        if SHOT:
-            load(dt, url, "")
-            height = dt.js("document.documentElement.scrollHeight")
-            dt.call("Emulation.setDeviceMetricsOverride", width=1400, height=int(height),
-                    deviceScaleFactor=1, mobile=False)
-            dt.js("new Promise(r => { dispatchEvent(new Event('resize')); setTimeout(r, 300); })")
-            png = dt.call("Page.captureScreenshot", format="png")["data"]
-            os.makedirs(os.path.dirname(SHOT), exist_ok=True)
-            with open(SHOT, "wb") as f:
-                f.write(base64.b64decode(png))
-            print(f"screenshot: {SHOT} (1400 x {height})")
+        checks(dt, url, "Chromium " + dt.call("Browser.getVersion")["product"], True)
     finally:
         browser.terminate()
         try:
             browser.wait(timeout=20)
         except subprocess.TimeoutExpired:
             browser.kill()
+    firefox(url)
     if failures:
         sys.exit(f"tuner-test: {len(failures)} FAILED checks ({WORK})")
     print(f"tuner-test: ok ({WORK})")
