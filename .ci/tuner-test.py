@@ -319,6 +319,23 @@ def checks(dt, url, name, full):
         print(f"{key}={bad}: {shown}")
 
     if full:
+        # drag in the admissible triangle: real mouse events at the pixel of (0.9, 0.3)
+        load(dt, url, h)
+        x, y = json.loads(dt.js("""(() => { const c = document.getElementById('triangle');
+          c.scrollIntoView({block: 'center'}); const r = c.getBoundingClientRect(); return JSON.stringify([r.left + tri.X(0.9), r.top + tri.Y(0.3)]); })()"""))
+        before = int(dt.js("document.body.dataset.computed"))
+        for kind in ("mouseMoved", "mousePressed", "mouseReleased"):
+            dt.call("Input.dispatchMouseEvent", type=kind, x=x, y=y, button="left",
+                    buttons=0 if kind == "mouseReleased" else 1, clickCount=1)
+        dt.wait(f"Number(document.body.dataset.computed) > {before} && "
+                "document.body.dataset.valid === 'true'", "the drag to recompute")
+        dragged = dt.js("document.body.dataset.hash")
+        check("controller.beta1=0.9" in dragged and "controller.beta2=0.3" in dragged,
+              f"drag: hash is {dragged!r}")
+        controllers, sets = split_hash(dragged)
+        compare_with_cli(page_values(dt), controllers, sets, "after the drag")
+        print(f"dragged the pair in the triangle: hash #{dragged}")
+
         # download scenario -> smcbench compare --scenario reproduces the numbers
         load(dt, url, h)
         downloads = os.path.join(WORK, "downloads")
