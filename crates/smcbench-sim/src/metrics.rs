@@ -20,6 +20,11 @@
 
 use crate::fft::fft_forward;
 
+thread_local! {
+    /// The Hann window of the last length (the runs of one scenario share it).
+    static HANN: std::cell::RefCell<(usize, Vec<f64>)> = const { std::cell::RefCell::new((0, Vec::new())) };
+}
+
 /// The largest steady-state window analysed for chattering, in samples (2¹⁸: 26 s at 10 kHz).
 pub const CHATTER_WINDOW_MAX: usize = 1 << 18;
 
@@ -58,13 +63,22 @@ pub fn spectral_peak(xs: &[f64], rate: f64, min_freq: f64) -> Option<SpectralPea
     let slope = sxy / sxx;
     let len = (2 * n).next_power_of_two();
     let mut buf = vec![(0.0, 0.0); len];
-    let mut wsum = 0.0;
-    for (k, &x) in xs.iter().enumerate() {
-        // libm, not the platform's cos: the same bits on every target (see crate::fft)
-        let w = 0.5 - 0.5 * libm::cos(2.0 * std::f64::consts::PI * k as f64 / (nf - 1.0));
-        wsum += w;
-        buf[k].0 = w * (x - xbar - slope * (k as f64 - kbar));
-    }
+    let wsum = HANN.with(|h| {
+        let mut h = h.borrow_mut();
+        if h.0 != n {
+            // libm, not the platform's cos: the same bits on every target (see crate::fft)
+            let w: Vec<f64> = (0..n)
+                .map(|k| 0.5 - 0.5 * libm::cos(2.0 * std::f64::consts::PI * k as f64 / (nf - 1.0)))
+                .collect();
+            *h = (n, w);
+        }
+        let mut wsum = 0.0;
+        for (k, (&x, &w)) in xs.iter().zip(&h.1).enumerate() {
+            wsum += w;
+            buf[k].0 = w * (x - xbar - slope * (k as f64 - kbar));
+        }
+        wsum
+    });
     fft_forward(&mut buf);
     // squared magnitudes for the search (no square root per bin), magnitudes at the peak
     let pow: Vec<f64> = buf[..len / 2]
