@@ -29,6 +29,7 @@ pub mod batch;
 pub mod controllers;
 pub mod disturbance;
 pub mod engine;
+pub mod fft;
 pub mod kernels;
 pub mod lanes;
 pub mod metrics;
