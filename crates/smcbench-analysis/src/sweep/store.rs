@@ -585,7 +585,9 @@ type ChunkRow = (u64, String, bool, bool, Vec<Option<f64>>);
 /// The largest number of rows held at once while aggregating (cells are aggregated in
 /// chunks of whole cells, each chunk in seed order, so cells.csv does not depend on the
 /// order in which rows were written, and memory does not grow with the number of runs).
-const AGG_ROWS: u64 = 1 << 20;
+/// 2¹⁷ rows of about 450 bytes each: ≈ 60 MB at most (2²⁰ held a 10⁶-run sweep whole, at
+/// 390 MB resident), at the price of one read of `results.csv` per chunk.
+const AGG_ROWS: u64 = 1 << 17;
 
 /// The largest number of cells returned by [`finalize`] (for figures); `cells.csv` has all.
 const CELLS_RETURNED: u64 = 1 << 16;
