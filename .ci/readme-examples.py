@@ -3,8 +3,9 @@
 order, with the release binary on PATH; fails on the first non-zero exit.
 
 Skipped: synopsis lines (with [options], placeholders such as FILE or DIR, alternatives `a|b`,
-ellipses), lines of job scripts (with `$VAR` or globs), and commands the README itself marks
-as failing (an "exit 2" example in the same line)."""
+ellipses), lines of job scripts (with `$VAR` or globs), commands the README itself marks
+as failing (an "exit 2" example in the same line), and lines marked `# not in CI` (long
+measurements the README reports)."""
 import os
 import re
 import shlex
@@ -21,6 +22,8 @@ commands = []
 for block in re.findall(r"```sh\n(.*?)```", text, re.S):
     joined = re.sub(r"\\\n\s*", " ", block)
     for line in joined.splitlines():
+        if "# not in CI" in line:
+            continue  # a long measurement the README reports (e.g. the 10⁶-run sweep)
         line = line.split(" #", 1)[0].strip() if " #" in line else line.strip()
         if line.startswith("smcbench "):
             commands.append(line)
