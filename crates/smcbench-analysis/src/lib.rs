@@ -16,6 +16,7 @@ pub mod fmt;
 pub mod harmonic;
 pub mod output;
 pub mod progress;
+pub mod rig;
 pub mod stats;
 pub mod sweep;
 pub mod trace;

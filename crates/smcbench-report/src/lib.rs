@@ -24,6 +24,7 @@
 pub mod figures;
 pub mod html;
 pub mod plot;
+pub mod rig;
 pub mod text;
 
 use std::path::Path;

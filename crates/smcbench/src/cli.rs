@@ -70,6 +70,8 @@ pub enum Command {
     Merge(MergeArgs),
     /// Measure run time, Monte Carlo throughput, controller step time and integrator accuracy.
     Bench(BenchArgs),
+    /// Replay measured experiment logs: their metrics, the findings, experiment vs simulation.
+    Replay(ReplayArgs),
 }
 
 /// Where a scenario comes from and how it is changed.
@@ -250,6 +252,76 @@ pub struct BenchArgs {
     #[arg(long)]
     pub quick: bool,
     /// Print exactly one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// How to read experiment logs (`replay`, `identify`).
+#[derive(Debug, Args, Clone)]
+pub struct LogArgs {
+    /// Which column holds which signal: `t=NAME,x=NAME,u=NAME` (u = u_sm + u_gr) or
+    /// `u_sm=NAME`, any subset (default: trace.csv's t, x_meas, u_sm).
+    #[arg(long, value_name = "MAP")]
+    pub columns: Option<String>,
+    /// Unit scales to SI (value × factor): `x=1e-3` for millimetres, `t=`, `u=` likewise.
+    #[arg(long, value_name = "MAP")]
+    pub scale: Option<String>,
+    /// A TOML file with a `[log]` table (`columns = {...}`, `scale = {...}`) instead of the
+    /// two flags.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["columns", "scale"])]
+    pub log_format: Option<PathBuf>,
+}
+
+/// `smcbench replay`.
+#[derive(Debug, Args)]
+pub struct ReplayArgs {
+    /// The logs (CSV, one row per control sample).
+    #[arg(required = true, value_name = "LOG")]
+    pub logs: Vec<PathBuf>,
+    /// How to read them.
+    #[command(flatten)]
+    pub format: LogArgs,
+    /// The scenario (reference, x0, band, u_gr, and the simulation beside each log).
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// The controller of each log, in order, comma-separated (default: inferred from the
+    /// control levels: a zero level means es-sosmc, none tsm).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub controllers: Vec<ControllerArg>,
+    /// Write replay.json, the figures and report.html to DIR.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Print exactly the replay as one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `smcbench identify`.
+#[derive(Debug, Args)]
+pub struct IdentifyArgs {
+    /// The logs (CSV, one row per control sample).
+    #[arg(required = true, value_name = "LOG")]
+    pub logs: Vec<PathBuf>,
+    /// How to read them.
+    #[command(flatten)]
+    pub format: LogArgs,
+    /// The scenario the fit starts from; identified.toml is it with the fitted values.
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// The mover mass m [kg] (input-to-position data fix K/m, not m).
+    #[arg(long)]
+    pub mass: f64,
+    /// Length of the multiple-shooting windows [s].
+    #[arg(long, default_value_t = 0.1)]
+    pub window: f64,
+    /// Parameters held at the scenario's value, comma-separated (gain, lag,
+    /// gravity_residual, coulomb, viscous, cogging).
+    #[arg(long, value_delimiter = ',')]
+    pub fix: Vec<String>,
+    /// Write identified.toml, identified.json, the fit figures and report.html to DIR.
+    #[arg(long, value_name = "DIR", default_value = "smcbench-identify")]
+    pub out: PathBuf,
+    /// Print exactly the identification as one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
 }

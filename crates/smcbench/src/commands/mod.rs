@@ -5,6 +5,8 @@ mod chatter;
 mod compare;
 mod config;
 mod design;
+
+mod replay;
 mod run;
 mod sweep;
 
@@ -29,6 +31,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Sweep(a) => sweep::run(a),
         Command::Merge(a) => sweep::merge(a),
         Command::Bench(a) => bench::run(a),
+        Command::Replay(a) => replay::run(a),
     }
 }
 
@@ -194,6 +197,28 @@ pub fn drive(bar: &ProgressBar) -> impl Fn(smcbench_analysis::Progress) + Sync +
         }
         bar.set_position(p.done);
     }
+}
+
+/// The log format of `args`: the `[log]` file, or the flags.
+pub fn log_format(args: &crate::cli::LogArgs) -> Result<smcbench_analysis::rig::LogFormat> {
+    Ok(match &args.log_format {
+        Some(p) => smcbench_analysis::rig::LogFormat::load(p)?,
+        None => smcbench_analysis::rig::LogFormat::from_flags(
+            args.columns.as_deref(),
+            args.scale.as_deref(),
+        )?,
+    })
+}
+
+/// Reads every log of `paths` with `format`.
+pub fn read_logs(
+    paths: &[std::path::PathBuf],
+    format: &smcbench_analysis::rig::LogFormat,
+) -> Result<Vec<smcbench_analysis::rig::Log>> {
+    paths
+        .iter()
+        .map(|p| Ok(smcbench_analysis::rig::Log::read(p, format)?))
+        .collect()
 }
 
 #[cfg(test)]

@@ -1,0 +1,307 @@
+//! Replay of measured experiments: the metrics a measurement allows, computed by the
+//! simulator's own [`Accumulator`], the paper's findings from a TSM log and an ES-SOSMC log,
+//! and the simulated run of the scenario beside each log ("experiment vs simulation").
+//!
+//! A log has no true position: every position metric of a replay (settling time, steady-state
+//! RMS and max, final error, chattering) is of the logged position, so `ss_rms` equals
+//! `ss_rms_measured` there. The scenario supplies what the log does not: the reference x_r,
+//! the start x0 (the settling band is `metrics.band`·|x_r − x0|), the steady-state start,
+//! the chattering search band and, for a log of the total input u, the gravity
+//! compensation u_gr. Its rate and duration are replaced by the log's.
+//!
+//! Which controller made a log: ES-SOSMC has a zero level (u_sm ∈ {−U, 0, U}), TSM does
+//! not (u_sm ∈ {−U, U}). A log is ES-SOSMC when more than [`ZERO_LEVEL_SHARE`] of its
+//! samples have |u_sm| below half the largest |u_sm|, TSM otherwise; an explicit choice
+//! overrides this.
+
+use serde::Serialize;
+use smcbench_sim::metrics::Accumulator;
+use smcbench_sim::{ControllerKind, Engine, Metrics, Sample, Scenario, ValidScenario};
+
+use super::log::{ControlSignal, Log};
+use crate::error::Result;
+use crate::findings::{evaluate_findings, Finding};
+
+/// The share of near-zero control samples above which a log counts as ES-SOSMC (1 %).
+pub const ZERO_LEVEL_SHARE: f64 = 0.01;
+
+/// The scenario adapted to a log: its rate and duration (N/f_s) replace the scenario's.
+pub fn scenario_for(log: &Log, s: &Scenario) -> Result<ValidScenario> {
+    let mut s = s.clone();
+    s.sensor.rate = log.rate;
+    s.duration = log.len() as f64 / log.rate;
+    s.validate().map_err(|e| {
+        crate::Error::input(format!(
+            "{} ({} samples at {} Hz): the scenario does not fit the log: {e}",
+            log.origin,
+            log.len(),
+            crate::fmt::compact(log.rate)
+        ))
+    })
+}
+
+/// The metrics of a log, by the simulator's accumulator fed with the logged samples: the
+/// logged position stands for both the true and the measured position; the velocity is
+/// not measured (0), so the speed range and the disturbance bound are not available.
+pub fn log_metrics(log: &Log, s: &ValidScenario) -> Metrics {
+    let n = log.len() as u64;
+    let u_gr = s.plant.gravity_compensation;
+    let band = s.metrics.band * s.step_size();
+    let mut acc = Accumulator::new(
+        n,
+        log.rate,
+        s.reference,
+        band,
+        s.metrics.steady_from,
+        s.metrics.chatter_min_freq,
+    );
+    for (k, (&x, &c)) in log.x.iter().zip(&log.control).enumerate() {
+        // the same arithmetic as the engine: u = u_sm + u_gr, or u_sm = u − u_gr
+        let (u_sm, u) = match log.signal {
+            ControlSignal::USm => (c, c + u_gr),
+            ControlSignal::U => (c - u_gr, c),
+        };
+        acc.push(k as u64, x, 0.0, x, u_sm, u, false, true);
+    }
+    acc.finish(log.rate)
+}
+
+/// The controller a log's control levels point to: ES-SOSMC with a zero level, TSM without.
+pub fn infer_controller(log: &Log, u_gr: f64) -> ControllerKind {
+    let u_sm = log.u_sm(u_gr);
+    let max = u_sm.iter().fold(0.0f64, |m, u| m.max(u.abs()));
+    let zeros = u_sm.iter().filter(|u| u.abs() < 0.5 * max).count();
+    if zeros as f64 > ZERO_LEVEL_SHARE * u_sm.len() as f64 {
+        ControllerKind::EsSosmc
+    } else {
+        ControllerKind::Tsm
+    }
+}
+
+/// The metrics of one log under the names of `run --json`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ReplaySummary {
+    /// The log file.
+    pub log: String,
+    /// The controller (inferred from the control levels, or given).
+    pub controller: String,
+    /// `levels` when inferred, `given` when chosen.
+    pub controller_from: &'static str,
+    /// The control column: `u_sm`, or `u` (u_sm = u − u_gr).
+    pub control_signal: ControlSignal,
+    /// Sample rate f_s \[Hz\].
+    pub rate: f64,
+    /// Time of the first row in the file \[s\].
+    pub t0: f64,
+    /// Duration N/f_s \[s\].
+    pub duration: f64,
+    /// Samples N.
+    pub samples: u64,
+    /// E = T_s·Σ|u_sm| \[V·s\].
+    pub energy: f64,
+    /// ∫|u| dt \[V·s\].
+    pub energy_total: f64,
+    /// Share of samples with u_sm ≠ 0.
+    pub on_fraction: f64,
+    /// Changes of u_sm.
+    pub commutations: u64,
+    /// Settling time of the logged position \[s\].
+    pub settling_time: Option<f64>,
+    /// Steady-state RMS of the logged error \[m\].
+    pub ss_rms: Option<f64>,
+    /// Steady-state max of the logged error \[m\].
+    pub ss_max: Option<f64>,
+    /// The same as `ss_rms` (the log's position is the measured one).
+    pub ss_rms_measured: Option<f64>,
+    /// The same as `ss_max`.
+    pub ss_max_measured: Option<f64>,
+    /// Logged x − x_r at the end \[m\].
+    pub final_error: Option<f64>,
+    /// Dominant steady-state frequency of the logged position \[rad/s\].
+    pub chatter_freq: Option<f64>,
+    /// The same in Hz.
+    pub chatter_freq_hz: Option<f64>,
+    /// Its amplitude \[m\].
+    pub chatter_amp: Option<f64>,
+    /// The peak sits at the lower edge of the search band.
+    pub chatter_at_edge: bool,
+    /// The simulated run of the scenario with this controller: seed.
+    pub simulation_seed: u64,
+    /// Its energy \[V·s\].
+    pub simulation_energy: f64,
+    /// Its settling time (measured position, as for the log) \[s\].
+    pub simulation_settling_time: Option<f64>,
+    /// RMS of logged x − simulated true x \[m\].
+    pub residual_rms: f64,
+}
+
+impl ReplaySummary {
+    fn new(
+        log: &Log,
+        kind: ControllerKind,
+        given: bool,
+        m: &Metrics,
+        seed: u64,
+        sim: &Metrics,
+        residual_rms: f64,
+    ) -> Self {
+        Self {
+            log: log.origin.clone(),
+            controller: kind.name().into(),
+            controller_from: if given { "given" } else { "levels" },
+            control_signal: log.signal,
+            rate: log.rate,
+            t0: log.t0,
+            duration: log.duration(),
+            samples: m.samples,
+            energy: m.energy,
+            energy_total: m.energy_total,
+            on_fraction: m.on_fraction,
+            commutations: m.commutations,
+            settling_time: m.settling_time,
+            ss_rms: m.ss_rms,
+            ss_max: m.ss_max,
+            ss_rms_measured: m.ss_rms_measured,
+            ss_max_measured: m.ss_max_measured,
+            final_error: m.final_error,
+            chatter_freq: m.chatter_freq,
+            chatter_freq_hz: m.chatter_freq.map(|w| w / (2.0 * std::f64::consts::PI)),
+            chatter_amp: m.chatter_amp,
+            chatter_at_edge: m.chatter_at_edge,
+            simulation_seed: seed,
+            simulation_energy: sim.energy,
+            simulation_settling_time: sim.settling_time,
+            residual_rms,
+        }
+    }
+}
+
+/// One replayed log.
+#[derive(Clone, Debug)]
+pub struct ReplayedLog {
+    /// The log.
+    pub log: Log,
+    /// The scenario adapted to it (rate, duration, controller).
+    pub scenario: ValidScenario,
+    /// Its controller.
+    pub controller: ControllerKind,
+    /// Its metrics.
+    pub metrics: Metrics,
+    /// The simulated run of the adapted scenario with the same controller.
+    pub simulation: Vec<Sample>,
+    /// That run's metrics on its measured position (as for the log).
+    pub simulation_metrics: Metrics,
+    /// The summary.
+    pub summary: ReplaySummary,
+}
+
+/// A replay of logs.
+#[derive(Clone, Debug)]
+pub struct Replay {
+    /// Each log.
+    pub logs: Vec<ReplayedLog>,
+    /// The five findings when there is exactly one TSM and one ES-SOSMC log.
+    pub findings: Option<Vec<Finding>>,
+}
+
+/// The JSON of a replay (`replay --json`).
+#[derive(Clone, Debug, Serialize)]
+pub struct ReplayJson<'a> {
+    /// Per log.
+    pub logs: Vec<&'a ReplaySummary>,
+    /// The findings, or null.
+    pub findings: Option<&'a [Finding]>,
+}
+
+impl Replay {
+    /// The JSON view.
+    pub fn json(&self) -> ReplayJson<'_> {
+        ReplayJson {
+            logs: self.logs.iter().map(|l| &l.summary).collect(),
+            findings: self.findings.as_deref(),
+        }
+    }
+}
+
+/// Replays `logs` against scenario `s`; `controllers[i]`, when given, names log i's
+/// controller (otherwise inferred from its control levels).
+pub fn replay(
+    logs: Vec<Log>,
+    s: &Scenario,
+    controllers: &[Option<ControllerKind>],
+) -> Result<Replay> {
+    let mut out = Vec::with_capacity(logs.len());
+    for (i, log) in logs.into_iter().enumerate() {
+        let u_gr = s.plant.gravity_compensation;
+        let given = controllers.get(i).copied().flatten();
+        let kind = given.unwrap_or_else(|| infer_controller(&log, u_gr));
+        let mut sc = scenario_for(&log, s)?;
+        sc.set_controller(kind);
+        let metrics = log_metrics(&log, &sc);
+        let engine = Engine::new(&sc, kind)?;
+        let mut simulation = Vec::with_capacity(log.len());
+        engine.run(sc.seed, &mut simulation);
+        let simulation_metrics = sample_metrics(&simulation, &sc);
+        let n = simulation.len().min(log.len()).max(1);
+        let residual_rms = (log
+            .x
+            .iter()
+            .zip(&simulation)
+            .map(|(x, q)| (x - q.x).powi(2))
+            .sum::<f64>()
+            / n as f64)
+            .sqrt();
+        let summary = ReplaySummary::new(
+            &log,
+            kind,
+            given.is_some(),
+            &metrics,
+            sc.seed,
+            &simulation_metrics,
+            residual_rms,
+        );
+        out.push(ReplayedLog {
+            log,
+            scenario: sc,
+            controller: kind,
+            metrics,
+            simulation,
+            simulation_metrics,
+            summary,
+        });
+    }
+    let tsm: Vec<_> = out
+        .iter()
+        .filter(|l| l.controller == ControllerKind::Tsm)
+        .collect();
+    let es: Vec<_> = out
+        .iter()
+        .filter(|l| l.controller == ControllerKind::EsSosmc)
+        .collect();
+    let findings = match (tsm.as_slice(), es.as_slice()) {
+        ([t], [e]) => Some(evaluate_findings(&e.scenario, &t.metrics, &e.metrics)),
+        _ => None,
+    };
+    Ok(Replay {
+        logs: out,
+        findings,
+    })
+}
+
+/// The metrics of simulated samples computed like a log's (measured position only).
+pub fn sample_metrics(samples: &[Sample], s: &ValidScenario) -> Metrics {
+    let band = s.metrics.band * s.step_size();
+    let rate = s.sensor.rate;
+    let mut acc = Accumulator::new(
+        samples.len() as u64,
+        rate,
+        s.reference,
+        band,
+        s.metrics.steady_from,
+        s.metrics.chatter_min_freq,
+    );
+    for (k, q) in samples.iter().enumerate() {
+        acc.push(k as u64, q.x_meas, 0.0, q.x_meas, q.u_sm, q.u, false, true);
+    }
+    acc.finish(rate)
+}

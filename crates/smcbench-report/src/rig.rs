@@ -1,0 +1,279 @@
+//! Figures and pages of measured experiments: a replay ("experiment vs simulation", with the
+//! residual) and an identification fit (measured vs fitted, residual spectrum and histogram).
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use plotters::chart::SeriesLabelPosition;
+use plotters::style::RGBColor;
+use smcbench_analysis::output::ensure_dir;
+use smcbench_analysis::rig::Replay;
+use smcbench_analysis::Result;
+
+use crate::html::esc;
+use crate::plot::{controller_color, decimate, Figure, Panel, Series};
+
+const MAX_POINTS: usize = 4000;
+const PALE: RGBColor = RGBColor(150, 150, 150);
+const BLACK: RGBColor = RGBColor(0, 0, 0);
+
+fn pale(c: RGBColor) -> RGBColor {
+    let p = |v: u8| ((u16::from(v) + 2 * 255) / 3) as u8;
+    RGBColor(p(c.0), p(c.1), p(c.2))
+}
+
+fn panel(title: &str, y: &str, series: Vec<Series>, x: (f64, f64)) -> Panel {
+    Panel {
+        title: title.into(),
+        x_label: "time t [s]".into(),
+        y_label: y.into(),
+        series,
+        y_range: None,
+        x_range: Some(x),
+        legend: SeriesLabelPosition::LowerRight,
+    }
+}
+
+/// The replay's figures, per log i (1-based): `log{i}-position` (measured x over the
+/// simulated true x, with x_r, and the residual), `log{i}-energy` (E(t) of the log and of
+/// the simulation) and `log{i}-control` (u_sm over the first 20 ms, both).
+pub fn replay_figures(r: &Replay) -> Vec<(String, Figure, String)> {
+    let mut out = Vec::new();
+    for (i, l) in r.logs.iter().enumerate() {
+        let s = &l.scenario;
+        let name = l.controller.name();
+        let color = controller_color(name, 0);
+        let ts = 1.0 / l.log.rate;
+        let dur = l.log.duration();
+        let t = |k: usize| k as f64 * ts;
+        let meas: Vec<(f64, f64)> = l
+            .log
+            .x
+            .iter()
+            .enumerate()
+            .map(|(k, x)| (t(k), x * 1e3))
+            .collect();
+        let sim: Vec<(f64, f64)> = l.simulation.iter().map(|q| (q.t, q.x * 1e3)).collect();
+        let resid: Vec<(f64, f64)> = l
+            .log
+            .x
+            .iter()
+            .zip(&l.simulation)
+            .enumerate()
+            .map(|(k, (x, q))| (t(k), (x - q.x) * 1e6))
+            .collect();
+        let top = vec![
+            Series::line(
+                "experiment: logged x",
+                pale(color),
+                decimate(&meas, MAX_POINTS),
+            )
+            .width(1),
+            Series::line(
+                "simulation: x of the scenario",
+                color,
+                decimate(&sim, MAX_POINTS),
+            ),
+            Series::line(
+                "x_r",
+                BLACK,
+                vec![(0.0, s.reference * 1e3), (dur, s.reference * 1e3)],
+            )
+            .dashed(),
+        ];
+        let bottom =
+            vec![
+                Series::line("logged x − simulated x", PALE, decimate(&resid, MAX_POINTS)).width(1),
+            ];
+        out.push((
+            format!("log{}-position", i + 1),
+            Figure {
+                title: format!("Experiment vs simulation: {} ({name})", l.log.origin),
+                size: (1100, 820),
+                panels: vec![
+                    panel("position x(t)", "position x [mm]", top, (0.0, dur)),
+                    panel("residual", "residual [µm]", bottom, (0.0, dur)),
+                ],
+            },
+            format!(
+                "Log {} ({name}): the logged position (pale) over the simulated run of scenario \"{}\" with the same controller (seed {}); below, the residual logged − simulated (RMS {} µm).",
+                i + 1,
+                s.name,
+                l.summary.simulation_seed,
+                crate::num_s(l.summary.residual_rms * 1e6)
+            ),
+        ));
+        let u_sm = l.log.u_sm(s.plant.gravity_compensation);
+        let mut e = 0.0;
+        let mut e_log = vec![(0.0, 0.0)];
+        for (k, u) in u_sm.iter().enumerate() {
+            e += u.abs() * ts;
+            e_log.push((t(k + 1), e));
+        }
+        let e_sim: Vec<(f64, f64)> = std::iter::once((0.0, 0.0))
+            .chain(l.simulation.iter().map(|q| (q.t + ts, q.energy)))
+            .collect();
+        out.push((
+            format!("log{}-energy", i + 1),
+            Figure {
+                title: format!("Control energy E(t): {} ({name})", l.log.origin),
+                size: (1100, 520),
+                panels: vec![panel(
+                    "E(t) = ∫|u_sm| dt",
+                    "E [V s]",
+                    vec![
+                        Series::line("experiment", pale(color), decimate(&e_log, MAX_POINTS)).width(2),
+                        Series::line("simulation", color, decimate(&e_sim, MAX_POINTS)).dashed(),
+                    ],
+                    (0.0, dur),
+                )],
+            },
+            format!(
+                "Log {} ({name}): the control energy of the log ({} V s at the end) and of the simulation ({} V s).",
+                i + 1,
+                crate::num_s(l.summary.energy),
+                crate::num_s(l.summary.simulation_energy)
+            ),
+        ));
+        let kmax = ((0.02 * l.log.rate) as usize).min(u_sm.len());
+        let c_log: Vec<(f64, f64)> = (0..kmax).map(|k| (t(k), u_sm[k])).collect();
+        let c_sim: Vec<(f64, f64)> = l
+            .simulation
+            .iter()
+            .take(kmax)
+            .map(|q| (q.t, q.u_sm))
+            .collect();
+        out.push((
+            format!("log{}-control", i + 1),
+            Figure {
+                title: format!("Control u_sm, first 20 ms: {} ({name})", l.log.origin),
+                size: (1100, 520),
+                panels: vec![panel(
+                    "u_sm(t)",
+                    "u_sm [V]",
+                    vec![
+                        Series::line("experiment", pale(color), c_log)
+                            .steps()
+                            .width(3),
+                        Series::line("simulation", color, c_sim).steps(),
+                    ],
+                    (0.0, kmax as f64 * ts),
+                )],
+            },
+            format!(
+                "Log {} ({name}): the logged control and the simulated one over the first 20 ms.",
+                i + 1
+            ),
+        ));
+    }
+    out
+}
+
+fn page(title: &str, intro: &str, table: &str, figs: &[(String, String, String)]) -> String {
+    let mut h = String::new();
+    let _ = write!(
+        h,
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><meta name=\"viewport\" content=\"width=device-width, initial-scale=1\"><title>{}</title><style>{}</style></head><body>\n<h1>{}</h1>\n<p>{}</p>\n{}",
+        esc(title),
+        crate::html::STYLE,
+        esc(title),
+        esc(intro),
+        table
+    );
+    for (name, svg, caption) in figs {
+        let _ = writeln!(
+            h,
+            "<figure id=\"{}\">{}<figcaption>{}</figcaption></figure>",
+            esc(name),
+            svg,
+            esc(caption)
+        );
+    }
+    h.push_str("</body></html>\n");
+    h
+}
+
+fn render_write(
+    dir: &Path,
+    figs: Vec<(String, Figure, String)>,
+) -> Result<Vec<(String, String, String)>> {
+    let captions: Vec<String> = figs.iter().map(|f| f.2.clone()).collect();
+    let rendered = crate::render_all(
+        figs.into_iter()
+            .map(|(n, f, _)| (n, crate::Fig::Line(f)))
+            .collect(),
+    )?;
+    crate::write_rendered(dir, &rendered)?;
+    Ok(rendered
+        .into_iter()
+        .zip(captions)
+        .map(|(r, c)| (r.name, r.svg, c))
+        .collect())
+}
+
+fn cell(v: Option<f64>) -> String {
+    smcbench_analysis::fmt::opt(v)
+}
+
+/// Writes the replay's figures (SVG and PNG) and `report.html` to `dir`.
+pub fn write_replay(dir: &Path, r: &Replay) -> Result<()> {
+    ensure_dir(dir)?;
+    let figs = render_write(dir, replay_figures(r))?;
+    let mut t = String::from("<table id=\"metrics\"><tr><th>metric</th>");
+    for (i, l) in r.logs.iter().enumerate() {
+        let _ = write!(
+            t,
+            "<th>{}: {} ({})</th>",
+            i + 1,
+            esc(&l.summary.log),
+            esc(&l.summary.controller)
+        );
+    }
+    t.push_str("</tr>");
+    type G = fn(&smcbench_analysis::rig::ReplaySummary) -> Option<f64>;
+    let rows: [(&str, G); 11] = [
+        ("energy [V s]", |s| Some(s.energy)),
+        ("simulated energy [V s]", |s| Some(s.simulation_energy)),
+        ("on_fraction", |s| Some(s.on_fraction)),
+        ("commutations", |s| Some(s.commutations as f64)),
+        ("settling_time [s]", |s| s.settling_time),
+        ("simulated settling_time [s]", |s| {
+            s.simulation_settling_time
+        }),
+        ("ss_rms [m]", |s| s.ss_rms),
+        ("ss_max [m]", |s| s.ss_max),
+        ("chatter_freq [rad/s]", |s| s.chatter_freq),
+        ("chatter_amp [m]", |s| s.chatter_amp),
+        ("residual_rms [m]", |s| Some(s.residual_rms)),
+    ];
+    for (name, get) in rows {
+        let _ = write!(t, "<tr><td>{}</td>", esc(name));
+        for l in &r.logs {
+            let _ = write!(t, "<td class=\"num\">{}</td>", esc(&cell(get(&l.summary))));
+        }
+        t.push_str("</tr>");
+    }
+    t.push_str("</table>\n");
+    if let Some(fs) = &r.findings {
+        t.push_str("<h2>Findings from the logs</h2><ul>");
+        for f in fs {
+            let _ = write!(
+                t,
+                "<li><span class=\"{}\">{}</span> {}. {}</li>",
+                if f.holds { "holds" } else { "fails" },
+                if f.holds { "HOLDS" } else { "does not hold" },
+                f.id,
+                esc(&f.title)
+            );
+        }
+        t.push_str("</ul>\n");
+    }
+    t.push_str("<h2>Experiment vs simulation</h2>\n");
+    let html = page(
+        "smcbench replay",
+        "Metrics of the logged experiments, computed by the simulator's code on the logged position and control, beside the simulated run of the scenario with the same controller.",
+        &t,
+        &figs,
+    );
+    smcbench_analysis::output::write_atomic(&dir.join("report.html"), html.as_bytes())
+}

@@ -1,0 +1,291 @@
+//! `smcbench replay` and `smcbench identify` on logs, tested as a user runs them.
+
+mod common;
+
+use common::*;
+
+fn json(o: &std::process::Output) -> serde_json::Value {
+    assert!(o.status.success(), "{}", stderr(o));
+    serde_json::from_slice(&o.stdout).expect("one JSON object")
+}
+
+#[test]
+fn a_run_exported_as_a_log_replays_to_its_own_metrics() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    for (c, out) in [("es-sosmc", "es"), ("tsm", "tsm")] {
+        let run = json(&run_in(
+            d,
+            &[
+                "run",
+                "--controller",
+                c,
+                "--seed",
+                "7",
+                "--out",
+                out,
+                "--json",
+            ],
+        ));
+        let trace = format!("{out}/trace.csv");
+        // the measured position (trace.csv's x_meas, the default column): every metric of
+        // the control and of the measured position equals the run's, bit for bit
+        let r = json(&run_in(d, &["replay", &trace, "--json"]));
+        let l = &r["logs"][0];
+        assert_eq!(l["controller"], c, "inferred from the control levels");
+        assert_eq!(l["controller_from"], "levels");
+        for k in [
+            "energy",
+            "energy_total",
+            "on_fraction",
+            "commutations",
+            "ss_rms_measured",
+            "ss_max_measured",
+            "samples",
+            "duration",
+        ] {
+            assert_eq!(l[k], run[k], "{c} {k}");
+        }
+        // in a replay the position metrics are of the logged position
+        assert_eq!(l["ss_rms"], run["ss_rms_measured"]);
+        // the true position as the log's position: every position metric equals the run's
+        let r = json(&run_in(
+            d,
+            &["replay", &trace, "--columns", "x=x", "--json"],
+        ));
+        let l = &r["logs"][0];
+        for k in [
+            "energy",
+            "settling_time",
+            "ss_rms",
+            "ss_max",
+            "final_error",
+            "chatter_freq",
+            "chatter_freq_hz",
+            "chatter_amp",
+            "chatter_at_edge",
+        ] {
+            assert_eq!(l[k], run[k], "{c} {k}");
+        }
+        // the total input u = u_sm + u_gr gives the same energy to rounding of u − u_gr
+        let r = json(&run_in(
+            d,
+            &["replay", &trace, "--columns", "u=u", "--json"],
+        ));
+        let e = r["logs"][0]["energy"].as_f64().unwrap();
+        assert!((e - run["energy"].as_f64().unwrap()).abs() < 1e-12);
+        assert_eq!(r["logs"][0]["energy_total"], run["energy_total"]);
+    }
+    // two logs, TSM and ES-SOSMC: the findings; the report overlays experiment and simulation
+    let o = run_in(
+        d,
+        &[
+            "replay",
+            "es/trace.csv",
+            "tsm/trace.csv",
+            "--out",
+            "rep",
+            "--seed",
+            "7",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("findings from the logs"));
+    let html = std::fs::read_to_string(d.join("rep/report.html")).unwrap();
+    for f in [
+        "log1-position",
+        "log2-position",
+        "log1-energy",
+        "log2-control",
+    ] {
+        assert!(d.join(format!("rep/{f}.svg")).is_file(), "{f}");
+        assert!(d.join(format!("rep/{f}.png")).is_file(), "{f}");
+        assert!(html.contains(&format!("id=\"{f}\"")), "{f}");
+    }
+    assert!(
+        html.contains("experiment: logged x") && html.contains("simulation: x of the scenario")
+    );
+    let rep: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("rep/replay.json")).unwrap()).unwrap();
+    assert_eq!(rep["findings"].as_array().unwrap().len(), 5);
+    // the same seed and scenario: the simulation beside each log is the run that made it
+    for l in rep["logs"].as_array().unwrap() {
+        assert_eq!(l["simulation_energy"], l["energy"]);
+        let res = l["residual_rms"].as_f64().unwrap();
+        assert!(res > 3e-5 && res < 6e-5, "the sensor noise alone: {res}");
+    }
+    // an explicit controller overrides the inference
+    let r = json(&run_in(
+        d,
+        &["replay", "es/trace.csv", "--controllers", "tsm", "--json"],
+    ));
+    assert_eq!(r["logs"][0]["controller"], "tsm");
+    assert_eq!(r["logs"][0]["controller_from"], "given");
+}
+
+#[test]
+fn mapped_columns_and_scales_and_a_log_format_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mut text = String::from("time_ms,pos_mm,u_V\n");
+    for k in 0..8000 {
+        let t = k as f64 * 0.1;
+        let x = 15.0 * (1.0 - (-(k as f64) / 300.0).exp());
+        let u = if k % 3 == 0 { 0.8 } else { -0.8 } + 1.61;
+        text += &format!("{t},{x},{u}\n");
+    }
+    std::fs::write(d.join("rig.csv"), &text).unwrap();
+    let a = json(&run_in(
+        d,
+        &[
+            "replay",
+            "rig.csv",
+            "--columns",
+            "t=time_ms,x=pos_mm,u=u_V",
+            "--scale",
+            "x=1e-3,t=1e-3",
+            "--json",
+        ],
+    ));
+    let l = &a["logs"][0];
+    assert_eq!(l["rate"], 10_000.0);
+    assert_eq!(l["samples"], 8000);
+    assert_eq!(l["controller"], "tsm");
+    assert_eq!(l["control_signal"], "u");
+    let e = l["energy"].as_f64().unwrap();
+    assert!((e - 0.8 * 0.8).abs() < 1e-9, "{e}");
+    std::fs::write(
+        d.join("fmt.toml"),
+        "[log]\ncolumns = { t = \"time_ms\", x = \"pos_mm\", u = \"u_V\" }\nscale = { x = 1e-3, t = 1e-3 }\n",
+    )
+    .unwrap();
+    let b = json(&run_in(
+        d,
+        &["replay", "rig.csv", "--log-format", "fmt.toml", "--json"],
+    ));
+    assert_eq!(a, b);
+}
+
+#[test]
+fn every_malformed_log_is_a_one_line_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let h = "t,x_meas,u_sm\n";
+    let cases: [(&str, String, &[&str], &[&str]); 12] = [
+        (
+            "empty.csv",
+            String::new(),
+            &[],
+            &["empty.csv line 1", "empty file"],
+        ),
+        (
+            "header.csv",
+            h.into(),
+            &[],
+            &["header.csv line 2", "0 data rows"],
+        ),
+        (
+            "nocol.csv",
+            "t,pos,u_sm\n0,1,0\n1e-4,1,0\n".into(),
+            &[],
+            &["nocol.csv line 1 column x_meas", "no such column"],
+        ),
+        (
+            "text.csv",
+            format!("{h}0,1,0\n1e-4,one,0\n"),
+            &[],
+            &["text.csv line 3 column x_meas", "not a number"],
+        ),
+        (
+            "nan.csv",
+            format!("{h}0,1,0\n1e-4,1,NaN\n"),
+            &[],
+            &["nan.csv line 3 column u_sm", "not a finite number"],
+        ),
+        (
+            "missing.csv",
+            format!("{h}0,1,0\n1e-4,,0\n"),
+            &[],
+            &["missing.csv line 3 column x_meas", "missing value"],
+        ),
+        (
+            "ragged.csv",
+            format!("{h}0,1,0\n1e-4,1\n"),
+            &[],
+            &["ragged.csv line 3", "2 fields, the header has 3"],
+        ),
+        (
+            "back.csv",
+            format!("{h}0,1,0\n2e-4,1,0\n1e-4,1,0\n"),
+            &[],
+            &["back.csv line 4 column t", "time does not increase"],
+        ),
+        (
+            "gap.csv",
+            format!("{h}0,1,0\n1e-4,1,0\n2e-4,1,0\n5e-4,1,0\n6e-4,1,0\n"),
+            &[],
+            &["gap.csv line 5 column t", "irregular rate"],
+        ),
+        (
+            "ok.csv",
+            format!("{h}0,1,0\n1e-4,1,0\n"),
+            &["--columns", "t"],
+            &["--columns t", "not KEY=VALUE"],
+        ),
+        (
+            "ok2.csv",
+            format!("{h}0,1,0\n1e-4,1,0\n"),
+            &["--scale", "x=abc"],
+            &["--scale x=abc", "not a number"],
+        ),
+        (
+            "ok3.csv",
+            format!("{h}0,1,0\n1e-4,1,0\n"),
+            &["--scale", "x=0"],
+            &["--scale", "x = 0", "non-zero"],
+        ),
+    ];
+    for (name, text, extra, needles) in cases {
+        std::fs::write(d.join(name), text).unwrap();
+        #[allow(clippy::single_element_loop)] // identify joins in the next commit
+        for cmd in ["replay"] {
+            let mut args = vec![cmd, name];
+            if cmd == "identify" {
+                args.extend(["--mass", "0.538"]);
+            }
+            args.extend(extra);
+            assert_bad_input(&run_in(d, &args), needles);
+        }
+    }
+    // a mapped column that is not in the header
+    assert_bad_input(
+        &run_in(d, &["replay", "ok.csv", "--columns", "x=pos_mm"]),
+        &["ok.csv line 1 column pos_mm", "no such column for x"],
+    );
+    assert_bad_input(
+        &run_in(d, &["replay", "ok.csv", "--columns", "u=a,u_sm=b"]),
+        &["both u= and u_sm="],
+    );
+    assert_bad_input(
+        &run_in(d, &["replay", "ok.csv", "--columns", "y=a"]),
+        &["unknown signal 'y'"],
+    );
+    assert_bad_input(
+        &run_in(d, &["replay", "ok.csv", "ok2.csv", "--controllers", "tsm"]),
+        &["--controllers: 1 given for 2 logs"],
+    );
+    std::fs::write(d.join("bad.toml"), "[log]\ncolumns = { q = \"a\" }\n").unwrap();
+    assert_bad_input(
+        &run_in(d, &["replay", "ok.csv", "--log-format", "bad.toml"]),
+        &["bad.toml", "unknown signal 'q'"],
+    );
+    assert_bad_input(&run_in(d, &["replay", "absent.csv"]), &["absent.csv"]);
+    // a log too short for the scenario's steady-state window
+    assert_bad_input(
+        &run_in(d, &["replay", "ok.csv"]),
+        &[
+            "ok.csv (2 samples at 10000 Hz): the scenario does not fit",
+            "steady_from",
+        ],
+    );
+}
