@@ -1,0 +1,762 @@
+//! Identification of the voice-coil parameters from measured logs: output-error least squares
+//! with the simulator's plant driven by the recorded input, by multiple shooting.
+//!
+//! ## What is fitted
+//! With the mass m given (input-to-position data fix K/m, not m), the parameters the data
+//! determine are the gain K, the coil lag μ, the gravity residual r = K·u_gr − G (the net
+//! force at u_sm = 0; G alone is not separable from K·u_gr), the Coulomb force F_c, the
+//! viscous coefficient b and the cogging amplitude F_cog (period from the scenario). The
+//! remaining scenario values (the Coulomb smoothing velocity, the gain ripple, F_0, …) are
+//! held. Any of the six can be held too ([`IdentifyOptions::fixed`]).
+//!
+//! ## How
+//! Each log is cut into windows of [`IdentifyOptions::window`] seconds. In each window the
+//! plant ([`Plant::step`], the simulator's own integrator, no random force) is driven by the
+//! logged input u = u_sm + u_gr from the window's initial position and velocity, which are
+//! nuisance parameters of the fit (so a double integrator cannot drift across the log); the
+//! coil force at the window's start follows from the recorded input alone (μ·v̇ = K·u − v,
+//! from v = G at the log's start, i.e. a log that starts at rest). The residual is the logged
+//! position minus the simulated one at every sample. The sum of squares is minimized by
+//! Levenberg–Marquardt (the `levenberg-marquardt` crate, MINPACK's trust-region algorithm
+//! with pivoted QR), first over the nuisance parameters alone, then over everything; the
+//! Jacobian is by central differences.
+//!
+//! ## Uncertainty
+//! cov = σ̂²·(JᵀJ)⁻¹ with σ̂² = SSR/(N − p) at the optimum (pseudo-inverse by SVD); the 99 %
+//! interval is value ± 2.576·SE (for μ, fitted as ln μ, the interval of ln μ mapped back). A parameter is flagged as not determined when its relative
+//! standard error exceeds [`UNDETERMINED_RSE`] or its correlation with another fitted
+//! parameter exceeds [`UNDETERMINED_CORRELATION`] in magnitude; the warning gives the numbers.
+
+use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
+use nalgebra::{storage::Owned, DMatrix, DVector, Dyn};
+use rayon::prelude::*;
+use serde::Serialize;
+use smcbench_sim::plant::{Plant, State};
+use smcbench_sim::Scenario;
+
+use super::log::Log;
+use crate::error::{Error, Result};
+
+/// The relative standard error above which a parameter counts as not determined (50 %).
+pub const UNDETERMINED_RSE: f64 = 0.5;
+
+/// The |correlation| with another fitted parameter above which a parameter counts as not
+/// determined (0.99).
+pub const UNDETERMINED_CORRELATION: f64 = 0.99;
+
+/// The two-sided 99 % normal quantile.
+pub const Z99: f64 = 2.575_829_303_548_901;
+
+/// The identifiable parameters: name (for `--fix` and the table), unit, meaning.
+pub const PARAMETERS: [(&str, &str, &str); 6] = [
+    ("gain", "N/V", "input gain K"),
+    ("lag", "s", "coil time constant mu"),
+    (
+        "gravity_residual",
+        "N",
+        "K u_gr - G, the net force at u_sm = 0",
+    ),
+    ("coulomb", "N", "Coulomb friction F_c"),
+    ("viscous", "N s/m", "viscous friction b"),
+    ("cogging", "N", "cogging amplitude F_cog (period held)"),
+];
+
+/// Internal scale of each parameter (the fit works in these units; μ enters as
+/// ln(μ/1 ms), so it stays positive, see [`to_fit`]).
+const SCALE: [f64; 6] = [1.0, 1e-3, 1.0, 1.0, 1.0, 1.0];
+
+/// Parameter j in fit units: value/scale, and ln(μ/1 ms) for the lag.
+fn to_fit(j: usize, v: f64) -> f64 {
+    if j == 1 {
+        (v / SCALE[1]).ln()
+    } else {
+        v / SCALE[j]
+    }
+}
+
+/// The inverse of [`to_fit`].
+fn from_fit(j: usize, t: f64) -> f64 {
+    if j == 1 {
+        SCALE[1] * t.exp()
+    } else {
+        t * SCALE[j]
+    }
+}
+/// Typical magnitude (in fit units) for the finite-difference steps.
+const TYPICAL: [f64; 6] = [1.0, 1.0, 0.1, 0.1, 0.1, 0.1];
+/// Nuisance units: mm and mm/s.
+const NUISANCE_SCALE: [f64; 2] = [1e-3, 1e-3];
+/// Residual unit: µm.
+const RESIDUAL_SCALE: f64 = 1e6;
+
+/// Choices of an identification.
+#[derive(Clone, Debug, PartialEq)]
+pub struct IdentifyOptions {
+    /// The mover mass m \[kg\].
+    pub mass: f64,
+    /// Length of the multiple-shooting windows \[s\]. Default 0.1.
+    pub window: f64,
+    /// Parameters held at the scenario's values (names of [`PARAMETERS`]).
+    pub fixed: Vec<String>,
+}
+
+impl IdentifyOptions {
+    /// The defaults with mass `m`.
+    pub fn new(mass: f64) -> Self {
+        Self {
+            mass,
+            window: 0.1,
+            fixed: Vec::new(),
+        }
+    }
+}
+
+/// One estimated (or held) parameter.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Estimate {
+    /// Name (see [`PARAMETERS`]).
+    pub name: &'static str,
+    /// Unit.
+    pub unit: &'static str,
+    /// The scenario's value, where the fit started.
+    pub initial: f64,
+    /// The estimate (the initial value when held).
+    pub value: f64,
+    /// Held at the scenario's value.
+    pub fixed: bool,
+    /// Standard error (null when held or undefined).
+    pub std_error: Option<f64>,
+    /// 99 % interval (null when held or undefined).
+    pub ci99: Option<[f64; 2]>,
+    /// Whether the data determine it (see the module docs).
+    pub determined: bool,
+    /// Why not, with numbers.
+    pub note: Option<String>,
+}
+
+/// A fitted log: the logged and the fitted position per sample, and the residual's spectrum.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Fit {
+    /// The log.
+    pub log: String,
+    /// Its rate \[Hz\].
+    pub rate: f64,
+    /// Logged position \[m\].
+    #[serde(skip)]
+    pub measured: Vec<f64>,
+    /// Fitted position (window by window) \[m\].
+    #[serde(skip)]
+    pub fitted: Vec<f64>,
+    /// RMS of the residual \[m\].
+    pub residual_rms: f64,
+    /// Amplitude spectrum of the residual: (frequency \[Hz\], amplitude density \[m/√Hz\]),
+    /// Welch average of Hann-windowed segments of 1024 samples.
+    #[serde(skip)]
+    pub spectrum: Vec<(f64, f64)>,
+}
+
+/// The result of [`identify`].
+#[derive(Clone, Debug, Serialize)]
+pub struct Identification {
+    /// The mass given \[kg\].
+    pub mass: f64,
+    /// The six parameters.
+    pub parameters: Vec<Estimate>,
+    /// The scenario with the fitted values (mass, gain, lag, gravity = K·u_gr − r, coulomb,
+    /// viscous, cogging).
+    pub scenario: Scenario,
+    /// RMS of all residuals \[m\]: the noise level the fit leaves.
+    pub residual_rms: f64,
+    /// Residuals N.
+    pub samples: usize,
+    /// Windows.
+    pub windows: usize,
+    /// Fitted values p (physical + 2 per window).
+    pub fitted_values: usize,
+    /// Residual evaluations of the optimizer.
+    pub evaluations: usize,
+    /// Why it stopped.
+    pub termination: String,
+    /// Correlation matrix of the fitted physical parameters (in the order of `parameters`,
+    /// held ones left out).
+    pub correlation: Vec<Vec<f64>>,
+    /// Names of the rows of `correlation`.
+    pub correlation_names: Vec<&'static str>,
+    /// Parameters the data do not determine, with numbers.
+    pub warnings: Vec<String>,
+    /// Per log.
+    pub fits: Vec<Fit>,
+}
+
+struct LogData {
+    x: Vec<f64>,
+    u: Vec<f64>,
+    plant_base: Scenario,
+}
+
+#[derive(Clone, Copy)]
+struct Window {
+    log: usize,
+    k0: usize,
+    k1: usize,
+    offset: usize,
+}
+
+struct Problem<'a> {
+    logs: &'a [LogData],
+    windows: Vec<Window>,
+    base: [f64; 6],
+    free: Vec<usize>,
+    nuisance_free: bool,
+    theta: DVector<f64>,
+    nuisance: Vec<f64>,
+    physical_free: bool,
+    m: usize,
+    template: &'a Scenario,
+    mass: f64,
+}
+
+impl Problem<'_> {
+    /// The physical parameters (SI) and the nuisance vector (fit units) of `theta`.
+    fn split(&self, theta: &DVector<f64>) -> ([f64; 6], Vec<f64>) {
+        let mut p = self.base;
+        let mut i = 0;
+        if self.physical_free {
+            for &j in &self.free {
+                p[j] = from_fit(j, theta[i]);
+                i += 1;
+            }
+        }
+        let nu = if self.nuisance_free {
+            theta.as_slice()[i..].to_vec()
+        } else {
+            self.nuisance.clone()
+        };
+        (p, nu)
+    }
+
+    fn scenario(&self, p: &[f64; 6], rate: f64) -> Scenario {
+        params_to_scenario(self.template, self.mass, p, rate)
+    }
+
+    /// Residuals of window `w` into `out` (fit units).
+    fn window_residuals(&self, nu: &[f64], w: usize, plant: &Plant, v0: f64, out: &mut [f64]) {
+        let win = self.windows[w];
+        let l = &self.logs[win.log];
+        let mut st = State {
+            x: nu[2 * w] * NUISANCE_SCALE[0],
+            xdot: nu[2 * w + 1] * NUISANCE_SCALE[1],
+            v: v0,
+        };
+        for (i, k) in (win.k0..win.k1).enumerate() {
+            out[i] = (l.x[k] - st.x) * RESIDUAL_SCALE;
+            plant.step(&mut st, l.u[k], 0.0);
+            if !st.x.is_finite() {
+                // a blown-up trial: a huge but finite residual keeps the optimizer away
+                st.x = 1e3;
+                st.xdot = 0.0;
+            }
+        }
+    }
+
+    /// The coil force v at every sample of log `li` for parameters `p`.
+    fn coil_force(&self, p: &[f64; 6], li: usize, s: &Scenario) -> Vec<f64> {
+        let l = &self.logs[li];
+        let ts = 1.0 / s.sensor.rate;
+        let a = if p[1] > 0.0 { (-ts / p[1]).exp() } else { 0.0 };
+        let mut v = s.plant.gravity;
+        let mut out = Vec::with_capacity(l.u.len());
+        for &u in &l.u {
+            out.push(v);
+            v = a * v + (1.0 - a) * p[0] * u;
+        }
+        out
+    }
+
+    fn all_residuals(&self, theta: &DVector<f64>) -> DVector<f64> {
+        let (p, nu) = self.split(theta);
+        let mut out = DVector::zeros(self.m);
+        let mut forces = Vec::with_capacity(self.logs.len());
+        let mut plants = Vec::with_capacity(self.logs.len());
+        for (li, l) in self.logs.iter().enumerate() {
+            let s = self.scenario(&p, l.plant_base.sensor.rate);
+            forces.push(self.coil_force(&p, li, &s));
+            plants.push(Plant::new(&s));
+        }
+        let slice = out.as_mut_slice();
+        for (w, win) in self.windows.iter().enumerate() {
+            let n = win.k1 - win.k0;
+            let v0 = forces[win.log][win.k0];
+            self.window_residuals(
+                &nu,
+                w,
+                &plants[win.log],
+                v0,
+                &mut slice[win.offset..win.offset + n],
+            );
+        }
+        out
+    }
+}
+
+fn params_to_scenario(template: &Scenario, mass: f64, p: &[f64; 6], rate: f64) -> Scenario {
+    let mut s = template.clone();
+    s.sensor.rate = rate;
+    s.plant.mass = mass;
+    s.plant.gain = p[0];
+    s.plant.lag = p[1].max(1e-7);
+    s.plant.gravity = p[0] * s.plant.gravity_compensation - p[2];
+    s.disturbance.coulomb = p[3];
+    s.disturbance.viscous = p[4];
+    s.disturbance.cogging = p[5];
+    s
+}
+
+impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
+    type ResidualStorage = Owned<f64, Dyn>;
+    type JacobianStorage = Owned<f64, Dyn, Dyn>;
+    type ParameterStorage = Owned<f64, Dyn>;
+
+    fn set_params(&mut self, x: &DVector<f64>) {
+        self.theta.copy_from(x);
+    }
+
+    fn params(&self) -> DVector<f64> {
+        self.theta.clone()
+    }
+
+    fn residuals(&self) -> Option<DVector<f64>> {
+        let r = self.all_residuals(&self.theta);
+        r.iter().all(|v| v.is_finite()).then_some(r)
+    }
+
+    fn jacobian(&self) -> Option<DMatrix<f64>> {
+        Some(self.jacobian_at(&self.theta))
+    }
+}
+
+impl Problem<'_> {
+    fn n_physical(&self) -> usize {
+        if self.physical_free {
+            self.free.len()
+        } else {
+            0
+        }
+    }
+
+    fn jacobian_at(&self, theta: &DVector<f64>) -> DMatrix<f64> {
+        let n = theta.len();
+        let np = self.n_physical();
+        let mut j = DMatrix::zeros(self.m, n);
+        // physical columns: central differences of the whole residual vector, in parallel
+        let cols: Vec<DVector<f64>> = (0..np)
+            .into_par_iter()
+            .map(|c| {
+                let pj = self.free[c];
+                let h = 1e-5 * theta[c].abs().max(TYPICAL[pj]);
+                let mut a = theta.clone();
+                let mut b = theta.clone();
+                a[c] += h;
+                b[c] -= h;
+                (self.all_residuals(&a) - self.all_residuals(&b)) / (2.0 * h)
+            })
+            .collect();
+        for (c, col) in cols.into_iter().enumerate() {
+            j.set_column(c, &col);
+        }
+        if !self.nuisance_free {
+            return j;
+        }
+        // nuisance columns: only their own window changes
+        let (p, nu) = self.split(theta);
+        let mut forces = Vec::new();
+        let mut plants = Vec::new();
+        for (li, l) in self.logs.iter().enumerate() {
+            let s = self.scenario(&p, l.plant_base.sensor.rate);
+            forces.push(self.coil_force(&p, li, &s));
+            plants.push(Plant::new(&s));
+        }
+        let blocks: Vec<(usize, Vec<f64>, Vec<f64>)> = (0..self.windows.len())
+            .into_par_iter()
+            .map(|w| {
+                let win = self.windows[w];
+                let len = win.k1 - win.k0;
+                let v0 = forces[win.log][win.k0];
+                let mut res = [vec![0.0; len], vec![0.0; len]];
+                let mut cols = Vec::new();
+                for q in 0..2 {
+                    let h = 1e-5 * nu[2 * w + q].abs().max(1.0);
+                    let mut a = nu.clone();
+                    let mut b = nu.clone();
+                    a[2 * w + q] += h;
+                    b[2 * w + q] -= h;
+                    self.window_residuals(&a, w, &plants[win.log], v0, &mut res[0]);
+                    self.window_residuals(&b, w, &plants[win.log], v0, &mut res[1]);
+                    cols.push(
+                        res[0]
+                            .iter()
+                            .zip(&res[1])
+                            .map(|(x, y)| (x - y) / (2.0 * h))
+                            .collect::<Vec<f64>>(),
+                    );
+                }
+                let c1 = cols.pop().unwrap_or_default();
+                let c0 = cols.pop().unwrap_or_default();
+                (w, c0, c1)
+            })
+            .collect();
+        for (w, c0, c1) in blocks {
+            let win = self.windows[w];
+            for (i, (a, b)) in c0.iter().zip(&c1).enumerate() {
+                j[(win.offset + i, np + 2 * w)] = *a;
+                j[(win.offset + i, np + 2 * w + 1)] = *b;
+            }
+        }
+        j
+    }
+}
+
+/// Position and velocity at the start of a window by a least-squares quadratic through its
+/// first samples (the initial guess of the nuisance parameters), in mm and mm/s.
+fn initial_guess(x: &[f64], ts: f64) -> (f64, f64) {
+    let n = x.len().min(100);
+    let mut a = DMatrix::zeros(n, 3);
+    let mut b = DVector::zeros(n);
+    for k in 0..n {
+        let t = k as f64 * ts;
+        a[(k, 0)] = 1.0;
+        a[(k, 1)] = t;
+        a[(k, 2)] = t * t;
+        b[k] = x[k];
+    }
+    match a.svd(true, true).solve(&b, 1e-12) {
+        Ok(c) => (c[0] / NUISANCE_SCALE[0], c[1] / NUISANCE_SCALE[1]),
+        Err(_) => (x[0] / NUISANCE_SCALE[0], 0.0),
+    }
+}
+
+/// The parameter values of a scenario, in the order of [`PARAMETERS`].
+pub fn scenario_parameters(s: &Scenario) -> [f64; 6] {
+    [
+        s.plant.gain,
+        s.plant.lag,
+        s.plant.gain * s.plant.gravity_compensation - s.plant.gravity,
+        s.disturbance.coulomb,
+        s.disturbance.viscous,
+        s.disturbance.cogging,
+    ]
+}
+
+/// Identifies the plant from `logs`, starting from scenario `s` (its values are the initial
+/// guess and the held values; its u_gr turns a u_sm log into the input).
+pub fn identify(logs: &[Log], s: &Scenario, opts: &IdentifyOptions) -> Result<Identification> {
+    crate::check("mass", opts.mass, "> 0 kg", opts.mass > 0.0)?;
+    crate::check("window", opts.window, "> 0 s", opts.window > 0.0)?;
+    for f in &opts.fixed {
+        if !PARAMETERS.iter().any(|p| p.0 == f) {
+            return Err(Error::input(format!(
+                "--fix {f}: not a parameter (allowed: {})",
+                PARAMETERS
+                    .iter()
+                    .map(|p| p.0)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )));
+        }
+    }
+    if s.plant.lag <= 0.0 {
+        return Err(Error::input(
+            "identify: the scenario's plant.lag is 0; start from a positive coil lag (e.g. 1e-3 s)",
+        ));
+    }
+    let u_gr = s.plant.gravity_compensation;
+    let data: Vec<LogData> = logs
+        .iter()
+        .map(|l| {
+            let mut b = s.clone();
+            b.sensor.rate = l.rate;
+            LogData {
+                x: l.x.clone(),
+                u: l.u(u_gr),
+                plant_base: b,
+            }
+        })
+        .collect();
+    let mut windows = Vec::new();
+    let mut offset = 0;
+    for (li, l) in logs.iter().enumerate() {
+        let w = ((opts.window * l.rate).round() as usize).max(20);
+        let n = l.len();
+        let mut k0 = 0;
+        while k0 < n {
+            let mut k1 = (k0 + w).min(n);
+            if n - k1 < w / 2 {
+                k1 = n; // no short tail window
+            }
+            windows.push(Window {
+                log: li,
+                k0,
+                k1,
+                offset,
+            });
+            offset += k1 - k0;
+            k0 = k1;
+        }
+    }
+    let m = offset;
+    let base = scenario_parameters(s);
+    let free: Vec<usize> = (0..6)
+        .filter(|&j| !opts.fixed.iter().any(|f| f == PARAMETERS[j].0))
+        .collect();
+    let mut nuisance = Vec::with_capacity(2 * windows.len());
+    for w in &windows {
+        let l = &logs[w.log];
+        let (x0, v0) = initial_guess(&l.x[w.k0..w.k1], 1.0 / l.rate);
+        nuisance.push(x0);
+        nuisance.push(v0);
+    }
+    if m <= free.len() + nuisance.len() + 1 {
+        return Err(Error::input(format!(
+            "identify: {m} samples cannot fit {} values; record longer logs",
+            free.len() + nuisance.len()
+        )));
+    }
+    // stage 1: the windows' initial states with the scenario's parameters
+    let stage1 = Problem {
+        logs: &data,
+        windows: windows.clone(),
+        base,
+        free: free.clone(),
+        nuisance_free: true,
+        theta: DVector::from_vec(nuisance.clone()),
+        nuisance: nuisance.clone(),
+        physical_free: false,
+        m,
+        template: s,
+        mass: opts.mass,
+    };
+    let (stage1, r1) = LevenbergMarquardt::new().minimize(stage1);
+    let mut evaluations = r1.number_of_evaluations;
+    let nuisance = stage1.theta.as_slice().to_vec();
+    // stage 2: every parameter but the lag (the lag's valley is narrow and, from far-off
+    // values of the others, the optimizer can slide into μ → 0); stage 3: everything
+    let mut base2 = base;
+    let mut nuisance2 = nuisance;
+    let mut problem = stage1;
+    let mut report = r1;
+    let stages: Vec<Vec<usize>> = if free.contains(&1) && free.len() > 1 {
+        vec![
+            free.iter().copied().filter(|&j| j != 1).collect(),
+            free.clone(),
+        ]
+    } else {
+        vec![free.clone()]
+    };
+    for stage_free in stages {
+        let mut theta0: Vec<f64> = stage_free.iter().map(|&j| to_fit(j, base2[j])).collect();
+        theta0.extend(&nuisance2);
+        let next = Problem {
+            theta: DVector::from_vec(theta0),
+            physical_free: true,
+            free: stage_free,
+            base: base2,
+            nuisance: nuisance2.clone(),
+            ..problem
+        };
+        let (done, r) = LevenbergMarquardt::new().minimize(next);
+        evaluations += r.number_of_evaluations;
+        if r.termination.was_usage_issue() {
+            return Err(Error::Failed(format!(
+                "identify: the optimizer stopped: {:?}",
+                r.termination
+            )));
+        }
+        let (p, nu) = done.split(&done.theta);
+        base2 = p;
+        nuisance2 = nu;
+        problem = done;
+        report = r;
+    }
+    let theta = problem.theta.clone();
+    let res = problem.all_residuals(&theta);
+    if !res.iter().all(|v| v.is_finite()) {
+        return Err(Error::Failed(
+            "identify: the fitted model diverges on the logs".into(),
+        ));
+    }
+    let (p, _) = problem.split(&theta);
+    let n = theta.len();
+    let ssr = res.norm_squared();
+    let sigma2 = ssr / (m - n) as f64;
+    let j = problem.jacobian_at(&theta);
+    let jtj = j.transpose() * &j;
+    let cov = jtj
+        .clone()
+        .svd(true, true)
+        .pseudo_inverse(1e-12 * jtj.norm())
+        .map_err(|e| Error::Failed(format!("identify: covariance: {e}")))?
+        * sigma2;
+    let np = free.len();
+    // standard errors in SI; for the lag by the delta method (dμ/dθ = μ)
+    let se_fit: Vec<f64> = (0..np).map(|c| cov[(c, c)].max(0.0).sqrt()).collect();
+    let se: Vec<f64> = (0..np)
+        .map(|c| {
+            let j = free[c];
+            if j == 1 {
+                p[1] * se_fit[c]
+            } else {
+                se_fit[c] * SCALE[j]
+            }
+        })
+        .collect();
+    let mut corr = vec![vec![0.0; np]; np];
+    for a in 0..np {
+        for b in 0..np {
+            let d = (cov[(a, a)] * cov[(b, b)]).sqrt();
+            corr[a][b] = if d > 0.0 { cov[(a, b)] / d } else { 0.0 };
+        }
+    }
+    let mut parameters = Vec::new();
+    let mut warnings = Vec::new();
+    for (j, &(name, unit, _)) in PARAMETERS.iter().enumerate() {
+        let Some(c) = free.iter().position(|&q| q == j) else {
+            parameters.push(Estimate {
+                name,
+                unit,
+                initial: base[j],
+                value: base[j],
+                fixed: true,
+                std_error: None,
+                ci99: None,
+                determined: false,
+                note: Some("held at the scenario's value".into()),
+            });
+            continue;
+        };
+        let v = p[j];
+        let e = se[c];
+        let rse = e / v.abs();
+        let worst = (0..np)
+            .filter(|&b| b != c)
+            .map(|b| (corr[c][b], PARAMETERS[free[b]].0))
+            .max_by(|x, y| x.0.abs().total_cmp(&y.0.abs()));
+        let mut why = Vec::new();
+        if !e.is_finite() || rse.is_nan() || rse > UNDETERMINED_RSE {
+            why.push(format!(
+                "relative standard error {:.0} % (> {:.0} %)",
+                100.0 * rse,
+                100.0 * UNDETERMINED_RSE
+            ));
+        }
+        if let Some((r, other)) = worst {
+            if r.abs() > UNDETERMINED_CORRELATION {
+                why.push(format!("correlation {r:.4} with {other}"));
+            }
+        }
+        let determined = why.is_empty();
+        let note = (!determined).then(|| why.join("; "));
+        if let Some(n) = &note {
+            warnings.push(format!(
+                "{name} = {} ± {} {unit} is not determined by the data: {n}",
+                crate::fmt::compact(v),
+                crate::fmt::compact(e)
+            ));
+        }
+        parameters.push(Estimate {
+            name,
+            unit,
+            initial: base[j],
+            value: v,
+            fixed: false,
+            std_error: e.is_finite().then_some(e),
+            // the lag's interval in ln μ, where the fit is (always positive)
+            ci99: e.is_finite().then_some(if j == 1 {
+                [v * (-Z99 * se_fit[c]).exp(), v * (Z99 * se_fit[c]).exp()]
+            } else {
+                [v - Z99 * e, v + Z99 * e]
+            }),
+            determined,
+            note,
+        });
+    }
+    let mut scenario = params_to_scenario(s, opts.mass, &p, s.sensor.rate);
+    scenario.name = format!("{}-identified", s.name);
+    let mut fits = Vec::new();
+    for (li, l) in logs.iter().enumerate() {
+        let mut fitted = vec![0.0; l.len()];
+        let mut r = Vec::with_capacity(l.len());
+        for w in windows.iter().filter(|w| w.log == li) {
+            for k in w.k0..w.k1 {
+                let e = res[w.offset + k - w.k0] / RESIDUAL_SCALE;
+                fitted[k] = l.x[k] - e;
+                r.push(e);
+            }
+        }
+        let rms = (r.iter().map(|e| e * e).sum::<f64>() / r.len().max(1) as f64).sqrt();
+        fits.push(Fit {
+            log: l.origin.clone(),
+            rate: l.rate,
+            measured: l.x.clone(),
+            fitted,
+            residual_rms: rms,
+            spectrum: welch(&r, l.rate, 1024),
+        });
+    }
+    Ok(Identification {
+        mass: opts.mass,
+        parameters,
+        scenario,
+        residual_rms: (ssr / m as f64).sqrt() / RESIDUAL_SCALE,
+        samples: m,
+        windows: windows.len(),
+        fitted_values: n,
+        evaluations,
+        termination: format!("{:?}", report.termination),
+        correlation: corr,
+        correlation_names: free.iter().map(|&j| PARAMETERS[j].0).collect(),
+        warnings,
+        fits,
+    })
+}
+
+/// Welch amplitude spectral density of `x` at `rate`: (Hz, unit/√Hz), Hann segments of
+/// `seg` samples with half overlap (one shorter segment for short signals).
+pub fn welch(x: &[f64], rate: f64, seg: usize) -> Vec<(f64, f64)> {
+    let seg = seg.min(x.len());
+    if seg < 8 {
+        return Vec::new();
+    }
+    let w: Vec<f64> = (0..seg)
+        .map(|k| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * k as f64 / seg as f64).cos())
+        .collect();
+    let wss: f64 = w.iter().map(|v| v * v).sum();
+    let bins = seg / 2 + 1;
+    let mut psd = vec![0.0; bins];
+    let fft = rustfft::FftPlanner::<f64>::new().plan_fft_forward(seg);
+    let mut buf = vec![rustfft::num_complex::Complex::new(0.0, 0.0); seg];
+    let mut count = 0;
+    let mut start = 0;
+    while start + seg <= x.len() {
+        let s = &x[start..start + seg];
+        let mean = s.iter().sum::<f64>() / seg as f64;
+        for ((b, v), wk) in buf.iter_mut().zip(s).zip(&w) {
+            *b = rustfft::num_complex::Complex::new((v - mean) * wk, 0.0);
+        }
+        fft.process(&mut buf);
+        for (p, c) in psd.iter_mut().zip(&buf) {
+            *p += c.norm_sqr() / (rate * wss);
+        }
+        count += 1;
+        start += seg / 2;
+    }
+    psd.iter()
+        .enumerate()
+        .map(|(b, p)| {
+            let one_sided = if b == 0 || b == bins - 1 { 1.0 } else { 2.0 };
+            (
+                b as f64 * rate / seg as f64,
+                (one_sided * p / count as f64).sqrt(),
+            )
+        })
+        .collect()
+}

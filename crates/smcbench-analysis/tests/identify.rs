@@ -1,0 +1,249 @@
+//! `identify` on synthetic experiments with known truth.
+
+use smcbench_analysis::rig::{identify, ControlSignal, IdentifyOptions, Log, LogFormat};
+use smcbench_sim::{ControllerKind, Engine, Sample, Scenario};
+
+fn truth() -> Scenario {
+    let mut s = Scenario::paper_default();
+    s.plant.gain = 3.0;
+    s.plant.lag = 2.0e-3;
+    s.disturbance.coulomb = 0.35;
+    s.disturbance.viscous = 1.5;
+    s
+}
+
+fn log_of(s: &Scenario, kind: ControllerKind, seed: u64) -> (Log, smcbench_sim::Metrics) {
+    let v = s.validate().unwrap();
+    let mut trace: Vec<Sample> = Vec::new();
+    let m = Engine::new(&v, kind).unwrap().run(seed, &mut trace);
+    (
+        Log {
+            origin: format!("{}-{seed}", kind.name()),
+            rate: s.sensor.rate,
+            t0: 0.0,
+            x: trace.iter().map(|q| q.x_meas).collect(),
+            control: trace.iter().map(|q| q.u_sm).collect(),
+            signal: ControlSignal::USm,
+            format: LogFormat::default(),
+        },
+        m,
+    )
+}
+
+/// (name, true value, tolerance, relative?) of the tolerances.
+fn tolerances(s: &Scenario) -> [(&'static str, f64, f64, bool); 5] {
+    let r = s.plant.gain * s.plant.gravity_compensation - s.plant.gravity;
+    [
+        ("gain", s.plant.gain, 0.03, true),
+        ("lag", s.plant.lag, 0.20, true),
+        ("gravity_residual", r, 0.05, false),
+        ("coulomb", s.disturbance.coulomb, 0.20, true),
+        ("viscous", s.disturbance.viscous, 0.30, true),
+    ]
+}
+
+/// One seed: identify from its TSM and ES-SOSMC logs together; per parameter the error
+/// (relative or absolute as in the tolerance) and whether the truth is inside the 99 %
+/// interval; and per controller the identified scenario's energy and settling time relative
+/// to the run that made the log.
+#[allow(clippy::type_complexity)]
+fn one_seed(seed: u64) -> (Vec<(&'static str, f64, bool)>, Vec<(f64, f64)>, f64) {
+    let s = truth();
+    let kinds = [ControllerKind::Tsm, ControllerKind::EsSosmc];
+    let runs: Vec<_> = kinds.iter().map(|&k| log_of(&s, k, seed)).collect();
+    let logs: Vec<Log> = runs.iter().map(|r| r.0.clone()).collect();
+    let t = std::time::Instant::now();
+    let id = identify(
+        &logs,
+        &Scenario::paper_default(),
+        &IdentifyOptions::new(0.538),
+    )
+    .unwrap();
+    let secs = t.elapsed().as_secs_f64();
+    let mut errs = Vec::new();
+    for (name, truth, _, rel) in tolerances(&s) {
+        let p = id.parameters.iter().find(|p| p.name == name).unwrap();
+        let e = if rel {
+            (p.value - truth) / truth
+        } else {
+            p.value - truth
+        };
+        let [lo, hi] = p.ci99.unwrap();
+        errs.push((name, e, lo <= truth && truth <= hi));
+    }
+    let p = id.parameters.iter().find(|p| p.name == "cogging").unwrap();
+    let [lo, hi] = p.ci99.unwrap();
+    let c = s.disturbance.cogging;
+    errs.push(("cogging", (p.value - c) / c, lo <= c && c <= hi));
+    // the identified scenario, simulated with the same controller and seed
+    let v = id.scenario.validate().unwrap();
+    let mut repro = Vec::new();
+    for (k, (_, m)) in kinds.iter().zip(&runs) {
+        let mi = Engine::new(&v, *k).unwrap().run(seed, &mut ());
+        let de = (mi.energy - m.energy) / m.energy;
+        let dt = match (m.settling_time, mi.settling_time) {
+            (Some(a), Some(b)) => (b - a) / a,
+            (None, None) => 0.0,
+            (a, b) => panic!("seed {seed} {k:?}: settling time of the log's run {a:?}, of the identified scenario {b:?}"),
+        };
+        repro.push((de, dt));
+    }
+    (errs, repro, secs)
+}
+
+fn study(seeds: std::ops::RangeInclusive<u64>) {
+    let s = truth();
+    let tol = tolerances(&s);
+    let results: Vec<_> = seeds.clone().map(one_seed).collect();
+    let n = results.len();
+    eprintln!("identify on {n} seeds (TSM + ES-SOSMC logs per seed), truth K = 3.0, mu = 2 ms, F_c = 0.35, b = 1.5:");
+    eprintln!(
+        "{:18} {:>12} {:>12} {:>12}",
+        "parameter", "mean |err|", "worst |err|", "99 % cover"
+    );
+    for (i, name) in [
+        "gain",
+        "lag",
+        "gravity_residual",
+        "coulomb",
+        "viscous",
+        "cogging",
+    ]
+    .iter()
+    .enumerate()
+    {
+        let e: Vec<f64> = results.iter().map(|r| r.0[i].1.abs()).collect();
+        let cover = results.iter().filter(|r| r.0[i].2).count();
+        let unit = if *name == "gravity_residual" { "N" } else { "" };
+        let pct = |v: f64| {
+            if unit.is_empty() {
+                format!("{:.1} %", 100.0 * v)
+            } else {
+                format!("{v:.4} N")
+            }
+        };
+        eprintln!(
+            "{name:18} {:>12} {:>12} {:>9}/{n}",
+            pct(e.iter().sum::<f64>() / n as f64),
+            pct(e.iter().fold(0.0, |a: f64, b| a.max(*b))),
+            cover
+        );
+    }
+    for (j, kind) in ["tsm", "es-sosmc"].iter().enumerate() {
+        let de = results.iter().map(|r| r.1[j].0.abs()).fold(0.0, f64::max);
+        let dt = results.iter().map(|r| r.1[j].1.abs()).fold(0.0, f64::max);
+        eprintln!("{kind}: identified scenario vs log: worst |energy error| {:.2} %, worst |settling-time error| {:.2} %", 100.0 * de, 100.0 * dt);
+    }
+    let secs: f64 = results.iter().map(|r| r.2).sum();
+    eprintln!("{:.1} s per seed", secs / n as f64);
+    for (seed, (errs, repro, _)) in seeds.zip(&results) {
+        for ((name, e, _), (_, _, tolv, _)) in errs.iter().zip(&tol) {
+            assert!(
+                e.abs() <= *tolv,
+                "seed {seed}: {name} error {e} beyond {tolv}"
+            );
+        }
+        for (de, dt) in repro {
+            assert!(
+                de.abs() <= 0.05 && dt.abs() <= 0.05,
+                "seed {seed}: energy {de}, settling {dt}"
+            );
+        }
+    }
+    for i in 0..6 {
+        let cover = results.iter().filter(|r| r.0[i].2).count();
+        assert!(
+            2 * cover > n,
+            "{}: truth inside the 99 % interval for {cover} of {n} seeds",
+            results[0].0[i].0
+        );
+    }
+}
+
+/// The study: 8 seeds × the two controllers.
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "the 8-seed study runs in release: cargo test --release -p smcbench-analysis --test identify"
+)]
+fn identify_recovers_the_truth_on_8_seeds_and_two_controllers() {
+    study(1..=8);
+}
+
+/// The quick version for the debug test run: the gain and the gravity residual from one TSM
+/// log, the other parameters held at the truth.
+#[test]
+fn identify_gain_and_gravity_residual_from_one_log() {
+    let s = truth();
+    let (log, _) = log_of(&s, ControllerKind::Tsm, 11);
+    let mut start = s.clone();
+    start.plant.gain = 3.28;
+    start.plant.gravity = 5.27 - 0.2;
+    let mut o = IdentifyOptions::new(0.538);
+    o.fixed = ["lag", "coulomb", "viscous", "cogging"]
+        .map(String::from)
+        .to_vec();
+    let id = identify(&[log], &start, &o).unwrap();
+    let k = &id.parameters[0];
+    let r = &id.parameters[2];
+    assert!((k.value / 3.0 - 1.0).abs() < 0.03, "K = {}", k.value);
+    let r_true = 3.0 * 1.61 - 5.27;
+    assert!((r.value - r_true).abs() < 0.05, "r = {}", r.value);
+    assert!(k.determined && r.determined && !id.parameters[1].determined);
+    assert!(id.parameters[1].fixed && id.parameters[1].std_error.is_none());
+    // the residual is the sensor noise
+    assert!(
+        (id.residual_rms / s.sensor.noise_std - 1.0).abs() < 0.05,
+        "{}",
+        id.residual_rms
+    );
+    // identified.toml is a complete scenario with the fitted values
+    let back = Scenario::from_toml(&id.scenario.to_toml(), "identified.toml", &[]).unwrap();
+    assert_eq!(back.plant.gain, k.value);
+    assert_eq!(back.plant.mass, 0.538);
+    assert!(
+        (back.plant.gain * back.plant.gravity_compensation - back.plant.gravity - r.value).abs()
+            < 1e-12
+    );
+}
+
+/// Data without motion (the steady state of a log only) cannot determine the friction
+/// parameters: the fit says so, with numbers.
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "runs in release: cargo test --release -p smcbench-analysis --test identify"
+)]
+fn data_without_motion_do_not_determine_everything() {
+    let s = truth();
+    let (mut log, _) = log_of(&s, ControllerKind::Tsm, 3);
+    log.x.drain(..6000);
+    log.control.drain(..6000);
+    let id = identify(
+        &[log],
+        &Scenario::paper_default(),
+        &IdentifyOptions::new(0.538),
+    )
+    .unwrap();
+    for p in &id.parameters {
+        eprintln!(
+            "{:18} {:>12.5} ± {:>10.5} {:?}",
+            p.name,
+            p.value,
+            p.std_error.unwrap_or(f64::NAN),
+            p.note
+        );
+    }
+    let flagged: Vec<_> = id.parameters.iter().filter(|p| !p.determined).collect();
+    assert!(
+        !flagged.is_empty(),
+        "a steady state determines every parameter?"
+    );
+    assert_eq!(id.warnings.len(), flagged.len());
+    for w in &id.warnings {
+        assert!(
+            w.contains("relative standard error") || w.contains("correlation"),
+            "{w}"
+        );
+    }
+}
