@@ -7,7 +7,7 @@ use std::path::Path;
 use plotters::chart::SeriesLabelPosition;
 use plotters::style::RGBColor;
 use smcbench_analysis::output::ensure_dir;
-use smcbench_analysis::rig::Replay;
+use smcbench_analysis::rig::{Identification, Replay};
 use smcbench_analysis::Result;
 
 use crate::html::esc;
@@ -272,6 +272,211 @@ pub fn write_replay(dir: &Path, r: &Replay) -> Result<()> {
     let html = page(
         "smcbench replay",
         "Metrics of the logged experiments, computed by the simulator's code on the logged position and control, beside the simulated run of the scenario with the same controller.",
+        &t,
+        &figs,
+    );
+    smcbench_analysis::output::write_atomic(&dir.join("report.html"), html.as_bytes())
+}
+
+/// The fit's figures: per log i `fit{i}-position` (logged vs fitted position, window by
+/// window, and the residual), then `fit-residual-spectrum` (amplitude density of each log's
+/// residual with the white level σ̂·√(2/f_s)) and `fit-residual-histogram` (all residuals
+/// with the fitted normal).
+pub fn identify_figures(id: &Identification) -> Vec<(String, Figure, String)> {
+    let mut out = Vec::new();
+    let blue = RGBColor(31, 119, 180);
+    for (i, f) in id.fits.iter().enumerate() {
+        let ts = 1.0 / f.rate;
+        let dur = f.measured.len() as f64 * ts;
+        let pts = |v: &[f64], s: f64| -> Vec<(f64, f64)> {
+            v.iter()
+                .enumerate()
+                .map(|(k, x)| (k as f64 * ts, x * s))
+                .collect()
+        };
+        let resid: Vec<f64> = f
+            .measured
+            .iter()
+            .zip(&f.fitted)
+            .map(|(a, b)| a - b)
+            .collect();
+        out.push((
+            format!("fit{}-position", i + 1),
+            Figure {
+                title: format!("Identification fit: {}", f.log),
+                size: (1100, 820),
+                panels: vec![
+                    panel(
+                        "measured and fitted position",
+                        "position x [mm]",
+                        vec![
+                            Series::line("measured", pale(blue), decimate(&pts(&f.measured, 1e3), MAX_POINTS)).width(1),
+                            Series::line("fitted (identified plant, window by window)", blue, decimate(&pts(&f.fitted, 1e3), MAX_POINTS)),
+                        ],
+                        (0.0, dur),
+                    ),
+                    panel(
+                        "residual measured − fitted",
+                        "residual [µm]",
+                        vec![Series::line("residual", PALE, decimate(&pts(&resid, 1e6), MAX_POINTS)).width(1)],
+                        (0.0, dur),
+                    ),
+                ],
+            },
+            format!(
+                "Log {}: the logged position and the identified plant driven by the logged input from each window's fitted initial state; residual RMS {} µm.",
+                i + 1,
+                crate::num_s(f.residual_rms * 1e6)
+            ),
+        ));
+    }
+    let mut spec = Vec::new();
+    let mut fmax: f64 = 1.0;
+    for (i, f) in id.fits.iter().enumerate() {
+        let pts: Vec<(f64, f64)> = f
+            .spectrum
+            .iter()
+            .skip(1)
+            .map(|(h, a)| (*h, a * 1e6))
+            .collect();
+        fmax = fmax.max(f.rate / 2.0);
+        spec.push(
+            Series::line(&format!("log {}", i + 1), controller_color("", i + 2), pts).width(1),
+        );
+    }
+    if let Some(f) = id.fits.first() {
+        let white = id.residual_rms * (2.0 / f.rate).sqrt() * 1e6;
+        spec.push(
+            Series::line(
+                "white noise of the residual RMS",
+                BLACK,
+                vec![(0.0, white), (fmax, white)],
+            )
+            .dashed(),
+        );
+    }
+    out.push((
+        "fit-residual-spectrum".into(),
+        Figure {
+            title: "Residual spectrum".into(),
+            size: (1100, 520),
+            panels: vec![Panel {
+                title: "amplitude density of the residual (Welch, Hann, 1024 samples)".into(),
+                x_label: "frequency [Hz]".into(),
+                y_label: "amplitude density [µm/√Hz]".into(),
+                series: spec,
+                y_range: None,
+                x_range: Some((0.0, fmax)),
+                legend: SeriesLabelPosition::UpperRight,
+            }],
+        },
+        "A flat spectrum at the white level means the model leaves only sensor noise; lines or a rise at low frequency show unmodelled dynamics.".into(),
+    ));
+    let all: Vec<f64> = id
+        .fits
+        .iter()
+        .flat_map(|f| f.measured.iter().zip(&f.fitted).map(|(a, b)| (a - b) * 1e6))
+        .collect();
+    let (mean, sigma) = crate::figures::mean_std(&all);
+    let lo = -4.0 * sigma.max(1e-9);
+    let hist = crate::figures::histogram(&all, lo, -lo, 40);
+    let mut bars = vec![(lo, 0.0)];
+    for &(a, b, d) in &hist {
+        bars.push((a, d));
+        bars.push((b, d));
+    }
+    bars.push((-lo, 0.0));
+    let sg = sigma.max(1e-12);
+    let pdf: Vec<(f64, f64)> = (0..=200)
+        .map(|k| {
+            let x = lo - 2.0 * lo * k as f64 / 200.0;
+            let z = (x - mean) / sg;
+            (
+                x,
+                (-0.5 * z * z).exp() / (sg * (2.0 * std::f64::consts::PI).sqrt()),
+            )
+        })
+        .collect();
+    out.push((
+        "fit-residual-histogram".into(),
+        Figure {
+            title: "Residual histogram".into(),
+            size: (1100, 520),
+            panels: vec![Panel {
+                title: "residual measured − fitted: histogram and fitted normal".into(),
+                x_label: "residual [µm]".into(),
+                y_label: "density [1/µm]".into(),
+                series: vec![
+                    Series::polygon(&format!("residual, {} samples", all.len()), PALE, bars),
+                    Series::line(
+                        &format!("N({}, σ̂²), σ̂ = {} µm", crate::num_s(mean), crate::num_s(sigma)),
+                        RGBColor(214, 39, 40),
+                        pdf,
+                    ),
+                ],
+                y_range: None,
+                x_range: Some((lo, -lo)),
+                legend: SeriesLabelPosition::UpperRight,
+            }],
+        },
+        "With the right model and white sensor noise the residual is normal with the sensor's standard deviation.".into(),
+    ));
+    out
+}
+
+/// Writes the fit's figures and `report.html` (parameter table with 99 % intervals and the
+/// warnings) to `dir`.
+pub fn write_identify(dir: &Path, id: &Identification) -> Result<()> {
+    ensure_dir(dir)?;
+    let figs = render_write(dir, identify_figures(id))?;
+    let mut t = String::from(
+        "<table id=\"parameters\"><tr><th>parameter</th><th>unit</th><th>initial</th><th>estimate</th><th>standard error</th><th>99 % interval</th><th>determined</th></tr>",
+    );
+    for p in &id.parameters {
+        let ci = p
+            .ci99
+            .map(|[a, b]| format!("[{}, {}]", crate::num_s(a), crate::num_s(b)))
+            .unwrap_or_else(|| "—".into());
+        let _ = write!(
+            t,
+            "<tr><td>{}</td><td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td>{}</td></tr>",
+            esc(p.name),
+            esc(p.unit),
+            crate::num_s(p.initial),
+            crate::num_s(p.value),
+            esc(&cell(p.std_error)),
+            esc(&ci),
+            esc(&if p.fixed {
+                "held".to_string()
+            } else if p.determined {
+                "yes".to_string()
+            } else {
+                format!("no: {}", p.note.clone().unwrap_or_default())
+            })
+        );
+    }
+    t.push_str("</table>\n");
+    if !id.warnings.is_empty() {
+        t.push_str("<h2>What the data do not determine</h2><ul>");
+        for w in &id.warnings {
+            let _ = write!(t, "<li>{}</li>", esc(w));
+        }
+        t.push_str("</ul>\n");
+    }
+    let _ = writeln!(
+        t,
+        "<p class=\"muted\">mass m = {} kg (given); {} residuals in {} windows, {} fitted values, residual RMS {} µm; {} optimizer evaluations ({}).</p><h2>Fit</h2>",
+        crate::num_s(id.mass),
+        id.samples,
+        id.windows,
+        id.fitted_values,
+        crate::num_s(id.residual_rms * 1e6),
+        id.evaluations,
+        esc(&id.termination)
+    );
+    let html = page(
+        "smcbench identify",
+        "Output-error least squares: the simulator's plant driven by the logged input over windows (multiple shooting), the identified parameters with standard errors from the Jacobian.",
         &t,
         &figs,
     );

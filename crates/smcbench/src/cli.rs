@@ -72,6 +72,8 @@ pub enum Command {
     Bench(BenchArgs),
     /// Replay measured experiment logs: their metrics, the findings, experiment vs simulation.
     Replay(ReplayArgs),
+    /// Identify the voice-coil parameters from measured logs (output-error least squares).
+    Identify(IdentifyArgs),
 }
 
 /// Where a scenario comes from and how it is changed.

@@ -247,8 +247,7 @@ fn every_malformed_log_is_a_one_line_exit_2() {
     ];
     for (name, text, extra, needles) in cases {
         std::fs::write(d.join(name), text).unwrap();
-        #[allow(clippy::single_element_loop)] // identify joins in the next commit
-        for cmd in ["replay"] {
+        for cmd in ["replay", "identify"] {
             let mut args = vec![cmd, name];
             if cmd == "identify" {
                 args.extend(["--mass", "0.538"]);
@@ -287,5 +286,90 @@ fn every_malformed_log_is_a_one_line_exit_2() {
             "ok.csv (2 samples at 10000 Hz): the scenario does not fit",
             "steady_from",
         ],
+    );
+}
+
+#[test]
+fn identify_writes_a_scenario_that_compare_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // a rig with another gain and gravity residual than the default scenario
+    let o = run_in(
+        d,
+        &[
+            "run",
+            "--controller",
+            "tsm",
+            "--set",
+            "plant.gain=3.0",
+            "--seed",
+            "5",
+            "--out",
+            "rig",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run_in(
+        d,
+        &[
+            "identify",
+            "rig/trace.csv",
+            "--mass",
+            "0.538",
+            "--fix",
+            "lag,coulomb,viscous,cogging",
+            "--out",
+            "id",
+            "--json",
+        ],
+    );
+    let id = json(&o);
+    let p = id["parameters"].as_array().unwrap();
+    let k = p[0]["value"].as_f64().unwrap();
+    assert!((k / 3.0 - 1.0).abs() < 0.03, "K = {k}");
+    let r = p[2]["value"].as_f64().unwrap();
+    assert!((r - (3.0 * 1.61 - 5.27)).abs() < 0.05, "r = {r}");
+    assert_eq!(p[1]["fixed"], true);
+    let [lo, hi] = [0, 1].map(|i| p[0]["ci99"][i].as_f64().unwrap());
+    assert!(lo < k && k < hi);
+    for f in [
+        "identified.toml",
+        "identified.json",
+        "report.html",
+        "fit1-position.svg",
+        "fit-residual-spectrum.png",
+        "fit-residual-histogram.svg",
+    ] {
+        assert!(d.join("id").join(f).is_file(), "{f}");
+    }
+    let html = std::fs::read_to_string(d.join("id/report.html")).unwrap();
+    assert!(html.contains("99 % interval") && html.contains("id=\"fit1-position\""));
+    // the identified scenario is complete: the simulator runs it
+    let o = run_in(d, &["run", "--scenario", "id/identified.toml", "--json"]);
+    let run = json(&o);
+    assert_eq!(run["scenario"]["plant"]["gain"].as_f64(), Some(k));
+    // bad identify input
+    assert_bad_input(
+        &run_in(
+            d,
+            &["identify", "rig/trace.csv", "--mass", "0", "--out", "x"],
+        ),
+        &["mass = 0 is out of range"],
+    );
+    assert_bad_input(
+        &run_in(
+            d,
+            &[
+                "identify",
+                "rig/trace.csv",
+                "--mass",
+                "0.5",
+                "--fix",
+                "mass",
+                "--out",
+                "x",
+            ],
+        ),
+        &["--fix mass: not a parameter"],
     );
 }

@@ -5,6 +5,7 @@ mod chatter;
 mod compare;
 mod config;
 mod design;
+mod identify;
 
 mod replay;
 mod run;
@@ -32,6 +33,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Merge(a) => sweep::merge(a),
         Command::Bench(a) => bench::run(a),
         Command::Replay(a) => replay::run(a),
+        Command::Identify(a) => identify::run(a),
     }
 }
 

@@ -1,0 +1,112 @@
+//! `smcbench identify`: measured logs through the library's [`identify`]; this module parses
+//! the flags, prints the parameter table and writes the files.
+
+use smcbench_analysis::fmt::{num, opt};
+use smcbench_analysis::output::{ensure_dir, write_atomic};
+use smcbench_analysis::rig::{identify, Identification, IdentifyOptions};
+
+use crate::cli::IdentifyArgs;
+use crate::error::{CliError, Result};
+use crate::table::{fill, words, Table};
+
+/// The terminal report, `width` columns wide.
+pub fn render(id: &Identification, width: usize) -> String {
+    let mut out = format!(
+        "smcbench {} identify: {} log{}, {} samples in {} windows, mass {} kg (given)\n\n",
+        env!("CARGO_PKG_VERSION"),
+        id.fits.len(),
+        if id.fits.len() == 1 { "" } else { "s" },
+        id.samples,
+        id.windows,
+        num(id.mass)
+    );
+    let mut t = Table::new(
+        &[
+            "parameter",
+            "unit",
+            "initial",
+            "estimate",
+            "std error",
+            "99 % interval",
+            "determined",
+        ],
+        &[false, false, true, true, true, true, false],
+    )
+    .labels(2);
+    for p in &id.parameters {
+        t.row(vec![
+            p.name.into(),
+            p.unit.into(),
+            num(p.initial),
+            num(p.value),
+            opt(p.std_error),
+            p.ci99
+                .map(|[a, b]| format!("[{}, {}]", num(a), num(b)))
+                .unwrap_or_else(|| "-".into()),
+            if p.fixed {
+                "held".into()
+            } else if p.determined {
+                "yes".into()
+            } else {
+                "NO".into()
+            },
+        ]);
+    }
+    out.push_str(&t.render(width));
+    out.push_str(&format!(
+        "residual RMS {} m ({} optimizer evaluations)\n",
+        num(id.residual_rms),
+        id.evaluations
+    ));
+    for w in &id.warnings {
+        let line = format!("WARNING: {w}");
+        let ws = words(&line);
+        out.push_str(&fill(ws.iter().map(String::as_str), "", "  ", width));
+    }
+    out
+}
+
+/// Runs the command.
+pub fn run(a: IdentifyArgs) -> Result<()> {
+    let format = super::log_format(&a.format)?;
+    let logs = super::read_logs(&a.logs, &format)?;
+    let scenario = super::load_scenario(&a.scenario)?;
+    let opts = IdentifyOptions {
+        mass: a.mass,
+        window: a.window,
+        fixed: a.fix.clone(),
+    };
+    let id = identify(&logs, &scenario, &opts)?;
+    // the identified scenario must be one the simulator accepts
+    let valid = id.scenario.validate().map_err(|e| {
+        CliError::fail(format!(
+            "identify: the fitted parameters do not make a valid scenario: {e}"
+        ))
+    })?;
+    ensure_dir(&a.out)?;
+    let toml = format!(
+        "# identified by smcbench {} from {} (mass {} kg given)\n{}",
+        env!("CARGO_PKG_VERSION"),
+        a.logs
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", "),
+        num(a.mass),
+        valid.to_toml()
+    );
+    write_atomic(&a.out.join("identified.toml"), toml.as_bytes())?;
+    let json = serde_json::to_vec_pretty(&id).map_err(|e| CliError::fail(e.to_string()))?;
+    write_atomic(&a.out.join("identified.json"), &json)?;
+    smcbench_report::rig::write_identify(&a.out, &id)?;
+    if a.json {
+        super::print_json(&id)
+    } else {
+        let mut text = render(&id, crate::table::width());
+        text += &format!(
+            "wrote {0}/identified.toml, {0}/identified.json, the figures and {0}/report.html\n",
+            a.out.display()
+        );
+        super::print_out(&text)
+    }
+}
