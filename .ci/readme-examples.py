@@ -51,7 +51,7 @@ binary_dir = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else os.path.join(
 env = dict(os.environ, PATH=binary_dir + os.pathsep + os.environ["PATH"])
 scratch = tempfile.mkdtemp(prefix="readme-examples-")
 # files the README's commands refer to
-for name in ("scenarios",):
+for name in ("scenarios", "testdata"):
     os.symlink(os.path.join(root, name), os.path.join(scratch, name))
 with open(os.path.join(scratch, "beta2.toml"), "w") as f:
     f.write("[controller]\nbeta2 = 0.2\n[sensor]\nnoise_std = 1e-5\n")
