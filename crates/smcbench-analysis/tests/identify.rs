@@ -247,3 +247,66 @@ fn data_without_motion_do_not_determine_everything() {
         );
     }
 }
+
+/// One log at a time (8 seeds × 2 controllers): less data than a pair, so wider intervals;
+/// the gain and the gravity residual still meet the pair's tolerances on every log. Prints
+/// the per-parameter errors and interval coverage (the README quotes them).
+#[test]
+#[ignore = "a 1-minute study in release, run by CI: cargo test --release -p smcbench-analysis --test identify -- --include-ignored"]
+fn single_logs_8_seeds_each_controller() {
+    let s = truth();
+    let names = [
+        "gain",
+        "lag",
+        "gravity_residual",
+        "coulomb",
+        "viscous",
+        "cogging",
+    ];
+    let r_true = s.plant.gain * s.plant.gravity_compensation - s.plant.gravity;
+    let truths = [s.plant.gain, s.plant.lag, r_true, 0.35, 1.5, 0.2];
+    for kind in [ControllerKind::Tsm, ControllerKind::EsSosmc] {
+        let mut errs = vec![Vec::new(); 6];
+        let mut cover = [0usize; 6];
+        for seed in 1..=8 {
+            let (log, _) = log_of(&s, kind, seed);
+            let id = identify(
+                &[log],
+                &Scenario::paper_default(),
+                &IdentifyOptions::new(0.538),
+            )
+            .unwrap();
+            for (i, p) in id.parameters.iter().enumerate() {
+                let e = if i == 2 {
+                    p.value - truths[i]
+                } else {
+                    p.value / truths[i] - 1.0
+                };
+                errs[i].push(e.abs());
+                let [lo, hi] = p.ci99.unwrap();
+                cover[i] += (lo <= truths[i] && truths[i] <= hi) as usize;
+            }
+            assert!(errs[0].last().unwrap() < &0.03, "{kind:?} seed {seed}: K");
+            assert!(errs[2].last().unwrap() < &0.05, "{kind:?} seed {seed}: r");
+        }
+        eprintln!("{kind:?}, one log per fit, 8 seeds:");
+        for i in 0..6 {
+            let mean = errs[i].iter().sum::<f64>() / 8.0;
+            let worst = errs[i].iter().fold(0.0f64, |a, b| a.max(*b));
+            let f = |v: f64| {
+                if i == 2 {
+                    format!("{v:.4} N")
+                } else {
+                    format!("{:.1} %", 100.0 * v)
+                }
+            };
+            eprintln!(
+                "  {:18} mean {:>10} worst {:>10} 99 % cover {}/8",
+                names[i],
+                f(mean),
+                f(worst),
+                cover[i]
+            );
+        }
+    }
+}

@@ -7,7 +7,8 @@
 //! force at u_sm = 0; G alone is not separable from K·u_gr), the Coulomb force F_c, the
 //! viscous coefficient b and the cogging amplitude F_cog (period from the scenario). The
 //! remaining scenario values (the Coulomb smoothing velocity, the gain ripple, F_0, …) are
-//! held. Any of the six can be held too ([`IdentifyOptions::fixed`]).
+//! held; the measurement is taken as undelayed (a scenario with `sensor.delay` > 0 is
+//! refused) and its quantization as part of the noise. Any of the six can be held too ([`IdentifyOptions::fixed`]).
 //!
 //! ## How
 //! Each log is cut into windows of [`IdentifyOptions::window`] seconds. In each window the
@@ -463,6 +464,12 @@ pub fn identify(logs: &[Log], s: &Scenario, opts: &IdentifyOptions) -> Result<Id
                     .join(", ")
             )));
         }
+    }
+    if s.sensor.delay > 0 {
+        return Err(Error::input(format!(
+            "identify: sensor.delay = {} samples: the fit assumes an undelayed position; shift the log's position column by the delay and set sensor.delay = 0",
+            s.sensor.delay
+        )));
     }
     if s.plant.lag <= 0.0 {
         return Err(Error::input(

@@ -341,6 +341,16 @@ impl Log {
             ));
         }
         for k in 1..t.len() {
+            if !(t[k] - t[k - 1]).is_finite() {
+                return Err(bad(
+                    lines[k],
+                    Some(&format.t),
+                    format!(
+                        "the interval since line {} is not a finite number",
+                        lines[k - 1]
+                    ),
+                ));
+            }
             if t[k] <= t[k - 1] {
                 return Err(bad(
                     lines[k],
@@ -379,6 +389,16 @@ impl Log {
         }
         let span = t[n - 1] - t[0];
         let rate = round_sig((n - 1) as f64 / span, 9);
+        if !(span.is_finite() && rate.is_finite() && rate > 0.0) {
+            return Err(bad(
+                lines[n - 1],
+                Some(&format.t),
+                format!(
+                    "the time stamps span {span} s over {} samples: no finite sample rate",
+                    n
+                ),
+            ));
+        }
         Ok(Self {
             origin: origin.into(),
             rate,
