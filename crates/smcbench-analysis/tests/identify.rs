@@ -239,8 +239,13 @@ fn data_without_motion_do_not_determine_everything() {
         !flagged.is_empty(),
         "a steady state determines every parameter?"
     );
-    assert_eq!(id.warnings.len(), flagged.len());
-    for w in &id.warnings {
+    let about_parameters: Vec<_> = id
+        .warnings
+        .iter()
+        .filter(|w| !w.starts_with("the residual RMS"))
+        .collect();
+    assert_eq!(about_parameters.len(), flagged.len());
+    for w in about_parameters {
         assert!(
             w.contains("relative standard error") || w.contains("correlation"),
             "{w}"
@@ -308,5 +313,54 @@ fn single_logs_8_seeds_each_controller() {
                 cover[i]
             );
         }
+    }
+}
+
+/// The README's example logs (testdata/rig, a rig's units), each alone and as a pair: the
+/// truth within the tolerances, nothing left but noise. The TSM log alone once sent
+/// the optimizer to a negative F_c (before the staged start): a regression test.
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "runs in release: cargo test --release -p smcbench-analysis --test identify"
+)]
+fn the_example_rig_logs() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../testdata/rig");
+    let format = LogFormat::load(&dir.join("log-format.toml")).unwrap();
+    let read = |f: &str| Log::read(&dir.join(f), &format).unwrap();
+    let s = truth();
+    for logs in [
+        vec![read("rig-tsm.csv")],
+        vec![read("rig-tsm.csv"), read("rig-es-sosmc.csv")],
+    ] {
+        assert_eq!(logs[0].rate, 10_000.0);
+        let id = identify(
+            &logs,
+            &Scenario::paper_default(),
+            &IdentifyOptions::new(0.538),
+        )
+        .unwrap();
+        for (name, truth, tol, rel) in tolerances(&s) {
+            let p = id.parameters.iter().find(|p| p.name == name).unwrap();
+            let e = if rel {
+                p.value / truth - 1.0
+            } else {
+                p.value - truth
+            };
+            // one TSM log: the lag within its single-log spread (see the single-log study)
+            let tol = if name == "lag" && logs.len() == 1 {
+                0.5
+            } else {
+                tol
+            };
+            assert!(
+                e.abs() <= tol,
+                "{} logs: {name} = {} (error {e})",
+                logs.len(),
+                p.value
+            );
+        }
+        assert!(id.warnings.is_empty(), "{:?}", id.warnings);
+        assert!(id.residual_rms <= 1.01 * id.noise_floor);
     }
 }

@@ -456,6 +456,18 @@ pub fn write_identify(dir: &Path, id: &Identification) -> Result<()> {
         );
     }
     t.push_str("</table>\n");
+    if !id.cogging_period_search.is_empty() {
+        let _ = write!(
+            t,
+            "<p>Cogging period searched: {} m has the smallest residual RMS ({}).</p>",
+            crate::num_s(id.cogging_period),
+            id.cogging_period_search
+                .iter()
+                .map(|(p, r)| format!("{} m: {} µm", crate::num_s(*p), crate::num_s(r * 1e6)))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
     if !id.warnings.is_empty() {
         t.push_str("<h2>What the data do not determine</h2><ul>");
         for w in &id.warnings {
@@ -465,12 +477,13 @@ pub fn write_identify(dir: &Path, id: &Identification) -> Result<()> {
     }
     let _ = writeln!(
         t,
-        "<p class=\"muted\">mass m = {} kg (given); {} residuals in {} windows, {} fitted values, residual RMS {} µm; {} optimizer evaluations ({}).</p><h2>Fit</h2>",
+        "<p class=\"muted\">mass m = {} kg (given); {} residuals in {} windows, {} fitted values, residual RMS {} µm (the logs' noise floor: {} µm); {} optimizer evaluations ({}).</p><h2>Fit</h2>",
         crate::num_s(id.mass),
         id.samples,
         id.windows,
         id.fitted_values,
         crate::num_s(id.residual_rms * 1e6),
+        crate::num_s(id.noise_floor * 1e6),
         id.evaluations,
         esc(&id.termination)
     );

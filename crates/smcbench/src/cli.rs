@@ -320,6 +320,10 @@ pub struct IdentifyArgs {
     /// gravity_residual, coulomb, viscous, cogging).
     #[arg(long, value_delimiter = ',')]
     pub fix: Vec<String>,
+    /// Search the cogging period [m] instead of taking the scenario's: `MIN:MAX:N` (N equally
+    /// spaced candidates, one fit each; the smallest residual wins).
+    #[arg(long, value_name = "MIN:MAX:N")]
+    pub cogging_period_search: Option<String>,
     /// Write identified.toml, identified.json, the fit figures and report.html to DIR.
     #[arg(long, value_name = "DIR", default_value = "smcbench-identify")]
     pub out: PathBuf,

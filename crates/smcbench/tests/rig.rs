@@ -348,6 +348,45 @@ fn identify_writes_a_scenario_that_compare_runs() {
     let o = run_in(d, &["run", "--scenario", "id/identified.toml", "--json"]);
     let run = json(&o);
     assert_eq!(run["scenario"]["plant"]["gain"].as_f64(), Some(k));
+    // the cogging period searched (gain and gravity residual free, the rest held)
+    let o = run_in(
+        d,
+        &[
+            "identify",
+            "rig/trace.csv",
+            "--mass",
+            "0.538",
+            "--fix",
+            "lag,coulomb,viscous",
+            "--cogging-period-search",
+            "0.006:0.014:3",
+            "--out",
+            "id2",
+            "--json",
+        ],
+    );
+    let id2 = json(&o);
+    assert_eq!(id2["cogging_period_search"].as_array().unwrap().len(), 3);
+    assert_eq!(
+        id2["cogging_period"], 0.01,
+        "the true period has the smallest residual"
+    );
+    assert_bad_input(
+        &run_in(
+            d,
+            &[
+                "identify",
+                "rig/trace.csv",
+                "--mass",
+                "0.5",
+                "--cogging-period-search",
+                "0.01:0.005:3",
+                "--out",
+                "x",
+            ],
+        ),
+        &["--cogging-period-search 0.01:0.005:3: expected MIN:MAX:N"],
+    );
     // bad identify input
     assert_bad_input(
         &run_in(

@@ -5,7 +5,9 @@
 //! With the mass m given (input-to-position data fix K/m, not m), the parameters the data
 //! determine are the gain K, the coil lag μ, the gravity residual r = K·u_gr − G (the net
 //! force at u_sm = 0; G alone is not separable from K·u_gr), the Coulomb force F_c, the
-//! viscous coefficient b and the cogging amplitude F_cog (period from the scenario). The
+//! viscous coefficient b and the cogging amplitude F_cog. The cogging period is the
+//! scenario's, or the best of a search
+//! ([`IdentifyOptions::cogging_periods`]: one fit per candidate). The
 //! remaining scenario values (the Coulomb smoothing velocity, the gain ripple, F_0, …) are
 //! held; the measurement is taken as undelayed (a scenario with `sensor.delay` > 0 is
 //! refused) and its quantization as part of the noise. Any of the six can be held too ([`IdentifyOptions::fixed`]).
@@ -44,6 +46,9 @@ pub const UNDETERMINED_RSE: f64 = 0.5;
 /// The |correlation| with another fitted parameter above which a parameter counts as not
 /// determined (0.99).
 pub const UNDETERMINED_CORRELATION: f64 = 0.99;
+
+/// How far the residual RMS may exceed the data's noise floor before a warning (5 %).
+pub const NOISE_FLOOR_MARGIN: f64 = 0.05;
 
 /// The two-sided 99 % normal quantile.
 pub const Z99: f64 = 2.575_829_303_548_901;
@@ -99,6 +104,9 @@ pub struct IdentifyOptions {
     pub window: f64,
     /// Parameters held at the scenario's values (names of [`PARAMETERS`]).
     pub fixed: Vec<String>,
+    /// Search the cogging period over these values \[m\] (one full fit each, the smallest
+    /// residual wins); empty: the scenario's period is given.
+    pub cogging_periods: Vec<f64>,
 }
 
 impl IdentifyOptions {
@@ -108,6 +116,7 @@ impl IdentifyOptions {
             mass,
             window: 0.1,
             fixed: Vec::new(),
+            cogging_periods: Vec::new(),
         }
     }
 }
@@ -168,6 +177,10 @@ pub struct Identification {
     pub scenario: Scenario,
     /// RMS of all residuals \[m\]: the noise level the fit leaves.
     pub residual_rms: f64,
+    /// The sensor-noise level of the logs themselves \[m\]: RMS of the second differences
+    /// x\[k+1\] − 2x\[k\] + x\[k−1\] over √6 (white noise; the motion's share is ~a·T_s², far
+    /// below). A residual RMS above it by more than [`NOISE_FLOOR_MARGIN`] is warned about.
+    pub noise_floor: f64,
     /// Residuals N.
     pub samples: usize,
     /// Windows.
@@ -185,6 +198,10 @@ pub struct Identification {
     pub correlation_names: Vec<&'static str>,
     /// Parameters the data do not determine, with numbers.
     pub warnings: Vec<String>,
+    /// The cogging period \[m\] of the fit (the scenario's, or the best of the search).
+    pub cogging_period: f64,
+    /// The period search: (period \[m\], residual RMS \[m\]) per candidate; empty without one.
+    pub cogging_period_search: Vec<(f64, f64)>,
     /// Per log.
     pub fits: Vec<Fit>,
 }
@@ -451,6 +468,31 @@ pub fn scenario_parameters(s: &Scenario) -> [f64; 6] {
 /// Identifies the plant from `logs`, starting from scenario `s` (its values are the initial
 /// guess and the held values; its u_gr turns a u_sm log into the input).
 pub fn identify(logs: &[Log], s: &Scenario, opts: &IdentifyOptions) -> Result<Identification> {
+    if opts.cogging_periods.is_empty() {
+        return identify_at(logs, s, opts);
+    }
+    let mut best: Option<Identification> = None;
+    let mut scan = Vec::new();
+    for &p in &opts.cogging_periods {
+        crate::check("cogging period", p, "> 0 m", p > 0.0)?;
+        let mut sp = s.clone();
+        sp.disturbance.cogging_period = p;
+        let id = identify_at(logs, &sp, opts)?;
+        scan.push((p, id.residual_rms));
+        if best
+            .as_ref()
+            .is_none_or(|b| id.residual_rms < b.residual_rms)
+        {
+            best = Some(id);
+        }
+    }
+    let mut id = best.ok_or_else(|| Error::input("no cogging period to search"))?;
+    id.cogging_period_search = scan;
+    Ok(id)
+}
+
+/// [`identify`] at the scenario's cogging period.
+fn identify_at(logs: &[Log], s: &Scenario, opts: &IdentifyOptions) -> Result<Identification> {
     crate::check("mass", opts.mass, "> 0 kg", opts.mass > 0.0)?;
     crate::check("window", opts.window, "> 0 s", opts.window > 0.0)?;
     for f in &opts.fixed {
@@ -545,20 +587,21 @@ pub fn identify(logs: &[Log], s: &Scenario, opts: &IdentifyOptions) -> Result<Id
     let (stage1, r1) = LevenbergMarquardt::new().minimize(stage1);
     let mut evaluations = r1.number_of_evaluations;
     let nuisance = stage1.theta.as_slice().to_vec();
-    // stage 2: every parameter but the lag (the lag's valley is narrow and, from far-off
-    // values of the others, the optimizer can slide into μ → 0); stage 3: everything
+    // then the physical parameters in stages (from far-off values of the others, the
+    // optimizer can slide into μ → 0 or a negative F_c when all start at once)
     let mut base2 = base;
     let mut nuisance2 = nuisance;
     let mut problem = stage1;
     let mut report = r1;
-    let stages: Vec<Vec<usize>> = if free.contains(&1) && free.len() > 1 {
-        vec![
-            free.iter().copied().filter(|&j| j != 1).collect(),
-            free.clone(),
-        ]
-    } else {
-        vec![free.clone()]
-    };
+    // stages: the gain and the gravity residual (nearly linear in the data), then every
+    // parameter but the lag, then everything (each stage with the free ones among them)
+    let mut stages: Vec<Vec<usize>> = Vec::new();
+    for set in [&[0usize, 2][..], &[0, 2, 3, 4, 5], &[0, 1, 2, 3, 4, 5]] {
+        let st: Vec<usize> = free.iter().copied().filter(|j| set.contains(j)).collect();
+        if !st.is_empty() && stages.last() != Some(&st) {
+            stages.push(st);
+        }
+    }
     for stage_free in stages {
         let mut theta0: Vec<f64> = stage_free.iter().map(|&j| to_fit(j, base2[j])).collect();
         theta0.extend(&nuisance2);
@@ -686,6 +729,24 @@ pub fn identify(logs: &[Log], s: &Scenario, opts: &IdentifyOptions) -> Result<Id
             note,
         });
     }
+    let (mut sq, mut cnt) = (0.0, 0usize);
+    for l in logs {
+        for w in l.x.windows(3) {
+            let d = w[2] - 2.0 * w[1] + w[0];
+            sq += d * d;
+            cnt += 1;
+        }
+    }
+    let noise_floor = (sq / cnt.max(1) as f64 / 6.0).sqrt();
+    let residual_rms = (ssr / m as f64).sqrt() / RESIDUAL_SCALE;
+    if residual_rms > (1.0 + NOISE_FLOOR_MARGIN) * noise_floor {
+        warnings.push(format!(
+            "the residual RMS {} m exceeds the logs' noise floor {} m by {:.0} %: the fit leaves more than sensor noise (a model that misses something, or a local minimum: try --fix or a starting scenario closer to the rig)",
+            crate::fmt::compact(residual_rms),
+            crate::fmt::compact(noise_floor),
+            100.0 * (residual_rms / noise_floor - 1.0)
+        ));
+    }
     let mut scenario = params_to_scenario(s, opts.mass, &p, s.sensor.rate);
     scenario.name = format!("{}-identified", s.name);
     let mut fits = Vec::new();
@@ -713,7 +774,8 @@ pub fn identify(logs: &[Log], s: &Scenario, opts: &IdentifyOptions) -> Result<Id
         mass: opts.mass,
         parameters,
         scenario,
-        residual_rms: (ssr / m as f64).sqrt() / RESIDUAL_SCALE,
+        residual_rms,
+        noise_floor,
         samples: m,
         windows: windows.len(),
         fitted_values: n,
@@ -722,6 +784,8 @@ pub fn identify(logs: &[Log], s: &Scenario, opts: &IdentifyOptions) -> Result<Id
         correlation: corr,
         correlation_names: free.iter().map(|&j| PARAMETERS[j].0).collect(),
         warnings,
+        cogging_period: s.disturbance.cogging_period,
+        cogging_period_search: Vec::new(),
         fits,
     })
 }

@@ -54,16 +54,55 @@ pub fn render(id: &Identification, width: usize) -> String {
     }
     out.push_str(&t.render(width));
     out.push_str(&format!(
-        "residual RMS {} m ({} optimizer evaluations)\n",
+        "residual RMS {} m, noise floor of the logs {} m ({} optimizer evaluations)\n",
         num(id.residual_rms),
+        num(id.noise_floor),
         id.evaluations
     ));
+    if !id.cogging_period_search.is_empty() {
+        let scan: Vec<String> = id
+            .cogging_period_search
+            .iter()
+            .map(|(p, r)| format!("{} m: {} m,", num(*p), num(*r)))
+            .collect();
+        let line = format!(
+            "cogging period searched: {} m has the smallest residual RMS (period: RMS) {}",
+            num(id.cogging_period),
+            scan.join(" ").trim_end_matches(',')
+        );
+        let ws = words(&line);
+        out.push_str(&fill(ws.iter().map(String::as_str), "", "  ", width));
+    }
     for w in &id.warnings {
         let line = format!("WARNING: {w}");
         let ws = words(&line);
         out.push_str(&fill(ws.iter().map(String::as_str), "", "  ", width));
     }
     out
+}
+
+/// `MIN:MAX:N` as N equally spaced values.
+fn period_grid(spec: &str) -> Result<Vec<f64>> {
+    let bad = || {
+        CliError::bad(format!(
+            "--cogging-period-search {spec}: expected MIN:MAX:N with 0 < MIN < MAX [m] and 2 <= N <= 100"
+        ))
+    };
+    let parts: Vec<&str> = spec.split(':').collect();
+    let [lo, hi, n] = parts.as_slice() else {
+        return Err(bad());
+    };
+    let (lo, hi): (f64, f64) = (
+        lo.parse().map_err(|_| bad())?,
+        hi.parse().map_err(|_| bad())?,
+    );
+    let n: usize = n.parse().map_err(|_| bad())?;
+    if !(lo > 0.0 && hi > lo && hi.is_finite() && (2..=100).contains(&n)) {
+        return Err(bad());
+    }
+    Ok((0..n)
+        .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+        .collect())
 }
 
 /// Runs the command.
@@ -75,6 +114,10 @@ pub fn run(a: IdentifyArgs) -> Result<()> {
         mass: a.mass,
         window: a.window,
         fixed: a.fix.clone(),
+        cogging_periods: match &a.cogging_period_search {
+            Some(spec) => period_grid(spec)?,
+            None => Vec::new(),
+        },
     };
     let id = identify(&logs, &scenario, &opts)?;
     // the identified scenario must be one the simulator accepts
