@@ -791,9 +791,13 @@ fn identify_at(logs: &[Log], s: &Scenario, opts: &IdentifyOptions) -> Result<Ide
 }
 
 /// Welch amplitude spectral density of `x` at `rate`: (Hz, unit/√Hz), Hann segments of
-/// `seg` samples with half overlap (one shorter segment for short signals).
+/// `seg` samples (a power of two; shorter for short signals) with half overlap.
 pub fn welch(x: &[f64], rate: f64, seg: usize) -> Vec<(f64, f64)> {
-    let seg = seg.min(x.len());
+    // a power of two (the FFT's length), at most the signal's
+    let mut seg = seg.min(x.len()).max(1);
+    if !seg.is_power_of_two() {
+        seg = seg.next_power_of_two() / 2;
+    }
     if seg < 8 {
         return Vec::new();
     }
@@ -803,19 +807,18 @@ pub fn welch(x: &[f64], rate: f64, seg: usize) -> Vec<(f64, f64)> {
     let wss: f64 = w.iter().map(|v| v * v).sum();
     let bins = seg / 2 + 1;
     let mut psd = vec![0.0; bins];
-    let fft = rustfft::FftPlanner::<f64>::new().plan_fft_forward(seg);
-    let mut buf = vec![rustfft::num_complex::Complex::new(0.0, 0.0); seg];
+    let mut buf = vec![(0.0, 0.0); seg];
     let mut count = 0;
     let mut start = 0;
     while start + seg <= x.len() {
         let s = &x[start..start + seg];
         let mean = s.iter().sum::<f64>() / seg as f64;
         for ((b, v), wk) in buf.iter_mut().zip(s).zip(&w) {
-            *b = rustfft::num_complex::Complex::new((v - mean) * wk, 0.0);
+            *b = ((v - mean) * wk, 0.0);
         }
-        fft.process(&mut buf);
-        for (p, c) in psd.iter_mut().zip(&buf) {
-            *p += c.norm_sqr() / (rate * wss);
+        smcbench_sim::fft::fft_forward(&mut buf);
+        for (p, (re, im)) in psd.iter_mut().zip(&buf) {
+            *p += (re * re + im * im) / (rate * wss);
         }
         count += 1;
         start += seg / 2;

@@ -6,10 +6,10 @@ mod compare;
 mod config;
 mod design;
 mod identify;
-
 mod replay;
 mod run;
 mod sweep;
+mod tuner;
 
 use std::io::{IsTerminal, Write};
 use std::sync::Mutex;
@@ -34,6 +34,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Bench(a) => bench::run(a),
         Command::Replay(a) => replay::run(a),
         Command::Identify(a) => identify::run(a),
+        Command::Tuner(a) => tuner::run(a),
     }
 }
 
