@@ -121,12 +121,18 @@ pub fn run(a: IdentifyArgs) -> Result<()> {
     };
     let id = identify(&logs, &scenario, &opts)?;
     // the identified scenario must be one the simulator accepts
+    ensure_dir(&a.out)?;
+    let json = serde_json::to_vec_pretty(&id).map_err(|e| CliError::fail(e.to_string()))?;
+    write_atomic(&a.out.join("identified.json"), &json)?;
+    smcbench_report::rig::write_identify(&a.out, &id)?;
+    // identified.toml only for a scenario the simulator accepts; otherwise the fit's files
+    // stay for diagnosis and the command fails naming the rejected value
     let valid = id.scenario.validate().map_err(|e| {
         CliError::fail(format!(
-            "identify: the fitted parameters do not make a valid scenario: {e}"
+            "identify: the fitted parameters do not make a valid scenario ({e}); see {}/report.html and identified.json",
+            a.out.display()
         ))
     })?;
-    ensure_dir(&a.out)?;
     let toml = format!(
         "# identified by smcbench {} from {} (mass {} kg given)\n{}",
         env!("CARGO_PKG_VERSION"),
@@ -139,9 +145,6 @@ pub fn run(a: IdentifyArgs) -> Result<()> {
         valid.to_toml()
     );
     write_atomic(&a.out.join("identified.toml"), toml.as_bytes())?;
-    let json = serde_json::to_vec_pretty(&id).map_err(|e| CliError::fail(e.to_string()))?;
-    write_atomic(&a.out.join("identified.json"), &json)?;
-    smcbench_report::rig::write_identify(&a.out, &id)?;
     if a.json {
         super::print_json(&id)
     } else {
