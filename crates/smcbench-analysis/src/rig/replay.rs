@@ -305,3 +305,84 @@ pub fn sample_metrics(samples: &[Sample], s: &ValidScenario) -> Metrics {
     }
     acc.finish(rate)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rig::log::LogFormat;
+
+    fn log_of(trace: &[Sample], true_position: bool) -> Log {
+        Log {
+            origin: "sim".into(),
+            rate: 10_000.0,
+            t0: 0.0,
+            x: trace
+                .iter()
+                .map(|q| if true_position { q.x } else { q.x_meas })
+                .collect(),
+            control: trace.iter().map(|q| q.u_sm).collect(),
+            signal: ControlSignal::USm,
+            format: LogFormat::default(),
+        }
+    }
+
+    #[test]
+    fn a_simulated_run_replays_to_its_metrics_bit_for_bit() {
+        let s = ValidScenario::paper_default();
+        for kind in [ControllerKind::Tsm, ControllerKind::EsSosmc] {
+            let mut trace = Vec::new();
+            let m = Engine::new(&s, kind).unwrap().run(3, &mut trace);
+            let sc = scenario_for(&log_of(&trace, true), &s).unwrap();
+            let r = log_metrics(&log_of(&trace, true), &sc);
+            assert_eq!(infer_controller(&log_of(&trace, true), 1.61), kind);
+            assert_eq!(
+                (r.energy, r.energy_total, r.on_fraction, r.commutations),
+                (m.energy, m.energy_total, m.on_fraction, m.commutations)
+            );
+            assert_eq!(
+                (r.settling_time, r.ss_rms, r.ss_max),
+                (m.settling_time, m.ss_rms, m.ss_max)
+            );
+            assert_eq!(
+                (r.chatter_freq, r.chatter_amp),
+                (m.chatter_freq, m.chatter_amp)
+            );
+            assert_eq!(r.energy_series, m.energy_series);
+            // the measured position: the measured-error metrics are the run's
+            let q = log_metrics(&log_of(&trace, false), &sc);
+            assert_eq!(
+                (q.ss_rms_measured, q.ss_max_measured),
+                (m.ss_rms_measured, m.ss_max_measured)
+            );
+            assert_eq!(q.ss_rms, q.ss_rms_measured);
+            // and the simulated samples' own replay metrics agree with it
+            assert_eq!(sample_metrics(&trace, &sc).ss_rms, q.ss_rms);
+        }
+    }
+
+    #[test]
+    fn findings_need_one_tsm_and_one_es_sosmc_log() {
+        let s = ValidScenario::paper_default();
+        let logs: Vec<Log> = [ControllerKind::Tsm, ControllerKind::EsSosmc]
+            .iter()
+            .map(|&k| {
+                let mut trace = Vec::new();
+                Engine::new(&s, k).unwrap().run(1, &mut trace);
+                log_of(&trace, false)
+            })
+            .collect();
+        let r = replay(logs.clone(), &s, &[]).unwrap();
+        assert_eq!(r.findings.as_ref().map(Vec::len), Some(5));
+        assert_eq!(r.logs[0].summary.controller, "tsm");
+        assert_eq!(r.logs[1].summary.controller_from, "levels");
+        // the scenario's own run beside each log, same seed: the same energy
+        assert_eq!(
+            r.logs[0].summary.simulation_energy,
+            r.logs[0].summary.energy
+        );
+        // two logs called TSM: no findings
+        let r = replay(logs, &s, &[None, Some(ControllerKind::Tsm)]).unwrap();
+        assert!(r.findings.is_none());
+        assert_eq!(r.logs[1].summary.controller_from, "given");
+    }
+}
