@@ -324,17 +324,17 @@ pub struct IdentifyArgs {
     /// The scenario the fit starts from; identified.toml is it with the fitted values.
     #[command(flatten)]
     pub scenario: ScenarioArgs,
-    /// The mover mass m [kg] (input-to-position data fix K/m, not m).
+    /// The mover mass m \[kg\] (input-to-position data fix K/m, not m).
     #[arg(long)]
     pub mass: f64,
-    /// Length of the multiple-shooting windows [s].
+    /// Length of the multiple-shooting windows \[s\].
     #[arg(long, default_value_t = 0.1)]
     pub window: f64,
     /// Parameters held at the scenario's value, comma-separated (gain, lag,
     /// gravity_residual, coulomb, viscous, cogging).
     #[arg(long, value_delimiter = ',')]
     pub fix: Vec<String>,
-    /// Search the cogging period [m] instead of taking the scenario's: `MIN:MAX:N` (N equally
+    /// Search the cogging period \[m\] instead of taking the scenario's: `MIN:MAX:N` (N equally
     /// spaced candidates, one fit each; the smallest residual wins).
     #[arg(long, value_name = "MIN:MAX:N")]
     pub cogging_period_search: Option<String>,

@@ -1,4 +1,4 @@
-//! `smcbench replay`: measured logs through the library's [`replay`]; this module parses the
+//! `smcbench replay`: measured logs through the library's [`replay()`]; this module parses the
 //! flags, prints the table and writes the files.
 
 use smcbench_analysis::fmt::opt;
