@@ -100,11 +100,44 @@ fn counts_are_pluralized_and_the_rate_is_per_second() {
     assert!(o.status.success(), "{}", stderr(&o));
     let out = stdout(&o);
     assert!(
-        out.contains("2 cells x 1 seed = 2 runs; 2 runs now in "),
+        out.contains("2 cells x 1 seed = 2 runs; 2 runs simulated now in "),
         "{out}"
     );
     assert!(
         out.contains(" runs/s on 1 thread), 0 were already done"),
+        "{out}"
+    );
+}
+
+#[test]
+fn the_sweep_rate_counts_only_simulated_runs() {
+    // β₂ = 0.95 > β₁: refused by validation, listed apart, not in runs/s
+    let o = with_columns(
+        None,
+        &[
+            "sweep",
+            "--param",
+            "controller.beta2=0.1,0.95",
+            "--seeds",
+            "3",
+            "--threads",
+            "1",
+            "--out",
+            "s",
+            "--set",
+            "duration=0.1",
+            "--set",
+            "metrics.steady_from=0.05",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(
+        out.contains("2 cells x 3 seeds = 6 runs; 3 runs simulated now in "),
+        "{out}"
+    );
+    assert!(
+        out.contains(" thread), 3 runs refused by validation, 0 were already done"),
         "{out}"
     );
 }
