@@ -14,14 +14,18 @@ def blocks():
     return re.findall(r"```python\n(.*?)```", section, re.S)
 
 
-def test_readme_api_tour_runs():
+def test_readme_api_tour_runs(tmp_path, monkeypatch):
+    # the tour writes a sweep directory (out="b1"): in a scratch directory, not the checkout
+    monkeypatch.chdir(tmp_path)
     ns = {}
     exec(compile(blocks()[0], "README.md (Python tour)", "exec"), ns)
     assert ns["r"].metrics["seed"] == 3
     assert ns["rows"].nrows == 10 * 2 * 10
+    assert (tmp_path / "b1" / "results.csv").is_file()
 
 
-def test_readme_dask_example_runs_and_equals_a_local_sweep():
+def test_readme_dask_example_runs_and_equals_a_local_sweep(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
     ns = {}
     code = blocks()[1]
     exec(compile(code, "README.md (Dask)", "exec"), ns)
