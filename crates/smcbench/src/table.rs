@@ -244,6 +244,42 @@ pub fn count(n: impl Into<u64>, singular: &str, plural: &str) -> String {
     format!("{n} {}", if n == 1 { singular } else { plural })
 }
 
+/// One finding as the terminal shows it: its number, title and verdict (with `share` of seeds
+/// when given), then its values, each wrapped to `width`.
+pub fn finding(f: &smcbench_analysis::findings::Finding, share: bool, width: usize) -> String {
+    let mut line = format!(
+        "{}. {} — {}",
+        f.id,
+        f.title,
+        if f.holds { "HOLDS" } else { "does not hold" }
+    );
+    if share {
+        line.push_str(&format!(" (share of seeds: {:.0} %)", 100.0 * f.share));
+    }
+    let mut out = fill(
+        words(&line).iter().map(String::as_str),
+        "  ",
+        "     ",
+        width,
+    );
+    let vals: Vec<String> = f
+        .values
+        .iter()
+        .enumerate()
+        .map(|(i, (k, v))| {
+            let sep = if i + 1 < f.values.len() { "," } else { "" };
+            format!("{k} = {}{sep}", smcbench_analysis::fmt::opt(*v))
+        })
+        .collect();
+    out.push_str(&fill(
+        vals.iter().map(String::as_str),
+        "     ",
+        "     ",
+        width,
+    ));
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -8,7 +8,7 @@ use smcbench_sim::METRICS;
 
 use crate::cli::CompareArgs;
 use crate::error::Result;
-use crate::table::{count, fill, words, Table};
+use crate::table::{count, fill, finding, words, Table};
 
 /// The terminal report, `width` columns wide: metrics side by side, statistics over seeds,
 /// findings.
@@ -73,32 +73,7 @@ pub fn render(summary: &CompareSummary, width: usize) -> String {
         out.push_str("\nfindings (docs/model.md §13)\n");
     }
     for f in &summary.findings {
-        let mut line = format!(
-            "{}. {} — {}",
-            f.id,
-            f.title,
-            if f.holds { "HOLDS" } else { "does not hold" }
-        );
-        if summary.seeds.len() > 1 {
-            line.push_str(&format!(" (share of seeds: {:.0} %)", 100.0 * f.share));
-        }
-        let w = words(&line);
-        out.push_str(&fill(w.iter().map(String::as_str), "  ", "     ", width));
-        let vals: Vec<String> = f
-            .values
-            .iter()
-            .enumerate()
-            .map(|(i, (k, v))| {
-                let sep = if i + 1 < f.values.len() { "," } else { "" };
-                format!("{k} = {}{sep}", opt(*v))
-            })
-            .collect();
-        out.push_str(&fill(
-            vals.iter().map(String::as_str),
-            "     ",
-            "     ",
-            width,
-        ));
+        out.push_str(&finding(f, summary.seeds.len() > 1, width));
     }
     if !summary.robustness.is_empty() && !summary.findings.is_empty() {
         out.push_str("\nrobustness: share of seeds for which each finding holds\n");

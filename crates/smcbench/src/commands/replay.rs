@@ -7,7 +7,7 @@ use smcbench_analysis::rig::{replay, Replay};
 
 use crate::cli::ReplayArgs;
 use crate::error::{CliError, Result};
-use crate::table::{fill, words, Table};
+use crate::table::{fill, finding, words, Table};
 
 /// The rows of the table: (name, unit, value per log).
 type Getter = fn(&smcbench_analysis::rig::ReplaySummary) -> Option<f64>;
@@ -84,29 +84,7 @@ pub fn render(r: &Replay, width: usize) -> String {
         Some(fs) => {
             out.push_str("\nfindings from the logs (logged position in place of the true one)\n");
             for f in fs {
-                let line = format!(
-                    "{}. {} — {}",
-                    f.id,
-                    f.title,
-                    if f.holds { "HOLDS" } else { "does not hold" }
-                );
-                let w = words(&line);
-                out.push_str(&fill(w.iter().map(String::as_str), "  ", "     ", width));
-                let vals: Vec<String> = f
-                    .values
-                    .iter()
-                    .enumerate()
-                    .map(|(i, (k, v))| {
-                        let sep = if i + 1 < f.values.len() { "," } else { "" };
-                        format!("{k} = {}{sep}", opt(*v))
-                    })
-                    .collect();
-                out.push_str(&fill(
-                    vals.iter().map(String::as_str),
-                    "     ",
-                    "     ",
-                    width,
-                ));
+                out.push_str(&finding(f, false, width));
             }
         }
     }
