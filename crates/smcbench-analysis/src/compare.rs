@@ -26,7 +26,7 @@ use smcbench_sim::{ControllerKind, Metrics, RunSummary, Sample, Scenario, ValidS
 use crate::contender::{check_contenders, Contender, Runner};
 use crate::error::{Error, Result};
 use crate::findings::{combine, evaluate_findings, Finding};
-use crate::harmonic::{harmonic_balance, HarmonicBalance};
+use crate::harmonic::{harmonic_balance_of, HarmonicBalance};
 use crate::progress::{in_pool, Progress};
 use crate::stats::Stats;
 
@@ -354,15 +354,7 @@ fn compare_in_pool(
         );
     }
     let findings = findings_of(&runs);
-    let c = &s.controller;
-    let prediction = harmonic_balance(
-        c.beta1,
-        c.beta2,
-        s.plant.lag,
-        s.plant.gain / s.plant.mass,
-        c.amplitude,
-    )
-    .ok();
+    let prediction = harmonic_balance_of(s).ok();
     let mut robustness = Vec::new();
     if opts.robustness {
         for (id, description, set) in variants() {

@@ -95,6 +95,19 @@ pub fn harmonic_balance(
     })
 }
 
+/// [`harmonic_balance`] for a scenario's loop: its controller's β₁, β₂ and U, its plant's
+/// lag μ and gain K/m (the one place that maps a scenario onto the balance).
+pub fn harmonic_balance_of(s: &smcbench_sim::Scenario) -> Result<HarmonicBalance, AnalysisError> {
+    let c = &s.controller;
+    harmonic_balance(
+        c.beta1,
+        c.beta2,
+        s.plant.lag,
+        s.plant.gain / s.plant.mass,
+        c.amplitude,
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -26,7 +26,7 @@ pub use compare::{compare, CompareOptions, CompareSummary, Comparison};
 pub use contender::{Contender, CustomController};
 pub use error::{Error, Result};
 pub use findings::{evaluate_findings, Finding};
-pub use harmonic::{harmonic_balance, HarmonicBalance};
+pub use harmonic::{harmonic_balance, harmonic_balance_of, HarmonicBalance};
 pub use progress::Progress;
 pub use stats::{Moments, Stats};
 pub use sweep::{run_sweep, SweepDef, SweepOptions};

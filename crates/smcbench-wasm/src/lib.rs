@@ -26,7 +26,7 @@ mod trace;
 use serde::Serialize;
 use serde_json::{json, Value};
 use smcbench_analysis::evaluate::{design, DesignRequest};
-use smcbench_analysis::{evaluate_findings, harmonic_balance};
+use smcbench_analysis::{evaluate_findings, harmonic_balance_of};
 use smcbench_sim::{ControllerKind, Engine, Metrics, Scenario, ValidScenario};
 
 pub use hash::{parse_hash, HashState};
@@ -206,14 +206,7 @@ fn evaluate(base: &str, hash: &str) -> Result<Value, Vec<KeyError>> {
         scenario: Some(scenario.clone()),
         ..Default::default()
     });
-    let c = &scenario.controller;
-    let hb = harmonic_balance(
-        c.beta1,
-        c.beta2,
-        scenario.plant.lag,
-        scenario.plant.gain / scenario.plant.mass,
-        c.amplitude,
-    );
+    let hb = harmonic_balance_of(&scenario);
     let keys: Vec<(String, String)> = hash::SCENARIO_KEYS
         .iter()
         .map(|k| (k.to_string(), scenario.value_text(k)))
