@@ -2,8 +2,9 @@
 
 The same library as the ``smcbench`` command line, so every number is bit-identical to the
 CLI's (``run --json``, ``compare --json``, ``sweep``'s ``results.csv``). Units are SI: positions
-in m, velocities in m/s, times in s, voltages in V, forces in N, frequencies in Hz and the
-energy E = T_s·Σ|u_sm| in V·s.
+in m, velocities in m/s, times in s, voltages in V, forces in N, frequencies in Hz (but
+``chatter_freq``, an angular frequency, in rad/s; ``chatter_freq_hz`` in Hz) and the energy
+E = T_s·Σ|u_sm| in V·s.
 
 >>> import smcbench
 >>> s = smcbench.Scenario.default().set("controller.beta1", 0.9)
@@ -19,6 +20,7 @@ message the CLI prints.
 from __future__ import annotations
 
 import json as _json
+import os as _os
 from typing import Any, Callable, Dict, Iterable, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as _np
@@ -54,7 +56,8 @@ class Run:
 
     ``metrics``: the summary, exactly the object of ``smcbench run --json`` (same keys, same
     values bit for bit): ``energy`` [V·s], ``settling_time`` [s] (None when the run never
-    settled), ``ss_max``/``ss_rms`` [m], ``chatter_freq`` [Hz], …, the scenario and the seed.
+    settled), ``ss_max``/``ss_rms`` [m], ``chatter_freq`` [rad/s] (``chatter_freq_hz`` the
+    same in Hz), …, the scenario and the seed.
 
     ``trace``: the columns of ``trace.csv`` as 1-D numpy arrays, one entry per control sample:
     t [s], x [m], xdot [m/s], force [N], x_meas [m], w [m/s], sigma [m], sigma_m [m], u_sm [V],
@@ -94,19 +97,25 @@ class Run:
 
 def run(
     scenario: Scenario,
-    controller: Optional[ControllerSpec] = "es-sosmc",
-    seed: Optional[int] = 1,
+    controller: Optional[ControllerSpec] = None,
+    seed: Optional[int] = None,
     trace: bool = True,
 ) -> Run:
-    """One closed-loop run of ``controller`` on ``scenario`` with ``seed``.
+    """One closed-loop run of ``controller`` on ``scenario`` with ``seed``, as
+    ``smcbench run --json --scenario FILE`` runs the scenario's file: by default the
+    scenario's own ``controller.kind`` and ``seed``; arguments given here take precedence.
 
-    ``controller``: a built-in name (``smcbench.controllers()``), None for the scenario's
-    ``controller.kind``, or your own law as a Python callable ``f(e, w) -> u`` (e [m], w [m/s],
-    u [V], clipped to ±U; a ``reset()`` method, if any, is called before the run), also as
-    ``(name, f)``. A Python law is called with the GIL held at every sample: expect about
-    1 µs per sample instead of about 0.1 µs.
+    ``controller``: a built-in name (``smcbench.controllers()``), None (default) for the
+    scenario's ``controller.kind``, or your own law as a Python callable ``f(e, w) -> u``
+    (e [m], w [m/s], u [V], clipped to ±U; a ``reset()`` method, if any, is called before the
+    run), also as ``(name, f)``; its name must be non-empty and none of the built-in names
+    (ValueError, as in ``compare``). A Python law is called with the GIL held at every
+    sample: expect about 1 µs per sample instead of about 0.1 µs. Its summary cannot be
+    reloaded as a scenario (``Scenario.from_toml``/``from_dict`` refuse it: the law is not in
+    the file).
 
-    ``seed``: the seed of every random stream (None: the scenario's ``seed``).
+    ``seed``: the seed of every random stream, an integer in 0 ..= 2⁶⁴−1 (numpy integers
+    too; out of range a ValueError); None (default): the scenario's ``seed``.
     ``trace``: keep every sample (``Run.trace``); False is faster and needs no memory.
     """
     text, columns, seconds = _smcbench.run(scenario, controller, seed, trace)
@@ -124,46 +133,23 @@ def compare(
     scenario's seed, statistics over the seeds, the five findings and (``robustness``) the
     findings under the scenario variants. Returns the object of ``smcbench compare --json``.
 
-    ``controllers`` may mix built-in names and Python callables ``f(e, w) -> u`` (see ``run``).
-    ``threads``: worker threads (None: all cores).
+    ``controllers``: a sequence (list or tuple; a lone string is refused with TypeError) that
+    may mix built-in names and Python callables ``f(e, w) -> u`` (see ``run``).
+    ``seeds``, ``threads``: integers (numpy integers too). ``threads``: worker threads
+    (None: all cores). Ctrl-C stops the call within a moment (KeyboardInterrupt), Python
+    controllers too.
     """
-    return _json.loads(_smcbench.compare(scenario, list(controllers), seeds, robustness, threads))
-
-
-def _toml_literal(v: Any) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (int, _np.integer)):
-        return str(int(v))
-    if isinstance(v, (float, _np.floating)):
-        return repr(float(v))
-    if isinstance(v, str):
-        return v
-    raise ValueError(f"sweep value {v!r}: allowed a bool, int, float or str")
+    return _json.loads(_smcbench.compare(scenario, controllers, seeds, robustness, threads))
 
 
 def param_specs(params: Union[Mapping[str, Any], Iterable[str]]) -> list:
-    """The CLI's ``--param`` specs of a ``params`` mapping: a tuple ``(start, stop, n)`` is the
-    range ``key=start:stop:n`` (n evenly spaced values, both ends included), a list is
-    ``key=v1,v2,…``; a string is taken as the spec's right-hand side."""
-    if not isinstance(params, Mapping):
-        return [str(p) for p in params]
-    out = []
-    for key, v in params.items():
-        if isinstance(v, tuple):
-            if len(v) != 3:
-                raise ValueError(
-                    f"--param {key}: a tuple is (start, stop, n), got {len(v)} items"
-                )
-            a, b, n = v
-            out.append(f"{key}={_toml_literal(a)}:{_toml_literal(b)}:{_toml_literal(n)}")
-        elif isinstance(v, str):
-            out.append(f"{key}={v}")
-        elif isinstance(v, (list, _np.ndarray, range)):
-            out.append(f"{key}=" + ",".join(_toml_literal(x) for x in v))
-        else:
-            out.append(f"{key}={_toml_literal(v)}")
-    return out
+    """The CLI's ``--param`` specs of a ``params`` mapping, as the sweep's manifest records
+    them: a tuple ``(start, stop, n)`` is the range ``key=start:stop:n`` (n evenly spaced
+    values, both ends included), a list (or numpy array, range) is ``key=v1,v2,…`` with each
+    value kept with its type (strings quoted when they are not bare words, e.g. ``"1"``);
+    a string is taken as the spec's right-hand side. A list of specs is checked and given
+    back."""
+    return _smcbench.param_specs(params)
 
 
 class Rows(dict):
@@ -214,32 +200,30 @@ def sweep(
     scenario: Scenario,
     params: Union[Mapping[str, Any], Iterable[str]],
     seeds: int = 1,
-    out: Optional[str] = None,
-    shard: Optional[Tuple[int, int]] = None,
+    out: Optional[Union[str, bytes, "_os.PathLike"]] = None,
+    shard: Optional[Union[Tuple[int, int], str]] = None,
     threads: Optional[int] = None,
 ) -> Rows:
     """A grid over scenario keys × seeds, on every core (``smcbench sweep``).
 
     ``params``: ``{"controller.beta1": (0.5, 0.95, 10), "controller.beta2": [0.0, 0.1]}`` —
-    a tuple ``(start, stop, n)`` is ``key=start:stop:n``, a list is ``key=v1,v2,…`` (the first
-    key varies slowest). ``seeds``: seeds s … s+seeds−1 from the scenario's seed per cell.
+    a tuple ``(start, stop, n)`` is ``key=start:stop:n``, a list is the values as they are
+    (the first key varies slowest): each value keeps its Python type, so a string is one
+    value (commas and all), ``"1"`` is a string, ``True`` a bool (and a swept bool key comes
+    back as a bool column). A string instead of a list is the ``--param`` right-hand side;
+    a list of ``--param`` specs works too. ``seeds``: seeds s … s+seeds−1 from the
+    scenario's seed per cell.
 
-    ``out``: a directory that gets the CLI's files (manifest.json, results.csv, cells.csv and,
-    for two range keys, the heat maps); a sweep already there is resumed (an interrupted call,
-    e.g. by Ctrl-C, leaves only complete rows). Without ``out`` a temporary directory is used.
-    ``shard=(i, n)``: only the runs with id mod n = i−1 (as ``--shard i/n``).
+    ``out``: a directory (str, bytes or os.PathLike) that gets the CLI's files
+    (manifest.json, results.csv, cells.csv and, for two range keys, the heat maps); a sweep
+    already there is resumed (an interrupted call, e.g. by Ctrl-C, leaves only complete
+    rows). Without ``out`` a temporary directory is used.
+    ``shard=(i, n)`` or ``"i/n"``: only the runs with id mod n = i−1 (as ``--shard i/n``).
 
     Returns the rows (``Rows``, a dict of numpy arrays) sorted by (cell, seed): the same rows
     whatever the thread count, shard or order.
     """
-    cols, report = _smcbench.sweep(
-        scenario,
-        param_specs(params),
-        seeds,
-        None if out is None else str(out),
-        None if shard is None else (int(shard[0]), int(shard[1])),
-        threads,
-    )
+    cols, report = _smcbench.sweep(scenario, params, seeds, out, shard, threads)
     return Rows(cols, report)
 
 

@@ -1,4 +1,6 @@
-"""Type stubs of ``smcbench`` (units: m, m/s, s, V, N, Hz, V·s)."""
+"""Type stubs of ``smcbench`` (units: m, m/s, s, V, N, Hz, V·s; ``chatter_freq`` in rad/s)."""
+
+import os
 
 from typing import Any, Callable, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
 
@@ -53,12 +55,13 @@ class Rows(Dict[str, np.ndarray]):
 
 def run(
     scenario: Scenario,
-    controller: Optional[ControllerSpec] = "es-sosmc",
-    seed: Optional[int] = 1,
+    controller: Optional[ControllerSpec] = None,
+    seed: Optional[int] = None,
     trace: bool = True,
 ) -> Run:
     """One closed-loop run (``smcbench run --json``); ``controller`` a built-in name, None
-    (the scenario's kind) or a Python callable ``f(e [m], w [m/s]) -> u [V]`` (slower)."""
+    (default: the scenario's ``controller.kind``) or a Python callable
+    ``f(e [m], w [m/s]) -> u [V]`` (slower); ``seed`` None (default: the scenario's seed)."""
 
 def compare(
     scenario: Scenario,
@@ -76,8 +79,8 @@ def sweep(
     scenario: Scenario,
     params: Union[Mapping[str, ParamValues], Iterable[str]],
     seeds: int = 1,
-    out: Optional[str] = None,
-    shard: Optional[Tuple[int, int]] = None,
+    out: Optional[Union[str, bytes, "os.PathLike[str]", "os.PathLike[bytes]"]] = None,
+    shard: Optional[Union[Tuple[int, int], str]] = None,
     threads: Optional[int] = None,
 ) -> Rows:
     """A grid over scenario keys × seeds (``smcbench sweep``): rows sorted by (cell, seed);

@@ -1,7 +1,7 @@
 """Type stubs of the extension module (see ``smcbench`` for the documented API)."""
 import os
 
-from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -20,21 +20,26 @@ class Scenario:
     def default() -> "Scenario":
         """The paper's experiment (Sec. IV): the embedded default scenario."""
     @staticmethod
-    def from_toml(path: Union[str, "os.PathLike[str]"]) -> "Scenario":
+    def from_toml(path: Union[str, bytes, "os.PathLike[str]", "os.PathLike[bytes]"]) -> "Scenario":
         """A TOML scenario file (absent keys take the defaults) or a ``summary.json``.
-        Raises ValueError (file, line, key, value, allowed range) or OSError."""
+        Raises ValueError (file, line, key, value, allowed range) or OSError; ValueError for
+        the summary of a custom (Python) controller, which the file cannot restore."""
     @staticmethod
     def from_dict(d: Dict[str, Any]) -> "Scenario":
-        """A (possibly partial) dict in the layout of ``to_dict()``."""
+        """A (possibly partial) dict in the layout of ``to_dict()`` (or a summary). A
+        non-finite float raises ValueError naming its key; numpy scalars are taken as
+        numbers; a custom controller's summary is refused (ValueError)."""
     def to_dict(self) -> Dict[str, Any]:
-        """Every key as a nested dict (sections are dicts)."""
+        """Every key as a nested dict (sections are dicts); the seed an int.
+        ``Scenario.from_dict`` of it gives this scenario back."""
     def to_toml(self) -> str:
         """TOML in the layout of the default file with its unit comments."""
     def set(self, key: str, value: Union[bool, int, float, str]) -> "Scenario":
         """Sets ``"section.key"`` (the keys of ``--set``) in place; returns self. Unknown keys
-        and wrong types raise ValueError now, ranges at ``validate()``."""
+        and wrong types raise ValueError now, ranges at ``validate()``. Integers are taken
+        as integers (numpy integers too); ``seed`` in 0 ..= 2⁶⁴−1."""
     def get(self, key: str) -> Any:
-        """The value of ``"section.key"`` or ``"key"``."""
+        """The value of ``"section.key"`` or ``"key"`` (``"seed"``: always an int)."""
     def validate(self) -> "Scenario":
         """Checks every value; raises ValueError with the CLI's message; returns self."""
     def copy(self) -> "Scenario":
@@ -60,27 +65,34 @@ class Controller:
     def reset(self) -> None:
         """Back to the state before the first sample."""
 
+_Params = Union[Mapping[str, Any], Sequence[str]]
+_Path = Union[str, bytes, "os.PathLike[str]", "os.PathLike[bytes]"]
+
 def run(
     scenario: Scenario,
-    controller: Optional[_ControllerSpec],
-    seed: Optional[int],
-    trace: bool,
+    controller: Optional[_ControllerSpec] = None,
+    seed: Optional[int] = None,
+    trace: bool = True,
 ) -> Tuple[str, Optional[Dict[str, "np.ndarray"]], float]: ...
 def compare(
     scenario: Scenario,
     controllers: Sequence[_ControllerSpec],
-    seeds: int = 1,
+    seeds: Optional[int] = None,
     robustness: bool = True,
     threads: Optional[int] = None,
 ) -> str: ...
 def sweep(
     scenario: Scenario,
-    params: List[str],
-    seeds: int = 1,
-    out: Optional[str] = None,
-    shard: Optional[Tuple[int, int]] = None,
+    params: _Params,
+    seeds: Optional[int] = None,
+    out: Optional[_Path] = None,
+    shard: Optional[Union[Tuple[int, int], str]] = None,
     threads: Optional[int] = None,
 ) -> Tuple[Dict[str, "np.ndarray"], Dict[str, Any]]: ...
+def sweep_runs(scenario: Scenario, params: _Params, seeds: Optional[int] = None) -> int:
+    """The number of runs (cells × seeds) of the sweep, its grid checked as ``sweep`` does."""
+def param_specs(params: _Params) -> List[str]:
+    """The ``--param`` specs of ``params`` as the sweep's manifest records them."""
 def design(
     d_over_u: Optional[float] = None,
     beta1: Optional[float] = None,

@@ -18,18 +18,19 @@ without Dask, use the CLI's ``smcbench sweep --shard I/N`` and ``smcbench merge`
 
 from __future__ import annotations
 
+import operator
 from typing import Any, Iterable, Mapping, Optional, Union
 
 import numpy as np
 
 import smcbench as _smc
 
-__all__ = ["sweep", "run_shard", "combine"]
+__all__ = ["sweep", "run_shard", "combine", "shard_count"]
 
 
 def run_shard(
     scenario: "_smc.Scenario",
-    specs: list,
+    specs: Union[Mapping[str, Any], Iterable[str]],
     seeds: int,
     index: int,
     count: int,
@@ -37,7 +38,8 @@ def run_shard(
     version: Optional[str] = None,
 ) -> dict:
     """One shard (``index`` of ``count``, 1-based) of a sweep, in a temporary directory on the
-    worker: its rows as a plain dict of numpy arrays (the task's result)."""
+    worker: its rows as a plain dict of numpy arrays (the task's result). ``specs``: the
+    ``params`` of ``smcbench.sweep`` (a mapping, its values typed, or ``--param`` specs)."""
     if version is not None and version != _smc.__version__:
         raise RuntimeError(
             f"smcbench {_smc.__version__} on this worker, {version} on the client: install the same version"
@@ -58,26 +60,49 @@ def combine(parts: Iterable[Mapping[str, np.ndarray]]) -> "_smc.Rows":
     return _smc.Rows({k: v[order] for k, v in cols.items()})
 
 
+def shard_count(shards: Optional[int], runs: int, workers: int) -> int:
+    """The number of tasks of a sweep of ``runs`` runs: ``shards`` (an integer ≥ 1; numpy
+    integers too) or, for None, two per worker; never more than ``runs`` (a task with no run
+    would only cost its overhead). Raises ValueError for ``shards`` ≤ 0, TypeError for a
+    non-integer."""
+    if shards is None:
+        n = 2 * max(1, workers)
+    else:
+        if isinstance(shards, bool):
+            raise TypeError(f"shards = {shards!r}: allowed an integer >= 1 or None")
+        try:
+            n = operator.index(shards)
+        except TypeError:
+            raise TypeError(f"shards = {shards!r}: allowed an integer >= 1 or None") from None
+        if n < 1:
+            raise ValueError(f"shards = {n} is out of range: allowed an integer >= 1 or None (two per worker)")
+    return max(1, min(n, runs))
+
+
 def sweep(
     client: Any,
     scenario: "_smc.Scenario",
     params: Union[Mapping[str, Any], Iterable[str]],
     seeds: int = 1,
-    shards: int = 0,
+    shards: Optional[int] = None,
     threads: Optional[int] = None,
 ) -> "_smc.Rows":
     """The sweep of ``smcbench.sweep(scenario, params, seeds)`` as ``shards`` tasks on the
-    ``dask.distributed`` ``client`` (default: two per worker). ``threads``: worker threads per
-    task (None: all cores of the worker). Returns the rows (``smcbench.Rows``) sorted by
-    (cell, seed), identical to the local sweep's."""
-    specs = _smc.param_specs(params)
-    scenario.validate()
-    if shards <= 0:
+    ``dask.distributed`` ``client``: an integer ≥ 1 (ValueError for 0 or less), at most the
+    number of runs (cells × seeds; more would be empty tasks), or None for two per worker.
+    ``threads``: worker threads per task (None: all cores of the worker). Returns the rows
+    (``smcbench.Rows``) sorted by (cell, seed), identical to the local sweep's;
+    ``rows.report["shards"]`` is the number of tasks used."""
+    # the grid is checked here, before any task: the same checks as the local sweep
+    runs = _smc._smcbench.sweep_runs(scenario, params, seeds)
+    specs = dict(params) if isinstance(params, Mapping) else list(params)
+    workers = 1
+    if shards is None:
         try:
-            n_workers = len(client.scheduler_info().get("workers", {}))
+            workers = len(client.scheduler_info().get("workers", {}))
         except Exception:  # pragma: no cover - a client without scheduler info
-            n_workers = 1
-        shards = max(1, 2 * n_workers)
+            workers = 1
+    shards = shard_count(shards, runs, workers)
     futures = [
         client.submit(
             run_shard,

@@ -8,7 +8,7 @@ from . import Rows, Scenario
 
 def run_shard(
     scenario: Scenario,
-    specs: List[str],
+    specs: Union[Mapping[str, Any], Iterable[str]],
     seeds: int,
     index: int,
     count: int,
@@ -20,12 +20,15 @@ def run_shard(
 def combine(parts: Iterable[Mapping[str, np.ndarray]]) -> Rows:
     """Shards' rows concatenated and sorted by (cell, seed)."""
 
+def shard_count(shards: Optional[int], runs: int, workers: int) -> int:
+    """``shards`` checked (ValueError for <= 0) and capped at ``runs``; None: two per worker."""
+
 def sweep(
     client: Any,
     scenario: Scenario,
     params: Union[Mapping[str, Any], Iterable[str]],
     seeds: int = 1,
-    shards: int = 0,
+    shards: Optional[int] = None,
     threads: Optional[int] = None,
 ) -> Rows:
     """A sweep as ``shards`` tasks on a dask.distributed Client; rows identical to the

@@ -12,17 +12,20 @@ use std::time::{Duration, Instant};
 
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyByteArray, PyBytes, PyDict, PyFloat, PyInt, PyList, PyString};
+use pyo3::types::{PyByteArray, PyBytes, PyDict, PyList};
 
 use smcbench_analysis::compare::{compare as lib_compare, CompareOptions};
+use smcbench_analysis::contender::check_contenders;
 use smcbench_analysis::evaluate::{chatter as lib_chatter, design as lib_design, DesignRequest};
-use smcbench_analysis::sweep::{run_sweep, Param, Shard, SweepDef, SweepOptions};
+use smcbench_analysis::sweep::{run_sweep, SweepDef, SweepOptions};
 use smcbench_analysis::{Contender, CustomController, Progress};
 use smcbench_core::Surface;
 use smcbench_core::{AnyController, Branch, ControlLoop, Controller as CoreController, Step};
 use smcbench_sim::{
     ControllerKind, Engine, Observer, Sample, Scenario, ScenarioError, ValidScenario,
 };
+
+mod conv;
 
 /// The payload of an unwind that aborts a long call (Ctrl-C, or a failed Python controller).
 struct Cancelled;
@@ -162,6 +165,16 @@ impl PyScenario {
         }
     }
 
+    /// The scenario as JSON for Python: the seed always an integer (the serialized form
+    /// writes a seed above 2⁶³−1 as a string, for TOML).
+    fn json(&self) -> PyResult<serde_json::Value> {
+        let mut v = serde_json::to_value(&self.inner).map_err(json_err)?;
+        if let Some(seed) = v.get_mut("seed") {
+            *seed = serde_json::Value::from(self.inner.seed);
+        }
+        Ok(v)
+    }
+
     fn valid(&self) -> PyResult<ValidScenario> {
         self.inner.validate().map_err(|e| {
             let from_set =
@@ -171,50 +184,36 @@ impl PyScenario {
     }
 }
 
-/// A Python value as the TOML text of a `--set` value.
-fn toml_literal(v: &Bound<'_, PyAny>) -> PyResult<String> {
-    if v.is_instance_of::<PyBool>() {
-        return Ok(if v.extract::<bool>()? {
-            "true"
-        } else {
-            "false"
+/// The name of the custom controller that made the summary `json`, when one did: a run
+/// summary marked `"custom": true`, or whose `controller` is no built-in kind (files made
+/// before the mark), or a compare summary with such a name among its `controllers`. A custom
+/// law (from Python) is not in the file, so the file cannot restore the run.
+fn custom_controller(json: &serde_json::Value) -> Option<String> {
+    json.get("scenario")?;
+    let builtin = |n: &str| ControllerKind::parse(n).is_some();
+    if let Some(name) = json.get("controller").and_then(serde_json::Value::as_str) {
+        let marked = json.get("custom").and_then(serde_json::Value::as_bool) == Some(true);
+        if marked || !builtin(name) {
+            return Some(name.to_string());
         }
-        .into());
     }
-    if v.is_instance_of::<PyInt>() {
-        return Ok(v.str()?.to_string());
+    json.get("controllers")?
+        .as_array()?
+        .iter()
+        .filter_map(serde_json::Value::as_str)
+        .find(|n| !builtin(n))
+        .map(String::from)
+}
+
+/// Refuses (ValueError, one line) a summary made by a custom controller.
+fn refuse_custom(json: &serde_json::Value, origin: &str) -> PyResult<()> {
+    match custom_controller(json) {
+        Some(name) => Err(PyValueError::new_err(format!(
+            "{origin} was made by the custom controller '{name}' from Python; it cannot be rerun without it \
+             (run it again with smcbench.run(scenario, controller=('{name}', f)))"
+        ))),
+        None => Ok(()),
     }
-    if v.is_instance_of::<PyFloat>() {
-        let x: f64 = v.extract()?;
-        return Ok(if x.is_nan() {
-            "nan".into()
-        } else if x.is_infinite() {
-            if x > 0.0 { "inf" } else { "-inf" }.into()
-        } else {
-            format!("{x:?}")
-        });
-    }
-    if v.is_instance_of::<PyString>() {
-        let s: String = v.extract()?;
-        let bare = !s.is_empty()
-            && s.chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
-            && s.starts_with(|c: char| c.is_ascii_alphabetic())
-            && !["true", "false", "inf", "nan"].contains(&s.as_str());
-        return Ok(if bare {
-            s
-        } else {
-            toml::Value::String(s).to_string()
-        });
-    }
-    // numpy scalars and other numbers
-    if let Ok(x) = v.extract::<f64>() {
-        return toml_literal(&PyFloat::new(v.py(), x).into_any());
-    }
-    Err(PyValueError::new_err(format!(
-        "value {}: allowed a bool, int, float or str",
-        v.repr()?
-    )))
 }
 
 #[pymethods]
@@ -234,18 +233,29 @@ impl PyScenario {
     /// Loads a scenario file: TOML (absent keys take the defaults) or a `summary.json` of
     /// `run`/`compare`. Raises ValueError (with the file and line) for bad values.
     #[staticmethod]
-    fn from_toml(path: PathBuf) -> PyResult<Self> {
+    fn from_toml(path: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let path = conv::path_of(path, "path")?;
         let v = Scenario::load(&path, &[]).map_err(scenario_err)?;
-        Ok(Self::of(v, &path.display().to_string()))
+        let origin = path.display().to_string();
+        // a summary of a custom controller loads only with its controller
+        if let Ok(text) = std::fs::read_to_string(&path) {
+            if let Ok(json) = serde_json::from_str::<serde_json::Value>(&text) {
+                refuse_custom(&json, &origin)?;
+            }
+        }
+        Ok(Self::of(v, &origin))
     }
 
     /// A scenario from a (possibly partial) dict in the layout of `to_dict()`; absent keys
     /// take the defaults.
     #[staticmethod]
-    fn from_dict(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<Self> {
-        let text: String = py.import("json")?.call_method1("dumps", (d,))?.extract()?;
-        let v = Scenario::from_json(&text, "scenario dict", &[]).map_err(scenario_err)?;
-        Ok(Self::of(v, "scenario dict"))
+    fn from_dict(d: &Bound<'_, PyDict>) -> PyResult<Self> {
+        let origin = "scenario dict";
+        let json = conv::json_of(d.as_any(), origin)?;
+        refuse_custom(&json, origin)?;
+        let text = serde_json::to_string(&json).map_err(json_err)?;
+        let v = Scenario::from_json(&text, origin, &[]).map_err(scenario_err)?;
+        Ok(Self::of(v, origin))
     }
 
     /// Internal: the pickled form back (see `__reduce__`).
@@ -269,7 +279,7 @@ impl PyScenario {
 
     /// Every key as a nested dict (sections are dicts); units as in the TOML file.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py(py, &self.inner)
+        to_py(py, &self.json()?)
     }
 
     /// The scenario as TOML in the layout of the default file, with its unit comments;
@@ -286,7 +296,7 @@ impl PyScenario {
         key: &str,
         value: &Bound<'py, PyAny>,
     ) -> PyResult<PyRefMut<'py, Self>> {
-        let arg = format!("{key}={}", toml_literal(value)?);
+        let arg = conv::set_arg(key, value)?;
         let k = slf.inner.set(&arg).map_err(scenario_err)?;
         if !slf.overridden.contains(&k) {
             slf.overridden.push(k);
@@ -296,7 +306,7 @@ impl PyScenario {
 
     /// The value of one key (`"section.key"` or `"key"`).
     fn get<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Bound<'py, PyAny>> {
-        let mut v = serde_json::to_value(&self.inner).map_err(json_err)?;
+        let mut v = self.json()?;
         for part in key.split('.') {
             v = v
                 .get_mut(part)
@@ -371,10 +381,13 @@ impl PyController {
 
 impl CoreController for PyController {
     fn update(&mut self, e: f64, w: f64) -> Step {
+        // a failed sample of another run, or Ctrl-C: stop the whole call now (the unwind is
+        // caught by the call, which raises the error or KeyboardInterrupt)
+        if self.failed.load(Ordering::Relaxed) {
+            resume_unwind(Box::new(Cancelled));
+        }
         let sigma = self.surface.eval(e, w);
-        if !(e.is_finite() && w.is_finite() && sigma.is_finite())
-            || self.failed.load(Ordering::Relaxed)
-        {
+        if !(e.is_finite() && w.is_finite() && sigma.is_finite()) {
             return Step::invalid(e, w, 0.0);
         }
         let out = Python::with_gil(|py| {
@@ -505,6 +518,14 @@ impl Failure {
         })
     }
 
+    /// The contender of the Python law `f` named `name`, its failures reported here.
+    fn contender(&self, name: &str, f: &Arc<Py<PyAny>>) -> Contender {
+        let (fl, n, f) = (self.clone(), name.to_string(), f.clone());
+        Contender::Custom(CustomController::new(name, move |s: &ValidScenario| {
+            fl.controller(&n, &f, s)
+        }))
+    }
+
     fn take(&self) -> Option<PyErr> {
         self.error.lock().unwrap_or_else(|p| p.into_inner()).take()
     }
@@ -570,20 +591,26 @@ fn run<'py>(
     py: Python<'py>,
     scenario: &PyScenario,
     controller: Option<&Bound<'py, PyAny>>,
-    seed: Option<u64>,
+    seed: Option<&Bound<'py, PyAny>>,
     trace: bool,
 ) -> PyResult<(String, Option<Bound<'py, PyDict>>, f64)> {
+    let seed = conv::opt_seed(seed, "seed")?;
     let mut vs = scenario.valid()?;
+    // the scenario's controller.kind and seed, unless given here
     if let Some(seed) = seed {
         vs.set_seed(seed);
     }
     let seed = vs.seed;
     let contender = match controller {
-        Some(c) => contender_of(c)?,
-        None => PyContender::Builtin(vs.controller.kind),
+        Some(c) if !c.is_none() => contender_of(c)?,
+        _ => PyContender::Builtin(vs.controller.kind),
     };
-    let n = vs.samples() as usize;
     let failure = Failure::default();
+    // a custom law's name: the one check of compare's contenders
+    if let PyContender::Python { name, f } = &contender {
+        check_contenders(&[failure.contender(name, f)]).map_err(analysis_err)?;
+    }
+    let n = vs.samples() as usize;
     let mut obs = Columns {
         keep: trace,
         failed: Some(failure.failed.clone()),
@@ -645,34 +672,34 @@ fn run<'py>(
 
 /// The paper's benchmark (`compare`): returns the JSON text of `compare --json`.
 #[pyfunction]
-#[pyo3(signature = (scenario, controllers, seeds=1, robustness=true, threads=None))]
+#[pyo3(signature = (scenario, controllers, seeds=None, robustness=true, threads=None))]
 fn compare(
     py: Python<'_>,
     scenario: &PyScenario,
-    controllers: Vec<Bound<'_, PyAny>>,
-    seeds: u64,
+    controllers: &Bound<'_, PyAny>,
+    seeds: Option<&Bound<'_, PyAny>>,
     robustness: bool,
-    threads: Option<usize>,
+    threads: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<String> {
+    let controllers = conv::seq_of(controllers, "controllers")?;
+    let seeds = match seeds {
+        Some(s) => conv::count_of(s, "seeds", 0, u64::MAX)?,
+        None => 1,
+    };
+    let threads = conv::threads_of(threads)?;
     let vs = scenario.valid()?;
     let failure = Failure::default();
     let mut contenders = Vec::new();
     for c in &controllers {
         contenders.push(match contender_of(c)? {
             PyContender::Builtin(k) => Contender::Builtin(k),
-            PyContender::Python { name, f } => {
-                let fl = failure.clone();
-                let n = name.clone();
-                Contender::Custom(CustomController::new(name, move |s: &ValidScenario| {
-                    fl.controller(&n, &f, s)
-                }))
-            }
+            PyContender::Python { name, f } => failure.contender(&name, &f),
         });
     }
-    let cancel = AtomicBool::new(false);
-    let failed = failure.failed.clone();
+    // Ctrl-C raises the Python controllers' flag too: their next sample stops the call
+    let cancel = &*failure.failed;
     let progress = |_: Progress| {
-        if cancel.load(Ordering::Relaxed) || failed.load(Ordering::Relaxed) {
+        if cancel.load(Ordering::Relaxed) {
             resume_unwind(Box::new(Cancelled));
         }
     };
@@ -683,7 +710,7 @@ fn compare(
         threads,
         progress: Some(&progress),
     };
-    let out = interruptible(py, &cancel, || lib_compare(&vs, &contenders, &opts))?;
+    let out = interruptible(py, cancel, || lib_compare(&vs, &contenders, &opts))?;
     if let Some(e) = failure.take() {
         return Err(e);
     }
@@ -771,36 +798,76 @@ fn columns_of<'py>(
     Ok(d)
 }
 
+/// The grid of `sweep(scenario, params, seeds)`, checked.
+fn sweep_def(
+    scenario: &PyScenario,
+    params: &Bound<'_, PyAny>,
+    seeds: &Bound<'_, PyAny>,
+) -> PyResult<SweepDef> {
+    let vs = scenario.valid()?;
+    let params = conv::params_of(params)?;
+    let seeds = conv::count_of(seeds, "seeds", 0, u64::MAX)?;
+    SweepDef::new(&vs, params, seeds).map_err(analysis_err)
+}
+
+/// The number of runs (cells × seeds) of `sweep(scenario, params, seeds)`, its grid checked
+/// as `sweep` checks it (`smcbench.dask` caps its shards at it).
+#[pyfunction]
+#[pyo3(signature = (scenario, params, seeds=None))]
+fn sweep_runs(
+    py: Python<'_>,
+    scenario: &PyScenario,
+    params: &Bound<'_, PyAny>,
+    seeds: Option<&Bound<'_, PyAny>>,
+) -> PyResult<u64> {
+    let one = 1u64.into_pyobject(py)?.into_any();
+    Ok(sweep_def(scenario, params, seeds.unwrap_or(&one))?.items())
+}
+
+/// The CLI's `--param` specs of a `params` argument (a mapping or a list of specs), as the
+/// sweep's manifest records them.
+#[pyfunction]
+fn param_specs(params: &Bound<'_, PyAny>) -> PyResult<Vec<String>> {
+    Ok(conv::params_of(params)?
+        .into_iter()
+        .map(|p| p.spec)
+        .collect())
+}
+
 /// A grid over scenario keys × seeds (`sweep`): writes results.csv, cells.csv and
 /// manifest.json into `out` (a temporary directory when None; an existing sweep there is
 /// resumed) and returns (rows as a dict of numpy arrays sorted by (cell, seed), a report
 /// dict).
 #[pyfunction]
-#[pyo3(signature = (scenario, params, seeds=1, out=None, shard=None, threads=None))]
+#[pyo3(signature = (scenario, params, seeds=None, out=None, shard=None, threads=None))]
 fn sweep<'py>(
     py: Python<'py>,
     scenario: &PyScenario,
-    params: Vec<String>,
-    seeds: u64,
-    out: Option<PathBuf>,
-    shard: Option<(u64, u64)>,
-    threads: Option<usize>,
+    params: &Bound<'py, PyAny>,
+    seeds: Option<&Bound<'py, PyAny>>,
+    out: Option<&Bound<'py, PyAny>>,
+    shard: Option<&Bound<'py, PyAny>>,
+    threads: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
-    let vs = scenario.valid()?;
-    let params = params
-        .iter()
-        .map(|p| Param::parse(p))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(scenario_err)?;
-    let numeric: Vec<bool> = params
+    let one = 1u64.into_pyobject(py)?.into_any();
+    let def = sweep_def(scenario, params, seeds.unwrap_or(&one))?;
+    let out = conv::opt_path(out, "out")?;
+    let shard = match shard {
+        Some(s) if !s.is_none() => Some(conv::shard_of(s)?),
+        _ => None,
+    };
+    let threads = conv::threads_of(threads)?;
+    let numeric: Vec<bool> = def
+        .params
         .iter()
         .map(|p| (0..p.values.len()).all(|i| p.number(i).is_some()))
         .collect();
-    let def = SweepDef::new(&vs, params, seeds).map_err(analysis_err)?;
-    let shard = shard
-        .map(|(i, n)| Shard::new(i, n))
-        .transpose()
-        .map_err(analysis_err)?;
+    let boolean: Vec<&str> = def
+        .params
+        .iter()
+        .filter(|p| p.values.iter().all(|v| v.is_bool()))
+        .map(|p| p.key.as_str())
+        .collect();
     let tmp;
     let dir: PathBuf = match &out {
         Some(d) => d.clone(),
@@ -832,6 +899,12 @@ fn sweep<'py>(
     }
     let (header, rows) = py.allow_threads(|| read_results(&dir.join("results.csv")))?;
     let cols = columns_of(py, &header, &rows, &numeric)?;
+    // a swept bool key comes back as bools, as it was given
+    for key in boolean {
+        if let Some(col) = cols.get_item(key)? {
+            cols.set_item(key, col.call_method1("__eq__", ("true",))?)?;
+        }
+    }
     let info = PyDict::new(py);
     info.set_item("ran", report.ran)?;
     info.set_item("already", report.already)?;
@@ -1022,6 +1095,8 @@ fn _smcbench(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(compare, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep_runs, m)?)?;
+    m.add_function(wrap_pyfunction!(param_specs, m)?)?;
     m.add_function(wrap_pyfunction!(design, m)?)?;
     m.add_function(wrap_pyfunction!(chatter, m)?)?;
     m.add_function(wrap_pyfunction!(controllers, m)?)?;
