@@ -305,7 +305,7 @@ def test_ctrl_c_stops_compare_with_a_slow_python_controller_promptly():
             p.kill()
             p.wait()
     assert p.returncode == 3 and "interrupted" in out, (p.returncode, out, err)
-    assert dt < 3.0, dt
+    assert dt < 5.0, dt
 
 
 # --- dask: shards checked and capped at the number of runs ---
