@@ -24,5 +24,6 @@ pub use grid::{
     metric_columns, shard_items, Param, Row, SweepDef, MAX_ITEMS, MAX_SEEDS, MAX_VALUES,
 };
 pub use store::{
-    finalize, merge, run_sweep, CellAgg, Manifest, MergeReport, Shard, SweepOptions, SweepReport,
+    claim_sweep_dir, finalize, merge, merge_into, run_sweep, run_sweep_in, sweep_output, CellAgg,
+    Manifest, MergeReport, Shard, SweepOptions, SweepReport, SWEEP_FILES,
 };

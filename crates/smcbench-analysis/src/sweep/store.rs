@@ -22,7 +22,7 @@ use smcbench_sim::METRICS;
 use super::grid::{shard_items, Row, SweepDef};
 use crate::contender::CustomController;
 use crate::error::{Error, Result};
-use crate::output::{ensure_dir, lock_dir, write_atomic, AtomicFile};
+use crate::output::{write_atomic, AtomicFile, OutputDir};
 use crate::progress::{in_pool, Progress};
 use crate::stats::Moments;
 
@@ -407,19 +407,70 @@ pub struct SweepReport {
 /// Runs the sweep `def` into `dir`: writes the manifest, appends one row per run to
 /// `results.csv` (skipping runs already there when resuming), then [`finalize`]s.
 pub fn run_sweep(def: &SweepDef, dir: &Path, opts: &SweepOptions<'_>) -> Result<SweepReport> {
+    let mut out = sweep_output(dir, std::iter::empty::<&Path>())?;
+    let report = run_sweep_in(def, &mut out, opts)?;
+    out.finish()?;
+    Ok(report)
+}
+
+/// The files a sweep (or a merge) writes into its directory.
+pub const SWEEP_FILES: &[&str] = &[
+    "manifest.json",
+    "results.csv",
+    "cells.csv",
+    "map-*.svg",
+    "map-*.png",
+];
+
+/// Opens the output directory of a sweep or merge reading `inputs` (held with the `.lock`
+/// file that names the holder; the owned names are [`SWEEP_FILES`]).
+pub fn sweep_output<P: AsRef<Path>>(
+    dir: &Path,
+    inputs: impl IntoIterator<Item = P>,
+) -> Result<OutputDir> {
+    OutputDir::new(dir)
+        .owns(SWEEP_FILES)
+        .inputs(inputs)
+        .holder_lock()
+        .open()
+}
+
+/// The one rule for writing a sweep into a directory, of `sweep` and `merge` alike: a
+/// directory that already holds a sweep (`results.csv`) is never replaced; only
+/// `sweep --resume` (`resume`) continues it.
+pub fn claim_sweep_dir(dir: &Path, resume: bool, command: &str) -> Result<()> {
+    let rpath = dir.join("results.csv");
+    if std::fs::symlink_metadata(&rpath).is_ok() && !resume {
+        return Err(Error::input(if command == "sweep" {
+            format!(
+                "{} exists: pass --resume to finish that sweep, or choose another --out",
+                rpath.display()
+            )
+        } else {
+            format!(
+                "{} exists: {command} never replaces a sweep; choose another --out",
+                rpath.display()
+            )
+        }));
+    }
+    Ok(())
+}
+
+/// [`run_sweep`] into the open output directory `out` (its caller writes more files, the
+/// heat maps, before [`OutputDir::finish`]).
+pub fn run_sweep_in(
+    def: &SweepDef,
+    out: &mut OutputDir,
+    opts: &SweepOptions<'_>,
+) -> Result<SweepReport> {
     def.check()?;
     let mut manifest = Manifest::new(def, opts.shard);
     manifest.controller = opts.custom.map(|c| c.name().to_string());
-    ensure_dir(dir)?;
-    let _lock = lock_dir(dir)?;
+    let dir = out.path().to_path_buf();
+    let dir = dir.as_path();
     let mpath = dir.join("manifest.json");
     let rpath = dir.join("results.csv");
-    if rpath.exists() && !opts.resume {
-        return Err(Error::input(format!(
-            "{} exists: pass --resume to finish that sweep, or choose another --out",
-            rpath.display()
-        )));
-    }
+    claim_sweep_dir(dir, opts.resume, "sweep")?;
     if opts.resume && !mpath.exists() && rpath.exists() {
         return Err(Error::input(format!(
             "--resume: {} is missing, so the rows in {} cannot be checked against this sweep; \
@@ -444,6 +495,7 @@ pub fn run_sweep(def: &SweepDef, dir: &Path, opts: &SweepOptions<'_>) -> Result<
                 differs.join(", ")
             )));
         }
+        out.keep("manifest.json");
     } else {
         write_atomic(
             &mpath,
@@ -475,6 +527,7 @@ pub fn run_sweep(def: &SweepDef, dir: &Path, opts: &SweepOptions<'_>) -> Result<
             },
             true,
         )?;
+        out.keep("results.csv");
     } else {
         write_atomic(&rpath, &csv_line(&manifest.columns))?;
     }
@@ -739,6 +792,17 @@ pub struct MergeReport {
 /// sweep and that every run is present exactly once, then writes the merged `manifest.json`,
 /// `results.csv` and `cells.csv`.
 pub fn merge(dirs: &[impl AsRef<Path>], out: &Path) -> Result<MergeReport> {
+    let mut o = sweep_output(out, dirs)?;
+    let report = merge_into(dirs, &mut o)?;
+    o.finish()?;
+    Ok(report)
+}
+
+/// [`merge`] into the open output directory `out` (opened with [`sweep_output`] naming the
+/// shard directories as inputs): refused, as `sweep` refuses, when `out` holds a sweep.
+pub fn merge_into(dirs: &[impl AsRef<Path>], out: &mut OutputDir) -> Result<MergeReport> {
+    let out = out.path().to_path_buf();
+    let out = out.as_path();
     if dirs.is_empty() {
         return Err(Error::input("merge: name at least one shard directory"));
     }
@@ -796,8 +860,7 @@ pub fn merge(dirs: &[impl AsRef<Path>], out: &Path) -> Result<MergeReport> {
     merged.cells = merged.sweep.cells();
     merged.columns = Row::header(&merged.sweep.params);
     let def = merged.sweep.clone();
-    ensure_dir(out)?;
-    let _lock = lock_dir(out)?;
+    claim_sweep_dir(out, false, "merge")?;
     let mut seen = Bits::new(merged.items_total);
     // the rows stream into a temporary file, renamed into place only when all are checked
     let rows_path = out.join("results.csv");

@@ -164,8 +164,27 @@ fn statistics(summary: &CompareSummary, width: usize) -> String {
     long.render(width)
 }
 
+/// The files `compare` writes: one trace per controller, so a compare of fewer controllers
+/// into the directory of an earlier one removes the others' traces.
+pub const FILES: &[&str] = &[
+    "summary.json",
+    "report.html",
+    "trace-*.csv",
+    "position.svg",
+    "position.png",
+    "energy.svg",
+    "energy.png",
+    "control.svg",
+    "control.png",
+    "phase.svg",
+    "phase.png",
+    "noise.svg",
+    "noise.png",
+];
+
 /// Runs the command.
 pub fn run(a: CompareArgs) -> Result<()> {
+    let out = super::output_dir(&a.out, FILES, &a.scenario.scenario)?;
     let scenario = super::load_scenario(&a.scenario)?;
     let contenders: Vec<Contender> = a.controllers.iter().map(|c| c.0.into()).collect();
     let bar = super::progress_bar("{msg} [{bar:40}] {pos}/{len} seeds, {rate}, eta {eta}");
@@ -186,6 +205,7 @@ pub fn run(a: CompareArgs) -> Result<()> {
             measured: a.measured,
         },
     )?;
+    super::finish_output(out)?;
     // a diverged controller is a result (its findings fail), not a failure of the command
     for (name, r) in &c.summary.runs {
         if let Some(t) = r.diverged_at {

@@ -88,8 +88,22 @@ fn render(o: &DesignOutput) -> String {
     s
 }
 
+/// The files `design --out` writes.
+pub const FILES: &[&str] = &[
+    "admissible.svg",
+    "admissible.png",
+    "j_hat.svg",
+    "j_hat.png",
+    "j_map.svg",
+    "j_map.png",
+];
+
 /// Runs the command.
 pub fn run(a: DesignArgs) -> Result<()> {
+    let out_dir = match &a.out {
+        Some(dir) => Some(super::output_dir(dir, FILES, &a.scenario)?),
+        None => None,
+    };
     let scenario = match (a.ratio, &a.scenario) {
         (Some(_), _) => None,
         (None, Some(path)) => Some(Scenario::load(path, &a.overrides)?),
@@ -106,8 +120,9 @@ pub fn run(a: DesignArgs) -> Result<()> {
         beta2: a.beta2,
         jhat_max: a.jhat_max,
     })?;
-    if let Some(dir) = &a.out {
-        smcbench_report::write_design_figures(&out, dir)?;
+    if let Some(dir) = out_dir {
+        smcbench_report::write_design_figures(&out, dir.path())?;
+        super::finish_output(dir)?;
     }
     if a.json {
         return super::print_json(&out);

@@ -2,7 +2,7 @@
 //! the flags, prints the parameter table and writes the files.
 
 use smcbench_analysis::fmt::{num, opt};
-use smcbench_analysis::output::{ensure_dir, write_atomic};
+use smcbench_analysis::output::write_atomic;
 use smcbench_analysis::rig::{identify, Identification, IdentifyOptions};
 
 use crate::cli::IdentifyArgs;
@@ -105,8 +105,29 @@ fn period_grid(spec: &str) -> Result<Vec<f64>> {
         .collect())
 }
 
+/// The files `identify` writes (a figure per log).
+pub const FILES: &[&str] = &[
+    "identified.json",
+    "identified.toml",
+    "report.html",
+    "fit*-position.svg",
+    "fit*-position.png",
+    "fit-residual-spectrum.svg",
+    "fit-residual-spectrum.png",
+    "fit-residual-histogram.svg",
+    "fit-residual-histogram.png",
+];
+
 /// Runs the command.
 pub fn run(a: IdentifyArgs) -> Result<()> {
+    let out = super::output_dir(
+        &a.out,
+        FILES,
+        a.logs
+            .iter()
+            .chain(&a.format.log_format)
+            .chain(&a.scenario.scenario),
+    )?;
     let format = super::log_format(&a.format)?;
     let logs = super::read_logs(&a.logs, &format)?;
     let scenario = super::load_scenario(&a.scenario)?;
@@ -121,18 +142,22 @@ pub fn run(a: IdentifyArgs) -> Result<()> {
     };
     let id = identify(&logs, &scenario, &opts)?;
     // the identified scenario must be one the simulator accepts
-    ensure_dir(&a.out)?;
     let json = serde_json::to_vec_pretty(&id).map_err(|e| CliError::fail(e.to_string()))?;
     write_atomic(&a.out.join("identified.json"), &json)?;
     smcbench_report::rig::write_identify(&a.out, &id)?;
     // identified.toml only for a scenario the simulator accepts; otherwise the fit's files
     // stay for diagnosis and the command fails naming the rejected value
-    let valid = id.scenario.validate().map_err(|e| {
-        CliError::fail(format!(
-            "identify: the fitted parameters do not make a valid scenario ({e}); see {}/report.html and identified.json",
-            a.out.display()
-        ))
-    })?;
+    let valid = match id.scenario.validate() {
+        Ok(v) => v,
+        Err(e) => {
+            // the set is complete without identified.toml: an earlier one goes too
+            super::finish_output(out)?;
+            return Err(CliError::fail(format!(
+                "identify: the fitted parameters do not make a valid scenario ({e}); see {}/report.html and identified.json",
+                a.out.display()
+            )));
+        }
+    };
     let toml = format!(
         "# identified by smcbench {} from {} (mass {} kg given)\n{}",
         env!("CARGO_PKG_VERSION"),
@@ -145,6 +170,7 @@ pub fn run(a: IdentifyArgs) -> Result<()> {
         valid.to_toml()
     );
     write_atomic(&a.out.join("identified.toml"), toml.as_bytes())?;
+    super::finish_output(out)?;
     if a.json {
         super::print_json(&id)
     } else {

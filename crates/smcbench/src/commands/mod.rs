@@ -16,6 +16,7 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressState, ProgressStyle};
+use smcbench_analysis::output::OutputDir;
 use smcbench_sim::{Scenario, ValidScenario};
 
 use crate::cli::{Cli, Command, ScenarioArgs};
@@ -52,6 +53,39 @@ pub fn load_scenario(args: &ScenarioArgs) -> Result<ValidScenario> {
         s.set_seed(seed);
     }
     Ok(s)
+}
+
+/// Opens the output directory `dir` of a command that writes the files `owns` (patterns,
+/// see [`OutputDir::owns`]) and reads `inputs`: before anything is read or computed, so an
+/// output that is one of the inputs, or is not a directory, is refused at once.
+pub fn output_dir<P: AsRef<std::path::Path>>(
+    dir: &std::path::Path,
+    owns: &'static [&'static str],
+    inputs: impl IntoIterator<Item = P>,
+) -> Result<OutputDir> {
+    Ok(OutputDir::new(dir).owns(owns).inputs(inputs).open()?)
+}
+
+/// Completes the output set `out`: the files an earlier set left that this one did not
+/// write are removed, and listed on stderr.
+pub fn finish_output(out: OutputDir) -> Result<()> {
+    let dir = out.path().to_path_buf();
+    let removed = out.finish()?;
+    if !removed.is_empty() {
+        // a failing stderr is ignored: the files are written
+        let _ = writeln!(
+            std::io::stderr().lock(),
+            "smcbench: removed {} of an earlier output in {}: {}",
+            if removed.len() == 1 {
+                "1 stale file".to_string()
+            } else {
+                format!("{} stale files", removed.len())
+            },
+            dir.display(),
+            removed.join(", ")
+        );
+    }
+    Ok(())
 }
 
 /// Writes `text` to stdout as is: every command's output goes through here (never

@@ -2,7 +2,7 @@
 //! flags, prints the table and writes the files.
 
 use smcbench_analysis::fmt::opt;
-use smcbench_analysis::output::{ensure_dir, write_atomic};
+use smcbench_analysis::output::write_atomic;
 use smcbench_analysis::rig::{replay, Replay};
 
 use crate::cli::ReplayArgs;
@@ -91,8 +91,31 @@ pub fn render(r: &Replay, width: usize) -> String {
     out
 }
 
+/// The files `replay --out` writes (three figures per log).
+pub const FILES: &[&str] = &[
+    "replay.json",
+    "report.html",
+    "log*-position.svg",
+    "log*-position.png",
+    "log*-energy.svg",
+    "log*-energy.png",
+    "log*-control.svg",
+    "log*-control.png",
+];
+
 /// Runs the command.
 pub fn run(a: ReplayArgs) -> Result<()> {
+    let out = match &a.out {
+        Some(dir) => Some(super::output_dir(
+            dir,
+            FILES,
+            a.logs
+                .iter()
+                .chain(&a.format.log_format)
+                .chain(&a.scenario.scenario),
+        )?),
+        None => None,
+    };
     let format = super::log_format(&a.format)?;
     let logs = super::read_logs(&a.logs, &format)?;
     let scenario = super::load_scenario(&a.scenario)?;
@@ -105,12 +128,13 @@ pub fn run(a: ReplayArgs) -> Result<()> {
     }
     let kinds: Vec<_> = a.controllers.iter().map(|c| Some(c.0)).collect();
     let r = replay(logs, &scenario, &kinds)?;
-    if let Some(dir) = &a.out {
-        ensure_dir(dir)?;
+    if let Some(out) = out {
+        let dir = out.path();
         let json =
             serde_json::to_vec_pretty(&r.json()).map_err(|e| CliError::fail(e.to_string()))?;
         write_atomic(&dir.join("replay.json"), &json)?;
         smcbench_report::rig::write_replay(dir, &r)?;
+        super::finish_output(out)?;
     }
     if a.json {
         super::print_json(&r.json())

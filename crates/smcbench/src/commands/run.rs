@@ -1,7 +1,7 @@
 //! `smcbench run`: one closed-loop run, summarized; optionally its trace.
 
 use smcbench_analysis::fmt::{compact, num, opt};
-use smcbench_analysis::output::{ensure_dir, write_atomic};
+use smcbench_analysis::output::write_atomic;
 use smcbench_analysis::trace::CsvTrace;
 use smcbench_sim::{Engine, RunSummary, METRICS};
 
@@ -86,8 +86,15 @@ pub fn render_summary(r: &RunSummary, width: usize) -> String {
     out
 }
 
+/// The files `run --out` writes.
+pub const FILES: &[&str] = &["summary.json", "trace.csv"];
+
 /// Runs the command.
 pub fn run(a: RunArgs) -> Result<()> {
+    let out = match &a.out {
+        Some(dir) => Some(super::output_dir(dir, FILES, &a.scenario.scenario)?),
+        None => None,
+    };
     let mut scenario = super::load_scenario(&a.scenario)?;
     if let Some(c) = a.controller {
         scenario.set_controller(c.0);
@@ -95,15 +102,16 @@ pub fn run(a: RunArgs) -> Result<()> {
     let kind = scenario.controller.kind;
     let seed = scenario.seed;
     let engine = Engine::new(&scenario, kind)?;
-    let summary = match &a.out {
-        Some(dir) => {
-            ensure_dir(dir)?;
+    let summary = match out {
+        Some(out) => {
+            let dir = out.path();
             let mut trace = CsvTrace::create(&dir.join("trace.csv"), seed)?;
             let summary = engine.summarize(seed, &mut trace);
             trace.finish()?;
             let json =
                 serde_json::to_vec_pretty(&summary).map_err(|e| CliError::fail(e.to_string()))?;
             write_atomic(&dir.join("summary.json"), &json)?;
+            super::finish_output(out)?;
             summary
         }
         None => engine.summarize(seed, &mut ()),

@@ -1,7 +1,9 @@
 //! `smcbench sweep` and `smcbench merge`: grids over scenario keys × seeds at scale, through
-//! the library's [`run_sweep`] and [`merge`]; the heat maps come from `smcbench-report`.
+//! the library's [`run_sweep_in`] and [`merge_into`]; the heat maps come from `smcbench-report`.
 
-use smcbench_analysis::sweep::{merge as merge_dirs, run_sweep, Param, SweepDef, SweepOptions};
+use smcbench_analysis::sweep::{
+    merge_into, run_sweep_in, sweep_output, Param, SweepDef, SweepOptions,
+};
 
 use crate::cli::{MergeArgs, SweepArgs};
 use crate::error::Result;
@@ -9,6 +11,7 @@ use crate::table::count;
 
 /// Runs the command.
 pub fn run(a: SweepArgs) -> Result<()> {
+    let mut out = sweep_output(&a.out, &a.scenario.scenario)?;
     let scenario = super::load_scenario(&a.scenario)?;
     let params = a
         .params
@@ -18,9 +21,9 @@ pub fn run(a: SweepArgs) -> Result<()> {
     let def = SweepDef::new(&scenario, params, a.seeds)?;
     let bar = super::progress_bar("sweep [{bar:40}] {pos}/{len} runs, {rate}, eta {eta}");
     let drive = super::drive(&bar);
-    let report = run_sweep(
+    let report = run_sweep_in(
         &def,
-        &a.out,
+        &mut out,
         &SweepOptions {
             shard: a.shard,
             resume: a.resume,
@@ -33,6 +36,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
     if report.manifest.shard.is_none() {
         smcbench_report::write_sweep_maps(&a.out, &def, &report.cells)?;
     }
+    super::finish_output(out)?;
     let m = &report.manifest;
     // honest throughput: only simulated runs count; runs refused by validation are listed
     // apart
@@ -69,8 +73,10 @@ pub fn run(a: SweepArgs) -> Result<()> {
 
 /// `smcbench merge DIR… --out DIR`.
 pub fn merge(a: MergeArgs) -> Result<()> {
-    let report = merge_dirs(&a.dirs, &a.out)?;
+    let mut out = sweep_output(&a.out, &a.dirs)?;
+    let report = merge_into(&a.dirs, &mut out)?;
     smcbench_report::write_sweep_maps(&a.out, &report.manifest.sweep, &report.cells)?;
+    super::finish_output(out)?;
     super::print_out(&format!(
         "smcbench merge: {} from {}, none missing or doubled; wrote {}\n",
         count(report.manifest.items_total, "run", "runs"),

@@ -2,7 +2,7 @@
 //! simulator compiled to WebAssembly inlined (base64), the scenario it starts from, and the
 //! page's script and style. It works from `file://`, offline, with no server.
 
-use smcbench_analysis::output::write_atomic;
+use smcbench_analysis::output::{claim_file, write_atomic};
 
 use crate::cli::TunerArgs;
 use crate::error::{CliError, Result};
@@ -49,6 +49,14 @@ pub fn page(base: &str, name: &str) -> Result<String> {
 
 /// Runs the command.
 pub fn run(a: TunerArgs) -> Result<()> {
+    claim_file(
+        &a.out,
+        &a.scenario
+            .scenario
+            .as_deref()
+            .into_iter()
+            .collect::<Vec<_>>(),
+    )?;
     let plain = a.scenario.scenario.is_none()
         && a.scenario.overrides.is_empty()
         && a.scenario.seed.is_none();
