@@ -242,15 +242,149 @@ fn data_without_motion_do_not_determine_everything() {
     let about_parameters: Vec<_> = id
         .warnings
         .iter()
-        .filter(|w| !w.starts_with("the residual RMS"))
+        .filter(|w| {
+            !w.starts_with("the residual RMS") && !w.starts_with("the logs carry no transient")
+        })
         .collect();
     assert_eq!(about_parameters.len(), flagged.len());
     for w in about_parameters {
         assert!(
-            w.contains("relative standard error") || w.contains("correlation"),
+            w.contains("relative standard error")
+                || w.contains("correlation")
+                || w.contains("no transient in the logs"),
             "{w}"
         );
     }
+    // a steady state alone carries no transient: nothing fitted to it is determined
+    assert!(!id.transient);
+    assert_eq!(flagged.len(), 6);
+    assert_eq!(id.undetermined.len(), 6);
+}
+
+fn rig_log(file: &str) -> Log {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../testdata/rig");
+    let format = LogFormat::load(&dir.join("log-format.toml")).unwrap();
+    Log::read(&dir.join(file), &format).unwrap()
+}
+
+/// The gain and the gravity residual free, the rest held: a quick fit.
+fn quick(mass: f64) -> IdentifyOptions {
+    let mut o = IdentifyOptions::new(mass);
+    o.fixed = ["lag", "coulomb", "viscous", "cogging"]
+        .map(String::from)
+        .to_vec();
+    o
+}
+
+/// Issue 22 class 3: the steady-state-only cut of the example TSM log (rows 6001 on) once
+/// came out with every parameter "determined"; it carries no transient, so none is.
+#[test]
+fn the_steady_state_cut_of_the_rig_log_determines_nothing() {
+    let mut log = rig_log("rig-tsm.csv");
+    log.x.drain(..6000);
+    log.control.drain(..6000);
+    assert_eq!(log.len(), 4000);
+    let id = identify(&[log], &Scenario::paper_default(), &quick(0.538)).unwrap();
+    assert!(!id.transient, "{:?}", id.excursion_to_noise);
+    let r = id.excursion_to_noise.unwrap();
+    assert!(r > 1.0 && r < 20.0, "{r}");
+    assert_eq!(id.undetermined, vec!["gain", "gravity_residual"]);
+    for p in id.parameters.iter().filter(|p| !p.fixed) {
+        assert!(!p.determined, "{} determined from a steady state", p.name);
+        assert!(p
+            .note
+            .as_deref()
+            .unwrap()
+            .contains("no transient in the logs"));
+    }
+    assert!(id.warnings[0].starts_with("the logs carry no transient"));
+    // the whole log holds the step: the same two parameters are determined
+    let id = identify(
+        &[rig_log("rig-tsm.csv")],
+        &Scenario::paper_default(),
+        &quick(0.538),
+    )
+    .unwrap();
+    assert!(
+        id.transient && id.undetermined.is_empty(),
+        "{:?}",
+        id.warnings
+    );
+}
+
+/// Issue 22 class 3: a mass of 1e-300 or 1e300 kg (the plant blows up or never moves), or
+/// a degenerate cogging-period search (periods of 1e-300 m), left every estimate at its
+/// initial value with standard error 0, "determined". Every one is undetermined now, with
+/// the reason, whatever the parameters fitted.
+#[test]
+fn a_fit_the_residuals_do_not_depend_on_determines_nothing() {
+    let log = rig_log("rig-tsm.csv");
+    let s = Scenario::paper_default();
+    let mut degenerate = IdentifyOptions::new(0.538);
+    degenerate.cogging_periods = vec![1e-300, 2e-300];
+    let mut all_free_huge = IdentifyOptions::new(1e300);
+    all_free_huge.fixed.clear();
+    for (what, o) in [
+        ("mass 1e-300", quick(1e-300)),
+        ("mass 1e300", quick(1e300)),
+        ("mass 1e300, all six", all_free_huge),
+        ("cogging periods 1e-300", degenerate),
+    ] {
+        let id = identify(std::slice::from_ref(&log), &s, &o).unwrap();
+        let fitted: Vec<_> = id.parameters.iter().filter(|p| !p.fixed).collect();
+        assert!(!fitted.is_empty());
+        for p in &fitted {
+            assert!(!p.determined, "{what}: {} determined: {:?}", p.name, p);
+            let note = p.note.as_deref().unwrap();
+            assert!(
+                note.contains("do not depend on it") || note.contains("standard error 0"),
+                "{what}: {}: {note}",
+                p.name
+            );
+        }
+        assert_eq!(id.undetermined.len(), fitted.len(), "{what}");
+    }
+}
+
+/// Issue 22 class 5: `--window` had no lower bound (1 ms windows ran past 150 s with no
+/// progress). A window needs 50 samples, the logs at most MAX_WINDOWS windows; both are
+/// refused before any fitting, naming the flag, the value and the bound in seconds.
+#[test]
+fn tiny_or_too_many_windows_are_refused_before_fitting() {
+    use smcbench_analysis::rig::identify::{MAX_WINDOWS, MIN_WINDOW_SAMPLES};
+    let log = rig_log("rig-tsm.csv");
+    let s = Scenario::paper_default();
+    for w in [1e-3, 1e-4, 4.9e-3] {
+        let mut o = IdentifyOptions::new(0.538);
+        o.window = w;
+        let t = std::time::Instant::now();
+        let e = identify(std::slice::from_ref(&log), &s, &o)
+            .unwrap_err()
+            .to_string();
+        assert!(t.elapsed().as_secs_f64() < 1.0);
+        assert!(e.starts_with(&format!("--window {w} s")), "{e}");
+        assert!(
+            e.contains(&format!("at least {MIN_WINDOW_SAMPLES} samples"))
+                && e.contains("--window >= 0.005 s at this rate"),
+            "{e}"
+        );
+    }
+    // 5 ms is 50 samples: allowed by the size, but ten logs of them are too many windows
+    let logs = vec![log; 10];
+    let mut o = IdentifyOptions::new(0.538);
+    o.window = 0.005;
+    let e = identify(&logs, &s, &o).unwrap_err().to_string();
+    assert!(
+        e.contains(&format!("more than {MAX_WINDOWS} windows")) && e.contains("--window >= 0.1 s"),
+        "{e}"
+    );
+    // progress: one report per optimizer stage, the last one at the total
+    let seen = std::sync::Mutex::new(Vec::new());
+    let f = |p: smcbench_analysis::Progress| seen.lock().unwrap().push((p.done, p.total));
+    let o = quick(0.538);
+    smcbench_analysis::rig::identify_with_progress(&logs[..1], &s, &o, Some(&f)).unwrap();
+    let seen = seen.into_inner().unwrap();
+    assert_eq!(seen, vec![(1, 2), (2, 2)]);
 }
 
 /// One log at a time (8 seeds × 2 controllers): less data than a pair, so wider intervals;

@@ -254,6 +254,14 @@ pub fn write_replay(dir: &Path, r: &Replay) -> Result<()> {
         t.push_str("</tr>");
     }
     t.push_str("</table>\n");
+    let warnings: Vec<_> = r.warnings().collect();
+    if !warnings.is_empty() {
+        t.push_str("<h2>Where the logs do not fit the scenario</h2><ul id=\"warnings\">");
+        for w in warnings {
+            let _ = write!(t, "<li>{}</li>", esc(&w.to_string()));
+        }
+        t.push_str("</ul>\n");
+    }
     if let Some(fs) = &r.findings {
         t.push_str("<h2>Findings from the logs</h2><ul>");
         for f in fs {

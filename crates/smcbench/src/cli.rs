@@ -338,6 +338,10 @@ pub struct IdentifyArgs {
     /// spaced candidates, one fit each; the smallest residual wins).
     #[arg(long, value_name = "MIN:MAX:N")]
     pub cogging_period_search: Option<String>,
+    /// Write identified.toml even when some fitted parameter is not determined by the data
+    /// (it names them in a comment); without it such a fit exits 3 without identified.toml.
+    #[arg(long)]
+    pub allow_undetermined: bool,
     /// Write identified.toml, identified.json, the fit figures and report.html to DIR.
     #[arg(long, value_name = "DIR", default_value = "smcbench-identify")]
     pub out: PathBuf,

@@ -26,9 +26,32 @@
 //!
 //! ## Uncertainty
 //! cov = σ̂²·(JᵀJ)⁻¹ with σ̂² = SSR/(N − p) at the optimum (pseudo-inverse by SVD); the 99 %
-//! interval is value ± 2.576·SE (for μ, fitted as ln μ, the interval of ln μ mapped back). A parameter is flagged as not determined when its relative
-//! standard error exceeds [`UNDETERMINED_RSE`] or its correlation with another fitted
-//! parameter exceeds [`UNDETERMINED_CORRELATION`] in magnitude; the warning gives the numbers.
+//! interval is value ± 2.576·SE (for μ, fitted as ln μ, the interval of ln μ mapped back).
+//!
+//! ## Determined or not: one rule
+//! A fitted parameter is *determined* only when all of these hold (otherwise its note and a
+//! warning give the reasons with numbers, and [`Identification::undetermined`] names it):
+//! - its Jacobian column (and every window-state column) is finite, and not zero;
+//! - its column is not absorbed by the windows' initial states, and does not lie in the
+//!   numerical null space of the Jacobian: the information matrix with the window states
+//!   eliminated, scaled to unit diagonal, has no eigenvalue below [`SINGULAR_TOL`]² of its
+//!   largest whose eigenvector weighs on the parameter (a relative singular value below
+//!   [`SINGULAR_TOL`]);
+//! - its standard error is finite and > 0 (a standard error of exactly 0 is never certainty:
+//!   it is what a parameter that did not move from its initial value has when the residuals
+//!   do not depend on it);
+//! - its relative standard error is at most [`UNDETERMINED_RSE`] and its |correlation| with
+//!   every other fitted parameter at most [`UNDETERMINED_CORRELATION`];
+//! - the logs hold a transient: in at least one log the position's excursion (the 99.5th
+//!   minus the 0.5th percentile) exceeds [`TRANSIENT_RATIO`] times that log's noise floor.
+//!   A steady state alone (chattering around the setpoint) carries no transient, and every
+//!   parameter fitted to it is undetermined, however small its standard error.
+//!
+//! ## Windows
+//! A window holds at least [`MIN_WINDOW_SAMPLES`] samples and the logs at most
+//! [`MAX_WINDOWS`] windows (each adds two fitted values and the dense least-squares cost
+//! grows with their square); outside these the call is refused naming `--window`, the value
+//! and the bound in seconds at the log's rate.
 
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra::{storage::Owned, DMatrix, DVector, Dyn};
@@ -49,6 +72,22 @@ pub const UNDETERMINED_CORRELATION: f64 = 0.99;
 
 /// How far the residual RMS may exceed the data's noise floor before a warning (5 %).
 pub const NOISE_FLOOR_MARGIN: f64 = 0.05;
+
+/// The relative singular value (of the Jacobian with the window states eliminated, columns
+/// scaled to unit norm) below which its direction counts as the numerical null space (1e-6).
+pub const SINGULAR_TOL: f64 = 1e-6;
+
+/// The position's excursion (99.5th − 0.5th percentile) over its noise floor above which a
+/// log holds a transient (20: white noise alone spans about 5 noise floors).
+pub const TRANSIENT_RATIO: f64 = 20.0;
+
+/// The fewest samples a window may hold (50).
+pub const MIN_WINDOW_SAMPLES: usize = 50;
+
+/// The most windows over all logs (100: 206 fitted values with the six parameters; on one
+/// 1-s log at 10 kHz, 50 windows take about 20 s of CPU and 100 windows over 100 s, the dense
+/// least-squares cost growing with the square of the fitted values).
+pub const MAX_WINDOWS: usize = 100;
 
 /// The two-sided 99 % normal quantile.
 pub const Z99: f64 = 2.575_829_303_548_901;
@@ -196,8 +235,18 @@ pub struct Identification {
     pub correlation: Vec<Vec<f64>>,
     /// Names of the rows of `correlation`.
     pub correlation_names: Vec<&'static str>,
-    /// Parameters the data do not determine, with numbers.
+    /// Parameters the data do not determine, with numbers, and the logs' misfits.
     pub warnings: Vec<String>,
+    /// The fitted parameters that are not determined (see the module docs); empty when
+    /// every fitted one is. `identify` writes `identified.toml` only when it is empty.
+    pub undetermined: Vec<&'static str>,
+    /// Whether the logs hold a transient (see the module docs).
+    pub transient: bool,
+    /// The largest over the logs of the position's excursion (99.5th − 0.5th percentile)
+    /// over the log's noise floor; null when undefined (a constant log).
+    pub excursion_to_noise: Option<f64>,
+    /// Where the logs do not fit the scenario (position scale, input range).
+    pub log_warnings: Vec<crate::rig::Warning>,
     /// The cogging period \[m\] of the fit (the scenario's, or the best of the search).
     pub cogging_period: f64,
     /// The period search: (period \[m\], residual RMS \[m\]) per candidate; empty without one.
@@ -468,8 +517,33 @@ pub fn scenario_parameters(s: &Scenario) -> [f64; 6] {
 /// Identifies the plant from `logs`, starting from scenario `s` (its values are the initial
 /// guess and the held values; its u_gr turns a u_sm log into the input).
 pub fn identify(logs: &[Log], s: &Scenario, opts: &IdentifyOptions) -> Result<Identification> {
+    identify_with_progress(logs, s, opts, None)
+}
+
+/// [`identify`], reporting each finished optimizer stage (phase `identify`; the units are the
+/// stages of every cogging-period candidate).
+pub fn identify_with_progress(
+    logs: &[Log],
+    s: &Scenario,
+    opts: &IdentifyOptions,
+    progress: Option<&(dyn Fn(crate::Progress) + Sync)>,
+) -> Result<Identification> {
+    let free = free_parameters(opts)?;
+    let candidates = opts.cogging_periods.len().max(1) as u64;
+    let total = candidates * (1 + stage_sets(&free).len() as u64);
+    let done = std::sync::atomic::AtomicU64::new(0);
+    let tick = || {
+        let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        if let Some(f) = progress {
+            f(crate::Progress {
+                phase: "identify",
+                done: d,
+                total,
+            });
+        }
+    };
     if opts.cogging_periods.is_empty() {
-        return identify_at(logs, s, opts);
+        return identify_at(logs, s, opts, &tick);
     }
     let mut best: Option<Identification> = None;
     let mut scan = Vec::new();
@@ -477,7 +551,7 @@ pub fn identify(logs: &[Log], s: &Scenario, opts: &IdentifyOptions) -> Result<Id
         crate::check("cogging period", p, "> 0 m", p > 0.0)?;
         let mut sp = s.clone();
         sp.disturbance.cogging_period = p;
-        let id = identify_at(logs, &sp, opts)?;
+        let id = identify_at(logs, &sp, opts, &tick)?;
         scan.push((p, id.residual_rms));
         if best
             .as_ref()
@@ -491,10 +565,8 @@ pub fn identify(logs: &[Log], s: &Scenario, opts: &IdentifyOptions) -> Result<Id
     Ok(id)
 }
 
-/// [`identify`] at the scenario's cogging period.
-fn identify_at(logs: &[Log], s: &Scenario, opts: &IdentifyOptions) -> Result<Identification> {
-    crate::check("mass", opts.mass, "> 0 kg", opts.mass > 0.0)?;
-    crate::check("window", opts.window, "> 0 s", opts.window > 0.0)?;
+/// The indices of the fitted parameters (all but the held ones), after checking the names.
+fn free_parameters(opts: &IdentifyOptions) -> Result<Vec<usize>> {
     for f in &opts.fixed {
         if !PARAMETERS.iter().any(|p| p.0 == f) {
             return Err(Error::input(format!(
@@ -507,6 +579,94 @@ fn identify_at(logs: &[Log], s: &Scenario, opts: &IdentifyOptions) -> Result<Ide
             )));
         }
     }
+    Ok((0..6)
+        .filter(|&j| !opts.fixed.iter().any(|f| f == PARAMETERS[j].0))
+        .collect())
+}
+
+/// The optimizer's stages after the window states: the gain and the gravity residual
+/// (nearly linear in the data), then every parameter but the lag, then everything (each
+/// stage with the free ones among them).
+fn stage_sets(free: &[usize]) -> Vec<Vec<usize>> {
+    let mut stages: Vec<Vec<usize>> = Vec::new();
+    for set in [&[0usize, 2][..], &[0, 2, 3, 4, 5], &[0, 1, 2, 3, 4, 5]] {
+        let st: Vec<usize> = free.iter().copied().filter(|j| set.contains(j)).collect();
+        if !st.is_empty() && stages.last() != Some(&st) {
+            stages.push(st);
+        }
+    }
+    stages
+}
+
+/// The multiple-shooting windows of `logs` for a window of `window` seconds, refused when a
+/// window would hold fewer than [`MIN_WINDOW_SAMPLES`] samples or the logs more than
+/// [`MAX_WINDOWS`] windows.
+fn make_windows(logs: &[Log], window: f64) -> Result<Vec<Window>> {
+    crate::check("window", window, "> 0 s", window > 0.0)?;
+    let c = crate::fmt::compact;
+    for l in logs {
+        let w = (window * l.rate).round();
+        if w < MIN_WINDOW_SAMPLES as f64 {
+            return Err(Error::input(format!(
+                "--window {} s is {} samples at the {} Hz of {}: a window needs at least {MIN_WINDOW_SAMPLES} samples (--window >= {} s at this rate)",
+                c(window),
+                c(w),
+                c(l.rate),
+                l.origin,
+                c(MIN_WINDOW_SAMPLES as f64 / l.rate)
+            )));
+        }
+        if l.len() < MIN_WINDOW_SAMPLES {
+            return Err(Error::input(format!(
+                "{}: {} samples: identify needs at least {MIN_WINDOW_SAMPLES} samples per log (one window)",
+                l.origin,
+                l.len()
+            )));
+        }
+    }
+    let mut windows = Vec::new();
+    let mut offset = 0;
+    for (li, l) in logs.iter().enumerate() {
+        let w = (window * l.rate).round() as usize;
+        let n = l.len();
+        let mut k0 = 0;
+        while k0 < n {
+            let mut k1 = k0.saturating_add(w).min(n);
+            if n - k1 < w / 2 {
+                k1 = n; // no short tail window
+            }
+            windows.push(Window {
+                log: li,
+                k0,
+                k1,
+                offset,
+            });
+            offset += k1 - k0;
+            k0 = k1;
+            if windows.len() > MAX_WINDOWS {
+                let total: f64 = logs.iter().map(|l| l.duration()).sum();
+                return Err(Error::input(format!(
+                    "--window {} s cuts the logs ({} s in all) into more than {MAX_WINDOWS} windows, the most identify fits (each adds two fitted values); use --window >= {} s",
+                    c(window),
+                    c(total),
+                    c(total / MAX_WINDOWS as f64)
+                )));
+            }
+        }
+    }
+    Ok(windows)
+}
+
+/// [`identify`] at the scenario's cogging period; `tick` after each optimizer stage.
+fn identify_at(
+    logs: &[Log],
+    s: &Scenario,
+    opts: &IdentifyOptions,
+    tick: &dyn Fn(),
+) -> Result<Identification> {
+    crate::check("mass", opts.mass, "> 0 kg", opts.mass > 0.0)?;
+    let free = free_parameters(opts)?;
+    let windows = make_windows(logs, opts.window)?;
     if s.sensor.delay > 0 {
         return Err(Error::input(format!(
             "identify: sensor.delay = {} samples: the fit assumes an undelayed position; shift the log's position column by the delay and set sensor.delay = 0",
@@ -531,32 +691,8 @@ fn identify_at(logs: &[Log], s: &Scenario, opts: &IdentifyOptions) -> Result<Ide
             }
         })
         .collect();
-    let mut windows = Vec::new();
-    let mut offset = 0;
-    for (li, l) in logs.iter().enumerate() {
-        let w = ((opts.window * l.rate).round() as usize).max(20);
-        let n = l.len();
-        let mut k0 = 0;
-        while k0 < n {
-            let mut k1 = (k0 + w).min(n);
-            if n - k1 < w / 2 {
-                k1 = n; // no short tail window
-            }
-            windows.push(Window {
-                log: li,
-                k0,
-                k1,
-                offset,
-            });
-            offset += k1 - k0;
-            k0 = k1;
-        }
-    }
-    let m = offset;
+    let m = windows.last().map_or(0, |w| w.offset + (w.k1 - w.k0));
     let base = scenario_parameters(s);
-    let free: Vec<usize> = (0..6)
-        .filter(|&j| !opts.fixed.iter().any(|f| f == PARAMETERS[j].0))
-        .collect();
     let mut nuisance = Vec::with_capacity(2 * windows.len());
     for w in &windows {
         let l = &logs[w.log];
@@ -585,6 +721,7 @@ fn identify_at(logs: &[Log], s: &Scenario, opts: &IdentifyOptions) -> Result<Ide
         mass: opts.mass,
     };
     let (stage1, r1) = LevenbergMarquardt::new().minimize(stage1);
+    tick();
     let mut evaluations = r1.number_of_evaluations;
     let nuisance = stage1.theta.as_slice().to_vec();
     // then the physical parameters in stages (from far-off values of the others, the
@@ -593,16 +730,7 @@ fn identify_at(logs: &[Log], s: &Scenario, opts: &IdentifyOptions) -> Result<Ide
     let mut nuisance2 = nuisance;
     let mut problem = stage1;
     let mut report = r1;
-    // stages: the gain and the gravity residual (nearly linear in the data), then every
-    // parameter but the lag, then everything (each stage with the free ones among them)
-    let mut stages: Vec<Vec<usize>> = Vec::new();
-    for set in [&[0usize, 2][..], &[0, 2, 3, 4, 5], &[0, 1, 2, 3, 4, 5]] {
-        let st: Vec<usize> = free.iter().copied().filter(|j| set.contains(j)).collect();
-        if !st.is_empty() && stages.last() != Some(&st) {
-            stages.push(st);
-        }
-    }
-    for stage_free in stages {
+    for stage_free in stage_sets(&free) {
         let mut theta0: Vec<f64> = stage_free.iter().map(|&j| to_fit(j, base2[j])).collect();
         theta0.extend(&nuisance2);
         let next = Problem {
@@ -614,6 +742,7 @@ fn identify_at(logs: &[Log], s: &Scenario, opts: &IdentifyOptions) -> Result<Ide
             ..problem
         };
         let (done, r) = LevenbergMarquardt::new().minimize(next);
+        tick();
         evaluations += r.number_of_evaluations;
         if r.termination.was_usage_issue() {
             return Err(Error::Failed(format!(
@@ -666,8 +795,29 @@ fn identify_at(logs: &[Log], s: &Scenario, opts: &IdentifyOptions) -> Result<Ide
             corr[a][b] = if d > 0.0 { cov[(a, b)] / d } else { 0.0 };
         }
     }
+    let (transient, excursion_to_noise) = transient_of(logs);
+    let values: Vec<f64> = free.iter().map(|&q| p[q]).collect();
+    let initial: Vec<f64> = free.iter().map(|&q| base[q]).collect();
+    let reasons = judge(&Evidence {
+        jacobian: &j,
+        windows: &windows,
+        values: &values,
+        initial: &initial,
+        std_errors: &se,
+        correlation: &corr,
+        names: free.iter().map(|&q| PARAMETERS[q].0).collect(),
+        transient,
+    });
     let mut parameters = Vec::new();
     let mut warnings = Vec::new();
+    let mut undetermined = Vec::new();
+    if !transient {
+        warnings.push(format!(
+            "the logs carry no transient: the position's excursion (99.5th - 0.5th percentile) is at most {} times its noise floor (a transient needs more than {}): a steady state alone does not determine the plant, so no fitted parameter counts as determined; log a step",
+            excursion_to_noise.map_or("0".into(), crate::fmt::compact),
+            crate::fmt::compact(TRANSIENT_RATIO)
+        ));
+    }
     for (j, &(name, unit, _)) in PARAMETERS.iter().enumerate() {
         let Some(c) = free.iter().position(|&q| q == j) else {
             parameters.push(Estimate {
@@ -685,27 +835,11 @@ fn identify_at(logs: &[Log], s: &Scenario, opts: &IdentifyOptions) -> Result<Ide
         };
         let v = p[j];
         let e = se[c];
-        let rse = e / v.abs();
-        let worst = (0..np)
-            .filter(|&b| b != c)
-            .map(|b| (corr[c][b], PARAMETERS[free[b]].0))
-            .max_by(|x, y| x.0.abs().total_cmp(&y.0.abs()));
-        let mut why = Vec::new();
-        if !e.is_finite() || rse.is_nan() || rse > UNDETERMINED_RSE {
-            why.push(format!(
-                "relative standard error {:.0} % (> {:.0} %)",
-                100.0 * rse,
-                100.0 * UNDETERMINED_RSE
-            ));
-        }
-        if let Some((r, other)) = worst {
-            if r.abs() > UNDETERMINED_CORRELATION {
-                why.push(format!("correlation {r:.4} with {other}"));
-            }
-        }
+        let why = &reasons[c];
         let determined = why.is_empty();
         let note = (!determined).then(|| why.join("; "));
         if let Some(n) = &note {
+            undetermined.push(name);
             warnings.push(format!(
                 "{name} = {} ± {} {unit} is not determined by the data: {n}",
                 crate::fmt::compact(v),
@@ -747,6 +881,11 @@ fn identify_at(logs: &[Log], s: &Scenario, opts: &IdentifyOptions) -> Result<Ide
             100.0 * (residual_rms / noise_floor - 1.0)
         ));
     }
+    let log_warnings: Vec<crate::rig::Warning> = logs
+        .iter()
+        .flat_map(|l| crate::rig::check_log(l, s, false))
+        .collect();
+    warnings.extend(log_warnings.iter().map(|w| w.to_string()));
     let mut scenario = params_to_scenario(s, opts.mass, &p, s.sensor.rate);
     scenario.name = format!("{}-identified", s.name);
     let mut fits = Vec::new();
@@ -784,10 +923,170 @@ fn identify_at(logs: &[Log], s: &Scenario, opts: &IdentifyOptions) -> Result<Ide
         correlation: corr,
         correlation_names: free.iter().map(|&j| PARAMETERS[j].0).collect(),
         warnings,
+        undetermined,
+        transient,
+        excursion_to_noise,
+        log_warnings,
         cogging_period: s.disturbance.cogging_period,
         cogging_period_search: Vec::new(),
         fits,
     })
+}
+
+/// Whether any log holds a transient (its position's excursion, 99.5th − 0.5th percentile,
+/// above [`TRANSIENT_RATIO`] times its noise floor), and the largest finite ratio.
+fn transient_of(logs: &[Log]) -> (bool, Option<f64>) {
+    let mut transient = false;
+    let mut best: Option<f64> = None;
+    for l in logs {
+        let n = l.x.len();
+        if n < 3 {
+            continue;
+        }
+        let mut v = l.x.clone();
+        v.sort_by(f64::total_cmp);
+        let at = |q: f64| v[((q * (n - 1) as f64).round() as usize).min(n - 1)];
+        let excursion = at(0.995) - at(0.005);
+        let sq: f64 =
+            l.x.windows(3)
+                .map(|w| (w[2] - 2.0 * w[1] + w[0]).powi(2))
+                .sum();
+        let noise = (sq / (n - 2) as f64 / 6.0).sqrt();
+        transient |= excursion > TRANSIENT_RATIO * noise;
+        let r = excursion / noise;
+        if r.is_finite() {
+            best = Some(best.map_or(r, |b: f64| b.max(r)));
+        }
+    }
+    (transient, best)
+}
+
+/// What the determinedness rule judges, per fitted parameter (in the order of the fit).
+struct Evidence<'a> {
+    /// The Jacobian at the optimum: the fitted parameters' columns, then two per window.
+    jacobian: &'a DMatrix<f64>,
+    windows: &'a [Window],
+    values: &'a [f64],
+    initial: &'a [f64],
+    /// Standard errors (SI).
+    std_errors: &'a [f64],
+    correlation: &'a [Vec<f64>],
+    names: Vec<&'static str>,
+    /// The logs hold a transient.
+    transient: bool,
+}
+
+/// The one determinedness rule (see the module docs): per fitted parameter, the reasons it
+/// is not determined, with numbers; empty when it is determined.
+fn judge(ev: &Evidence<'_>) -> Vec<Vec<String>> {
+    let np = ev.values.len();
+    let j = ev.jacobian;
+    let mut why: Vec<Vec<String>> = vec![Vec::new(); np];
+    let finite_col = |c: usize| j.column(c).iter().all(|v| v.is_finite());
+    let nuisance_finite = (np..j.ncols()).all(finite_col);
+    let all_finite = nuisance_finite && (0..np).all(finite_col);
+    for (c, w) in why.iter_mut().enumerate() {
+        if !finite_col(c) {
+            w.push("its Jacobian column is not finite (the model blows up near the fit)".into());
+        } else if !nuisance_finite {
+            w.push("the Jacobian of the windows' initial states is not finite".into());
+        }
+    }
+    if all_finite && np > 0 {
+        // the information matrix with the window states eliminated: A − Σ_w B_w C_w⁺ B_wᵀ
+        let jp = j.columns(0, np);
+        let a = jp.tr_mul(&jp);
+        let mut red = a.clone();
+        if j.ncols() >= np + 2 * ev.windows.len() {
+            for (w, win) in ev.windows.iter().enumerate() {
+                let len = win.k1 - win.k0;
+                let jpw = j.view((win.offset, 0), (len, np));
+                let jnw = j.view((win.offset, np + 2 * w), (len, 2));
+                let b = jpw.tr_mul(&jnw);
+                let cm = jnw.tr_mul(&jnw);
+                let eps = 1e-12 * cm.norm();
+                if let Ok(ci) = cm.svd(true, true).pseudo_inverse(eps) {
+                    red -= &b * ci * b.transpose();
+                }
+            }
+        }
+        let mut ok = Vec::new();
+        for c in 0..np {
+            let (acc, rcc) = (a[(c, c)], red[(c, c)]);
+            if acc <= 0.0 {
+                why[c]
+                    .push("the residuals do not depend on it (its Jacobian column is zero)".into());
+            } else if rcc.is_nan() || rcc <= 1e-12 * acc {
+                why[c].push(format!(
+                    "the windows' initial positions and velocities absorb its effect ({:.1e} of its Jacobian column is left)",
+                    (rcc / acc).max(0.0)
+                ));
+            } else {
+                ok.push(c);
+            }
+        }
+        if !ok.is_empty() {
+            let k = ok.len();
+            let s = DMatrix::from_fn(k, k, |r, q| {
+                red[(ok[r], ok[q])] / (red[(ok[r], ok[r])] * red[(ok[q], ok[q])]).sqrt()
+            });
+            let eig = s.symmetric_eigen();
+            let lmax = eig.eigenvalues.iter().fold(0.0f64, |m, v| m.max(*v));
+            for (i, &l) in eig.eigenvalues.iter().enumerate() {
+                if lmax > 0.0 && l <= SINGULAR_TOL * SINGULAR_TOL * lmax {
+                    let sv = (l.max(0.0) / lmax).sqrt();
+                    let v = eig.eigenvectors.column(i);
+                    let members: Vec<usize> = (0..k).filter(|&r| v[r].abs() >= 0.1).collect();
+                    for &r in &members {
+                        let others: Vec<&str> = members
+                            .iter()
+                            .filter(|&&q| q != r)
+                            .map(|&q| ev.names[ok[q]])
+                            .collect();
+                        why[ok[r]].push(format!(
+                            "it lies in the numerical null space of the Jacobian (relative singular value {sv:.1e} < {SINGULAR_TOL:.0e}{}{})",
+                            if others.is_empty() { "" } else { ", with " },
+                            others.join(", ")
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    for (c, w) in why.iter_mut().enumerate() {
+        let (v, e) = (ev.values[c], ev.std_errors[c]);
+        if !e.is_finite() {
+            w.push("its standard error is not finite".into());
+        } else if e <= 0.0 {
+            w.push(if v == ev.initial[c] {
+                "it stayed at its initial value with standard error 0 (a standard error of 0 is never certainty: the data do not move it)".into()
+            } else {
+                "standard error 0 (a standard error of 0 is never certainty)".into()
+            });
+        } else {
+            let rse = e / v.abs();
+            if rse.is_nan() || rse > UNDETERMINED_RSE {
+                w.push(format!(
+                    "relative standard error {:.0} % (> {:.0} %)",
+                    100.0 * rse,
+                    100.0 * UNDETERMINED_RSE
+                ));
+            }
+        }
+        let worst = (0..np)
+            .filter(|&b| b != c)
+            .map(|b| (ev.correlation[c][b], ev.names[b]))
+            .max_by(|x, y| x.0.abs().total_cmp(&y.0.abs()));
+        if let Some((r, other)) = worst {
+            if r.abs() > UNDETERMINED_CORRELATION {
+                w.push(format!("correlation {r:.4} with {other}"));
+            }
+        }
+        if !ev.transient {
+            w.push("no transient in the logs".into());
+        }
+    }
+    why
 }
 
 /// Welch amplitude spectral density of `x` at `rate`: (Hz, unit/√Hz), Hann segments of

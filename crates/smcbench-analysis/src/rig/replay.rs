@@ -11,13 +11,18 @@
 //!
 //! Which controller made a log: ES-SOSMC has a zero level (u_sm ∈ {−U, 0, U}), TSM does
 //! not (u_sm ∈ {−U, U}). A log is ES-SOSMC when more than [`ZERO_LEVEL_SHARE`] of its
-//! samples have |u_sm| below half the largest |u_sm|, TSM otherwise; an explicit choice
-//! overrides this.
+//! samples have |u_sm| below U/2 (U the scenario's `controller.amplitude`), TSM otherwise;
+//! an explicit choice overrides this. The threshold is the scenario's U, not the log's
+//! largest |u_sm|, so one glitch sample cannot flip the class; a log that never leaves the
+//! zero level (all zero) has a zero level and no other, so it is ES-SOSMC, with a warning.
+//! Every log is checked against its scenario ([`check_log`]): the warnings are in
+//! [`ReplaySummary::warnings`].
 
 use serde::Serialize;
 use smcbench_sim::metrics::Accumulator;
 use smcbench_sim::{ControllerKind, Engine, Metrics, Sample, Scenario, ValidScenario};
 
+use super::check::{check_log, levels, Warning};
 use super::log::{ControlSignal, Log};
 use crate::error::Result;
 use crate::findings::{evaluate_findings, Finding};
@@ -66,12 +71,11 @@ pub fn log_metrics(log: &Log, s: &ValidScenario) -> Metrics {
     acc.finish(log.rate)
 }
 
-/// The controller a log's control levels point to: ES-SOSMC with a zero level, TSM without.
-pub fn infer_controller(log: &Log, u_gr: f64) -> ControllerKind {
-    let u_sm = log.u_sm(u_gr);
-    let max = u_sm.iter().fold(0.0f64, |m, u| m.max(u.abs()));
-    let zeros = u_sm.iter().filter(|u| u.abs() < 0.5 * max).count();
-    if zeros as f64 > ZERO_LEVEL_SHARE * u_sm.len() as f64 {
+/// The controller a log's control levels point to: ES-SOSMC with a zero level (more than
+/// [`ZERO_LEVEL_SHARE`] of the samples with |u_sm| < U/2, U = `amplitude`), TSM without.
+pub fn infer_controller(log: &Log, u_gr: f64, amplitude: f64) -> ControllerKind {
+    let lv = levels(&log.u_sm(u_gr), amplitude);
+    if lv.zero_share > ZERO_LEVEL_SHARE {
         ControllerKind::EsSosmc
     } else {
         ControllerKind::Tsm
@@ -133,6 +137,8 @@ pub struct ReplaySummary {
     pub simulation_settling_time: Option<f64>,
     /// RMS of logged x − simulated true x \[m\].
     pub residual_rms: f64,
+    /// Where the log does not fit its scenario (levels, position scale, input range).
+    pub warnings: Vec<Warning>,
 }
 
 impl ReplaySummary {
@@ -172,6 +178,7 @@ impl ReplaySummary {
             simulation_energy: sim.energy,
             simulation_settling_time: sim.settling_time,
             residual_rms,
+            warnings: Vec::new(),
         }
     }
 }
@@ -214,6 +221,11 @@ pub struct ReplayJson<'a> {
 }
 
 impl Replay {
+    /// Every log's warnings, in order.
+    pub fn warnings(&self) -> impl Iterator<Item = &Warning> {
+        self.logs.iter().flat_map(|l| &l.summary.warnings)
+    }
+
     /// The JSON view.
     pub fn json(&self) -> ReplayJson<'_> {
         ReplayJson {
@@ -234,7 +246,12 @@ pub fn replay(
     for (i, log) in logs.into_iter().enumerate() {
         let u_gr = s.plant.gravity_compensation;
         let given = controllers.get(i).copied().flatten();
-        let kind = given.unwrap_or_else(|| infer_controller(&log, u_gr));
+        let kind = given.unwrap_or_else(|| infer_controller(&log, u_gr, s.controller.amplitude));
+        let warnings = check_log(
+            &log,
+            s,
+            matches!(kind, ControllerKind::Tsm | ControllerKind::EsSosmc),
+        );
         let mut sc = scenario_for(&log, s)?;
         sc.set_controller(kind);
         let metrics = log_metrics(&log, &sc);
@@ -251,7 +268,7 @@ pub fn replay(
             .sum::<f64>()
             / n as f64)
             .sqrt();
-        let summary = ReplaySummary::new(
+        let mut summary = ReplaySummary::new(
             &log,
             kind,
             given.is_some(),
@@ -260,6 +277,7 @@ pub fn replay(
             &simulation_metrics,
             residual_rms,
         );
+        summary.warnings = warnings;
         out.push(ReplayedLog {
             log,
             scenario: sc,
@@ -334,7 +352,7 @@ mod tests {
             let m = Engine::new(&s, kind).unwrap().run(3, &mut trace);
             let sc = scenario_for(&log_of(&trace, true), &s).unwrap();
             let r = log_metrics(&log_of(&trace, true), &sc);
-            assert_eq!(infer_controller(&log_of(&trace, true), 1.61), kind);
+            assert_eq!(infer_controller(&log_of(&trace, true), 1.61, 0.8), kind);
             assert_eq!(
                 (r.energy, r.energy_total, r.on_fraction, r.commutations),
                 (m.energy, m.energy_total, m.on_fraction, m.commutations)
@@ -357,6 +375,86 @@ mod tests {
             assert_eq!(q.ss_rms, q.ss_rms_measured);
             // and the simulated samples' own replay metrics agree with it
             assert_eq!(sample_metrics(&trace, &sc).ss_rms, q.ss_rms);
+        }
+    }
+
+    fn kinds(r: &Replay) -> Vec<Vec<crate::rig::WarningKind>> {
+        r.logs
+            .iter()
+            .map(|l| l.summary.warnings.iter().map(|w| w.kind).collect())
+            .collect()
+    }
+
+    /// Issue 22 class 5: one glitch sample (u = 12 V) once flipped a TSM log to es-sosmc
+    /// (the zero level was judged against the log's largest |u_sm|), so the findings were
+    /// skipped without a word; an all-zero log was classed TSM against the documented rule.
+    #[test]
+    fn one_glitch_sample_cannot_flip_the_class_and_an_all_zero_log_is_es_sosmc() {
+        use crate::rig::WarningKind;
+        let s = ValidScenario::paper_default();
+        let logs: Vec<Log> = [ControllerKind::Tsm, ControllerKind::EsSosmc]
+            .iter()
+            .map(|&k| {
+                let mut trace = Vec::new();
+                Engine::new(&s, k).unwrap().run(1, &mut trace);
+                log_of(&trace, false)
+            })
+            .collect();
+        let clean = replay(logs.clone(), &s, &[]).unwrap();
+        assert_eq!(kinds(&clean), vec![vec![], vec![]]);
+        let mut glitched = logs.clone();
+        glitched[0].control[5000] = 12.0 - 1.61; // u = 12 V
+        let r = replay(glitched, &s, &[]).unwrap();
+        assert_eq!(r.logs[0].summary.controller, "tsm");
+        assert_eq!(r.findings.as_ref().map(Vec::len), Some(5));
+        assert_eq!(kinds(&r), vec![vec![WarningKind::InputRange], vec![]]);
+        let w = &r.logs[0].summary.warnings[0].message;
+        assert!(
+            w.contains("1 sample above") && w.contains("t = 0.5 s"),
+            "{w}"
+        );
+        // all zero: a zero level and no other, so es-sosmc by the rule, with warnings
+        let mut zero = logs[0].clone();
+        zero.control.iter_mut().for_each(|u| *u = 0.0);
+        zero.x.iter_mut().for_each(|x| *x = 0.0);
+        let r = replay(vec![zero], &s, &[]).unwrap();
+        assert_eq!(r.logs[0].summary.controller, "es-sosmc");
+        assert_eq!(
+            kinds(&r),
+            vec![vec![WarningKind::NoOnLevel, WarningKind::PositionScale]]
+        );
+    }
+
+    /// Issue 22 class 5: a forgotten `--scale x=1e-3` gave ss_rms 14.9 m for a 15 mm step,
+    /// swapped columns an energy of 12.1 V s, exit 0 without a word. Both are warned about.
+    #[test]
+    fn a_missing_scale_or_swapped_columns_are_warned_about() {
+        use crate::rig::WarningKind;
+        let s = ValidScenario::paper_default();
+        let mut trace = Vec::new();
+        Engine::new(&s, ControllerKind::Tsm)
+            .unwrap()
+            .run(1, &mut trace);
+        let log = log_of(&trace, false);
+        let mut mm = log.clone();
+        mm.x.iter_mut().for_each(|x| *x *= 1e3);
+        let r = replay(vec![mm], &s, &[]).unwrap();
+        assert_eq!(kinds(&r), vec![vec![WarningKind::PositionScale]]);
+        assert!(r.logs[0].summary.warnings[0].message.contains("x=1e-3"));
+        // swapped: the control (u = u_sm + u_gr, in V) read as the position, the position
+        // in mm read as the control
+        let mut swapped = log.clone();
+        swapped.signal = ControlSignal::U;
+        swapped.x = log.control.iter().map(|u| u + 1.61).collect();
+        swapped.control = log.x.iter().map(|x| x * 1e3).collect();
+        let r = replay(vec![swapped], &s, &[]).unwrap();
+        let k = &kinds(&r)[0];
+        for want in [
+            WarningKind::Levels,
+            WarningKind::PositionScale,
+            WarningKind::InputRange,
+        ] {
+            assert!(k.contains(&want), "{k:?}");
         }
     }
 

@@ -3,7 +3,7 @@
 
 use smcbench_analysis::fmt::{num, opt};
 use smcbench_analysis::output::{ensure_dir, write_atomic};
-use smcbench_analysis::rig::{identify, Identification, IdentifyOptions};
+use smcbench_analysis::rig::{identify_with_progress, Identification, IdentifyOptions};
 
 use crate::cli::IdentifyArgs;
 use crate::error::{CliError, Result};
@@ -119,12 +119,47 @@ pub fn run(a: IdentifyArgs) -> Result<()> {
             None => Vec::new(),
         },
     };
-    let id = identify(&logs, &scenario, &opts)?;
-    // the identified scenario must be one the simulator accepts
+    let bar = super::progress_bar("{msg} [{bar:40}] {pos}/{len} fit stages, eta {eta}");
+    let drive = super::drive(&bar);
+    let id = identify_with_progress(&logs, &scenario, &opts, Some(&drive));
+    bar.finish_and_clear();
+    let id = id?;
+    for w in &id.log_warnings {
+        eprintln!("smcbench: warning: {w}");
+    }
     ensure_dir(&a.out)?;
     let json = serde_json::to_vec_pretty(&id).map_err(|e| CliError::fail(e.to_string()))?;
     write_atomic(&a.out.join("identified.json"), &json)?;
     smcbench_report::rig::write_identify(&a.out, &id)?;
+    let toml_path = a.out.join("identified.toml");
+    // identified.toml only from parameters the data determine (or when told to write it
+    // anyway); otherwise the report and identified.json stay for diagnosis, exit 3
+    if !id.undetermined.is_empty() && !a.allow_undetermined {
+        // a scenario left by an earlier run would read as this run's answer
+        if toml_path.is_file() {
+            std::fs::remove_file(&toml_path).map_err(|e| {
+                CliError::fail(format!(
+                    "cannot remove the stale {}: {e}",
+                    toml_path.display()
+                ))
+            })?;
+        }
+        if a.json {
+            super::print_json(&id)?;
+        } else {
+            let mut text = render(&id, crate::table::width());
+            text += &format!(
+                "wrote {0}/identified.json, the figures and {0}/report.html (no identified.toml)\n",
+                a.out.display()
+            );
+            super::print_out(&text)?;
+        }
+        return Err(CliError::diverged(format!(
+            "identify: not determined by the data: {} (see the warnings and {}/report.html); identified.toml not written (pass --allow-undetermined to write it anyway)",
+            id.undetermined.join(", "),
+            a.out.display()
+        )));
+    }
     // identified.toml only for a scenario the simulator accepts; otherwise the fit's files
     // stay for diagnosis and the command fails naming the rejected value
     let valid = id.scenario.validate().map_err(|e| {
@@ -133,8 +168,16 @@ pub fn run(a: IdentifyArgs) -> Result<()> {
             a.out.display()
         ))
     })?;
+    let caveat = if id.undetermined.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "# WARNING: not determined by the data (written with --allow-undetermined): {}\n",
+            id.undetermined.join(", ")
+        )
+    };
     let toml = format!(
-        "# identified by smcbench {} from {} (mass {} kg given)\n{}",
+        "# identified by smcbench {} from {} (mass {} kg given)\n{caveat}{}",
         env!("CARGO_PKG_VERSION"),
         a.logs
             .iter()
@@ -144,7 +187,7 @@ pub fn run(a: IdentifyArgs) -> Result<()> {
         num(a.mass),
         valid.to_toml()
     );
-    write_atomic(&a.out.join("identified.toml"), toml.as_bytes())?;
+    write_atomic(&toml_path, toml.as_bytes())?;
     if a.json {
         super::print_json(&id)
     } else {

@@ -77,6 +77,15 @@ pub fn render(r: &Replay, width: usize) -> String {
         let w = words(&line);
         out.push_str(&fill(w.iter().map(String::as_str), "", "   ", width));
     }
+    let warnings: Vec<_> = r.warnings().collect();
+    if !warnings.is_empty() {
+        out.push('\n');
+        for w in warnings {
+            let line = format!("WARNING: {w}");
+            let ws = words(&line);
+            out.push_str(&fill(ws.iter().map(String::as_str), "", "  ", width));
+        }
+    }
     match &r.findings {
         None => out.push_str(
             "\nfindings: not evaluated (they need exactly one tsm log and one es-sosmc log)\n",
@@ -105,6 +114,9 @@ pub fn run(a: ReplayArgs) -> Result<()> {
     }
     let kinds: Vec<_> = a.controllers.iter().map(|c| Some(c.0)).collect();
     let r = replay(logs, &scenario, &kinds)?;
+    for w in r.warnings() {
+        eprintln!("smcbench: warning: {w}");
+    }
     if let Some(dir) = &a.out {
         ensure_dir(dir)?;
         let json =
