@@ -412,3 +412,112 @@ fn identify_writes_a_scenario_that_compare_runs() {
         &["--fix mass: not a parameter"],
     );
 }
+
+/// Issue 22 classes 2 and 5 as a user meets them: a fit from a steady state alone exits 3
+/// without identified.toml (and removes a stale one), names the undetermined parameters and
+/// keeps the report; `--allow-undetermined` writes it with the caveat in the file; a tiny
+/// `--window` is a one-line exit 2; a glitch sample in a replayed log is warned about on
+/// stderr and in the JSON, and the log stays TSM.
+#[test]
+fn undetermined_fits_exit_3_and_misfit_logs_are_warned_about() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let rig = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../testdata/rig");
+    let text = std::fs::read_to_string(rig.join("rig-tsm.csv")).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    // the header and rows 6001 on: the steady state only
+    let cut = format!("{}\n{}\n", lines[0], lines[6001..].join("\n"));
+    std::fs::write(d.join("steady.csv"), cut).unwrap();
+    let fmt = rig.join("log-format.toml");
+    let fmt = fmt.to_str().unwrap();
+    std::fs::create_dir(d.join("id")).unwrap();
+    std::fs::write(d.join("id/identified.toml"), "# stale\n").unwrap();
+    let args = [
+        "identify",
+        "steady.csv",
+        "--log-format",
+        fmt,
+        "--mass",
+        "0.538",
+        "--fix",
+        "lag,coulomb,viscous,cogging",
+        "--out",
+        "id",
+    ];
+    let o = run_in(d, &args);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("not determined by the data: gain, gravity_residual")
+            && e.contains("--allow-undetermined"),
+        "{e}"
+    );
+    assert!(stdout(&o).contains("no transient"), "{}", stdout(&o));
+    assert!(
+        !d.join("id/identified.toml").exists(),
+        "a stale scenario left"
+    );
+    assert!(d.join("id/identified.json").is_file() && d.join("id/report.html").is_file());
+    let id: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("id/identified.json")).unwrap()).unwrap();
+    assert_eq!(id["transient"], false);
+    assert_eq!(
+        id["undetermined"],
+        serde_json::json!(["gain", "gravity_residual"])
+    );
+    let mut allow = args.to_vec();
+    allow.push("--allow-undetermined");
+    let o = run_in(d, &allow);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let toml = std::fs::read_to_string(d.join("id/identified.toml")).unwrap();
+    assert!(
+        toml.contains("# WARNING: not determined by the data (written with --allow-undetermined): gain, gravity_residual"),
+        "{toml}"
+    );
+    // a window of 1 ms is 10 samples
+    assert_bad_input(
+        &run_in(
+            d,
+            &[
+                "identify",
+                "steady.csv",
+                "--log-format",
+                fmt,
+                "--mass",
+                "0.538",
+                "--window",
+                "0.001",
+                "--out",
+                "x",
+            ],
+        ),
+        &[
+            "--window 0.001 s",
+            "at least 50 samples",
+            "--window >= 0.005 s",
+        ],
+    );
+    // one glitch sample: still TSM, warned about
+    let glitched: Vec<String> = lines
+        .iter()
+        .enumerate()
+        .map(|(i, l)| {
+            if i == 5001 {
+                let f: Vec<&str> = l.split(',').collect();
+                format!("{},{},12", f[0], f[1])
+            } else {
+                l.to_string()
+            }
+        })
+        .collect();
+    std::fs::write(d.join("glitch.csv"), glitched.join("\n") + "\n").unwrap();
+    let o = run_in(d, &["replay", "glitch.csv", "--log-format", fmt, "--json"]);
+    let r = json(&o);
+    assert_eq!(r["logs"][0]["controller"], "tsm");
+    assert_eq!(r["logs"][0]["warnings"][0]["kind"], "input_range");
+    let e = stderr(&o);
+    assert!(
+        e.contains("smcbench: warning: glitch.csv: |u| is far outside"),
+        "{e}"
+    );
+}
