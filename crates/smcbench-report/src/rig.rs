@@ -476,6 +476,13 @@ pub fn write_identify(dir: &Path, id: &Identification) -> Result<()> {
                 .join(", ")
         );
     }
+    if !id.undetermined.is_empty() {
+        let _ = write!(
+            t,
+            "<p id=\"undetermined\"><strong>Not determined by the data: {}.</strong> identify writes identified.toml only when every fitted parameter is determined (or with --allow-undetermined, which names them in the file).</p>",
+            esc(&id.undetermined.join(", "))
+        );
+    }
     if !id.warnings.is_empty() {
         t.push_str("<h2>What the data do not determine</h2><ul>");
         for w in &id.warnings {

@@ -457,7 +457,12 @@ fn undetermined_fits_exit_3_and_misfit_logs_are_warned_about() {
         !d.join("id/identified.toml").exists(),
         "a stale scenario left"
     );
-    assert!(d.join("id/identified.json").is_file() && d.join("id/report.html").is_file());
+    assert!(d.join("id/identified.json").is_file());
+    let html = std::fs::read_to_string(d.join("id/report.html")).unwrap();
+    assert!(
+        html.contains("id=\"undetermined\"") && html.contains("gain, gravity_residual"),
+        "the report names them"
+    );
     let id: serde_json::Value =
         serde_json::from_slice(&std::fs::read(d.join("id/identified.json")).unwrap()).unwrap();
     assert_eq!(id["transient"], false);
