@@ -254,6 +254,14 @@ pub fn write_replay(dir: &Path, r: &Replay) -> Result<()> {
         t.push_str("</tr>");
     }
     t.push_str("</table>\n");
+    let warnings: Vec<_> = r.warnings().collect();
+    if !warnings.is_empty() {
+        t.push_str("<h2>Where the logs do not fit the scenario</h2><ul id=\"warnings\">");
+        for w in warnings {
+            let _ = write!(t, "<li>{}</li>", esc(&w.to_string()));
+        }
+        t.push_str("</ul>\n");
+    }
     if let Some(fs) = &r.findings {
         t.push_str("<h2>Findings from the logs</h2><ul>");
         for f in fs {
@@ -466,6 +474,13 @@ pub fn write_identify(dir: &Path, id: &Identification) -> Result<()> {
                 .map(|(p, r)| format!("{} m: {} µm", crate::num_s(*p), crate::num_s(r * 1e6)))
                 .collect::<Vec<_>>()
                 .join(", ")
+        );
+    }
+    if !id.undetermined.is_empty() {
+        let _ = write!(
+            t,
+            "<p id=\"undetermined\"><strong>Not determined by the data: {}.</strong> identify writes identified.toml only when every fitted parameter is determined (or with --allow-undetermined, which names them in the file).</p>",
+            esc(&id.undetermined.join(", "))
         );
     }
     if !id.warnings.is_empty() {
