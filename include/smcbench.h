@@ -94,10 +94,11 @@
 #define SMC_BRANCH_SATURATED 6
 
 // Storage words of `SmcLoop` (checked at compile time to hold the loop: 248 bytes on
-// x86_64 today, the rest is room to grow without an ABI change).
+// x86_64 today, the last word is its checksum).
 #define SMC_LOOP_WORDS 32
 
-// Storage words of `SmcLoopF32` (132 bytes used on x86_64 and thumbv7em today).
+// Storage words of `SmcLoopF32` (132 bytes used on x86_64 and thumbv7em today, the last
+// word is its checksum).
 #define SMC_LOOP_F32_WORDS 36
 
 // Every parameter of the control loop. Fill it with `smc_params_default`, change what you
@@ -162,9 +163,11 @@ typedef struct SmcParams {
 } SmcParams;
 
 // The double-precision control loop: caller-owned storage of fixed size (a global, a static
-// or a stack variable); initialize it with `smc_loop_init`. Opaque: do not touch the fields.
+// or a stack variable); initialize it with `smc_loop_init`. Opaque: do not touch the fields
+// (a loop whose storage was changed from outside gives invalid steps until the next init).
 typedef struct SmcLoop {
-  // Set by a successful `smc_loop_init`, cleared by a failed one.
+  // Set by a successful `smc_loop_init`, cleared by a failed one and when the storage's
+  // checksum shows it corrupted.
   uint32_t magic;
   // The loop's state (opaque).
   uint64_t storage[SMC_LOOP_WORDS];
@@ -172,7 +175,7 @@ typedef struct SmcLoop {
 
 // The single-precision control loop (`smc_loop_init_f32`). Opaque.
 typedef struct SmcLoopF32 {
-  // Set by a successful `smc_loop_init_f32`.
+  // Set by a successful `smc_loop_init_f32`, cleared as `SmcLoop.magic`.
   uint32_t magic;
   // The loop's state (opaque).
   uint32_t storage[SMC_LOOP_F32_WORDS];
@@ -241,8 +244,9 @@ int smc_loop_init(struct SmcLoop *l, const struct SmcParams *p);
 // `SmcParams`.
 int smc_loop_init_f32(struct SmcLoopF32 *l, const struct SmcParams *p);
 
-// One sample of the measured error e = x_meas − x_ref (m). A non-finite e, a null or an
-// uninitialized loop give an invalid step (u_sm = 0, `valid` = 0, states kept).
+// One sample of the measured error e = x_meas − x_ref (m). A non-finite e, a null, an
+// uninitialized or a corrupted loop give an invalid step (u_sm = 0, `valid` = 0, states
+// kept; a corrupted loop stays uninitialized until `smc_loop_init`).
 // # Safety
 // `l` is null or points to a writable `SmcLoop` (initialized or not).
 struct SmcStep smc_loop_update(struct SmcLoop *l, double e);
@@ -252,8 +256,8 @@ struct SmcStep smc_loop_update(struct SmcLoop *l, double e);
 // `l` is null or points to a writable `SmcLoopF32` (initialized or not).
 struct SmcStepF32 smc_loop_update_f32(struct SmcLoopF32 *l, float e);
 
-// Back to the state after `smc_loop_init` (estimator and controller). Null or uninitialized:
-// nothing.
+// Back to the state after `smc_loop_init` (estimator and controller). Null, uninitialized
+// or corrupted: nothing (a corrupted loop stays uninitialized until `smc_loop_init`).
 // # Safety
 // As `smc_loop_update`.
 void smc_loop_reset(struct SmcLoop *l);

@@ -20,6 +20,13 @@
 //! function aborts rather than unwinds into C). A loop that was not initialized by a
 //! successful `smc_loop_init` (its `magic` word is not set) gives invalid steps.
 //!
+//! A corrupted loop gives invalid steps too, never undefined behaviour: the last word of the
+//! storage holds a checksum of the magic word and every other storage word (the controller's
+//! tag, its parameters and its state), sealed by `smc_loop_init` and after every update and
+//! reset, and checked before the storage is read as a loop. A mismatch (a flipped bit, a stray
+//! write, a `memset`) clears the magic word: the loop is uninitialized until the next
+//! `smc_loop_init`. The checksum detects accidents, not forgery.
+//!
 //! The f32 loop is built from the same double-precision `SmcParams`: the f64 loop is built and
 //! validated, then every parameter is rounded to f32 once and validated again (as
 //! `controller.precision = "f32"` does in the simulator), so both languages and the
@@ -223,16 +230,19 @@ pub struct SmcStepF32 {
 }
 
 /// Storage words of `SmcLoop` (checked at compile time to hold the loop: 248 bytes on
-/// x86_64 today, the rest is room to grow without an ABI change).
+/// x86_64 today, the last word is its checksum).
 pub const SMC_LOOP_WORDS: usize = 32;
-/// Storage words of `SmcLoopF32` (132 bytes used on x86_64 and thumbv7em today).
+/// Storage words of `SmcLoopF32` (132 bytes used on x86_64 and thumbv7em today, the last
+/// word is its checksum).
 pub const SMC_LOOP_F32_WORDS: usize = 36;
 
 /// The double-precision control loop: caller-owned storage of fixed size (a global, a static
-/// or a stack variable); initialize it with `smc_loop_init`. Opaque: do not touch the fields.
+/// or a stack variable); initialize it with `smc_loop_init`. Opaque: do not touch the fields
+/// (a loop whose storage was changed from outside gives invalid steps until the next init).
 #[repr(C)]
 pub struct SmcLoop {
-    /// Set by a successful `smc_loop_init`, cleared by a failed one.
+    /// Set by a successful `smc_loop_init`, cleared by a failed one and when the storage's
+    /// checksum shows it corrupted.
     pub magic: u32,
     /// The loop's state (opaque).
     pub storage: [u64; SMC_LOOP_WORDS],
@@ -241,7 +251,7 @@ pub struct SmcLoop {
 /// The single-precision control loop (`smc_loop_init_f32`). Opaque.
 #[repr(C)]
 pub struct SmcLoopF32 {
-    /// Set by a successful `smc_loop_init_f32`.
+    /// Set by a successful `smc_loop_init_f32`, cleared as `SmcLoop.magic`.
     pub magic: u32,
     /// The loop's state (opaque).
     pub storage: [u32; SMC_LOOP_F32_WORDS],
@@ -255,10 +265,106 @@ const MAGIC_F32: u32 = 0x534d_4333; // "SMC3"
 
 // The storage holds the loop: size and alignment checked when the crate is compiled, for
 // every target (a larger loop fails the build instead of overrunning the caller's struct).
-const _: () = assert!(size_of::<Loop64>() <= SMC_LOOP_WORDS * 8);
+// The last storage word is the checksum (`SEAL64`, `SEAL32`), the loop lies before it.
+const _: () = assert!(size_of::<Loop64>() <= SEAL64 * 8);
 const _: () = assert!(align_of::<Loop64>() <= align_of::<u64>());
-const _: () = assert!(size_of::<Loop32>() <= SMC_LOOP_F32_WORDS * 4);
+const _: () = assert!(size_of::<Loop32>() <= SEAL32 * 4);
 const _: () = assert!(align_of::<Loop32>() <= align_of::<u32>());
+
+/// The index of the checksum word in `SmcLoop.storage` (the words before it are checked).
+const SEAL64: usize = SMC_LOOP_WORDS - 1;
+/// The index of the checksum word in `SmcLoopF32.storage`.
+const SEAL32: usize = SMC_LOOP_F32_WORDS - 1;
+
+// The checksums are the rounds, the four lanes and the final mix of xxHash64 and xxHash32
+// over whole words, seeded with the magic word: a word's round is a bijection of the lane's
+// accumulator for every word and of the word for every accumulator, the lanes' sum and the
+// final mix are bijections of each lane, so a change of any one word always changes the
+// checksum; changes of several words collide with a chance of about 2^-64 (f64 loop) or
+// 2^-32 (f32 loop). Checked and resealed at every update: 2 × 31 (2 × 35) multiply-rotate
+// rounds.
+const P64: [u64; 5] = [
+    0x9E37_79B1_85EB_CA87,
+    0xC2B2_AE3D_27D4_EB4F,
+    0x1656_67B1_9E37_79F9,
+    0x85EB_CA77_C2B2_AE63,
+    0x27D4_EB2F_1656_67C5,
+];
+const P32: [u32; 5] = [
+    0x9E37_79B1,
+    0x85EB_CA77,
+    0xC2B2_AE3D,
+    0x27D4_EB2F,
+    0x1656_67B1,
+];
+
+/// The checksum of the magic word and of `storage[..SEAL64]`.
+/// # Safety
+/// `storage` points to the `SMC_LOOP_WORDS` words of a caller-owned `SmcLoop`.
+unsafe fn checksum64(magic: u32, storage: *const u64) -> u64 {
+    // four lanes, as xxHash64's: four independent multiply chains instead of one
+    let seed = P64[4].wrapping_add(magic as u64);
+    let mut acc = [
+        seed.wrapping_add(P64[0]).wrapping_add(P64[1]),
+        seed.wrapping_add(P64[1]),
+        seed,
+        seed.wrapping_sub(P64[0]),
+    ];
+    for i in 0..SEAL64 {
+        // SAFETY: i < SMC_LOOP_WORDS, inside the caller's storage. Volatile: the checksum is
+        // of the bytes in memory, padding of the loop included, whatever the compiler knows
+        // about them.
+        let w = unsafe { storage.add(i).read_volatile() };
+        let a = &mut acc[i % 4];
+        *a = a
+            .wrapping_add(w.wrapping_mul(P64[1]))
+            .rotate_left(31)
+            .wrapping_mul(P64[0]);
+    }
+    // a sum of the lanes (rotated apart): a bijection of each lane for the others
+    let mut h = acc[0]
+        .rotate_left(1)
+        .wrapping_add(acc[1].rotate_left(7))
+        .wrapping_add(acc[2].rotate_left(12))
+        .wrapping_add(acc[3].rotate_left(18));
+    h ^= h >> 33;
+    h = h.wrapping_mul(P64[1]);
+    h ^= h >> 29;
+    h = h.wrapping_mul(P64[2]);
+    h ^ (h >> 32)
+}
+
+/// The checksum of the magic word and of `storage[..SEAL32]`.
+/// # Safety
+/// `storage` points to the `SMC_LOOP_F32_WORDS` words of a caller-owned `SmcLoopF32`.
+unsafe fn checksum32(magic: u32, storage: *const u32) -> u32 {
+    let seed = P32[4].wrapping_add(magic);
+    let mut acc = [
+        seed.wrapping_add(P32[0]).wrapping_add(P32[1]),
+        seed.wrapping_add(P32[1]),
+        seed,
+        seed.wrapping_sub(P32[0]),
+    ];
+    for i in 0..SEAL32 {
+        // SAFETY: as checksum64
+        let w = unsafe { storage.add(i).read_volatile() };
+        let a = &mut acc[i % 4];
+        *a = a
+            .wrapping_add(w.wrapping_mul(P32[1]))
+            .rotate_left(13)
+            .wrapping_mul(P32[0]);
+    }
+    let mut h = acc[0]
+        .rotate_left(1)
+        .wrapping_add(acc[1].rotate_left(7))
+        .wrapping_add(acc[2].rotate_left(12))
+        .wrapping_add(acc[3].rotate_left(18));
+    h ^= h >> 15;
+    h = h.wrapping_mul(P32[1]);
+    h ^= h >> 13;
+    h = h.wrapping_mul(P32[2]);
+    h ^ (h >> 16)
+}
 
 macro_rules! params {
     ($($p:literal, $r:literal;)*) => {
@@ -559,6 +665,8 @@ pub unsafe extern "C" fn smc_loop_init(l: *mut SmcLoop, p: *const SmcParams) -> 
             // SAFETY: storage is large and aligned enough for Loop64 (compile-time asserts).
             unsafe { l.storage.as_mut_ptr().cast::<Loop64>().write(c) };
             l.magic = MAGIC_F64;
+            // SAFETY: l is a live SmcLoop holding a Loop64
+            unsafe { seal64(l) };
             SMC_OK
         }
         Err(code) => code,
@@ -584,54 +692,100 @@ pub unsafe extern "C" fn smc_loop_init_f32(l: *mut SmcLoopF32, p: *const SmcPara
             // SAFETY: storage is large and aligned enough for Loop32 (compile-time asserts).
             unsafe { l.storage.as_mut_ptr().cast::<Loop32>().write(c) };
             l.magic = MAGIC_F32;
+            // SAFETY: l is a live SmcLoopF32 holding a Loop32
+            unsafe { seal32(l) };
             SMC_OK
         }
         Err(code) => code,
     }
 }
 
+/// Writes the checksum of `l`'s magic word and storage into its last storage word.
+/// # Safety
+/// `l` points to a writable `SmcLoop`.
+unsafe fn seal64(l: *mut SmcLoop) {
+    // SAFETY: the caller's contract; raw pointers, no reference to the storage is alive
+    unsafe {
+        let storage = core::ptr::addr_of_mut!((*l).storage).cast::<u64>();
+        let h = checksum64((*l).magic, storage);
+        storage.add(SEAL64).write_volatile(h);
+    }
+}
+
+/// As `seal64`, for the f32 loop.
+/// # Safety
+/// `l` points to a writable `SmcLoopF32`.
+unsafe fn seal32(l: *mut SmcLoopF32) {
+    // SAFETY: as seal64
+    unsafe {
+        let storage = core::ptr::addr_of_mut!((*l).storage).cast::<u32>();
+        let h = checksum32((*l).magic, storage);
+        storage.add(SEAL32).write_volatile(h);
+    }
+}
+
+/// The one way the f64 entry points read the storage: `f` runs on the loop only when `l` is
+/// non-null, initialized (magic word) and intact (checksum), and the storage is sealed again
+/// after it. A loop whose checksum does not match is uninitialized from then on (magic word
+/// cleared) and `f` does not run: corrupted bytes are never read as a loop.
 /// # Safety
 /// `l` is null or points to a writable `SmcLoop`.
-unsafe fn loop64<'a>(l: *mut SmcLoop) -> Option<&'a mut Loop64> {
+unsafe fn with_loop64<R>(l: *mut SmcLoop, f: impl FnOnce(&mut Loop64) -> R) -> Option<R> {
     if l.is_null() {
         return None;
     }
-    // SAFETY: non-null caller-owned SmcLoop; its storage holds a Loop64 written by
-    // smc_loop_init when the magic word says so.
+    // SAFETY: non-null caller-owned SmcLoop. Its storage holds a Loop64 written by
+    // smc_loop_init when the magic word says so and the checksum over the magic word and the
+    // storage matches; the reference to it ends before the storage is sealed again.
     unsafe {
         if (*l).magic != MAGIC_F64 {
             return None;
         }
-        Some(&mut *(*l).storage.as_mut_ptr().cast::<Loop64>())
+        let storage = core::ptr::addr_of_mut!((*l).storage).cast::<u64>();
+        if storage.add(SEAL64).read_volatile() != checksum64(MAGIC_F64, storage) {
+            (*l).magic = 0;
+            return None;
+        }
+        let r = f(&mut *storage.cast::<Loop64>());
+        seal64(l);
+        Some(r)
     }
 }
 
+/// As `with_loop64`, for the f32 loop.
 /// # Safety
 /// `l` is null or points to a writable `SmcLoopF32`.
-unsafe fn loop32<'a>(l: *mut SmcLoopF32) -> Option<&'a mut Loop32> {
+unsafe fn with_loop32<R>(l: *mut SmcLoopF32, f: impl FnOnce(&mut Loop32) -> R) -> Option<R> {
     if l.is_null() {
         return None;
     }
-    // SAFETY: as loop64, for the f32 loop written by smc_loop_init_f32.
+    // SAFETY: as with_loop64, for the f32 loop written by smc_loop_init_f32.
     unsafe {
         if (*l).magic != MAGIC_F32 {
             return None;
         }
-        Some(&mut *(*l).storage.as_mut_ptr().cast::<Loop32>())
+        let storage = core::ptr::addr_of_mut!((*l).storage).cast::<u32>();
+        if storage.add(SEAL32).read_volatile() != checksum32(MAGIC_F32, storage) {
+            (*l).magic = 0;
+            return None;
+        }
+        let r = f(&mut *storage.cast::<Loop32>());
+        seal32(l);
+        Some(r)
     }
 }
 
-/// One sample of the measured error e = x_meas − x_ref (m). A non-finite e, a null or an
-/// uninitialized loop give an invalid step (u_sm = 0, `valid` = 0, states kept).
+/// One sample of the measured error e = x_meas − x_ref (m). A non-finite e, a null, an
+/// uninitialized or a corrupted loop give an invalid step (u_sm = 0, `valid` = 0, states
+/// kept; a corrupted loop stays uninitialized until `smc_loop_init`).
 /// # Safety
 /// `l` is null or points to a writable `SmcLoop` (initialized or not).
 #[no_mangle]
 pub unsafe extern "C" fn smc_loop_update(l: *mut SmcLoop, e: f64) -> SmcStep {
     // SAFETY: the caller's contract, passed on
-    let Some(c) = (unsafe { loop64(l) }) else {
+    let Some(s) = (unsafe { with_loop64(l, |c| c.update(e)) }) else {
         return INVALID_STEP;
     };
-    let s = c.update(e);
     SmcStep {
         u_sm: s.u_sm,
         sigma: s.sigma,
@@ -649,10 +803,9 @@ pub unsafe extern "C" fn smc_loop_update(l: *mut SmcLoop, e: f64) -> SmcStep {
 #[no_mangle]
 pub unsafe extern "C" fn smc_loop_update_f32(l: *mut SmcLoopF32, e: f32) -> SmcStepF32 {
     // SAFETY: the caller's contract, passed on
-    let Some(c) = (unsafe { loop32(l) }) else {
+    let Some(s) = (unsafe { with_loop32(l, |c| c.update(e)) }) else {
         return INVALID_STEP_F32;
     };
-    let s = c.update(e);
     SmcStepF32 {
         u_sm: s.u_sm,
         sigma: s.sigma,
@@ -664,16 +817,14 @@ pub unsafe extern "C" fn smc_loop_update_f32(l: *mut SmcLoopF32, e: f32) -> SmcS
     }
 }
 
-/// Back to the state after `smc_loop_init` (estimator and controller). Null or uninitialized:
-/// nothing.
+/// Back to the state after `smc_loop_init` (estimator and controller). Null, uninitialized
+/// or corrupted: nothing (a corrupted loop stays uninitialized until `smc_loop_init`).
 /// # Safety
 /// As `smc_loop_update`.
 #[no_mangle]
 pub unsafe extern "C" fn smc_loop_reset(l: *mut SmcLoop) {
     // SAFETY: the caller's contract, passed on
-    if let Some(c) = unsafe { loop64(l) } {
-        c.reset();
-    }
+    unsafe { with_loop64(l, |c| c.reset()) };
 }
 
 /// The single-precision twin of `smc_loop_reset`.
@@ -682,9 +833,7 @@ pub unsafe extern "C" fn smc_loop_reset(l: *mut SmcLoop) {
 #[no_mangle]
 pub unsafe extern "C" fn smc_loop_reset_f32(l: *mut SmcLoopF32) {
     // SAFETY: the caller's contract, passed on
-    if let Some(c) = unsafe { loop32(l) } {
-        c.reset();
-    }
+    unsafe { with_loop32(l, |c| c.reset()) };
 }
 
 /// A static, NUL-terminated message for a return code of `smc_loop_init`: the parameter and

@@ -366,3 +366,199 @@ fn an_uninitialized_loop_and_non_finite_errors_give_invalid_steps() {
     }
     assert_eq!(smc_loop_update(&mut l, -0.015).valid, 1);
 }
+
+/// A seeded xorshift64* stream for the corruption tests.
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
+    }
+    fn below(&mut self, n: u64) -> u64 {
+        self.next() % n
+    }
+}
+
+/// Overwrites 1 to 4 random bytes of `storage` (at least one with a different value).
+fn corrupt(bytes: &mut [u8], rng: &mut Rng) {
+    let n = 1 + rng.below(4);
+    for k in 0..n {
+        let i = rng.below(bytes.len() as u64) as usize;
+        let v = rng.next() as u8;
+        // the first write always changes its byte
+        bytes[i] = if k == 0 && v == bytes[i] { !v } else { v };
+    }
+}
+
+fn storage_bytes(l: &mut SmcLoop) -> &mut [u8] {
+    // SAFETY: the storage is plain u64 words; any byte pattern is a valid u64
+    unsafe {
+        std::slice::from_raw_parts_mut(
+            l.storage.as_mut_ptr().cast::<u8>(),
+            std::mem::size_of_val(&l.storage),
+        )
+    }
+}
+
+fn storage_bytes32(l: &mut SmcLoopF32) -> &mut [u8] {
+    // SAFETY: as storage_bytes
+    unsafe {
+        std::slice::from_raw_parts_mut(
+            l.storage.as_mut_ptr().cast::<u8>(),
+            std::mem::size_of_val(&l.storage),
+        )
+    }
+}
+
+fn is_invalid_step(s: &SmcStep) -> bool {
+    s.valid == 0
+        && s.u_sm == 0.0
+        && s.sigma.is_nan()
+        && s.w.is_nan()
+        && s.branch == SMC_BRANCH_INVALID
+        && s.sigma_m_updated == 0
+}
+
+fn is_invalid_step32(s: &SmcStepF32) -> bool {
+    s.valid == 0
+        && s.u_sm == 0.0
+        && s.sigma.is_nan()
+        && s.w.is_nan()
+        && s.branch == SMC_BRANCH_INVALID
+        && s.sigma_m_updated == 0
+}
+
+#[test]
+fn the_issues_corrupted_kind_byte_gives_an_invalid_step_not_a_crash() {
+    // issue 22: smc_loop_init(&l,&p); ((unsigned char*)l.storage)[0] = 7; smc_loop_update(&l, 1e-3);
+    let p = defaults();
+    let mut l = new_loop();
+    assert_eq!(smc_loop_init(&mut l, &p), SMC_OK);
+    storage_bytes(&mut l)[0] = 7;
+    let s = smc_loop_update(&mut l, 1e-3);
+    assert!(is_invalid_step(&s), "{s:?}");
+    // the loop is uninitialized from then on: reset does not revive it, init does
+    assert_eq!(l.magic, 0);
+    smc_loop_reset(&mut l);
+    assert!(is_invalid_step(&smc_loop_update(&mut l, 1e-3)));
+    assert_eq!(smc_loop_init(&mut l, &p), SMC_OK);
+    assert_eq!(smc_loop_update(&mut l, -0.015).valid, 1);
+
+    let mut l32 = new_loop32();
+    assert_eq!(smc_loop_init_f32(&mut l32, &p), SMC_OK);
+    storage_bytes32(&mut l32)[0] = 7;
+    let s = smc_loop_update_f32(&mut l32, 1e-3);
+    assert!(is_invalid_step32(&s), "{s:?}");
+    assert_eq!(l32.magic, 0);
+}
+
+/// Every kind, each with a few samples run so the state is not the initial one.
+fn kinds() -> Vec<SmcParams> {
+    (SMC_KIND_TSM..=SMC_KIND_PD)
+        .map(|kind| SmcParams { kind, ..defaults() })
+        .collect()
+}
+
+#[test]
+fn ten_thousand_random_corruptions_of_the_storage_give_invalid_steps_never_a_crash() {
+    // seeded: 10,000 loops (every kind, f64 and f32), each run 0..64 samples, then 1..4
+    // storage bytes overwritten with the magic word intact; the next update or reset must
+    // neither crash nor run on the corrupted bytes: every one gives the invalid step, and so
+    // does every later update (the loop is uninitialized until smc_loop_init)
+    let mut rng = Rng(0x22_5eed_c0de);
+    let kinds = kinds();
+    for trial in 0..10_000u32 {
+        let p = &kinds[trial as usize % kinds.len()];
+        let run = rng.below(64) as u32;
+        let reset_first = rng.below(4) == 0;
+        if trial % 2 == 0 {
+            let mut l = new_loop();
+            assert_eq!(smc_loop_init(&mut l, p), SMC_OK);
+            for k in 0..run {
+                assert_eq!(smc_loop_update(&mut l, signal(k)).valid, 1);
+            }
+            corrupt(storage_bytes(&mut l), &mut rng);
+            if reset_first {
+                smc_loop_reset(&mut l);
+            }
+            for k in 0..3 {
+                let s = smc_loop_update(&mut l, signal(run + k));
+                assert!(is_invalid_step(&s), "trial {trial}: {s:?}");
+            }
+            assert_eq!(l.magic, 0, "trial {trial}");
+        } else {
+            let mut l = new_loop32();
+            assert_eq!(smc_loop_init_f32(&mut l, p), SMC_OK);
+            for k in 0..run {
+                assert_eq!(smc_loop_update_f32(&mut l, signal(k) as f32).valid, 1);
+            }
+            corrupt(storage_bytes32(&mut l), &mut rng);
+            if reset_first {
+                smc_loop_reset_f32(&mut l);
+            }
+            for k in 0..3 {
+                let s = smc_loop_update_f32(&mut l, signal(run + k) as f32);
+                assert!(is_invalid_step32(&s), "trial {trial}: {s:?}");
+            }
+            assert_eq!(l.magic, 0, "trial {trial}");
+        }
+    }
+}
+
+#[test]
+fn every_single_bit_flip_of_the_storage_is_caught() {
+    // exhaustive over the bits: each of the 2048 (f64) and 1152 (f32) single-bit flips of a
+    // running ES-SOSMC loop gives the invalid step
+    let p = defaults();
+    let bits = std::mem::size_of::<[u64; SMC_LOOP_WORDS]>() * 8;
+    for bit in 0..bits {
+        let mut l = new_loop();
+        assert_eq!(smc_loop_init(&mut l, &p), SMC_OK);
+        for k in 0..20 {
+            smc_loop_update(&mut l, signal(k));
+        }
+        storage_bytes(&mut l)[bit / 8] ^= 1 << (bit % 8);
+        assert!(is_invalid_step(&smc_loop_update(&mut l, 1e-3)), "bit {bit}");
+    }
+    let bits = std::mem::size_of::<[u32; SMC_LOOP_F32_WORDS]>() * 8;
+    for bit in 0..bits {
+        let mut l = new_loop32();
+        assert_eq!(smc_loop_init_f32(&mut l, &p), SMC_OK);
+        for k in 0..20 {
+            smc_loop_update_f32(&mut l, signal(k) as f32);
+        }
+        storage_bytes32(&mut l)[bit / 8] ^= 1 << (bit % 8);
+        assert!(
+            is_invalid_step32(&smc_loop_update_f32(&mut l, 1e-3)),
+            "bit {bit}"
+        );
+    }
+}
+
+#[test]
+fn an_intact_loop_moved_by_value_keeps_running() {
+    // the checksum is of the storage's content, not its address: a loop copied to another
+    // place (memcpy, as C may) is still intact; rewriting a byte with its own value too
+    let p = defaults();
+    let mut a = new_loop();
+    assert_eq!(smc_loop_init(&mut a, &p), SMC_OK);
+    for k in 0..50 {
+        smc_loop_update(&mut a, signal(k));
+    }
+    let mut b = SmcLoop {
+        magic: a.magic,
+        storage: a.storage,
+    };
+    let v = storage_bytes(&mut b)[3];
+    storage_bytes(&mut b)[3] = v;
+    for k in 50..100 {
+        let (sa, sb) = (
+            smc_loop_update(&mut a, signal(k)),
+            smc_loop_update(&mut b, signal(k)),
+        );
+        assert_eq!(sa.valid, 1);
+        assert_eq!(sa, sb);
+    }
+}
