@@ -21,6 +21,7 @@
 //! # Ok::<(), smcbench_analysis::Error>(())
 //! ```
 
+pub mod escape;
 pub mod figures;
 pub mod html;
 pub mod plot;

@@ -8,6 +8,7 @@ use std::sync::Once;
 
 use smcbench_analysis::Error;
 
+use crate::escape::VisibleText;
 use crate::text::GlyphText;
 
 use plotters::coord::Shift;
@@ -921,7 +922,7 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Figure) -> Result<
 pub fn svg(f: &impl Drawable) -> Result<String, Error> {
     register_font();
     let mut s = String::new();
-    f.draw_on(SVGBackend::with_string(&mut s, f.size()).into_drawing_area())
+    f.draw_on(VisibleText(SVGBackend::with_string(&mut s, f.size())).into_drawing_area())
         .map_err(|e| Error::Failed(format!("cannot draw {}: {e}", f.title())))?;
     Ok(s)
 }
@@ -931,8 +932,10 @@ pub fn png(f: &impl Drawable) -> Result<Vec<u8>, Error> {
     register_font();
     let (w, h) = f.size();
     let mut buf = vec![255u8; (w * h * 3) as usize];
-    f.draw_on(GlyphText(BitMapBackend::with_buffer(&mut buf, (w, h))).into_drawing_area())
-        .map_err(|e| Error::Failed(format!("cannot draw {}: {e}", f.title())))?;
+    f.draw_on(
+        VisibleText(GlyphText(BitMapBackend::with_buffer(&mut buf, (w, h)))).into_drawing_area(),
+    )
+    .map_err(|e| Error::Failed(format!("cannot draw {}: {e}", f.title())))?;
     let mut out = Vec::new();
     {
         let mut enc = ::png::Encoder::new(&mut out, w, h);
