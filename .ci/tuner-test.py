@@ -8,7 +8,11 @@ are fed (the CLI's message must appear beside the field, the last valid numbers 
 "download scenario" button saves a TOML that `smcbench compare --scenario` reproduces the
 page's numbers from, and a screenshot is saved.
 
-    .ci/tuner-test.py path/to/smcbench [--screenshot docs/tuner.png]
+Last, a page for a scenario named with every control character and markup breakers is
+opened with links holding a quote in a key: it must start, show the name as text, and keep
+it exact in its script (`--hostile-only` runs just that part).
+
+    .ci/tuner-test.py path/to/smcbench [--screenshot docs/tuner.png] [--hostile-only]
 """
 import base64
 import json
@@ -378,6 +382,73 @@ def checks(dt, url, name, full):
             print(f"screenshot: {SHOT} (1400 x {height})")
 
 
+# a scenario name with every C0 control, DEL, C1 controls and the markup breakers; the
+# start-up links with a quote in a key and markup in a value (issue 22, class 6)
+HOSTILE_NAME = ("x\x1b[31mRED\x07<!--<script>]]>&\"'</script>__VERSION__"
+                + "".join(chr(c) for c in range(0x20)) + "\x7f\x85\x9b\u2028z")
+STATUS = "(document.getElementById('status') || {}).textContent"
+HOSTILE_HASHES = ["a%22=1", "a%22%5D=1&controller.beta2=%3C!--%3Cscript%3E", ""]
+
+
+def visible(text):
+    """The markup stand-ins of smcbench_report::escape::visible."""
+    out = []
+    for ch in text:
+        c = ord(ch)
+        if ch in "\t\n":
+            out.append(ch)
+        elif c < 0x20:
+            out.append(chr(0x2400 + c))
+        elif c == 0x7F:
+            out.append("\u2421")
+        elif 0x80 <= c <= 0x9F or c in (0xFFFE, 0xFFFF):
+            out.append("\ufffd")
+        else:
+            out.append(ch)
+    return "".join(out)
+
+
+def hostile(dt):
+    """A page for a hostile scenario name, opened with hostile links: it starts (not
+    "loading…" for good), shows the name as text, and its script reads the exact name."""
+    print("== hostile name and links")
+    page = os.path.join(WORK, "hostile.html")
+    toml_name = "".join(f"\\u{ord(c):04X}" if ord(c) < 0x20 or 0x7F <= ord(c) <= 0x9F
+                        or c in "\"\\" else c for c in HOSTILE_NAME)
+    p = subprocess.run([EXE, "tuner", "--set", f'name="{toml_name}"', "--out", page],
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0, p.stderr
+    url = "file://" + page
+    for h in HOSTILE_HASHES:
+        dt.navigate("about:blank")
+        time.sleep(0.2)
+        dt.navigate(url + ("#" + h if h else ""))
+        try:
+            dt.wait("document.body && (document.body.dataset.ready === 'true' || "
+                    "document.body.dataset.failed === 'true')", f"#{h}: the page to start", 60)
+        except RuntimeError as e:
+            status = dt.js(STATUS)
+            check(False, f"#{h}: {e}: status {status!r}")
+            continue
+        status = dt.js(STATUS)
+        errors = dt.js("document.getElementById('errors').textContent")
+        check(status != "loading…", f"#{h}: the page stays at loading…")
+        check(dt.js("document.body.dataset.ready") == "true", f"#{h}: did not start: {status!r}")
+        shown = dt.js("document.getElementById('scenario-name').textContent")
+        check(shown == visible(HOSTILE_NAME), f"#{h}: the name shows as {shown!r}")
+        title = dt.js("document.title")
+        check(title.startswith("smcbench tuner: " + visible("x\x1b[31mRED\x07<!--<script>")),
+              f"#{h}: title {title!r}")
+        # the simulator in the page reads the exact name from the inlined base scenario
+        read = dt.js("call(BASE, '').name")
+        check(read == HOSTILE_NAME, f"#{h}: the page's scenario is named {read!r}")
+        check(dt.js("document.querySelectorAll('script').length") == 2, f"#{h}: the name made a script element")
+        if h.startswith("a%22"):
+            check('a"' in errors and dt.js("document.body.dataset.valid") == "false",
+                  f"#{h}: the unknown key a\" is not reported: {errors!r}")
+        print(f"#{h}: started; status {status!r}; errors {errors[:100]!r}")
+
+
 def firefox(url):
     """The same checks in headless Firefox over WebDriver BiDi, when Firefox is installed."""
     exe = shutil.which("firefox") or shutil.which("firefox-esr")
@@ -441,14 +512,17 @@ def main():
         dt.call("Runtime.enable")
         dt.call("Emulation.setDeviceMetricsOverride", width=1400, height=1000,
                 deviceScaleFactor=1, mobile=False)
-        checks(dt, url, "Chromium " + dt.call("Browser.getVersion")["product"], True)
+        if "--hostile-only" not in sys.argv:
+            checks(dt, url, "Chromium " + dt.call("Browser.getVersion")["product"], True)
+        hostile(dt)
     finally:
         browser.terminate()
         try:
             browser.wait(timeout=20)
         except subprocess.TimeoutExpired:
             browser.kill()
-    firefox(url)
+    if "--hostile-only" not in sys.argv:
+        firefox(url)
     if failures:
         sys.exit(f"tuner-test: {len(failures)} FAILED checks ({WORK})")
     print(f"tuner-test: ok ({WORK})")

@@ -1,6 +1,52 @@
-//! Numbers in messages and tables.
+//! Numbers in messages and tables, and the one rule for text that reaches a terminal.
+
+use std::borrow::Cow;
+use std::fmt::Write;
 
 pub use smcbench_sim::scenario::compact;
+/// User text in a one-line message: every control character escaped (see [`terminal`]).
+pub use smcbench_sim::scenario::Esc;
+
+/// `text` as it may reach a terminal: every control character (C0, DEL, C1: what
+/// `char::is_control` says) other than newline and tab is written as its Rust escape, as
+/// [`Esc`] writes it in one-line messages (`\r`, `\u{1b}`, `\u{7}`, `\u{9b}`), so a name
+/// `x\u{1b}[31mRED\u{7}` cannot colour, move or ring the terminal; everything else as is
+/// (borrowed when nothing is escaped). The CLI writes all of its stdout and stderr through
+/// it.
+pub fn terminal(text: &str) -> Cow<'_, str> {
+    let escaped = |c: char| c.is_control() && c != '\n' && c != '\t';
+    if !text.chars().any(escaped) {
+        return Cow::Borrowed(text);
+    }
+    let mut out = String::with_capacity(text.len() + 16);
+    for c in text.chars() {
+        if escaped(c) {
+            let _ = write!(out, "{}", c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    Cow::Owned(out)
+}
+
+/// JSON text with every raw DEL and C1 control (which JSON allows unescaped inside strings,
+/// and serde_json writes as is) written as a `\u00XX` escape: the same value, and nothing
+/// left for [`terminal`] to escape (C0 controls are escaped by serde_json already).
+pub fn json_ascii_controls(json: &str) -> Cow<'_, str> {
+    let raw = |c: char| ('\u{7f}'..='\u{9f}').contains(&c);
+    if !json.chars().any(raw) {
+        return Cow::Borrowed(json);
+    }
+    let mut out = String::with_capacity(json.len() + 16);
+    for c in json.chars() {
+        if raw(c) {
+            let _ = write!(out, "\\u{:04x}", c as u32);
+        } else {
+            out.push(c);
+        }
+    }
+    Cow::Owned(out)
+}
 
 /// A number for tables: four significant digits, exponent form outside [1e-3, 1e5).
 pub fn num(v: f64) -> String {
@@ -27,6 +73,31 @@ pub fn opt(v: Option<f64>) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn terminal_text_carries_no_control_but_newline_and_tab() {
+        for c in (0u32..=0x10ffff).filter_map(char::from_u32) {
+            let text = format!("a{c}b\n\tc");
+            let t = terminal(&text);
+            let kept = !c.is_control() || c == '\n' || c == '\t';
+            assert_eq!(t == text, kept, "{c:?}");
+            assert!(
+                t.chars().all(|c| !c.is_control() || c == '\n' || c == '\t'),
+                "{c:?}: {t:?}"
+            );
+        }
+        assert_eq!(terminal("x\u{1b}[31mRED\u{7}"), "x\\u{1b}[31mRED\\u{7}");
+        assert_eq!(terminal("x\u{1b}"), Esc("x\u{1b}").to_string());
+    }
+
+    #[test]
+    fn json_controls_are_escaped_and_read_back_to_the_same_value() {
+        let v = serde_json::json!({"name": "x\u{1b}\u{7f}\u{85}\u{9f}\u{a0}y"});
+        let raw = serde_json::to_string(&v).unwrap();
+        let safe = json_ascii_controls(&raw);
+        assert_eq!(terminal(&safe), safe);
+        assert_eq!(serde_json::from_str::<serde_json::Value>(&safe).unwrap(), v);
+    }
 
     #[test]
     fn compact_numbers_stay_short() {

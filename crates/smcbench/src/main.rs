@@ -34,12 +34,14 @@ fn main() -> ExitCode {
                 ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
                     use std::io::Write;
                     let text = e.render().to_string();
+                    let text = smcbench_analysis::fmt::terminal(&text);
                     let _ = std::io::stderr().lock().write_all(text.as_bytes());
                     ExitCode::from(2)
                 }
                 ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
                     use std::io::Write;
                     let text = e.render().to_string();
+                    let text = smcbench_analysis::fmt::terminal(&text);
                     let mut out = std::io::stdout().lock();
                     match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
                         Ok(()) => ExitCode::SUCCESS,
@@ -80,9 +82,8 @@ fn fail(e: error::CliError) -> ExitCode {
     ExitCode::from(e.code())
 }
 
-/// One line `smcbench: {text}` on stderr; a failing stderr is ignored (`eprintln!` would
-/// panic, and there is nowhere left to report to).
+/// One line `smcbench: {text}` on stderr, escaped for the terminal
+/// ([`commands::print_err`]).
 fn warn(text: &str) {
-    use std::io::Write;
-    let _ = writeln!(std::io::stderr().lock(), "smcbench: {text}");
+    commands::print_err(&format!("smcbench: {text}"));
 }

@@ -66,9 +66,15 @@ impl Table {
         self
     }
 
-    /// Adds a row.
+    /// Adds a row, its cells escaped for the terminal before they are measured
+    /// ([`smcbench_analysis::fmt::terminal`]).
     pub fn row(&mut self, cells: Vec<String>) {
-        self.rows.push(cells);
+        self.rows.push(
+            cells
+                .into_iter()
+                .map(|c| smcbench_analysis::fmt::terminal(&c).into_owned())
+                .collect(),
+        );
     }
 
     fn cols(&self) -> usize {

@@ -189,11 +189,11 @@ pub fn run(a: CompareArgs) -> Result<()> {
     // a diverged controller is a result (its findings fail), not a failure of the command
     for (name, r) in &c.summary.runs {
         if let Some(t) = r.diverged_at {
-            eprintln!(
+            super::print_err(&format!(
                 "smcbench: warning: {name} diverged: its state went non-finite at t = {} s (seed {}); its findings fail",
                 smcbench_analysis::fmt::compact(t),
                 r.seed
-            );
+            ));
         }
     }
     if a.json {

@@ -11,6 +11,89 @@ pub fn run(a: ConfigArgs) -> Result<()> {
     if s.scenario.is_none() && s.overrides.is_empty() && s.seed.is_none() {
         super::print_out(smcbench_sim::DEFAULT_SCENARIO)
     } else {
-        super::print_out(&super::load_scenario(s)?.to_annotated_toml())
+        super::print_out(&terminal_toml(
+            &super::load_scenario(s)?.to_annotated_toml(),
+        ))
+    }
+}
+
+/// `toml` with every string that holds a DEL or C1 control (which TOML allows raw, and toml
+/// writes raw, in literal strings too, where no escape is read) rewritten as a basic string
+/// with `\uXXXX` escapes: the same document, and nothing left for the terminal escaping of
+/// [`super::print_out`] to change (toml escapes the C0 controls itself).
+fn terminal_toml(toml: &str) -> String {
+    let raw = |c: char| ('\u{7f}'..='\u{9f}').contains(&c);
+    if !toml.chars().any(raw) {
+        return toml.to_string();
+    }
+    let Ok(mut doc) = toml.parse::<toml_edit::DocumentMut>() else {
+        return toml.to_string();
+    };
+    fn basic(s: &str) -> String {
+        let mut out = String::from("\"");
+        for c in s.chars() {
+            match c {
+                '"' => out.push_str("\\\""),
+                '\\' => out.push_str("\\\\"),
+                c if c.is_control() => out.push_str(&format!("\\u{:04X}", c as u32)),
+                c => out.push(c),
+            }
+        }
+        out.push('"');
+        out
+    }
+    fn value(v: &mut toml_edit::Value) {
+        match v {
+            toml_edit::Value::String(s) if s.value().chars().any(char::is_control) => {
+                if let Ok(mut new) = basic(s.value()).parse::<toml_edit::Value>() {
+                    *new.decor_mut() = s.decor().clone();
+                    *v = new;
+                }
+            }
+            toml_edit::Value::Array(a) => a.iter_mut().for_each(value),
+            toml_edit::Value::InlineTable(t) => t.iter_mut().for_each(|(_, v)| value(v)),
+            _ => {}
+        }
+    }
+    fn item(i: &mut toml_edit::Item) {
+        match i {
+            toml_edit::Item::Value(v) => value(v),
+            toml_edit::Item::Table(t) => t.iter_mut().for_each(|(_, i)| item(i)),
+            toml_edit::Item::ArrayOfTables(a) => a
+                .iter_mut()
+                .for_each(|t| t.iter_mut().for_each(|(_, i)| item(i))),
+            toml_edit::Item::None => {}
+        }
+    }
+    doc.as_table_mut().iter_mut().for_each(|(_, i)| item(i));
+    doc.to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::terminal_toml;
+
+    #[test]
+    fn toml_strings_with_del_or_c1_read_back_exactly_and_carry_no_raw_control() {
+        for name in [
+            "a\u{85}b",
+            "a\\b\u{85}",
+            "a\"b\u{9b}",
+            "a'b\u{7f}\"",
+            "a\nb'\"\u{85}",
+        ] {
+            let t: toml::Table = [("name".to_string(), toml::Value::from(name))]
+                .into_iter()
+                .collect();
+            let text = format!("# a comment\n{}", toml::to_string(&t).unwrap());
+            let safe = terminal_toml(&text);
+            assert!(
+                safe.chars().all(|c| !c.is_control() || c == '\n'),
+                "{name:?}: {safe}"
+            );
+            assert!(safe.starts_with("# a comment\n"));
+            let back: toml::Table = safe.parse().unwrap();
+            assert_eq!(back["name"].as_str(), Some(name), "{safe}");
+        }
     }
 }

@@ -54,15 +54,25 @@ pub fn load_scenario(args: &ScenarioArgs) -> Result<ValidScenario> {
     Ok(s)
 }
 
-/// Writes `text` to stdout as is: every command's output goes through here (never
+/// Writes `text` to stdout, its control characters but newline and tab escaped
+/// ([`smcbench_analysis::fmt::terminal`]): every command's output goes through here (never
 /// `println!`, which panics when stdout fails). A reader that closed the pipe
 /// (`smcbench config | head -1`) ends the command quietly with exit 0; any other failure
 /// (a full disk, `> /dev/full`) is exit 1 with one line naming stdout.
 pub fn print_out(text: &str) -> Result<()> {
+    let text = smcbench_analysis::fmt::terminal(text);
     let mut out = std::io::stdout().lock();
     out.write_all(text.as_bytes())
         .and_then(|()| out.flush())
         .map_err(stdout_error)
+}
+
+/// Writes the line `text` to stderr, escaped as [`print_out`] escapes: every message, warning
+/// and progress line goes through here. A failing stderr is ignored (`eprintln!` would
+/// panic, and there is nowhere left to report to).
+pub fn print_err(text: &str) {
+    let text = smcbench_analysis::fmt::terminal(text);
+    let _ = writeln!(std::io::stderr().lock(), "{text}");
 }
 
 /// The error of a failed write to stdout (see [`print_out`]).
@@ -76,7 +86,9 @@ pub fn stdout_error(e: std::io::Error) -> CliError {
 
 /// Prints a JSON value as one object on stdout.
 pub fn print_json(v: &impl serde::Serialize) -> Result<()> {
-    let mut s = serde_json::to_string_pretty(v).map_err(|e| CliError::fail(e.to_string()))?;
+    let s = serde_json::to_string_pretty(v).map_err(|e| CliError::fail(e.to_string()))?;
+    // DEL and C1 controls as \u00XX escapes: the same JSON value, safe on a terminal
+    let mut s = smcbench_analysis::fmt::json_ascii_controls(&s).into_owned();
     s.push('\n');
     print_out(&s)
 }
@@ -189,13 +201,13 @@ pub fn drive(bar: &ProgressBar) -> impl Fn(smcbench_analysis::Progress) + Sync +
                 .and_then(|mut l| l.update(p.phase, p.done, p.total, Instant::now()));
             if let Some(line) = line {
                 // a failing stderr is ignored: the run goes on
-                let _ = writeln!(std::io::stderr().lock(), "{line}");
+                print_err(&line);
             }
             return;
         }
         if bar.length() != Some(p.total) || bar.message() != p.phase {
             bar.set_length(p.total);
-            bar.set_message(p.phase.to_string());
+            bar.set_message(smcbench_analysis::fmt::terminal(p.phase).into_owned());
             bar.reset();
         }
         bar.set_position(p.done);

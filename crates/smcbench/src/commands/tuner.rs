@@ -32,19 +32,53 @@ pub fn base64(bytes: &[u8]) -> String {
     out
 }
 
-/// A JSON string literal that is safe inside `<script>` (no `</`).
-fn script_string(s: &str) -> Result<String> {
+/// A JSON string literal that is safe inside `<script>`: every `<` written `\u003c` (so no
+/// `</script>`, `<!--` or `<script` can end or re-open the element: the HTML parser's
+/// script states see no `<` at all), and U+2028, U+2029 as escapes (line terminators to
+/// older JavaScript engines). The one function every string inlined into the page's script
+/// goes through; the value JavaScript reads is exactly `s`.
+pub fn script_string(s: &str) -> Result<String> {
     let j = serde_json::to_string(s).map_err(|e| CliError::fail(e.to_string()))?;
-    Ok(j.replace("</", "<\\/"))
+    Ok(j.replace('<', "\\u003c")
+        .replace('\u{2028}', "\\u2028")
+        .replace('\u{2029}', "\\u2029"))
+}
+
+/// `template` with each `(placeholder, value)` put in, in one pass: inserted text is never
+/// searched again, so a scenario that contains `__VERSION__` or `__WASM_BASE64__` stays as
+/// it is.
+fn fill(template: &str, slots: &[(&str, &str)]) -> String {
+    let mut out = String::with_capacity(template.len());
+    let mut rest = template;
+    loop {
+        let next = slots
+            .iter()
+            .filter_map(|(k, v)| rest.find(k).map(|i| (i, *k, *v)))
+            .min_by_key(|(i, k, _)| (*i, std::cmp::Reverse(k.len())));
+        let Some((i, k, v)) = next else {
+            out.push_str(rest);
+            return out;
+        };
+        out.push_str(&rest[..i]);
+        out.push_str(v);
+        rest = &rest[i + k.len()..];
+    }
 }
 
 /// The page for the scenario TOML `base`.
 pub fn page(base: &str, name: &str) -> Result<String> {
-    Ok(TEMPLATE
-        .replace("__SCENARIO_NAME__", &smcbench_report::html::esc(name))
-        .replace("\"__SCENARIO_TOML__\"", &script_string(base)?)
-        .replace("__VERSION__", env!("CARGO_PKG_VERSION"))
-        .replace("__WASM_BASE64__", &base64(WASM)))
+    let name = smcbench_report::html::esc(name);
+    let base = script_string(base)?;
+    let wasm = base64(WASM);
+    Ok(fill(
+        TEMPLATE,
+        &[
+            ("__SCENARIO_NAME__", &name),
+            ("\"__SCENARIO_TOML__\"", &base),
+            ("__VERSION__", env!("CARGO_PKG_VERSION")),
+            ("__WASM_BASE64__", &wasm),
+        ],
+    ))
 }
 
 /// Runs the command.
@@ -81,6 +115,54 @@ pub fn run(a: TunerArgs) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    const HOSTILE: [&str; 6] = [
+        "<!--<script>",
+        "</script><script>alert(1)</script>",
+        "x\u{1b}[31mRED\u{7}",
+        "]]>&\"'\\",
+        "a\u{2028}b\u{2029}c",
+        "__VERSION__ __WASM_BASE64__ \"__SCENARIO_TOML__\" __SCENARIO_NAME__",
+    ];
+
+    #[test]
+    fn a_script_string_has_no_markup_and_reads_back_exactly() {
+        for s in HOSTILE {
+            let j = script_string(s).unwrap();
+            assert!(!j.contains('<') && !j.contains('\u{2028}') && !j.contains('\u{2029}'));
+            assert_eq!(serde_json::from_str::<String>(&j).unwrap(), s);
+        }
+    }
+
+    #[test]
+    fn the_page_inlines_a_hostile_scenario_once_and_opens_no_element() {
+        let count = |hay: &str, needle: &str| hay.matches(needle).count();
+        for s in HOSTILE {
+            let base = format!("name = {}\n", toml::Value::from(s));
+            let page = page(&base, s).unwrap();
+            // the template's elements, no more: no `<script`, `<!--` or `</script` from the name
+            for tag in ["<script", "</script", "<!--", "<title", "<b id="] {
+                assert_eq!(count(&page, tag), count(TEMPLATE, tag), "{s:?}: {tag}");
+            }
+            // each placeholder filled once, inserted text not searched again
+            assert_eq!(count(&page, &base64(WASM)), 1, "{s:?}");
+            let start = page.find("const BASE = ").unwrap() + "const BASE = ".len();
+            let line = &page[start..start + page[start..].find(";\n").unwrap()];
+            assert_eq!(serde_json::from_str::<String>(line).unwrap(), base, "{s:?}");
+        }
+    }
+
+    #[test]
+    fn fill_puts_each_value_in_once() {
+        assert_eq!(
+            fill(
+                "a __X__ b __Y__ __X__",
+                &[("__X__", "__Y__"), ("__Y__", "1")]
+            ),
+            "a __Y__ b 1 __Y__"
+        );
+        assert_eq!(fill("none", &[("__X__", "1")]), "none");
+    }
 
     #[test]
     fn base64_matches_rfc4648_vectors() {
