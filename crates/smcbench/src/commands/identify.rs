@@ -146,7 +146,7 @@ pub fn run(a: IdentifyArgs) -> Result<()> {
     bar.finish_and_clear();
     let id = id?;
     for w in &id.log_warnings {
-        eprintln!("smcbench: warning: {w}");
+        super::print_err(&format!("smcbench: warning: {w}"));
     }
     let json = serde_json::to_vec_pretty(&id).map_err(|e| CliError::fail(e.to_string()))?;
     write_atomic(&a.out.join("identified.json"), &json)?;

@@ -72,18 +72,16 @@ pub fn finish_output(out: OutputDir) -> Result<()> {
     let dir = out.path().to_path_buf();
     let removed = out.finish()?;
     if !removed.is_empty() {
-        // a failing stderr is ignored: the files are written
-        let _ = writeln!(
-            std::io::stderr().lock(),
+        print_err(&format!(
             "smcbench: removed {} of an earlier output in {}: {}",
             if removed.len() == 1 {
                 "1 stale file".to_string()
             } else {
                 format!("{} stale files", removed.len())
             },
-            smcbench_analysis::fmt::terminal(&dir.display().to_string()),
-            smcbench_analysis::fmt::terminal(&removed.join(", "))
-        );
+            dir.display(),
+            removed.join(", ")
+        ));
     }
     Ok(())
 }

@@ -138,7 +138,7 @@ pub fn run(a: ReplayArgs) -> Result<()> {
     let kinds: Vec<_> = a.controllers.iter().map(|c| Some(c.0)).collect();
     let r = replay(logs, &scenario, &kinds)?;
     for w in r.warnings() {
-        eprintln!("smcbench: warning: {w}");
+        super::print_err(&format!("smcbench: warning: {w}"));
     }
     if let Some(out) = out {
         let dir = out.path();
