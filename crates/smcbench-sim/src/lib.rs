@@ -44,4 +44,4 @@ pub use controllers::{ControllerKind, LoopParts};
 pub use engine::{integrator_accuracy, DynController, Engine, Observer, RunSummary, Sample};
 pub use metrics::Metrics;
 pub use scenario::{Scenario, ScenarioError, ValidScenario, DEFAULT_SCENARIO};
-pub use summary::{MetricDef, METRICS};
+pub use summary::{steady_start, Exists, Facts, MetricDef, Undefined, METRICS};

@@ -16,7 +16,11 @@
 //! - divergence: the first sample whose true state (x, ẋ) is not finite. A diverged run has
 //!   no settling time, no steady-state, final-error or chattering metrics (`None`): numbers
 //!   computed over a truncated, blown-up trajectory would be wrong, not just imprecise. The
-//!   energies, on-fraction, counts and ranges cover the samples before the divergence.
+//!   energies, on-fraction, counts and ranges cover the samples before the divergence
+//!   (the on-fraction is a share of the samples simulated, not of those scheduled).
+//! - existence: each metric's rule ([`crate::Exists`], in the registry [`crate::METRICS`])
+//!   says when it has a value; [`Accumulator::finish`] applies the same rules, so an empty
+//!   steady-state window gives null steady-state metrics, never 0.
 
 use crate::fft::fft_forward;
 
@@ -119,13 +123,17 @@ pub fn spectral_peak(xs: &[f64], rate: f64, min_freq: f64) -> Option<SpectralPea
 /// The metrics of one run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Metrics {
-    /// Samples N.
+    /// Samples N (scheduled).
     pub samples: u64,
+    /// Samples actually simulated (N, or fewer for a run that diverged).
+    pub samples_simulated: u64,
+    /// Samples in the steady-state window that were simulated (0: no steady window).
+    pub steady_samples: u64,
     /// E = T_s·Σ|u_sm| \[V·s\].
     pub energy: f64,
     /// T_s·Σ|u| of the total input u = u_sm + u_gr \[V·s\].
     pub energy_total: f64,
-    /// Share of samples with u_sm ≠ 0 \[-\].
+    /// Share of the simulated samples with u_sm ≠ 0 \[-\] (NaN without any sample).
     pub on_fraction: f64,
     /// Number of k with u_sm\[k\] ≠ u_sm[k−1].
     pub commutations: u64,
@@ -174,6 +182,14 @@ impl Metrics {
         self.diverged_at.is_some()
     }
 
+    /// What decides which metrics exist ([`crate::Exists`]).
+    pub fn facts(&self) -> crate::Facts {
+        crate::Facts {
+            diverged: self.diverged(),
+            steady_samples: self.steady_samples,
+        }
+    }
+
     /// E(t) by linear interpolation of the stored series (exact between stored samples, as
     /// E is piecewise linear in t).
     pub fn energy_at(&self, t: f64) -> f64 {
@@ -203,16 +219,12 @@ fn nan_max(a: f64, b: f64) -> f64 {
     }
 }
 
-/// `Some(x)` for a finite x.
-fn finite(x: f64) -> Option<f64> {
-    x.is_finite().then_some(x)
-}
-
 /// Streaming accumulator of [`Metrics`].
 #[derive(Clone, Debug)]
 pub struct Accumulator {
     ts: f64,
     n: u64,
+    simulated: u64,
     reference: f64,
     band: f64,
     k_ss: u64,
@@ -256,7 +268,7 @@ impl Accumulator {
         steady_from: f64,
         chatter_min_freq: f64,
     ) -> Self {
-        let k_ss = (steady_from * rate).ceil() as u64;
+        let k_ss = crate::summary::steady_start(steady_from, rate);
         let k_chatter = k_ss.max(n.saturating_sub(CHATTER_WINDOW_MAX as u64));
         let stride = n.div_ceil(ENERGY_SERIES_MAX as u64).max(1);
         let mut series = Vec::with_capacity((n / stride + 2) as usize);
@@ -264,6 +276,7 @@ impl Accumulator {
         Self {
             ts: 1.0 / rate,
             n,
+            simulated: 0,
             reference,
             band,
             k_ss,
@@ -332,6 +345,7 @@ impl Accumulator {
         updated: bool,
         valid: bool,
     ) {
+        self.simulated += 1;
         self.sum_abs_u_sm += u_sm.abs();
         self.sum_abs_u += u.abs();
         self.on += (u_sm != 0.0) as u64;
@@ -377,22 +391,25 @@ impl Accumulator {
 
     /// The finished metrics.
     pub fn finish(self, rate: f64) -> Metrics {
-        let n = self.n.max(1) as f64;
         let diverged = self.diverged.is_some();
+        let facts = crate::Facts {
+            diverged,
+            steady_samples: self.ss_n,
+        };
+        // each value through its metric's existence rule in the registry
+        let gate = |name: &str, v: Option<f64>| crate::MetricDef::rule(name).check(facts, v).ok();
         let settling_time = match self.last_out {
-            _ if diverged => None,
             None => Some(0.0),
             Some(k) if k + 1 < self.n => Some((k + 1) as f64 * self.ts),
             Some(_) => None,
         };
-        let ss = self.ss_n.max(1) as f64;
+        let ss = self.ss_n as f64;
         let rms = |sq: f64, small: f64| {
-            let r = if sq.is_finite() {
-                (sq / ss).sqrt()
+            if sq.is_finite() {
+                Some((sq / ss).sqrt())
             } else {
-                (small / ss).sqrt() / SS_SCALE
-            };
-            finite(r)
+                Some((small / ss).sqrt() / SS_SCALE)
+            }
         };
         let peak = if diverged {
             None
@@ -400,23 +417,26 @@ impl Accumulator {
             spectral_peak(&self.chatter, rate, self.chatter_min_freq)
                 .filter(|p| p.omega.is_finite() && p.amplitude.is_finite())
         };
-        let steady = |v: Option<f64>| if diverged { None } else { v };
+        let chatter_freq = gate("chatter_freq", peak.map(|p| p.omega));
+        let chatter_amp = gate("chatter_amp", peak.map(|p| p.amplitude));
         Metrics {
             samples: self.n,
+            samples_simulated: self.simulated,
+            steady_samples: self.ss_n,
             energy: self.ts * self.sum_abs_u_sm,
             energy_total: self.ts * self.sum_abs_u,
-            on_fraction: self.on as f64 / n,
+            on_fraction: self.on as f64 / self.simulated as f64,
             commutations: self.commutations,
-            settling_time,
-            ss_rms: steady(rms(self.ss_sq, self.ss_sq_small)),
-            ss_max: steady(finite(self.ss_max)),
-            ss_rms_measured: steady(rms(self.ss_sq_m, self.ss_sq_m_small)),
-            ss_max_measured: steady(finite(self.ss_max_m)),
-            final_error: steady(finite(self.final_error)),
+            settling_time: gate("settling_time", settling_time),
+            ss_rms: gate("ss_rms", rms(self.ss_sq, self.ss_sq_small)),
+            ss_max: gate("ss_max", Some(self.ss_max)),
+            ss_rms_measured: gate("ss_rms_measured", rms(self.ss_sq_m, self.ss_sq_m_small)),
+            ss_max_measured: gate("ss_max_measured", Some(self.ss_max_m)),
+            final_error: gate("final_error", Some(self.final_error)),
             diverged_at: self.diverged.map(|k| k as f64 * self.ts),
-            chatter_freq: peak.map(|p| p.omega),
-            chatter_amp: peak.map(|p| p.amplitude),
-            chatter_at_edge: peak.is_some_and(|p| p.at_edge),
+            chatter_freq,
+            chatter_amp,
+            chatter_at_edge: chatter_amp.is_some() && peak.is_some_and(|p| p.at_edge),
             sigma_m_updates: self.updates,
             invalid_samples: self.invalid,
             x_min: self.x_min,
@@ -526,6 +546,38 @@ mod tests {
         // the measured error was NaN once: its max is undefined, not the max of the rest
         assert_eq!(m.ss_max_measured, None);
         assert_eq!(m.ss_max, Some(0.0));
+    }
+
+    #[test]
+    fn an_empty_steady_window_gives_null_not_zero() {
+        // 10 samples at 10 Hz, steady from 0.95 s: ⌈9.5⌉ = 10 = N, no sample in the window.
+        // Before the fix ss_rms = ss_max = 0 (a perfect, plausible number).
+        let mut a = Accumulator::new(10, 10.0, 1.0, 0.1, 0.95, 1.0);
+        for k in 0..10 {
+            a.push(k, 0.5, 0.0, 0.5, 1.0, 1.0, false, true);
+        }
+        let m = a.finish(10.0);
+        assert_eq!(m.steady_samples, 0);
+        assert_eq!((m.ss_rms, m.ss_max), (None, None));
+        assert_eq!((m.ss_rms_measured, m.ss_max_measured), (None, None));
+        assert_eq!((m.chatter_freq, m.chatter_amp), (None, None));
+        // the run did not diverge: its last error exists
+        assert_eq!(m.final_error, Some(-0.5));
+    }
+
+    #[test]
+    fn a_diverged_run_shares_over_the_samples_it_simulated() {
+        // 10 000 scheduled, 47 simulated, u_sm on at 43 of them: 43/47, not 43/10 000
+        let mut a = Accumulator::new(10_000, 10_000.0, 1.0, 0.1, 0.5, 10.0);
+        for k in 0..47 {
+            let u = if k < 43 { 1.0 } else { 0.0 };
+            a.push(k, 0.0, 0.0, 0.0, u, u, false, true);
+        }
+        a.diverge(47);
+        let m = a.finish(10_000.0);
+        assert_eq!((m.samples, m.samples_simulated), (10_000, 47));
+        assert_eq!(m.on_fraction, 43.0 / 47.0);
+        assert_eq!(m.diverged_at, Some(47.0 / 10_000.0));
     }
 
     #[test]
