@@ -358,11 +358,14 @@ mod existence_tests {
 
     /// The ways a metric can be undefined, each with the metrics it leaves undefined and why
     /// (every other metric of the registry has a value).
-    fn cases() -> Vec<(
+    /// A case: its name, its `--set`s, and the metrics it leaves undefined with the reason.
+    type Case = (
         &'static str,
         Vec<&'static str>,
         Vec<(&'static str, Undefined)>,
-    )> {
+    );
+
+    fn cases() -> Vec<Case> {
         let steady = ["ss_rms", "ss_max", "ss_rms_measured", "ss_max_measured"];
         let chatter = ["chatter_freq", "chatter_amp"];
         let with = |names: &[&'static str], why: Undefined| -> Vec<(&'static str, Undefined)> {
