@@ -1,6 +1,7 @@
 //! Numbers in messages and tables.
 
 pub use smcbench_sim::scenario::compact;
+use smcbench_sim::{MetricDef, RunSummary, Undefined};
 
 /// A number for tables: four significant digits, exponent form outside [1e-3, 1e5).
 pub fn num(v: f64) -> String {
@@ -19,9 +20,54 @@ pub fn num(v: f64) -> String {
     }
 }
 
-/// An optional number, "never" for `None`.
+/// An optional number, "—" for `None` (undefined, reason unknown here: where the reason is
+/// known, [`value`] names it; "never" was wrong for every reason but one).
 pub fn opt(v: Option<f64>) -> String {
-    v.map(num).unwrap_or_else(|| "never".into())
+    v.map(num).unwrap_or_else(|| "—".into())
+}
+
+/// A number, or the text of the reason it is undefined ("not settled", "— (diverged)",
+/// "no steady window", …).
+pub fn value(v: Result<f64, Undefined>) -> String {
+    match v {
+        Ok(x) => num(x),
+        Err(u) => u.text().into(),
+    }
+}
+
+/// The metric `m` of the run `r` as tables show it: an integer for a count, else [`value`]
+/// (the reason text where the metric's existence rule says it is undefined).
+pub fn metric(m: &MetricDef, r: &RunSummary) -> String {
+    match m.value(r) {
+        Ok(x) if m.count => format!("{x}"),
+        v => value(v),
+    }
+}
+
+/// A finding's value `k` as tables show it: the number, or why it is undefined.
+pub fn finding_value(f: &crate::findings::Finding, k: &str) -> String {
+    match (f.values.get(k).copied().flatten(), f.undefined.get(k)) {
+        (Some(x), _) => num(x),
+        (None, Some(u)) => u.text().into(),
+        (None, None) => opt(None),
+    }
+}
+
+/// A finding's verdict over seeds for the robustness tables: the share of seeds for which
+/// it holds, "not evaluated" when no seed could evaluate it, and the not-evaluated share
+/// beside when some could not.
+pub fn finding_share(f: &crate::findings::Finding) -> String {
+    if f.not_evaluated_share >= 1.0 {
+        "not evaluated".into()
+    } else if f.not_evaluated_share > 0.0 {
+        format!(
+            "{:.0} % ({:.0} % n/e)",
+            100.0 * f.share,
+            100.0 * f.not_evaluated_share
+        )
+    } else {
+        format!("{:.0} %", 100.0 * f.share)
+    }
 }
 
 #[cfg(test)]

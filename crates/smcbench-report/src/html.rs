@@ -4,11 +4,39 @@
 
 use std::fmt::Write;
 
-use smcbench_analysis::fmt::{num, opt};
+use smcbench_analysis::findings::{Finding, Status};
+use smcbench_analysis::fmt::{finding_share, finding_value, metric, num};
 use smcbench_analysis::CompareSummary;
 use smcbench_sim::METRICS;
 
 use crate::figures::caption;
+
+/// A finding's verdict cell: its CSS class and HTML ("not evaluated" with the reason).
+pub fn verdict(f: &Finding) -> (&'static str, String) {
+    match f.status {
+        Status::Holds => ("holds", "holds".into()),
+        Status::Fails => ("fails", "does not hold".into()),
+        Status::NotEvaluated => (
+            "noteval",
+            format!(
+                "not evaluated<br><span class=\"muted\">{}</span>",
+                esc(f.reason.as_deref().unwrap_or(""))
+            ),
+        ),
+    }
+}
+
+/// The CSS class of a robustness cell: holds on at least half the seeds, else not
+/// evaluated on every seed, else fails.
+fn share_class(f: &Finding) -> &'static str {
+    if f.share >= 0.5 {
+        "holds"
+    } else if f.not_evaluated_share >= 1.0 {
+        "noteval"
+    } else {
+        "fails"
+    }
+}
 
 /// HTML-escapes text.
 pub fn esc(s: &str) -> String {
@@ -22,7 +50,7 @@ pub(crate) const STYLE: &str = "body{font-family:system-ui,-apple-system,'Segoe 
 h1{font-size:1.7em;margin-bottom:.2em}h2{border-bottom:2px solid #ddd;padding-bottom:.2em;margin-top:2em}\
 table{border-collapse:collapse;margin:1em 0;font-size:.93em}th,td{border:1px solid #ccc;padding:.3em .6em;text-align:left;vertical-align:top}\
 th{background:#f3f3f3}td.num{text-align:right;font-variant-numeric:tabular-nums}\
-.holds{color:#1a7f37;font-weight:600}.fails{color:#c62828;font-weight:600}\
+.holds{color:#1a7f37;font-weight:600}.fails{color:#c62828;font-weight:600}.noteval{color:#6a6a6a;font-weight:600}\
 figure{margin:1.5em 0}figure svg{width:100%;height:auto;border:1px solid #eee}figcaption{color:#555;font-size:.92em}\
 .muted{color:#666}code{background:#f5f5f5;padding:0 .2em}\
 table#statistics td.num span{display:block;white-space:nowrap}table#statistics{font-size:.85em}\
@@ -208,18 +236,21 @@ pub fn html(summary: &CompareSummary, figures: &[(&str, &str)]) -> String {
             .values
             .iter()
             .map(|(k, v)| match (value_unit(k), v) {
-                (Some(u), Some(_)) => format!("{} = {} {}", esc(k), opt(*v), esc(u)),
-                _ => format!("{} = {}", esc(k), opt(*v)),
+                (Some(u), Some(_)) => {
+                    format!("{} = {} {}", esc(k), finding_value(f, k), esc(u))
+                }
+                _ => format!("{} = {}", esc(k), esc(&finding_value(f, k))),
             })
             .collect();
+        let (class, verdict) = verdict(f);
         let _ = writeln!(
             h,
-            "<tr><td>{}</td><td>{}</td><td class=\"{}\">{}</td><td class=\"num\">{:.0} %</td><td>{}</td></tr>",
+            "<tr><td>{}</td><td>{}</td><td class=\"{}\">{}</td><td class=\"num\">{}</td><td>{}</td></tr>",
             f.id,
             esc(&f.title),
-            if f.holds { "holds" } else { "fails" },
-            if f.holds { "holds" } else { "does not hold" },
-            100.0 * f.share,
+            class,
+            verdict,
+            esc(&finding_share(f)),
             vals.join("<br>")
         );
     }
@@ -245,7 +276,7 @@ pub fn html(summary: &CompareSummary, figures: &[(&str, &str)]) -> String {
     for m in METRICS.iter().filter(|m| m.stat) {
         let _ = write!(h, "<tr><td>{}</td><td>{}</td>", m.name, esc(m.unit));
         for n in names {
-            let cell = opt((m.get)(&summary.runs[n]));
+            let cell = esc(&metric(m, &summary.runs[n]));
             let _ = write!(h, "<td class=\"num\">{cell}</td>");
         }
         h.push_str("</tr>\n");
@@ -291,9 +322,9 @@ pub fn html(summary: &CompareSummary, figures: &[(&str, &str)]) -> String {
         for f in &summary.findings {
             let _ = write!(
                 h,
-                "<td class=\"num {}\">{:.0} %</td>",
-                if f.share >= 0.5 { "holds" } else { "fails" },
-                100.0 * f.share
+                "<td class=\"num {}\">{}</td>",
+                share_class(f),
+                esc(&finding_share(f))
             );
         }
         h.push_str("</tr>\n");
@@ -308,14 +339,14 @@ pub fn html(summary: &CompareSummary, figures: &[(&str, &str)]) -> String {
             for f in &v.findings {
                 let _ = write!(
                     h,
-                    "<td class=\"num {}\">{:.0} %</td>",
-                    if f.share >= 0.5 { "holds" } else { "fails" },
-                    100.0 * f.share
+                    "<td class=\"num {}\">{}</td>",
+                    share_class(f),
+                    esc(&finding_share(f))
                 );
             }
             h.push_str("</tr>\n");
         }
-        h.push_str("</tbody></table><p class=\"muted\">Cells give the share of seeds for which the finding holds.</p></section>\n");
+        h.push_str("</tbody></table><p class=\"muted\">Cells give the share of seeds for which the finding holds (n/e: the share for which a number it needs is undefined, so it is not evaluated).</p></section>\n");
     }
     // figures
     h.push_str("<section><h2>Figures</h2>\n");

@@ -260,8 +260,8 @@ pub fn write_replay(dir: &Path, r: &Replay) -> Result<()> {
             let _ = write!(
                 t,
                 "<li><span class=\"{}\">{}</span> {}. {}</li>",
-                if f.holds { "holds" } else { "fails" },
-                if f.holds { "HOLDS" } else { "does not hold" },
+                crate::html::verdict(f).0,
+                f.status.text(),
                 f.id,
                 esc(&f.title)
             );

@@ -247,14 +247,15 @@ pub fn count(n: impl Into<u64>, singular: &str, plural: &str) -> String {
 /// One finding as the terminal shows it: its number, title and verdict (with `share` of seeds
 /// when given), then its values, each wrapped to `width`.
 pub fn finding(f: &smcbench_analysis::findings::Finding, share: bool, width: usize) -> String {
-    let mut line = format!(
-        "{}. {} — {}",
-        f.id,
-        f.title,
-        if f.holds { "HOLDS" } else { "does not hold" }
-    );
+    let mut line = format!("{}. {} — {}", f.id, f.title, f.status.text());
+    if let Some(r) = &f.reason {
+        line.push_str(&format!(" ({r})"));
+    }
     if share {
-        line.push_str(&format!(" (share of seeds: {:.0} %)", 100.0 * f.share));
+        line.push_str(&format!(
+            " (share of seeds: {})",
+            smcbench_analysis::fmt::finding_share(f)
+        ));
     }
     let mut out = fill(
         words(&line).iter().map(String::as_str),
@@ -264,11 +265,11 @@ pub fn finding(f: &smcbench_analysis::findings::Finding, share: bool, width: usi
     );
     let vals: Vec<String> = f
         .values
-        .iter()
+        .keys()
         .enumerate()
-        .map(|(i, (k, v))| {
+        .map(|(i, k)| {
             let sep = if i + 1 < f.values.len() { "," } else { "" };
-            format!("{k} = {}{sep}", smcbench_analysis::fmt::opt(*v))
+            format!("{k} = {}{sep}", smcbench_analysis::fmt::finding_value(f, k))
         })
         .collect();
     out.push_str(&fill(
@@ -291,7 +292,8 @@ mod tests {
         assert_eq!(num(1.234567), "1.235");
         assert_eq!(num(520.2), "520.2");
         assert_eq!(num(3.1e-6), "3.100e-6");
-        assert_eq!(opt(None), "never");
+        // undefined without a reason is a dash, never "never"
+        assert_eq!(opt(None), "—");
         let mut t = Table::new(&["a", "value"], &[false, true]);
         t.row(vec!["xx".into(), "1".into()]);
         assert_eq!(t.render(100), "a   value\n---------\nxx      1\n");

@@ -2,7 +2,7 @@
 //! parses the flags, drives the progress bar, writes the files and prints the tables.
 
 use smcbench_analysis::compare::{compare, CompareOptions, CompareSummary};
-use smcbench_analysis::fmt::{num, opt};
+use smcbench_analysis::fmt::{finding_share, metric, num};
 use smcbench_analysis::Contender;
 use smcbench_sim::METRICS;
 
@@ -33,7 +33,7 @@ pub fn render(summary: &CompareSummary, width: usize) -> String {
     for m in METRICS.iter().filter(|m| m.stat) {
         let mut row = vec![m.name.to_string(), m.unit.to_string()];
         for n in names {
-            row.push(opt((m.get)(&summary.runs[n])));
+            row.push(metric(m, &summary.runs[n]));
         }
         t.row(row);
     }
@@ -82,20 +82,11 @@ pub fn render(summary: &CompareSummary, width: usize) -> String {
             &[false, true, true, true, true, true],
         );
         let mut row = vec!["default".to_string()];
-        row.extend(
-            summary
-                .findings
-                .iter()
-                .map(|f| format!("{:.0} %", 100.0 * f.share)),
-        );
+        row.extend(summary.findings.iter().map(finding_share));
         t.row(row);
         for v in &summary.robustness {
             let mut row = vec![v.id.clone()];
-            row.extend(
-                v.findings
-                    .iter()
-                    .map(|f| format!("{:.0} %", 100.0 * f.share)),
-            );
+            row.extend(v.findings.iter().map(finding_share));
             t.row(row);
         }
         out.push_str(&t.render(width));

@@ -4,12 +4,17 @@
 
 use smcbench_analysis::evaluate::{design, DesignOutput, DesignRequest};
 use smcbench_analysis::fmt::{num, opt};
-use smcbench_sim::Scenario;
+use smcbench_sim::{Scenario, Undefined};
 
 use crate::cli::DesignArgs;
 use crate::error::Result;
 
 fn render(o: &DesignOutput) -> String {
+    // an undefined number of an inadmissible pair says so, not "never"
+    let opt = |v: Option<f64>| match (v, &o.reason) {
+        (None, Some(_)) => Undefined::Inadmissible.text().to_string(),
+        _ => opt(v),
+    };
     let mut s = format!(
         "smcbench design: D/U = {} ({}), U = {}, D = {} in sigma'' units\nall numbers are derived bounds (docs/theory.md), not the paper's published values\n\n",
         num(o.ratio),

@@ -1,6 +1,6 @@
 //! `smcbench run`: one closed-loop run, summarized; optionally its trace.
 
-use smcbench_analysis::fmt::{compact, num, opt};
+use smcbench_analysis::fmt::{compact, metric, num};
 use smcbench_analysis::output::{ensure_dir, write_atomic};
 use smcbench_analysis::trace::CsvTrace;
 use smcbench_sim::{Engine, RunSummary, METRICS};
@@ -21,12 +21,9 @@ pub fn render_summary(r: &RunSummary, width: usize) -> String {
         &[false, true, false, false],
     );
     for m in METRICS.iter().filter(|m| m.table) {
-        let v = (m.get)(r);
-        let mut text = match v {
-            Some(x) if m.count => format!("{x}"),
-            _ => opt(v),
-        };
-        if r.chatter_at_edge && v.is_some() && m.name.starts_with("chatter_") {
+        // the number, or why it is undefined (the metric's existence rule)
+        let mut text = metric(m, r);
+        if r.chatter_at_edge && m.value(r).is_ok() && m.name.starts_with("chatter_") {
             text.push_str(AT_EDGE_MARK);
         }
         t.row(vec![m.name.into(), text, m.unit.into(), m.meaning.into()]);
