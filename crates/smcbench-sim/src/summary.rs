@@ -211,6 +211,18 @@ pub enum Undefined {
 }
 
 impl Undefined {
+    /// Every reason.
+    pub const ALL: [Undefined; 8] = [
+        Undefined::Diverged,
+        Undefined::NotSettled,
+        Undefined::NoSteadyWindow,
+        Undefined::NoSpectralPeak,
+        Undefined::NotFinite,
+        Undefined::NotDiverged,
+        Undefined::Inadmissible,
+        Undefined::NoPrediction,
+    ];
+
     /// The text that tables show in place of the number.
     pub fn text(self) -> &'static str {
         match self {
@@ -487,16 +499,7 @@ mod existence_tests {
         );
         assert_eq!(Exists::IfDiverged.check(f(true, 0), Some(0.1)), Ok(0.1));
         // every reason has its own text, none is "never" but "did not diverge"
-        let all = [
-            Diverged,
-            NotSettled,
-            NoSteadyWindow,
-            NoSpectralPeak,
-            NotFinite,
-            NotDiverged,
-            Inadmissible,
-            NoPrediction,
-        ];
+        let all = Undefined::ALL;
         let texts: std::collections::BTreeSet<_> = all.iter().map(|u| u.text()).collect();
         assert_eq!(texts.len(), all.len());
         assert!(all.iter().all(|u| u.text() != "never" || *u == NotDiverged));

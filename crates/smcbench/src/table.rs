@@ -362,4 +362,70 @@ mod tests {
         assert_eq!(count(4000u64, "run", "runs"), "4000 runs");
         assert_eq!(count(0u64, "seed", "seeds"), "0 seeds");
     }
+
+    /// A run summary of the default scenario with `sets`.
+    fn summary(sets: &[&str], kind: smcbench_sim::ControllerKind) -> smcbench_sim::RunSummary {
+        let mut s = smcbench_sim::Scenario::paper_default();
+        for x in sets {
+            s.set(x).unwrap();
+        }
+        smcbench_sim::Engine::new(&s.validate().unwrap(), kind)
+            .unwrap()
+            .summarize(1, &mut ())
+    }
+
+    #[test]
+    fn undefined_metrics_print_their_reason_never_never() {
+        use smcbench_sim::{Undefined, METRICS};
+        // before the fix every undefined value printed "never" (and the empty window 0)
+        for (sets, why) in [
+            (&["disturbance.viscous=2e4"][..], Undefined::Diverged),
+            (&["metrics.steady_from=0.99995"], Undefined::NoSteadyWindow),
+            (&["metrics.band=1e-9"], Undefined::NotSettled),
+        ] {
+            let r = summary(sets, smcbench_sim::ControllerKind::EsSosmc);
+            let text = crate::commands::run::render_summary(&r, 200);
+            assert!(!text.contains("never"), "{sets:?}:\n{text}");
+            let mut seen = 0;
+            for m in METRICS.iter().filter(|m| m.table) {
+                let row = text
+                    .lines()
+                    .find(|l| l.split_whitespace().next() == Some(m.name))
+                    .unwrap_or_else(|| panic!("{}: {text}", m.name));
+                match m.value(&r) {
+                    Err(u) => {
+                        assert!(row.contains(u.text()), "{sets:?}: {row}");
+                        seen += (u == why) as usize;
+                    }
+                    Ok(_) => assert!(
+                        Undefined::ALL.iter().all(|u| !row.contains(u.text())),
+                        "{row}"
+                    ),
+                }
+            }
+            assert!(seen > 0, "{sets:?}: no row says {why:?}\n{text}");
+        }
+    }
+
+    #[test]
+    fn a_finding_not_evaluated_prints_the_verdict_and_why() {
+        let s = smcbench_sim::Scenario::paper_default();
+        let mut e = s.clone();
+        e.set("metrics.steady_from=0.99995").unwrap();
+        let v = e.validate().unwrap();
+        let run = |k| smcbench_sim::Engine::new(&v, k).unwrap().run(1, &mut ());
+        let (t, es) = (
+            run(smcbench_sim::ControllerKind::Tsm),
+            run(smcbench_sim::ControllerKind::EsSosmc),
+        );
+        let f = smcbench_analysis::evaluate_findings(&e, &t, &es);
+        let text = finding(&f[1], false, 1000);
+        assert!(text.contains("NOT EVALUATED"), "{text}");
+        assert!(!text.contains("HOLDS") && !text.contains("never"), "{text}");
+        assert!(text.contains("ss_rms_tsm = no steady window"), "{text}");
+        assert!(
+            text.contains("steady-state window holds no sample"),
+            "{text}"
+        );
+    }
 }

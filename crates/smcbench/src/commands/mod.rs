@@ -7,7 +7,7 @@ mod config;
 mod design;
 mod identify;
 mod replay;
-mod run;
+pub(crate) mod run;
 mod sweep;
 mod tuner;
 
