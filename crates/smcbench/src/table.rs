@@ -253,14 +253,15 @@ pub fn count(n: impl Into<u64>, singular: &str, plural: &str) -> String {
 /// One finding as the terminal shows it: its number, title and verdict (with `share` of seeds
 /// when given), then its values, each wrapped to `width`.
 pub fn finding(f: &smcbench_analysis::findings::Finding, share: bool, width: usize) -> String {
-    let mut line = format!(
-        "{}. {} — {}",
-        f.id,
-        f.title,
-        if f.holds { "HOLDS" } else { "does not hold" }
-    );
+    let mut line = format!("{}. {} — {}", f.id, f.title, f.status.text());
+    if let Some(r) = &f.reason {
+        line.push_str(&format!(" ({r})"));
+    }
     if share {
-        line.push_str(&format!(" (share of seeds: {:.0} %)", 100.0 * f.share));
+        line.push_str(&format!(
+            " (share of seeds: {})",
+            smcbench_analysis::fmt::finding_share(f)
+        ));
     }
     let mut out = fill(
         words(&line).iter().map(String::as_str),
@@ -270,11 +271,11 @@ pub fn finding(f: &smcbench_analysis::findings::Finding, share: bool, width: usi
     );
     let vals: Vec<String> = f
         .values
-        .iter()
+        .keys()
         .enumerate()
-        .map(|(i, (k, v))| {
+        .map(|(i, k)| {
             let sep = if i + 1 < f.values.len() { "," } else { "" };
-            format!("{k} = {}{sep}", smcbench_analysis::fmt::opt(*v))
+            format!("{k} = {}{sep}", smcbench_analysis::fmt::finding_value(f, k))
         })
         .collect();
     out.push_str(&fill(
@@ -297,7 +298,8 @@ mod tests {
         assert_eq!(num(1.234567), "1.235");
         assert_eq!(num(520.2), "520.2");
         assert_eq!(num(3.1e-6), "3.100e-6");
-        assert_eq!(opt(None), "never");
+        // undefined without a reason is a dash, never "never"
+        assert_eq!(opt(None), "—");
         let mut t = Table::new(&["a", "value"], &[false, true]);
         t.row(vec!["xx".into(), "1".into()]);
         assert_eq!(t.render(100), "a   value\n---------\nxx      1\n");
@@ -365,5 +367,71 @@ mod tests {
         assert_eq!(count(1u64, "thread", "threads"), "1 thread");
         assert_eq!(count(4000u64, "run", "runs"), "4000 runs");
         assert_eq!(count(0u64, "seed", "seeds"), "0 seeds");
+    }
+
+    /// A run summary of the default scenario with `sets`.
+    fn summary(sets: &[&str], kind: smcbench_sim::ControllerKind) -> smcbench_sim::RunSummary {
+        let mut s = smcbench_sim::Scenario::paper_default();
+        for x in sets {
+            s.set(x).unwrap();
+        }
+        smcbench_sim::Engine::new(&s.validate().unwrap(), kind)
+            .unwrap()
+            .summarize(1, &mut ())
+    }
+
+    #[test]
+    fn undefined_metrics_print_their_reason_never_never() {
+        use smcbench_sim::{Undefined, METRICS};
+        // before the fix every undefined value printed "never" (and the empty window 0)
+        for (sets, why) in [
+            (&["disturbance.viscous=2e4"][..], Undefined::Diverged),
+            (&["metrics.steady_from=0.99995"], Undefined::NoSteadyWindow),
+            (&["metrics.band=1e-9"], Undefined::NotSettled),
+        ] {
+            let r = summary(sets, smcbench_sim::ControllerKind::EsSosmc);
+            let text = crate::commands::run::render_summary(&r, 200);
+            assert!(!text.contains("never"), "{sets:?}:\n{text}");
+            let mut seen = 0;
+            for m in METRICS.iter().filter(|m| m.table) {
+                let row = text
+                    .lines()
+                    .find(|l| l.split_whitespace().next() == Some(m.name))
+                    .unwrap_or_else(|| panic!("{}: {text}", m.name));
+                match m.value(&r) {
+                    Err(u) => {
+                        assert!(row.contains(u.text()), "{sets:?}: {row}");
+                        seen += (u == why) as usize;
+                    }
+                    Ok(_) => assert!(
+                        Undefined::ALL.iter().all(|u| !row.contains(u.text())),
+                        "{row}"
+                    ),
+                }
+            }
+            assert!(seen > 0, "{sets:?}: no row says {why:?}\n{text}");
+        }
+    }
+
+    #[test]
+    fn a_finding_not_evaluated_prints_the_verdict_and_why() {
+        let s = smcbench_sim::Scenario::paper_default();
+        let mut e = s.clone();
+        e.set("metrics.steady_from=0.99995").unwrap();
+        let v = e.validate().unwrap();
+        let run = |k| smcbench_sim::Engine::new(&v, k).unwrap().run(1, &mut ());
+        let (t, es) = (
+            run(smcbench_sim::ControllerKind::Tsm),
+            run(smcbench_sim::ControllerKind::EsSosmc),
+        );
+        let f = smcbench_analysis::evaluate_findings(&e, &t, &es);
+        let text = finding(&f[1], false, 1000);
+        assert!(text.contains("NOT EVALUATED"), "{text}");
+        assert!(!text.contains("HOLDS") && !text.contains("never"), "{text}");
+        assert!(text.contains("ss_rms_tsm = no steady window"), "{text}");
+        assert!(
+            text.contains("steady-state window holds no sample"),
+            "{text}"
+        );
     }
 }
