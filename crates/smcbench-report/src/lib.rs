@@ -382,19 +382,37 @@ pub fn axis_label(key: &str) -> String {
 /// The legend of the settling-time map's ringed cells.
 pub const SETTLED_ONLY_LABEL: &str = "not every seed settled: mean of the settled ones";
 
-/// The runs of `c` that settled (`settle`: the settling time's index in the registry).
-fn settled(c: &CellAgg, settle: usize) -> u64 {
-    c.moments[settle].stats().map_or(0, |s| s.n as u64)
-}
+/// The legend of the ringed cells of the other maps: some runs diverged, and the value is
+/// the mean over the runs that completed.
+pub const COMPLETED_ONLY_LABEL: &str = "some runs diverged: mean of the completed ones";
+
+/// The legend of grey cells on a metric map: no completed run defines a value there.
+pub const NO_VALUE_LABEL: &str = "no value: invalid, or every run diverged";
+
+/// The legend of grey cells on the settling-time map.
+pub const NO_SETTLING_LABEL: &str = "no value: invalid, every run diverged, or none settled";
 
 /// The heat maps of a sweep over two ranges (every cell aggregated): one per metric with a
 /// map title in the registry (`map-energy`, `map-settling_time`, `map-ss_rms`) and the share
 /// of seeds that settled (`map-settled_share`), written to `dir`. Inadmissible (β₁, β₂)
-/// cells are crossed; invalid or never-settled cells are grey. The settling time is a mean
-/// over the seeds that settled, so the cells where some never did are ringed
-/// ([`SETTLED_ONLY_LABEL`]); their share is on `map-settled_share`.
+/// cells are crossed; cells without a value (invalid, every run diverged, or none settled)
+/// are grey ([`NO_VALUE_LABEL`]). A cell's means are over its completed runs, so the cells
+/// where some runs diverged are ringed ([`COMPLETED_ONLY_LABEL`]); the settling time is a
+/// mean over the seeds that settled, so on its map the cells where some never did are
+/// ringed ([`SETTLED_ONLY_LABEL`]); their share is on `map-settled_share`.
 /// Returns `false` (and writes nothing) when the sweep is not such a grid.
 pub fn write_sweep_maps(dir: &Path, def: &SweepDef, cells: &[CellAgg]) -> Result<bool> {
+    let Some(maps) = sweep_maps(def, cells) else {
+        return Ok(false);
+    };
+    let figs = render_all(maps)?;
+    write_rendered(dir, &figs)?;
+    Ok(true)
+}
+
+/// The heat maps of [`write_sweep_maps`] (name and figure), or `None` when the sweep is not
+/// a grid over two ranges.
+fn sweep_maps(def: &SweepDef, cells: &[CellAgg]) -> Option<Vec<(String, Fig)>> {
     let wanted = def.params.len() == 2
         && def.params.iter().all(|p| {
             p.spec
@@ -403,13 +421,13 @@ pub fn write_sweep_maps(dir: &Path, def: &SweepDef, cells: &[CellAgg]) -> Result
                 && p.values.len() >= 2
         });
     if !wanted || cells.len() as u64 != def.cells() {
-        return Ok(false);
+        return None;
     }
     let (px, py) = (&def.params[0], &def.params[1]);
     let xs: Vec<f64> = (0..px.values.len()).filter_map(|i| px.number(i)).collect();
     let ys: Vec<f64> = (0..py.values.len()).filter_map(|i| py.number(i)).collect();
     if xs.len() != px.values.len() || ys.len() != py.values.len() {
-        return Ok(false);
+        return None;
     }
     let cell = |ix: usize, iy: usize| cells.get(ix * ys.len() + iy);
     let grid = |f: &dyn Fn(Option<&CellAgg>) -> f64| -> Vec<Vec<f64>> {
@@ -434,10 +452,20 @@ pub fn write_sweep_maps(dir: &Path, def: &SweepDef, cells: &[CellAgg]) -> Result
         .map(|iy| {
             (0..xs.len())
                 .map(|ix| {
-                    cell(ix, iy).is_some_and(|c| {
-                        let n = settled(c, settle);
-                        c.errors == 0 && n > 0 && n < c.runs
-                    })
+                    cell(ix, iy)
+                        .is_some_and(|c| c.errors == 0 && c.settled > 0 && c.settled < c.runs)
+                })
+                .collect()
+        })
+        .collect();
+    // a cell's means are over its completed runs: ring the cells where some runs diverged
+    // (and some completed: a cell where all diverged has no value and is grey)
+    let some_diverged: Vec<Vec<bool>> = (0..ys.len())
+        .map(|iy| {
+            (0..xs.len())
+                .map(|ix| {
+                    cell(ix, iy)
+                        .is_some_and(|c| c.errors == 0 && c.diverged > 0 && c.diverged < c.runs)
                 })
                 .collect()
         })
@@ -473,8 +501,11 @@ pub fn write_sweep_maps(dir: &Path, def: &SweepDef, cells: &[CellAgg]) -> Result
             Some(c) if c.errors == 0 => c.moments[k].stats().map(|s| s.mean).unwrap_or(f64::NAN),
             _ => f64::NAN,
         });
-        let mut h = map(title(label), label, z, "invalid or never settled");
+        let mut h = map(title(label), label, z, NO_VALUE_LABEL);
+        h.partial = some_diverged.clone();
+        h.partial_label = COMPLETED_ONLY_LABEL.into();
         if k == settle {
+            h.masked_label = NO_SETTLING_LABEL.into();
             h.title = title(&format!("{label}, of the seeds that settled,"));
             h.partial = partial.clone();
             h.partial_label = SETTLED_ONLY_LABEL.into();
@@ -482,7 +513,7 @@ pub fn write_sweep_maps(dir: &Path, def: &SweepDef, cells: &[CellAgg]) -> Result
         maps.push((format!("map-{}", m.name), Fig::Map(Box::new(h))));
     }
     let share = grid(&|c| match c {
-        Some(c) if c.errors == 0 && c.runs > 0 => settled(c, settle) as f64 / c.runs as f64,
+        Some(c) if c.errors == 0 && c.runs > 0 => c.settled as f64 / c.runs as f64,
         _ => f64::NAN,
     });
     maps.push((
@@ -497,9 +528,7 @@ pub fn write_sweep_maps(dir: &Path, def: &SweepDef, cells: &[CellAgg]) -> Result
             )
         })),
     ));
-    let figs = render_all(maps)?;
-    write_rendered(dir, &figs)?;
-    Ok(true)
+    Some(maps)
 }
 
 #[cfg(test)]
@@ -532,12 +561,10 @@ mod tests {
                     moments[settle].push(0.2 + 0.1 * j as f64);
                 }
                 CellAgg {
-                    cell: i as u64,
-                    controller: "es-sosmc".into(),
-                    admissible: true,
-                    errors: 0,
-                    runs: 4,
+                    settled: n,
                     moments,
+                    runs: 4,
+                    ..CellAgg::new(i as u64, "es-sosmc", true)
                 }
             })
             .collect();
@@ -559,6 +586,81 @@ mod tests {
         let (settling, _) = maps_of(4);
         assert!(!settling.contains(SETTLED_ONLY_LABEL));
         assert_eq!(settling.matches("<circle").count(), 0);
+    }
+
+    /// A 2 × 2 sweep of 4 seeds: cell 0 completed, cell 1 with 2 of 4 runs diverged, cell 2
+    /// with every run diverged, cell 3 completed; aggregated from rows as finalize does.
+    fn diverged_cells() -> (SweepDef, Vec<CellAgg>) {
+        use smcbench_analysis::sweep::Row;
+        let params = vec![
+            Param::parse("controller.beta1=0.6:0.9:2").unwrap(),
+            Param::parse("controller.beta2=0:0.5:2").unwrap(),
+        ];
+        let def = SweepDef::new(&ValidScenario::paper_default(), params, 4).unwrap();
+        let at = |name: &str| METRICS.iter().position(|m| m.name == name).unwrap();
+        let cells = [0, 2, 4, 0]
+            .iter()
+            .enumerate()
+            .map(|(cell, &diverged)| {
+                let mut c = CellAgg::new(cell as u64, "es-sosmc", true);
+                for seed in 0..4u64 {
+                    let mut metrics = vec![None; METRICS.len()];
+                    if seed < diverged {
+                        // the truncated run's energy is small: it must not look like the best
+                        metrics[at("energy")] = Some(1e-3);
+                        metrics[at("diverged_at")] = Some(0.01);
+                    } else {
+                        metrics[at("energy")] = Some(0.6 + 0.01 * seed as f64);
+                        metrics[at("settling_time")] = Some(0.3);
+                    }
+                    c.add(&Row {
+                        cell: cell as u64,
+                        seed,
+                        values: vec![],
+                        controller: "es-sosmc".into(),
+                        admissible: true,
+                        error: String::new(),
+                        metrics,
+                    });
+                }
+                c
+            })
+            .collect();
+        (def, cells)
+    }
+
+    #[test]
+    fn a_cell_whose_runs_all_diverged_is_grey_and_partial_cells_are_ringed() {
+        let (def, cells) = diverged_cells();
+        assert_eq!(
+            cells
+                .iter()
+                .map(|c| (c.diverged, c.settled))
+                .collect::<Vec<_>>(),
+            vec![(0, 4), (2, 2), (4, 0), (0, 4)]
+        );
+        let maps = sweep_maps(&def, &cells).unwrap();
+        let energy = maps
+            .iter()
+            .find_map(|(n, f)| match f {
+                Fig::Map(h) if n == "map-energy" => Some(h),
+                _ => None,
+            })
+            .unwrap();
+        // z[iy][ix]: cell = ix·2 + iy; cell 2 is (ix 1, iy 0), cell 1 is (ix 0, iy 1)
+        assert!(energy.z[0][1].is_nan(), "all diverged: no value, grey");
+        assert!(
+            (energy.z[1][0] - 0.625).abs() < 1e-12,
+            "mean of the completed runs"
+        );
+        assert!((energy.z[0][0] - 0.615).abs() < 1e-12);
+        assert_eq!(energy.masked_label, NO_VALUE_LABEL);
+        assert_eq!(energy.partial, vec![vec![false, false], vec![true, false]]);
+        assert_eq!(energy.partial_label, COMPLETED_ONLY_LABEL);
+        let dir = tempfile::tempdir().unwrap();
+        assert!(write_sweep_maps(dir.path(), &def, &cells).unwrap());
+        let svg = std::fs::read_to_string(dir.path().join("map-energy.svg")).unwrap();
+        assert!(svg.contains(NO_VALUE_LABEL) && svg.contains(COMPLETED_ONLY_LABEL));
     }
 
     /// TSM against ES-SOSMC on a 0.2 s run of the paper's scenario, one seed, with traces.

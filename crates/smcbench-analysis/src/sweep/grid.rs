@@ -9,8 +9,9 @@
 use serde::{Deserialize, Serialize};
 
 use smcbench_sim::scenario::parse_override;
-use smcbench_sim::{ControllerKind, Scenario, ScenarioError, ValidScenario, METRICS};
+use smcbench_sim::{Scenario, ScenarioError, ValidScenario, METRICS};
 
+use super::rows::{admissible_for, check_row, CellFacts};
 use crate::contender::{Contender, CustomController};
 use crate::error::{Error, Result};
 
@@ -455,14 +456,7 @@ impl SweepDef {
                 Some(c) => Contender::Custom(c.clone()),
                 None => Contender::Builtin(s.controller.kind),
             };
-            let admissible = match contender.kind() {
-                Some(ControllerKind::EsSosmc) => {
-                    smcbench_core::admissible(s.controller.beta1, s.controller.beta2, s.ratio())
-                        .is_ok()
-                }
-                Some(ControllerKind::Sosmc) => s.controller.beta > s.ratio(),
-                _ => true,
-            };
+            let admissible = admissible_for(contender.kind(), &s);
             let engine = match contender.engine(&s) {
                 Ok(e) => e,
                 Err(e) => {
@@ -472,10 +466,23 @@ impl SweepDef {
                     continue;
                 }
             };
+            // what the reader will check these rows against (a custom controller may fail)
+            let facts = CellFacts::valid(&s, contender.name(), contender.kind(), custom.is_some());
             for (m, &seed) in engine.run_many(&seeds).iter().zip(&seeds) {
                 let r = engine.summary(seed, m);
-                let metrics = METRICS.iter().map(|m| (m.get)(&r)).collect();
-                out.push(row(seed, contender.name(), admissible, "", metrics));
+                // undefined is empty, never a non-finite number
+                let metrics = METRICS
+                    .iter()
+                    .map(|m| (m.get)(&r).filter(|v| v.is_finite()))
+                    .collect();
+                let mut done = row(seed, contender.name(), admissible, "", metrics);
+                // a row the reader would refuse (only a custom controller whose output is
+                // not finite can make one) is written as a failed run saying why
+                if let Err(b) = check_row(&facts, &done) {
+                    done.error = format!("the run cannot be evaluated: {}", b.what);
+                    done.metrics = none();
+                }
+                out.push(done);
             }
         }
         out

@@ -18,11 +18,13 @@
 //! ```
 
 mod grid;
+mod rows;
 mod store;
 
 pub use grid::{
     metric_columns, shard_items, Param, Row, SweepDef, MAX_ITEMS, MAX_SEEDS, MAX_VALUES,
 };
 pub use store::{
-    finalize, merge, run_sweep, CellAgg, Manifest, MergeReport, Shard, SweepOptions, SweepReport,
+    finalize, merge, read_results, run_sweep, CellAgg, Manifest, MergeReport, ResultRow, Shard,
+    SweepOptions, SweepReport,
 };

@@ -20,6 +20,7 @@ use smcbench_sim::batch::LANES;
 use smcbench_sim::METRICS;
 
 use super::grid::{shard_items, Row, SweepDef};
+use super::rows::{check_row, is_diverged, parse_row, rule, Bad, FactsCache};
 use crate::contender::CustomController;
 use crate::error::{Error, Result};
 use crate::output::{ensure_dir, lock_dir, write_atomic, AtomicFile};
@@ -212,115 +213,63 @@ fn complete_len(f: &mut File, path: &Path) -> Result<u64> {
     Ok(0)
 }
 
-/// Whether `v` is a number exactly as [`Row::fields`] writes one (the shortest round-trip
-/// form of an `f64`), and a non-negative whole number when `count`.
-fn canonical_number(v: &str, count: bool) -> bool {
-    match v.parse::<f64>() {
-        Ok(x) if format!("{x}") == v => !count || (x >= 0.0 && x.fract() == 0.0),
-        _ => false,
+/// One row of `results.csv`, read back and checked: its line, its run's id and its values.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ResultRow {
+    /// The line of the file it is on (1 is the header).
+    pub line: u64,
+    /// The run's id (cell · seeds + seed index).
+    pub id: u64,
+    /// The values.
+    pub row: Row,
+}
+
+impl ResultRow {
+    /// `true` when the run diverged (it has a `diverged_at`).
+    pub fn diverged(&self) -> bool {
+        is_diverged(&self.row)
+    }
+
+    /// `true` when the run could not run (its row carries an error).
+    pub fn failed(&self) -> bool {
+        !self.row.error.is_empty()
+    }
+
+    /// `true` when the run completed: it neither failed nor diverged.
+    pub fn complete(&self) -> bool {
+        !self.failed() && !self.diverged()
     }
 }
 
-/// Whether `v` is a non-negative integer in its canonical form (no sign, no leading zero).
-fn canonical_u64(v: &str) -> Option<u64> {
-    v.parse::<u64>().ok().filter(|n| n.to_string() == v)
-}
-
-/// Checks one row of results.csv in full against the manifest; returns its item id or what
-/// is wrong with it.
-fn check_row(
+/// The one reader of rows: parses `rec` into a [`Row`] and checks every value against the
+/// manifest and the cell's scenario (see `sweep/rows.rs`); returns it with its id, or the
+/// 1-based column at fault (when one is) and what is wrong.
+fn read_row(
     m: &Manifest,
     cols: &Columns,
     rec: &csv::StringRecord,
-) -> std::result::Result<u64, String> {
+    facts: &mut FactsCache,
+) -> std::result::Result<(u64, Row), (Option<usize>, String)> {
     let def = &m.sweep;
     let field = |name: &str| cols.get(rec, name).unwrap_or("");
-    let cell_text = field("cell");
-    let cell = canonical_u64(cell_text)
-        .ok_or_else(|| format!("cell `{cell_text}` is not a cell number"))?;
-    if cell >= m.cells {
-        return Err(format!(
-            "cell {cell} is out of range: allowed 0 ..= {}",
-            m.cells.saturating_sub(1)
-        ));
-    }
-    let seed_text = field("seed");
-    let seed =
-        canonical_u64(seed_text).ok_or_else(|| format!("seed `{seed_text}` is not a seed"))?;
-    let j = seed.wrapping_sub(def.base_seed);
-    if j >= def.seeds {
-        return Err(format!(
-            "seed {seed} is not one of this sweep's ({} ..= {})",
-            def.base_seed,
-            def.base_seed.wrapping_add(def.seeds - 1)
-        ));
-    }
-    let idx = def.indices(cell);
-    let mut kind = None;
-    for (p, &i) in def.params.iter().zip(&idx) {
-        let want = p.text(i);
-        let got = field(&p.key);
-        if got != want {
-            return Err(format!(
-                "{} = `{got}` is not cell {cell}'s value {want}",
-                p.key
-            ));
-        }
-        if p.key == "controller.kind" {
-            kind = Some(want);
-        }
-    }
-    let error = field("error");
-    let controller = field("controller");
-    let expected = match (&m.controller, kind) {
-        (Some(name), _) => name.clone(),
-        (None, Some(k)) => k,
-        (None, None) => def.scenario.controller.kind.name().to_string(),
-    };
-    // a run that failed before its controller was built names none
-    let unnamed_failure = controller.is_empty() && !error.is_empty();
-    if controller != expected && !unnamed_failure {
-        return Err(format!(
-            "controller `{controller}` is not cell {cell}'s controller {expected}"
-        ));
-    }
-    let admissible = field("admissible");
-    if admissible != "true" && admissible != "false" {
-        return Err(format!("admissible `{admissible}` is not true or false"));
-    }
-    for k in &METRICS {
-        let v = field(k.name);
-        if v.is_empty() {
-            continue;
-        }
-        if !error.is_empty() {
-            return Err(format!(
-                "{} = {v} on a row with an error (a failed run has no metrics)",
-                k.name
-            ));
-        }
-        if !canonical_number(v, k.count) {
-            return Err(format!(
-                "{} = `{v}` is not {}",
-                k.name,
-                if k.count {
-                    "a whole number"
-                } else {
-                    "a number as smcbench writes it"
-                }
-            ));
-        }
-    }
-    Ok(cell * def.seeds + j)
+    let at = |b: Bad| (b.column.and_then(|c| cols.0.get(&c).map(|i| i + 1)), b.what);
+    let row = parse_row(def, m.cells, field).map_err(at)?;
+    let f = facts.get(def, row.cell, m.controller.as_deref());
+    check_row(f, &row).map_err(at)?;
+    Ok((
+        row.cell * def.seeds + (row.seed.wrapping_sub(def.base_seed)),
+        row,
+    ))
 }
 
 /// Reads results.csv as a stream: cuts a torn last line (when `truncate`; otherwise it is
-/// ignored), checks the header and every row in full ([`check_row`]), and calls `each` with
-/// every row and its item id. A bad row is refused as `results.csv line N: what`.
+/// ignored), checks the header and every row in full ([`read_row`]), and calls `each` with
+/// every row and its record. A bad row is refused as `results.csv line N, column C (name):
+/// what`.
 fn read_rows(
     path: &Path,
     m: &Manifest,
-    mut each: impl FnMut(&Columns, &csv::StringRecord, u64, u64) -> Result<()>,
+    mut each: impl FnMut(&ResultRow, &csv::StringRecord) -> Result<()>,
     truncate: bool,
 ) -> Result<()> {
     let mut f = OpenOptions::new()
@@ -356,18 +305,63 @@ fn read_rows(
         )));
     }
     let cols = Columns::of(&got);
+    let mut facts = FactsCache::default();
     let mut rec = csv::StringRecord::new();
     while rdr.read_record(&mut rec).map_err(csv_err)? {
         let line = rec.position().map(|p| p.line()).unwrap_or(0);
-        let id = check_row(m, &cols, &rec).map_err(|what| {
+        let (id, row) = read_row(m, &cols, &rec, &mut facts).map_err(|(col, what)| {
+            let at = match col {
+                Some(c) => format!(", column {c} ({})", got[c - 1]),
+                None => String::new(),
+            };
             Error::input(format!(
-                "{} line {line}: {what}; fix or delete that line, then run again",
+                "{} line {line}{at}: {what}; fix or delete that line, then run again",
                 path.display()
             ))
         })?;
-        each(&cols, &rec, id, line)?;
+        each(&ResultRow { line, id, row }, &rec)?;
     }
     Ok(())
+}
+
+/// Reads and checks every row of the results.csv at `path` of the sweep `m` (see
+/// `sweep/rows.rs` for what a row must be), and returns them in run order (by cell, then
+/// seed). A row the tool could not have written is refused naming its line and column;
+/// so is a run that appears twice or is not one of the manifest's shard.
+pub fn read_results(path: &Path, m: &Manifest) -> Result<Vec<ResultRow>> {
+    let mut seen = Bits::new(m.items_total);
+    let mut rows = Vec::new();
+    read_rows(
+        path,
+        m,
+        |r, _| {
+            check_item(path, m, &mut seen, r)?;
+            rows.push(r.clone());
+            Ok(())
+        },
+        false,
+    )?;
+    rows.sort_by_key(|r| r.id);
+    Ok(rows)
+}
+
+/// Marks run `r.id` as seen; refuses it when it was seen before or is not of `m`'s shard.
+fn check_item(path: &Path, m: &Manifest, seen: &mut Bits, r: &ResultRow) -> Result<()> {
+    let (id, line) = (r.id, r.line);
+    if seen.set(id) {
+        Err(Error::input(format!(
+            "{} line {line}: run {id} (cell {}) appears twice",
+            path.display(),
+            id / m.sweep.seeds
+        )))
+    } else if !m.has_item(id) {
+        Err(Error::input(format!(
+            "{} line {line}: run {id} is not one of this shard's",
+            path.display()
+        )))
+    } else {
+        Ok(())
+    }
 }
 
 /// How to run a sweep.
@@ -456,20 +450,8 @@ pub fn run_sweep(def: &SweepDef, dir: &Path, opts: &SweepOptions<'_>) -> Result<
         read_rows(
             &rpath,
             &manifest,
-            |_, _, id, line| {
-                if done.set(id) {
-                    return Err(Error::input(format!(
-                        "{} line {line}: run {id} (cell {}) appears twice",
-                        rpath.display(),
-                        id / def.seeds
-                    )));
-                }
-                if !manifest.has_item(id) {
-                    return Err(Error::input(format!(
-                        "{} line {line}: run {id} is not one of this shard's",
-                        rpath.display()
-                    )));
-                }
+            |r, _| {
+                check_item(&rpath, &manifest, &mut done, r)?;
                 already += 1;
                 Ok(())
             },
@@ -575,12 +557,55 @@ pub struct CellAgg {
     pub errors: u64,
     /// Runs in the cell.
     pub runs: u64,
-    /// Per metric (registry order): the moments over the runs where it is defined.
+    /// Runs that diverged (their state went non-finite): they are left out of the means.
+    pub diverged: u64,
+    /// Runs that settled (have a settling time).
+    pub settled: u64,
+    /// Per metric (registry order): the moments over the completed runs (neither failed nor
+    /// diverged) where it is defined; `diverged_at`'s over the diverged runs. A cell without
+    /// a completed run has no moments (its means are empty, its map cells grey).
     pub moments: Vec<Moments>,
 }
 
-/// One row while aggregating: id, controller, admissible, error?, metrics.
-type ChunkRow = (u64, String, bool, bool, Vec<Option<f64>>);
+impl CellAgg {
+    /// An empty cell.
+    pub fn new(cell: u64, controller: impl Into<String>, admissible: bool) -> Self {
+        Self {
+            cell,
+            controller: controller.into(),
+            admissible,
+            errors: 0,
+            runs: 0,
+            diverged: 0,
+            settled: 0,
+            moments: vec![Moments::default(); METRICS.len()],
+        }
+    }
+
+    /// Adds one run's row: a failed run counts in `errors`, a diverged one in `diverged`
+    /// (only its `diverged_at` enters the moments: numbers of a truncated run are not
+    /// averaged with completed ones), a completed one in every metric it defines.
+    pub fn add(&mut self, row: &Row) {
+        self.runs += 1;
+        if !row.error.is_empty() {
+            self.errors += 1;
+            return;
+        }
+        let diverged = is_diverged(row);
+        self.diverged += diverged as u64;
+        for ((k, mo), v) in METRICS.iter().zip(&mut self.moments).zip(&row.metrics) {
+            if diverged && !rule(k.name).of_diverged {
+                continue;
+            }
+            if let Some(v) = *v {
+                mo.push(v);
+                if k.name == "settling_time" {
+                    self.settled += 1;
+                }
+            }
+        }
+    }
+}
 
 /// The largest number of rows held at once while aggregating (cells are aggregated in
 /// chunks of whole cells, each chunk in seed order, so cells.csv does not depend on the
@@ -599,27 +624,7 @@ pub fn finalize(dir: &Path, m: &Manifest) -> Result<Vec<CellAgg>> {
     let rpath = dir.join("results.csv");
     let def = &m.sweep;
     let mut seen = Bits::new(m.items_total);
-    read_rows(
-        &rpath,
-        m,
-        |_, _, id, line| {
-            if seen.set(id) {
-                Err(Error::input(format!(
-                    "{} line {line}: run {id} (cell {}) appears twice",
-                    rpath.display(),
-                    id / def.seeds
-                )))
-            } else if !m.has_item(id) {
-                Err(Error::input(format!(
-                    "{} line {line}: run {id} is not one of this shard's",
-                    rpath.display()
-                )))
-            } else {
-                Ok(())
-            }
-        },
-        false,
-    )?;
+    read_rows(&rpath, m, |r, _| check_item(&rpath, m, &mut seen, r), false)?;
     let missing = m.item_ids().filter(|&id| !seen.get(id)).count();
     if missing > 0 {
         return Err(Error::Failed(format!(
@@ -636,34 +641,22 @@ pub fn finalize(dir: &Path, m: &Manifest) -> Result<Vec<CellAgg>> {
             header.push(format!("{}_{s}", k.name));
         }
     }
+    // appended, so that the columns before it keep their places
+    header.push("diverged".into());
     let mut out = csv_line(&header);
-    let settle = METRICS
-        .iter()
-        .position(|k| k.name == "settling_time")
-        .expect("settling_time is a metric");
     let chunk = (AGG_ROWS / def.seeds).max(1);
     let mut kept = Vec::new();
     let mut c0 = 0;
     while c0 < m.cells {
         let c1 = (c0 + chunk).min(m.cells);
-        let mut rows: Vec<ChunkRow> = Vec::new();
+        let mut rows: Vec<(u64, Row)> = Vec::new();
         read_rows(
             &rpath,
             m,
-            |cols, rec, id, _| {
-                let cell = id / def.seeds;
+            |r, _| {
+                let cell = r.id / def.seeds;
                 if cell >= c0 && cell < c1 {
-                    let metrics = METRICS
-                        .iter()
-                        .map(|k| cols.get(rec, k.name).and_then(|v| v.parse::<f64>().ok()))
-                        .collect();
-                    rows.push((
-                        id,
-                        cols.get(rec, "controller").unwrap_or("").to_string(),
-                        cols.get(rec, "admissible") == Some("true"),
-                        !cols.get(rec, "error").unwrap_or("").is_empty(),
-                        metrics,
-                    ));
+                    rows.push((r.id, r.row.clone()));
                 }
                 Ok(())
             },
@@ -671,26 +664,12 @@ pub fn finalize(dir: &Path, m: &Manifest) -> Result<Vec<CellAgg>> {
         )?;
         rows.sort_by_key(|r| r.0);
         let mut cells: Vec<CellAgg> = Vec::new();
-        for (id, controller, admissible, error, metrics) in rows {
+        for (id, row) in rows {
             let cell = id / def.seeds;
             if cells.last().is_none_or(|c| c.cell != cell) {
-                cells.push(CellAgg {
-                    cell,
-                    controller,
-                    admissible,
-                    errors: 0,
-                    runs: 0,
-                    moments: vec![Moments::default(); METRICS.len()],
-                });
+                cells.push(CellAgg::new(cell, row.controller.clone(), row.admissible));
             }
-            let agg = cells.last_mut().expect("pushed above");
-            agg.runs += 1;
-            agg.errors += error as u64;
-            for (mo, v) in agg.moments.iter_mut().zip(metrics) {
-                if let Some(v) = v {
-                    mo.push(v);
-                }
-            }
+            cells.last_mut().expect("pushed above").add(&row);
         }
         for c in cells {
             let idx = def.indices(c.cell);
@@ -700,13 +679,7 @@ pub fn finalize(dir: &Path, m: &Manifest) -> Result<Vec<CellAgg>> {
             f.push(c.admissible.to_string());
             f.push(c.runs.to_string());
             f.push(c.errors.to_string());
-            f.push(
-                c.moments[settle]
-                    .stats()
-                    .map(|s| s.n)
-                    .unwrap_or(0)
-                    .to_string(),
-            );
+            f.push(c.settled.to_string());
             for mo in &c.moments {
                 match mo.stats() {
                     Some(s) => {
@@ -715,6 +688,7 @@ pub fn finalize(dir: &Path, m: &Manifest) -> Result<Vec<CellAgg>> {
                     None => f.extend(std::iter::repeat_n(String::new(), 4)),
                 }
             }
+            f.push(c.diverged.to_string());
             out.extend(csv_line(&f));
             if c.cell < CELLS_RETURNED {
                 kept.push(c);
@@ -809,7 +783,8 @@ pub fn merge(dirs: &[impl AsRef<Path>], out: &Path) -> Result<MergeReport> {
         read_rows(
             &rpath,
             m,
-            |_, rec, id, line| {
+            |r, rec| {
+                let (id, line) = (r.id, r.line);
                 if !m.has_item(id) {
                     return Err(Error::input(format!(
                         "{} line {line}: run {id} is not one of its shard's",
@@ -821,7 +796,7 @@ pub fn merge(dirs: &[impl AsRef<Path>], out: &Path) -> Result<MergeReport> {
                         "{} line {line}: run {id} (cell {}, seed {}) is doubled across the inputs",
                         rpath.display(),
                         id / def.seeds,
-                        rec.get(1).unwrap_or("?")
+                        r.row.seed
                     )));
                 }
                 let fields: Vec<String> = rec.iter().map(String::from).collect();
