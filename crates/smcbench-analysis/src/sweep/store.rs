@@ -4,7 +4,13 @@
 //! - `results.csv`: one row per (cell, seed), appended as runs finish, each row with one write
 //!   system call, so a sweep killed at any moment leaves only complete rows (a torn last line
 //!   after a machine crash is cut off on resume).
-//! - `cells.csv`: per-cell mean, std and 95 % CI of every metric, written atomically at the end.
+//! - `cells.csv`: per-cell counts (runs, errors, settled and, as its last column, diverged)
+//!   and the mean, std and 95 % CI of every metric over the cell's completed runs (a
+//!   diverged run is left out; only `diverged_at` is averaged over the diverged ones),
+//!   written atomically at the end. A cell without a completed run has empty means.
+//!
+//! Every row read back (resume, finalize, merge, Python) goes through one checked reader
+//! ([`read_results`]; the rules are in `sweep/rows.rs`).
 
 use std::collections::HashMap;
 use std::fs::{File, OpenOptions};
