@@ -696,77 +696,56 @@ fn compare(
 // ---------------------------------------------------------------------------------------
 // sweep
 
-/// A parsed results.csv: header and rows sorted by (cell, seed).
-fn read_results(path: &Path) -> PyResult<(Vec<String>, Vec<csv::StringRecord>)> {
-    let io = |e: &dyn std::fmt::Display| PyOSError::new_err(format!("{}: {e}", path.display()));
-    let mut r = csv::Reader::from_path(path).map_err(|e| io(&e))?;
-    let header: Vec<String> = r
-        .headers()
-        .map_err(|e| io(&e))?
-        .iter()
-        .map(String::from)
-        .collect();
-    let mut rows = Vec::new();
-    for rec in r.records() {
-        rows.push(rec.map_err(|e| io(&e))?);
-    }
-    let key = |r: &csv::StringRecord| -> (u64, u64) {
-        (
-            r.get(0).and_then(|v| v.parse().ok()).unwrap_or(u64::MAX),
-            r.get(1).and_then(|v| v.parse().ok()).unwrap_or(u64::MAX),
-        )
-    };
-    rows.sort_by_key(key);
-    Ok((header, rows))
-}
-
+/// The rows of results.csv read back by the library's one checked reader
+/// (`smcbench_analysis::sweep::read_results`: every value checked against the manifest and
+/// the cell's scenario, a bad row refused naming its line and column), sorted by (cell, seed),
+/// as a dict of numpy arrays: cell and seed as integers, the parameters as numbers when
+/// every value of their definition is one (else text), controller and error as text,
+/// admissible as booleans, the metrics as floats (NaN where undefined).
 fn columns_of<'py>(
     py: Python<'py>,
-    header: &[String],
-    rows: &[csv::StringRecord],
+    path: &Path,
+    manifest: &smcbench_analysis::sweep::Manifest,
     numeric: &[bool],
 ) -> PyResult<Bound<'py, PyDict>> {
-    let params = numeric.len();
+    let rows = py
+        .allow_threads(|| smcbench_analysis::sweep::read_results(path, manifest))
+        .map_err(analysis_err)?;
+    let rows: Vec<&smcbench_analysis::sweep::Row> = rows.iter().map(|r| &r.row).collect();
     let d = PyDict::new(py);
-    let bad = |c: &str, v: &str| PyRuntimeError::new_err(format!("results.csv: {c} = {v:?}"));
-    for (i, name) in header.iter().enumerate() {
-        let texts: Vec<&str> = rows.iter().map(|r| r.get(i).unwrap_or("")).collect();
-        let col = if i < 2 {
-            let v = texts
-                .iter()
-                .map(|t| t.parse::<u64>().map_err(|_| bad(name, t)))
-                .collect::<PyResult<Vec<u64>>>()?;
-            u64_array(py, &v)?
-        } else if i < 2 + params {
-            // a parameter: numbers when every value of its definition is one, else text
-            if numeric[i - 2] {
-                let v = texts
-                    .iter()
-                    .map(|t| t.parse::<f64>().map_err(|_| bad(name, t)))
-                    .collect::<PyResult<Vec<f64>>>()?;
-                f64_array(py, &v)?
-            } else {
-                str_array(py, &texts)?
-            }
-        } else if name == "controller" || name == "error" {
-            str_array(py, &texts)?
-        } else if name == "admissible" {
-            let v: Vec<bool> = texts.iter().map(|t| *t == "true").collect();
-            bool_array(py, &v)?
-        } else {
+    let cells: Vec<u64> = rows.iter().map(|r| r.cell).collect();
+    let seeds: Vec<u64> = rows.iter().map(|r| r.seed).collect();
+    d.set_item("cell", u64_array(py, &cells)?)?;
+    d.set_item("seed", u64_array(py, &seeds)?)?;
+    for (i, p) in manifest.sweep.params.iter().enumerate() {
+        let texts: Vec<&str> = rows.iter().map(|r| r.values[i].as_str()).collect();
+        let col = if numeric[i] {
             let v = texts
                 .iter()
                 .map(|t| {
-                    if t.is_empty() {
-                        Ok(f64::NAN)
-                    } else {
-                        t.parse::<f64>().map_err(|_| bad(name, t))
-                    }
+                    t.parse::<f64>().map_err(|_| {
+                        PyRuntimeError::new_err(format!("results.csv: {} = {t:?}", p.key))
+                    })
                 })
                 .collect::<PyResult<Vec<f64>>>()?;
             f64_array(py, &v)?
+        } else {
+            str_array(py, &texts)?
         };
-        d.set_item(name, col)?;
+        d.set_item(&p.key, col)?;
+    }
+    let controllers: Vec<&str> = rows.iter().map(|r| r.controller.as_str()).collect();
+    d.set_item("controller", str_array(py, &controllers)?)?;
+    let admissible: Vec<bool> = rows.iter().map(|r| r.admissible).collect();
+    d.set_item("admissible", bool_array(py, &admissible)?)?;
+    let errors: Vec<&str> = rows.iter().map(|r| r.error.as_str()).collect();
+    d.set_item("error", str_array(py, &errors)?)?;
+    for (k, m) in smcbench_sim::METRICS.iter().enumerate() {
+        let v: Vec<f64> = rows
+            .iter()
+            .map(|r| r.metrics[k].unwrap_or(f64::NAN))
+            .collect();
+        d.set_item(m.name, f64_array(py, &v)?)?;
     }
     Ok(d)
 }
@@ -830,8 +809,7 @@ fn sweep<'py>(
     if out.is_some() && report.manifest.shard.is_none() {
         smcbench_report::write_sweep_maps(&dir, &def, &report.cells).map_err(analysis_err)?;
     }
-    let (header, rows) = py.allow_threads(|| read_results(&dir.join("results.csv")))?;
-    let cols = columns_of(py, &header, &rows, &numeric)?;
+    let cols = columns_of(py, &dir.join("results.csv"), &report.manifest, &numeric)?;
     let info = PyDict::new(py);
     info.set_item("ran", report.ran)?;
     info.set_item("already", report.already)?;
