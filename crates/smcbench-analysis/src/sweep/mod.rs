@@ -18,12 +18,14 @@
 //! ```
 
 mod grid;
+mod rows;
 mod store;
 
 pub use grid::{
     metric_columns, shard_items, Param, Row, SweepDef, MAX_ITEMS, MAX_SEEDS, MAX_VALUES,
 };
 pub use store::{
-    claim_sweep_dir, finalize, merge, merge_into, run_sweep, run_sweep_in, sweep_output, CellAgg,
-    Manifest, MergeReport, Shard, SweepOptions, SweepReport, SWEEP_FILES,
+    claim_sweep_dir, finalize, merge, merge_into, read_results, run_sweep, run_sweep_in,
+    sweep_output, CellAgg, Manifest, MergeReport, ResultRow, Shard, SweepOptions, SweepReport,
+    SWEEP_FILES,
 };
