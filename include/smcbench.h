@@ -23,8 +23,8 @@
 // `detector` is not one of the `SMC_DETECTOR_*` values.
 #define SMC_ERR_DETECTOR (0 - 4)
 
-// A parameter is out of range (codes below this one name the parameter: see
-// `smc_error_message`).
+// A parameter is out of range (kept for the ABI: every parameter has its own pair of codes,
+// `SMC_ERR_<PARAM>` and `SMC_ERR_<PARAM>_NOT_FINITE`, -10 and below).
 #define SMC_ERR_PARAM (0 - 5)
 
 // Terminal SM control (u ∈ {−U, U}).
@@ -99,6 +99,159 @@
 
 // Storage words of `SmcLoopF32` (132 bytes used on x86_64 and thumbv7em today).
 #define SMC_LOOP_F32_WORDS 36
+
+// `SmcParams.amplitude` is out of range: allowed (0, inf).
+#define SMC_ERR_AMPLITUDE (0 - 10)
+
+// `SmcParams.amplitude` is not finite (NaN or infinite).
+#define SMC_ERR_AMPLITUDE_NOT_FINITE (0 - 11)
+
+// `SmcParams.beta1` is out of range: allowed [0, 1).
+#define SMC_ERR_BETA1 (0 - 12)
+
+// `SmcParams.beta1` is not finite (NaN or infinite).
+#define SMC_ERR_BETA1_NOT_FINITE (0 - 13)
+
+// `SmcParams.beta2` is out of range: allowed (-1, beta1].
+#define SMC_ERR_BETA2 (0 - 14)
+
+// `SmcParams.beta2` is not finite (NaN or infinite).
+#define SMC_ERR_BETA2_NOT_FINITE (0 - 15)
+
+// `SmcParams.beta` is out of range: allowed [0, 1).
+#define SMC_ERR_BETA (0 - 16)
+
+// `SmcParams.beta` is not finite (NaN or infinite).
+#define SMC_ERR_BETA_NOT_FINITE (0 - 17)
+
+// `SmcParams.gamma` is out of range: allowed [1, inf).
+#define SMC_ERR_GAMMA (0 - 18)
+
+// `SmcParams.gamma` is not finite (NaN or infinite).
+#define SMC_ERR_GAMMA_NOT_FINITE (0 - 19)
+
+// `SmcParams.alpha` is out of range: allowed (0, inf).
+#define SMC_ERR_ALPHA (0 - 20)
+
+// `SmcParams.alpha` is not finite (NaN or infinite).
+#define SMC_ERR_ALPHA_NOT_FINITE (0 - 21)
+
+// `SmcParams.mass` is out of range: allowed (0, inf).
+#define SMC_ERR_MASS (0 - 22)
+
+// `SmcParams.mass` is not finite (NaN or infinite).
+#define SMC_ERR_MASS_NOT_FINITE (0 - 23)
+
+// `SmcParams.gain` is out of range: allowed (0, inf).
+#define SMC_ERR_GAIN (0 - 24)
+
+// `SmcParams.gain` is not finite (NaN or infinite).
+#define SMC_ERR_GAIN_NOT_FINITE (0 - 25)
+
+// `SmcParams.delta` is out of range: allowed (0, inf).
+#define SMC_ERR_DELTA (0 - 26)
+
+// `SmcParams.delta` is not finite (NaN or infinite).
+#define SMC_ERR_DELTA_NOT_FINITE (0 - 27)
+
+// `SmcParams.slope` is out of range: allowed [0, inf).
+#define SMC_ERR_SLOPE (0 - 28)
+
+// `SmcParams.slope` is not finite (NaN or infinite).
+#define SMC_ERR_SLOPE_NOT_FINITE (0 - 29)
+
+// `SmcParams.rate` is out of range: allowed (0, inf).
+#define SMC_ERR_RATE (0 - 30)
+
+// `SmcParams.rate` is not finite (NaN or infinite).
+#define SMC_ERR_RATE_NOT_FINITE (0 - 31)
+
+// `SmcParams.cutoff` is out of range: allowed (0, rate/2).
+#define SMC_ERR_CUTOFF (0 - 32)
+
+// `SmcParams.cutoff` is not finite (NaN or infinite).
+#define SMC_ERR_CUTOFF_NOT_FINITE (0 - 33)
+
+// `SmcParams.stall_window` is out of range: allowed [1, 4294967295] samples.
+#define SMC_ERR_STALL_WINDOW (0 - 34)
+
+// `SmcParams.stall_window` is not finite (NaN or infinite).
+#define SMC_ERR_STALL_WINDOW_NOT_FINITE (0 - 35)
+
+// `SmcParams.hysteresis` is out of range: allowed [0, inf).
+#define SMC_ERR_HYSTERESIS (0 - 36)
+
+// `SmcParams.hysteresis` is not finite (NaN or infinite).
+#define SMC_ERR_HYSTERESIS_NOT_FINITE (0 - 37)
+
+// `SmcParams.stall_band` is out of range: allowed [0, inf).
+#define SMC_ERR_STALL_BAND (0 - 38)
+
+// `SmcParams.stall_band` is not finite (NaN or infinite).
+#define SMC_ERR_STALL_BAND_NOT_FINITE (0 - 39)
+
+// `SmcParams.noise_gain` is out of range: allowed [0, inf).
+#define SMC_ERR_NOISE_GAIN (0 - 40)
+
+// `SmcParams.noise_gain` is not finite (NaN or infinite).
+#define SMC_ERR_NOISE_GAIN_NOT_FINITE (0 - 41)
+
+// `SmcParams.r1` is out of range: allowed (r2, inf).
+#define SMC_ERR_R1 (0 - 42)
+
+// `SmcParams.r1` is not finite (NaN or infinite).
+#define SMC_ERR_R1_NOT_FINITE (0 - 43)
+
+// `SmcParams.r2` is out of range: allowed (0, r1).
+#define SMC_ERR_R2 (0 - 44)
+
+// `SmcParams.r2` is not finite (NaN or infinite).
+#define SMC_ERR_R2_NOT_FINITE (0 - 45)
+
+// `SmcParams.k1` is out of range: allowed (0, inf).
+#define SMC_ERR_K1 (0 - 46)
+
+// `SmcParams.k1` is not finite (NaN or infinite).
+#define SMC_ERR_K1_NOT_FINITE (0 - 47)
+
+// `SmcParams.k2` is out of range: allowed (0, inf).
+#define SMC_ERR_K2 (0 - 48)
+
+// `SmcParams.k2` is not finite (NaN or infinite).
+#define SMC_ERR_K2_NOT_FINITE (0 - 49)
+
+// `SmcParams.peer_slope` is out of range: allowed [0, inf).
+#define SMC_ERR_PEER_SLOPE (0 - 50)
+
+// `SmcParams.peer_slope` is not finite (NaN or infinite).
+#define SMC_ERR_PEER_SLOPE_NOT_FINITE (0 - 51)
+
+// `SmcParams.kp` is out of range: allowed [0, inf).
+#define SMC_ERR_KP (0 - 52)
+
+// `SmcParams.kp` is not finite (NaN or infinite).
+#define SMC_ERR_KP_NOT_FINITE (0 - 53)
+
+// `SmcParams.kd` is out of range: allowed [0, inf).
+#define SMC_ERR_KD (0 - 54)
+
+// `SmcParams.kd` is not finite (NaN or infinite).
+#define SMC_ERR_KD_NOT_FINITE (0 - 55)
+
+// `SmcParams.ki` is out of range: allowed [0, inf).
+#define SMC_ERR_KI (0 - 56)
+
+// `SmcParams.ki` is not finite (NaN or infinite).
+#define SMC_ERR_KI_NOT_FINITE (0 - 57)
+
+// The library's major version (semantic versioning: a change of the ABI raises it).
+#define SMC_VERSION_MAJOR 0
+
+// The library's minor version.
+#define SMC_VERSION_MINOR 1
+
+// The library's patch version.
+#define SMC_VERSION_PATCH 0
 
 // Every parameter of the control loop. Fill it with `smc_params_default`, change what you
 // need, pass it to `smc_loop_init` (or `smc_loop_init_f32`). SI units.
@@ -266,6 +419,10 @@ void smc_loop_reset_f32(struct SmcLoopF32 *l);
 // A static, NUL-terminated message for a return code of `smc_loop_init`: the parameter and
 // its allowed range for a parameter code. Never null.
 const char *smc_error_message(int code);
+
+// The version of the linked library as a static NUL-terminated string, e.g. `"0.1.0"`:
+// compare it with the `SMC_VERSION_*` macros of the header compiled against. Never null.
+const char *smc_version(void);
 
 #ifdef __cplusplus
 }  // extern "C"

@@ -5,7 +5,11 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 if ! command -v cbindgen > /dev/null; then
-    echo "check-header: cbindgen not found (install: timeout 600 cargo install cbindgen --locked)" >&2
+    echo "check-header: cbindgen not found (install: timeout 900 cargo install cbindgen --version 0.29.0 --locked)" >&2
+    exit 2
+fi
+if [ "$(cbindgen --version)" != "cbindgen 0.29.0" ]; then
+    echo "check-header: $(cbindgen --version) found; the header is pinned to cbindgen 0.29.0 (install: timeout 900 cargo install cbindgen --version 0.29.0 --locked --force)" >&2
     exit 2
 fi
 out=$(mktemp)

@@ -16,7 +16,7 @@ pub enum Error {
     #[error(transparent)]
     Scenario(#[from] ScenarioError),
     /// A design input out of range.
-    #[error("--{0}")]
+    #[error("{0}")]
     Analysis(#[from] AnalysisError),
     /// Any other bad input (an option, a grid, a file's content), with its message.
     #[error("{}", Esc(.0))]

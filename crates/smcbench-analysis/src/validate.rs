@@ -46,9 +46,9 @@ pub fn simulate_cycle(
         Surface::Position,
     )
     .map_err(|e| AnalysisError {
-        name: e.param,
+        name: e.param.name(),
         value: e.value,
-        allowed: e.allowed,
+        allowed: e.allowed(),
     })?;
     let dist = match worst {
         Worst::Min => -d,

@@ -2,6 +2,8 @@
 
 use core::fmt;
 
+use crate::error::Compact;
+
 /// Why a (β₁, β₂) pair is not admissible for a disturbance ratio D/U.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Inadmissible {
@@ -38,18 +40,30 @@ impl fmt::Display for Inadmissible {
         match *self {
             Self::NonFinite => write!(f, "beta1, beta2 and D/U must be finite"),
             Self::Ratio { ratio } => {
-                write!(f, "D/U = {ratio} must lie in (0, 1) (U > D, eq. (4))")
+                write!(
+                    f,
+                    "D/U = {} must lie in (0, 1) (U > D, eq. (4))",
+                    Compact(ratio)
+                )
             }
             Self::Beta1Range { beta1 } => {
-                write!(f, "beta1 = {beta1} violates 0 <= beta1 < 1 (eq. (15))")
+                write!(
+                    f,
+                    "beta1 = {} violates 0 <= beta1 < 1 (eq. (15))",
+                    Compact(beta1)
+                )
             }
             Self::Beta2Range { beta2, beta1 } => write!(
                 f,
-                "beta2 = {beta2} violates -1 < beta2 < beta1 = {beta1} (eq. (16))"
+                "beta2 = {} violates -1 < beta2 < beta1 = {} (eq. (16))",
+                Compact(beta2),
+                Compact(beta1)
             ),
             Self::Sum { sum, bound } => write!(
                 f,
-                "beta1 + beta2 = {sum} violates beta1 + beta2 > 2D/U = {bound} (eq. (14))"
+                "beta1 + beta2 = {} violates beta1 + beta2 > 2D/U = {} (eq. (14))",
+                Compact(sum),
+                Compact(bound)
             ),
         }
     }

@@ -21,7 +21,7 @@
 //! The detector is fed finite σ only (the controllers reject non-finite samples before), so its
 //! state is always finite.
 
-use crate::error::{check, ParamError};
+use crate::error::{check, Param, ParamError};
 use crate::real::{cast, Real};
 
 /// Which extremum detector, with its parameters.
@@ -80,7 +80,7 @@ impl<F: Real> DetectorKind<F> {
         let window = |w: u32| {
             if w == 0 {
                 Err(ParamError::new(
-                    "stall_time",
+                    Param::StallTime,
                     0.0,
                     "at least one sample period",
                 ))
@@ -91,20 +91,20 @@ impl<F: Real> DetectorKind<F> {
         match self {
             Self::Sample => {}
             Self::Hysteresis { epsilon } => {
-                check("hysteresis", epsilon, "[0, inf)", |v| v >= F::ZERO)?;
+                check(Param::Hysteresis, epsilon, "[0, inf)", |v| v >= F::ZERO)?;
             }
             Self::Stall { window: w, band } => {
                 window(w)?;
-                check("stall_band", band, "[0, inf)", |v| v >= F::ZERO)?;
+                check(Param::StallBand, band, "[0, inf)", |v| v >= F::ZERO)?;
             }
             Self::Adaptive {
                 gain,
                 window: w,
                 band,
             } => {
-                check("noise_gain", gain, "[0, inf)", |v| v >= F::ZERO)?;
+                check(Param::NoiseGain, gain, "[0, inf)", |v| v >= F::ZERO)?;
                 window(w)?;
-                check("stall_band", band, "[0, inf)", |v| v >= F::ZERO)?;
+                check(Param::StallBand, band, "[0, inf)", |v| v >= F::ZERO)?;
             }
         }
         Ok(self)

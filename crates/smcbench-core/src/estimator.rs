@@ -13,7 +13,7 @@
 //! over one period and the controller at k uses the output after y_k was applied. The DC gain
 //! is exactly one: (I − e^{AT})⁻¹Γ = (1, 0).
 
-use crate::error::{check, ParamError};
+use crate::error::{check, check_relative, Param, ParamError};
 use crate::real::{cast, Real};
 
 /// Parameters of the velocity estimator.
@@ -63,10 +63,15 @@ impl<F: Real> VelocityEstimator<F> {
     /// The coefficients are computed in `F` (for `f32` each is within a few ulp of the `f64`
     /// coefficient rounded to `f32`).
     pub fn new(params: EstimatorParams<F>) -> Result<Self, ParamError> {
-        let rate = check("rate", params.rate, "(0, inf)", |v| v > F::ZERO)?;
-        let cutoff = check("cutoff", params.cutoff, "(0, rate/2)", |v| {
-            v > F::ZERO && v < rate / F::of(2.0)
-        })?;
+        let rate = check(Param::Rate, params.rate, "(0, inf)", |v| v > F::ZERO)?;
+        let cutoff = check_relative(
+            Param::Cutoff,
+            params.cutoff,
+            "(0, rate/2)",
+            Param::Rate,
+            rate,
+            |v| v > F::ZERO && v < rate / F::of(2.0),
+        )?;
         let one = F::ONE;
         let t = one / rate;
         let omega = F::of(2.0) * F::PI * cutoff;
@@ -235,7 +240,7 @@ mod tests {
             cutoff: 1.0,
         })
         .unwrap_err();
-        assert_eq!((e.param, e.value), ("rate", 0.0));
+        assert_eq!((e.param.name(), e.value), ("rate", 0.0));
         let e = VelocityEstimator::new(EstimatorParams {
             rate: -1.0,
             cutoff: 1.0,
@@ -247,7 +252,7 @@ mod tests {
             cutoff: 5e3,
         })
         .unwrap_err();
-        assert_eq!((e.param, e.allowed), ("cutoff", "(0, rate/2)"));
+        assert_eq!((e.param.name(), e.allowed()), ("cutoff", "(0, rate/2)"));
         let e = VelocityEstimator::new(EstimatorParams {
             rate: 1e4,
             cutoff: 0.0,
@@ -259,7 +264,7 @@ mod tests {
             cutoff: f64::NAN,
         })
         .unwrap_err();
-        assert_eq!((e.param, e.allowed), ("cutoff", "a finite number"));
+        assert_eq!((e.param.name(), e.allowed()), ("cutoff", "a finite number"));
     }
 
     #[test]

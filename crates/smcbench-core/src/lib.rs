@@ -56,7 +56,7 @@ pub mod surface;
 
 pub use admissible::{admissible, Inadmissible};
 pub use controller::{Branch, Controller};
-pub use error::ParamError;
+pub use error::{Compact, Param, ParamError, Reason};
 pub use math::sign;
 pub use real::Real;
 
@@ -136,6 +136,6 @@ instantiate!(f64);
 /// ```
 pub mod f32 {
     pub use crate::controller::{Branch, Controller};
-    pub use crate::error::ParamError;
+    pub use crate::error::{Param, ParamError, Reason};
     instantiate!(f32);
 }

@@ -1,6 +1,6 @@
 //! Sliding surfaces σ(e, w) (docs/model.md §6).
 
-use crate::error::{check, ParamError};
+use crate::error::{check, Param, ParamError};
 use crate::real::{cast, Real};
 
 /// A sliding surface on the regulation error e \[m\] and the velocity estimate w \[m/s\].
@@ -27,22 +27,22 @@ impl<F: Real> Surface<F> {
     /// - `alpha` α > 0 \[-\] (0.5 is the time-optimal switching curve; the paper uses 1.2),
     /// - `mass` m > 0 \[kg\], `gain` K > 0 \[N/V\], `amplitude` U > 0 \[V\].
     pub fn terminal(alpha: F, mass: F, gain: F, amplitude: F) -> Result<Self, ParamError> {
-        let alpha = check("alpha", alpha, "(0, inf)", |v| v > F::ZERO)?;
-        let mass = check("mass", mass, "(0, inf)", |v| v > F::ZERO)?;
-        let gain = check("gain", gain, "(0, inf)", |v| v > F::ZERO)?;
-        let amplitude = check("amplitude", amplitude, "(0, inf)", |v| v > F::ZERO)?;
+        let alpha = check(Param::Alpha, alpha, "(0, inf)", |v| v > F::ZERO)?;
+        let mass = check(Param::Mass, mass, "(0, inf)", |v| v > F::ZERO)?;
+        let gain = check(Param::Gain, gain, "(0, inf)", |v| v > F::ZERO)?;
+        let amplitude = check(Param::Amplitude, amplitude, "(0, inf)", |v| v > F::ZERO)?;
         Self::terminal_delta(alpha * mass / (gain * amplitude))
     }
 
     /// The terminal surface from δ \[s²/m\] directly, δ > 0.
     pub fn terminal_delta(delta: F) -> Result<Self, ParamError> {
-        let delta = check("delta", delta, "(0, inf)", |v| v > F::ZERO)?;
+        let delta = check(Param::Delta, delta, "(0, inf)", |v| v > F::ZERO)?;
         Ok(Self::Terminal { delta })
     }
 
     /// The linear surface σ = e + c·w with slope c \[s\] ≥ 0.
     pub fn linear(slope: F) -> Result<Self, ParamError> {
-        let slope = check("slope", slope, "[0, inf)", |v| v >= F::ZERO)?;
+        let slope = check(Param::Slope, slope, "[0, inf)", |v| v >= F::ZERO)?;
         Ok(Self::Linear { slope })
     }
 

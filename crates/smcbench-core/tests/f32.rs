@@ -208,7 +208,7 @@ fn cast_to_f32_names_a_parameter_that_does_not_survive_the_rounding() {
     )
     .unwrap();
     let e = AnyController::EsSosmc(c).cast::<f32>().unwrap_err();
-    assert_eq!((e.param, e.allowed), ("beta1", "[0, 1)"));
+    assert_eq!((e.param.name(), e.allowed()), ("beta1", "[0, 1)"));
     // a δ that underflows f32 is rejected by name
     let t = Tsm::new(
         TsmParams::default(),
@@ -222,7 +222,7 @@ fn cast_to_f32_names_a_parameter_that_does_not_survive_the_rounding() {
     // an amplitude that overflows f32
     let t = Tsm::new(TsmParams { amplitude: 1e300 }, Surface::Position).unwrap();
     assert_eq!(
-        AnyController::Tsm(t).cast::<f32>().unwrap_err().allowed,
+        AnyController::Tsm(t).cast::<f32>().unwrap_err().allowed(),
         "a finite number"
     );
 }

@@ -43,14 +43,14 @@ fn halt(_: &core::panic::PanicInfo) -> ! {
     }
 }
 
-use core::ffi::{c_char, c_int};
+use core::ffi::{c_char, c_int, CStr};
 use core::mem::{align_of, size_of};
 
 use smcbench_core::controller::{AnyController, ControlLoop};
 use smcbench_core::{
-    Branch, DetectorKind, EsSosmc, EsSosmcParams, EstimatorParams, ParamError, Pid, PidParams,
-    Smc1, Smc1Params, Sosmc, SosmcParams, SuperTwisting, SuperTwistingParams, Surface, Tsm,
-    TsmParams, Twisting, TwistingParams,
+    Branch, DetectorKind, EsSosmc, EsSosmcParams, EstimatorParams, Param, ParamError, Pid,
+    PidParams, Reason, Smc1, Smc1Params, Sosmc, SosmcParams, SuperTwisting, SuperTwistingParams,
+    Surface, Tsm, TsmParams, Twisting, TwistingParams,
 };
 
 // The negative codes are written `0 - n` because cbindgen parenthesizes a binary expression:
@@ -67,8 +67,8 @@ pub const SMC_ERR_KIND: i32 = 0 - 2;
 pub const SMC_ERR_SURFACE: i32 = 0 - 3;
 /// `detector` is not one of the `SMC_DETECTOR_*` values.
 pub const SMC_ERR_DETECTOR: i32 = 0 - 4;
-/// A parameter is out of range (codes below this one name the parameter: see
-/// `smc_error_message`).
+/// A parameter is out of range (kept for the ABI: every parameter has its own pair of codes,
+/// `SMC_ERR_<PARAM>` and `SMC_ERR_<PARAM>_NOT_FINITE`, -10 and below).
 pub const SMC_ERR_PARAM: i32 = 0 - 5;
 
 /// Terminal SM control (u ∈ {−U, U}).
@@ -260,72 +260,303 @@ const _: () = assert!(align_of::<Loop64>() <= align_of::<u64>());
 const _: () = assert!(size_of::<Loop32>() <= SMC_LOOP_F32_WORDS * 4);
 const _: () = assert!(align_of::<Loop32>() <= align_of::<u32>());
 
-macro_rules! params {
-    ($($p:literal, $r:literal;)*) => {
-        [$(
-            (
-                $p,
-                concat!("SmcParams.", $p, " is out of range: allowed ", $r, "\0"),
-                concat!("SmcParams.", $p, " is not finite: allowed a finite number in ", $r, "\0"),
-            ),
-        )*]
-    };
+// Each parameter has two codes of its own, written out and named in the header: an explicit
+// value, never derived from a position, never reused (a new parameter takes the next free
+// pair below -57). The values are those of smcbench 0.1.0, where they were positional.
+/// `SmcParams.amplitude` is out of range: allowed (0, inf).
+pub const SMC_ERR_AMPLITUDE: i32 = 0 - 10;
+/// `SmcParams.amplitude` is not finite (NaN or infinite).
+pub const SMC_ERR_AMPLITUDE_NOT_FINITE: i32 = 0 - 11;
+/// `SmcParams.beta1` is out of range: allowed [0, 1).
+pub const SMC_ERR_BETA1: i32 = 0 - 12;
+/// `SmcParams.beta1` is not finite (NaN or infinite).
+pub const SMC_ERR_BETA1_NOT_FINITE: i32 = 0 - 13;
+/// `SmcParams.beta2` is out of range: allowed (-1, beta1].
+pub const SMC_ERR_BETA2: i32 = 0 - 14;
+/// `SmcParams.beta2` is not finite (NaN or infinite).
+pub const SMC_ERR_BETA2_NOT_FINITE: i32 = 0 - 15;
+/// `SmcParams.beta` is out of range: allowed [0, 1).
+pub const SMC_ERR_BETA: i32 = 0 - 16;
+/// `SmcParams.beta` is not finite (NaN or infinite).
+pub const SMC_ERR_BETA_NOT_FINITE: i32 = 0 - 17;
+/// `SmcParams.gamma` is out of range: allowed [1, inf).
+pub const SMC_ERR_GAMMA: i32 = 0 - 18;
+/// `SmcParams.gamma` is not finite (NaN or infinite).
+pub const SMC_ERR_GAMMA_NOT_FINITE: i32 = 0 - 19;
+/// `SmcParams.alpha` is out of range: allowed (0, inf).
+pub const SMC_ERR_ALPHA: i32 = 0 - 20;
+/// `SmcParams.alpha` is not finite (NaN or infinite).
+pub const SMC_ERR_ALPHA_NOT_FINITE: i32 = 0 - 21;
+/// `SmcParams.mass` is out of range: allowed (0, inf).
+pub const SMC_ERR_MASS: i32 = 0 - 22;
+/// `SmcParams.mass` is not finite (NaN or infinite).
+pub const SMC_ERR_MASS_NOT_FINITE: i32 = 0 - 23;
+/// `SmcParams.gain` is out of range: allowed (0, inf).
+pub const SMC_ERR_GAIN: i32 = 0 - 24;
+/// `SmcParams.gain` is not finite (NaN or infinite).
+pub const SMC_ERR_GAIN_NOT_FINITE: i32 = 0 - 25;
+/// `SmcParams.delta` is out of range: allowed (0, inf).
+pub const SMC_ERR_DELTA: i32 = 0 - 26;
+/// `SmcParams.delta` is not finite (NaN or infinite).
+pub const SMC_ERR_DELTA_NOT_FINITE: i32 = 0 - 27;
+/// `SmcParams.slope` is out of range: allowed [0, inf).
+pub const SMC_ERR_SLOPE: i32 = 0 - 28;
+/// `SmcParams.slope` is not finite (NaN or infinite).
+pub const SMC_ERR_SLOPE_NOT_FINITE: i32 = 0 - 29;
+/// `SmcParams.rate` is out of range: allowed (0, inf).
+pub const SMC_ERR_RATE: i32 = 0 - 30;
+/// `SmcParams.rate` is not finite (NaN or infinite).
+pub const SMC_ERR_RATE_NOT_FINITE: i32 = 0 - 31;
+/// `SmcParams.cutoff` is out of range: allowed (0, rate/2).
+pub const SMC_ERR_CUTOFF: i32 = 0 - 32;
+/// `SmcParams.cutoff` is not finite (NaN or infinite).
+pub const SMC_ERR_CUTOFF_NOT_FINITE: i32 = 0 - 33;
+/// `SmcParams.stall_window` is out of range: allowed [1, 4294967295] samples.
+pub const SMC_ERR_STALL_WINDOW: i32 = 0 - 34;
+/// `SmcParams.stall_window` is not finite (NaN or infinite).
+pub const SMC_ERR_STALL_WINDOW_NOT_FINITE: i32 = 0 - 35;
+/// `SmcParams.hysteresis` is out of range: allowed [0, inf).
+pub const SMC_ERR_HYSTERESIS: i32 = 0 - 36;
+/// `SmcParams.hysteresis` is not finite (NaN or infinite).
+pub const SMC_ERR_HYSTERESIS_NOT_FINITE: i32 = 0 - 37;
+/// `SmcParams.stall_band` is out of range: allowed [0, inf).
+pub const SMC_ERR_STALL_BAND: i32 = 0 - 38;
+/// `SmcParams.stall_band` is not finite (NaN or infinite).
+pub const SMC_ERR_STALL_BAND_NOT_FINITE: i32 = 0 - 39;
+/// `SmcParams.noise_gain` is out of range: allowed [0, inf).
+pub const SMC_ERR_NOISE_GAIN: i32 = 0 - 40;
+/// `SmcParams.noise_gain` is not finite (NaN or infinite).
+pub const SMC_ERR_NOISE_GAIN_NOT_FINITE: i32 = 0 - 41;
+/// `SmcParams.r1` is out of range: allowed (r2, inf).
+pub const SMC_ERR_R1: i32 = 0 - 42;
+/// `SmcParams.r1` is not finite (NaN or infinite).
+pub const SMC_ERR_R1_NOT_FINITE: i32 = 0 - 43;
+/// `SmcParams.r2` is out of range: allowed (0, r1).
+pub const SMC_ERR_R2: i32 = 0 - 44;
+/// `SmcParams.r2` is not finite (NaN or infinite).
+pub const SMC_ERR_R2_NOT_FINITE: i32 = 0 - 45;
+/// `SmcParams.k1` is out of range: allowed (0, inf).
+pub const SMC_ERR_K1: i32 = 0 - 46;
+/// `SmcParams.k1` is not finite (NaN or infinite).
+pub const SMC_ERR_K1_NOT_FINITE: i32 = 0 - 47;
+/// `SmcParams.k2` is out of range: allowed (0, inf).
+pub const SMC_ERR_K2: i32 = 0 - 48;
+/// `SmcParams.k2` is not finite (NaN or infinite).
+pub const SMC_ERR_K2_NOT_FINITE: i32 = 0 - 49;
+/// `SmcParams.peer_slope` is out of range: allowed [0, inf).
+pub const SMC_ERR_PEER_SLOPE: i32 = 0 - 50;
+/// `SmcParams.peer_slope` is not finite (NaN or infinite).
+pub const SMC_ERR_PEER_SLOPE_NOT_FINITE: i32 = 0 - 51;
+/// `SmcParams.kp` is out of range: allowed [0, inf).
+pub const SMC_ERR_KP: i32 = 0 - 52;
+/// `SmcParams.kp` is not finite (NaN or infinite).
+pub const SMC_ERR_KP_NOT_FINITE: i32 = 0 - 53;
+/// `SmcParams.kd` is out of range: allowed [0, inf).
+pub const SMC_ERR_KD: i32 = 0 - 54;
+/// `SmcParams.kd` is not finite (NaN or infinite).
+pub const SMC_ERR_KD_NOT_FINITE: i32 = 0 - 55;
+/// `SmcParams.ki` is out of range: allowed [0, inf).
+pub const SMC_ERR_KI: i32 = 0 - 56;
+/// `SmcParams.ki` is not finite (NaN or infinite).
+pub const SMC_ERR_KI_NOT_FINITE: i32 = 0 - 57;
+
+/// The two codes of a parameter and their messages.
+struct ParamCode {
+    range: i32,
+    finite: i32,
+    range_message: &'static CStr,
+    finite_message: &'static CStr,
 }
 
-/// The parameters of a loop with the messages of their error codes (NUL-terminated):
-/// parameter `i` has code `-(10 + 2i)` for "out of range" and `-(11 + 2i)` for "not finite".
-const PARAMS: [(&str, &str, &str); 24] = params! {
-    "amplitude", "(0, inf)";
-    "beta1", "[0, 1)";
-    "beta2", "(-1, beta1]";
-    "beta", "[0, 1)";
-    "gamma", "[1, inf)";
-    "alpha", "(0, inf)";
-    "mass", "(0, inf)";
-    "gain", "(0, inf)";
-    "delta", "(0, inf)";
-    "slope", "[0, inf)";
-    "rate", "(0, inf)";
-    "cutoff", "(0, rate/2)";
-    "stall_window", "[1, 4294967295] samples";
-    "hysteresis", "[0, inf)";
-    "stall_band", "[0, inf)";
-    "noise_gain", "[0, inf)";
-    "r1", "(r2, inf)";
-    "r2", "(0, r1)";
-    "k1", "(0, inf)";
-    "k2", "(0, inf)";
-    "peer_slope", "[0, inf)";
-    "kp", "[0, inf)";
-    "kd", "[0, inf)";
-    "ki", "[0, inf)";
-};
+/// Every parameter code (the order is only for the message lookup).
+const PARAM_CODES: [ParamCode; 24] = [
+    ParamCode {
+        range: SMC_ERR_AMPLITUDE,
+        finite: SMC_ERR_AMPLITUDE_NOT_FINITE,
+        range_message: c"SmcParams.amplitude is out of range: allowed (0, inf)",
+        finite_message: c"SmcParams.amplitude is not finite: allowed a finite number in (0, inf)",
+    },
+    ParamCode {
+        range: SMC_ERR_BETA1,
+        finite: SMC_ERR_BETA1_NOT_FINITE,
+        range_message: c"SmcParams.beta1 is out of range: allowed [0, 1)",
+        finite_message: c"SmcParams.beta1 is not finite: allowed a finite number in [0, 1)",
+    },
+    ParamCode {
+        range: SMC_ERR_BETA2,
+        finite: SMC_ERR_BETA2_NOT_FINITE,
+        range_message: c"SmcParams.beta2 is out of range: allowed (-1, beta1]",
+        finite_message: c"SmcParams.beta2 is not finite: allowed a finite number in (-1, beta1]",
+    },
+    ParamCode {
+        range: SMC_ERR_BETA,
+        finite: SMC_ERR_BETA_NOT_FINITE,
+        range_message: c"SmcParams.beta is out of range: allowed [0, 1)",
+        finite_message: c"SmcParams.beta is not finite: allowed a finite number in [0, 1)",
+    },
+    ParamCode {
+        range: SMC_ERR_GAMMA,
+        finite: SMC_ERR_GAMMA_NOT_FINITE,
+        range_message: c"SmcParams.gamma is out of range: allowed [1, inf)",
+        finite_message: c"SmcParams.gamma is not finite: allowed a finite number in [1, inf)",
+    },
+    ParamCode {
+        range: SMC_ERR_ALPHA,
+        finite: SMC_ERR_ALPHA_NOT_FINITE,
+        range_message: c"SmcParams.alpha is out of range: allowed (0, inf)",
+        finite_message: c"SmcParams.alpha is not finite: allowed a finite number in (0, inf)",
+    },
+    ParamCode {
+        range: SMC_ERR_MASS,
+        finite: SMC_ERR_MASS_NOT_FINITE,
+        range_message: c"SmcParams.mass is out of range: allowed (0, inf)",
+        finite_message: c"SmcParams.mass is not finite: allowed a finite number in (0, inf)",
+    },
+    ParamCode {
+        range: SMC_ERR_GAIN,
+        finite: SMC_ERR_GAIN_NOT_FINITE,
+        range_message: c"SmcParams.gain is out of range: allowed (0, inf)",
+        finite_message: c"SmcParams.gain is not finite: allowed a finite number in (0, inf)",
+    },
+    ParamCode {
+        range: SMC_ERR_DELTA,
+        finite: SMC_ERR_DELTA_NOT_FINITE,
+        range_message: c"SmcParams.delta is out of range: allowed (0, inf)",
+        finite_message: c"SmcParams.delta is not finite: allowed a finite number in (0, inf)",
+    },
+    ParamCode {
+        range: SMC_ERR_SLOPE,
+        finite: SMC_ERR_SLOPE_NOT_FINITE,
+        range_message: c"SmcParams.slope is out of range: allowed [0, inf)",
+        finite_message: c"SmcParams.slope is not finite: allowed a finite number in [0, inf)",
+    },
+    ParamCode {
+        range: SMC_ERR_RATE,
+        finite: SMC_ERR_RATE_NOT_FINITE,
+        range_message: c"SmcParams.rate is out of range: allowed (0, inf)",
+        finite_message: c"SmcParams.rate is not finite: allowed a finite number in (0, inf)",
+    },
+    ParamCode {
+        range: SMC_ERR_CUTOFF,
+        finite: SMC_ERR_CUTOFF_NOT_FINITE,
+        range_message: c"SmcParams.cutoff is out of range: allowed (0, rate/2)",
+        finite_message: c"SmcParams.cutoff is not finite: allowed a finite number in (0, rate/2)",
+    },
+    ParamCode {
+        range: SMC_ERR_STALL_WINDOW,
+        finite: SMC_ERR_STALL_WINDOW_NOT_FINITE,
+        range_message: c"SmcParams.stall_window is out of range: allowed [1, 4294967295] samples",
+        finite_message: c"SmcParams.stall_window is not finite: allowed a finite number in [1, 4294967295] samples",
+    },
+    ParamCode {
+        range: SMC_ERR_HYSTERESIS,
+        finite: SMC_ERR_HYSTERESIS_NOT_FINITE,
+        range_message: c"SmcParams.hysteresis is out of range: allowed [0, inf)",
+        finite_message: c"SmcParams.hysteresis is not finite: allowed a finite number in [0, inf)",
+    },
+    ParamCode {
+        range: SMC_ERR_STALL_BAND,
+        finite: SMC_ERR_STALL_BAND_NOT_FINITE,
+        range_message: c"SmcParams.stall_band is out of range: allowed [0, inf)",
+        finite_message: c"SmcParams.stall_band is not finite: allowed a finite number in [0, inf)",
+    },
+    ParamCode {
+        range: SMC_ERR_NOISE_GAIN,
+        finite: SMC_ERR_NOISE_GAIN_NOT_FINITE,
+        range_message: c"SmcParams.noise_gain is out of range: allowed [0, inf)",
+        finite_message: c"SmcParams.noise_gain is not finite: allowed a finite number in [0, inf)",
+    },
+    ParamCode {
+        range: SMC_ERR_R1,
+        finite: SMC_ERR_R1_NOT_FINITE,
+        range_message: c"SmcParams.r1 is out of range: allowed (r2, inf)",
+        finite_message: c"SmcParams.r1 is not finite: allowed a finite number in (r2, inf)",
+    },
+    ParamCode {
+        range: SMC_ERR_R2,
+        finite: SMC_ERR_R2_NOT_FINITE,
+        range_message: c"SmcParams.r2 is out of range: allowed (0, r1)",
+        finite_message: c"SmcParams.r2 is not finite: allowed a finite number in (0, r1)",
+    },
+    ParamCode {
+        range: SMC_ERR_K1,
+        finite: SMC_ERR_K1_NOT_FINITE,
+        range_message: c"SmcParams.k1 is out of range: allowed (0, inf)",
+        finite_message: c"SmcParams.k1 is not finite: allowed a finite number in (0, inf)",
+    },
+    ParamCode {
+        range: SMC_ERR_K2,
+        finite: SMC_ERR_K2_NOT_FINITE,
+        range_message: c"SmcParams.k2 is out of range: allowed (0, inf)",
+        finite_message: c"SmcParams.k2 is not finite: allowed a finite number in (0, inf)",
+    },
+    ParamCode {
+        range: SMC_ERR_PEER_SLOPE,
+        finite: SMC_ERR_PEER_SLOPE_NOT_FINITE,
+        range_message: c"SmcParams.peer_slope is out of range: allowed [0, inf)",
+        finite_message: c"SmcParams.peer_slope is not finite: allowed a finite number in [0, inf)",
+    },
+    ParamCode {
+        range: SMC_ERR_KP,
+        finite: SMC_ERR_KP_NOT_FINITE,
+        range_message: c"SmcParams.kp is out of range: allowed [0, inf)",
+        finite_message: c"SmcParams.kp is not finite: allowed a finite number in [0, inf)",
+    },
+    ParamCode {
+        range: SMC_ERR_KD,
+        finite: SMC_ERR_KD_NOT_FINITE,
+        range_message: c"SmcParams.kd is out of range: allowed [0, inf)",
+        finite_message: c"SmcParams.kd is not finite: allowed a finite number in [0, inf)",
+    },
+    ParamCode {
+        range: SMC_ERR_KI,
+        finite: SMC_ERR_KI_NOT_FINITE,
+        range_message: c"SmcParams.ki is out of range: allowed [0, inf)",
+        finite_message: c"SmcParams.ki is not finite: allowed a finite number in [0, inf)",
+    },
+];
 
-/// The index in `PARAMS` of a core error on kind `kind`.
-fn param_index(kind: i32, name: &str) -> Option<usize> {
-    let name = match (kind, name) {
-        // the core names the stall window by the scenario key it comes from
-        (_, "stall_time") => "stall_window",
+/// The code pair of a core parameter error on kind `kind`: a `match` over every core
+/// parameter, which the compiler checks.
+fn param_code(kind: i32, param: Param) -> (i32, i32) {
+    match param {
+        Param::Amplitude => (SMC_ERR_AMPLITUDE, SMC_ERR_AMPLITUDE_NOT_FINITE),
+        Param::Beta1 => (SMC_ERR_BETA1, SMC_ERR_BETA1_NOT_FINITE),
+        Param::Beta2 => (SMC_ERR_BETA2, SMC_ERR_BETA2_NOT_FINITE),
+        Param::Beta => (SMC_ERR_BETA, SMC_ERR_BETA_NOT_FINITE),
+        Param::Gamma => (SMC_ERR_GAMMA, SMC_ERR_GAMMA_NOT_FINITE),
+        Param::Alpha => (SMC_ERR_ALPHA, SMC_ERR_ALPHA_NOT_FINITE),
+        Param::Mass => (SMC_ERR_MASS, SMC_ERR_MASS_NOT_FINITE),
+        Param::Gain => (SMC_ERR_GAIN, SMC_ERR_GAIN_NOT_FINITE),
+        Param::Delta => (SMC_ERR_DELTA, SMC_ERR_DELTA_NOT_FINITE),
         // the peers' own linear surfaces
-        (SMC_KIND_SMC1 | SMC_KIND_SUPER_TWISTING, "slope") => "peer_slope",
-        _ => name,
-    };
-    PARAMS.iter().position(|(p, _, _)| *p == name)
+        Param::Slope if matches!(kind, SMC_KIND_SMC1 | SMC_KIND_SUPER_TWISTING) => {
+            (SMC_ERR_PEER_SLOPE, SMC_ERR_PEER_SLOPE_NOT_FINITE)
+        }
+        Param::Slope => (SMC_ERR_SLOPE, SMC_ERR_SLOPE_NOT_FINITE),
+        Param::Rate => (SMC_ERR_RATE, SMC_ERR_RATE_NOT_FINITE),
+        Param::Cutoff => (SMC_ERR_CUTOFF, SMC_ERR_CUTOFF_NOT_FINITE),
+        // the core names the stall window by the scenario key it comes from
+        Param::StallTime => (SMC_ERR_STALL_WINDOW, SMC_ERR_STALL_WINDOW_NOT_FINITE),
+        Param::Hysteresis => (SMC_ERR_HYSTERESIS, SMC_ERR_HYSTERESIS_NOT_FINITE),
+        Param::StallBand => (SMC_ERR_STALL_BAND, SMC_ERR_STALL_BAND_NOT_FINITE),
+        Param::NoiseGain => (SMC_ERR_NOISE_GAIN, SMC_ERR_NOISE_GAIN_NOT_FINITE),
+        Param::R1 => (SMC_ERR_R1, SMC_ERR_R1_NOT_FINITE),
+        Param::R2 => (SMC_ERR_R2, SMC_ERR_R2_NOT_FINITE),
+        Param::K1 => (SMC_ERR_K1, SMC_ERR_K1_NOT_FINITE),
+        Param::K2 => (SMC_ERR_K2, SMC_ERR_K2_NOT_FINITE),
+        Param::Kp => (SMC_ERR_KP, SMC_ERR_KP_NOT_FINITE),
+        Param::Kd => (SMC_ERR_KD, SMC_ERR_KD_NOT_FINITE),
+        Param::Ki => (SMC_ERR_KI, SMC_ERR_KI_NOT_FINITE),
+    }
 }
 
-/// The error code of a core parameter error on kind `kind`.
+/// The error code of a core parameter error on kind `kind`: by its typed reason.
 fn code_of(kind: i32, e: &ParamError) -> i32 {
-    match param_index(kind, e.param) {
-        // at most 23: the codes fit easily
-        Some(i) => {
-            let base = -(10 + 2 * i as i32);
-            if e.allowed == "a finite number" {
-                base - 1
-            } else {
-                base
-            }
-        }
-        None => SMC_ERR_PARAM,
+    let (range, finite) = param_code(kind, e.param);
+    match e.reason {
+        Reason::NotFinite => finite,
+        Reason::OutOfRange { .. } | Reason::Relative { .. } => range,
     }
 }
 
@@ -691,29 +922,43 @@ pub unsafe extern "C" fn smc_loop_reset_f32(l: *mut SmcLoopF32) {
 /// its allowed range for a parameter code. Never null.
 #[no_mangle]
 pub extern "C" fn smc_error_message(code: c_int) -> *const c_char {
-    let s: &str = match code {
-        SMC_OK => "ok\0",
-        SMC_ERR_NULL => "a pointer argument is null\0",
-        SMC_ERR_KIND => "SmcParams.kind is unknown: allowed SMC_KIND_TSM (0) .. SMC_KIND_PD (6)\0",
+    let s: &CStr = match code {
+        SMC_OK => c"ok",
+        SMC_ERR_NULL => c"a pointer argument is null",
+        SMC_ERR_KIND => c"SmcParams.kind is unknown: allowed SMC_KIND_TSM (0) .. SMC_KIND_PD (6)",
         SMC_ERR_SURFACE => {
-            "SmcParams.surface is unknown: allowed SMC_SURFACE_TERMINAL (0) .. SMC_SURFACE_LINEAR (3)\0"
+            c"SmcParams.surface is unknown: allowed SMC_SURFACE_TERMINAL (0) .. SMC_SURFACE_LINEAR (3)"
         }
         SMC_ERR_DETECTOR => {
-            "SmcParams.detector is unknown: allowed SMC_DETECTOR_SAMPLE (0) .. SMC_DETECTOR_ADAPTIVE (3)\0"
+            c"SmcParams.detector is unknown: allowed SMC_DETECTOR_SAMPLE (0) .. SMC_DETECTOR_ADAPTIVE (3)"
         }
-        SMC_ERR_PARAM => "a parameter is out of range\0",
-        c if c <= -10 => {
-            let k = -(c as i64) - 10; // c ≤ −10: 0 ≤ k < 2^31
-            let i = (k / 2) as usize;
-            match PARAMS.get(i) {
-                Some((_, range, _)) if k % 2 == 0 => range,
-                Some((_, _, finite)) => finite,
-                None => "unknown error code\0",
-            }
-        }
-        _ => "unknown error code\0",
+        SMC_ERR_PARAM => c"a parameter is out of range",
+        c => match PARAM_CODES.iter().find(|p| p.range == c || p.finite == c) {
+            Some(p) if p.range == c => p.range_message,
+            Some(p) => p.finite_message,
+            None => c"unknown error code",
+        },
     };
-    s.as_ptr().cast()
+    s.as_ptr()
+}
+
+/// The library's major version (semantic versioning: a change of the ABI raises it).
+pub const SMC_VERSION_MAJOR: i32 = 0;
+/// The library's minor version.
+pub const SMC_VERSION_MINOR: i32 = 1;
+/// The library's patch version.
+pub const SMC_VERSION_PATCH: i32 = 0;
+
+/// The version of the linked library as a static NUL-terminated string, e.g. `"0.1.0"`:
+/// compare it with the `SMC_VERSION_*` macros of the header compiled against. Never null.
+#[no_mangle]
+pub extern "C" fn smc_version() -> *const c_char {
+    const V: &CStr =
+        match CStr::from_bytes_with_nul(concat!(env!("CARGO_PKG_VERSION"), "\0").as_bytes()) {
+            Ok(v) => v,
+            Err(_) => panic!("the package version has no NUL"),
+        };
+    V.as_ptr()
 }
 
 #[cfg(test)]
@@ -752,5 +997,78 @@ mod tests {
         }
         assert_eq!(msg(-1000), "unknown error code");
         assert_eq!(msg(1), "unknown error code");
+    }
+
+    #[test]
+    fn every_parameter_code_is_explicit_distinct_and_named() {
+        // the pinned values: a code never changes meaning
+        assert_eq!(
+            (SMC_ERR_AMPLITUDE, SMC_ERR_AMPLITUDE_NOT_FINITE),
+            (-10, -11)
+        );
+        assert_eq!((SMC_ERR_BETA2, SMC_ERR_BETA2_NOT_FINITE), (-14, -15));
+        assert_eq!((SMC_ERR_KI, SMC_ERR_KI_NOT_FINITE), (-56, -57));
+        let mut seen = std::vec::Vec::new();
+        for p in &PARAM_CODES {
+            for c in [p.range, p.finite] {
+                assert!(c <= -10 && !seen.contains(&c), "code {c} reused");
+                seen.push(c);
+            }
+            assert_eq!(msg(p.range), p.range_message.to_str().unwrap());
+            assert_eq!(msg(p.finite), p.finite_message.to_str().unwrap());
+        }
+        // every core parameter on every kind has its pair, whose messages name it
+        for kind in SMC_KIND_TSM..=SMC_KIND_PD {
+            for param in Param::ALL {
+                let (range, finite) = param_code(kind, param);
+                assert_ne!(range, finite);
+                let name = match param {
+                    Param::StallTime => "stall_window",
+                    Param::Slope if matches!(kind, SMC_KIND_SMC1 | SMC_KIND_SUPER_TWISTING) => {
+                        "peer_slope"
+                    }
+                    p => p.name(),
+                };
+                let m = msg(range);
+                assert!(m.starts_with(&std::format!("SmcParams.{name} ")), "{m}");
+                assert!(msg(finite).contains("not finite"), "{param:?}");
+            }
+        }
+        // and the header names each code
+        let header = include_str!("../../../include/smcbench.h");
+        for p in &PARAM_CODES {
+            let name = p.range_message.to_str().unwrap()["SmcParams.".len()..]
+                .split(' ')
+                .next()
+                .unwrap()
+                .to_uppercase();
+            let range = std::format!("#define SMC_ERR_{name} (0 - {})", -p.range);
+            let finite = std::format!("#define SMC_ERR_{name}_NOT_FINITE (0 - {})", -p.finite);
+            assert!(header.contains(&range), "{range}");
+            assert!(header.contains(&finite), "{finite}");
+        }
+    }
+
+    #[test]
+    fn the_version_is_the_packages() {
+        let v = |k: &str| k.parse::<i32>().unwrap();
+        assert_eq!(SMC_VERSION_MAJOR, v(env!("CARGO_PKG_VERSION_MAJOR")));
+        assert_eq!(SMC_VERSION_MINOR, v(env!("CARGO_PKG_VERSION_MINOR")));
+        assert_eq!(SMC_VERSION_PATCH, v(env!("CARGO_PKG_VERSION_PATCH")));
+        // SAFETY: smc_version returns a static NUL-terminated string
+        let s = unsafe { CStr::from_ptr(smc_version()) }.to_str().unwrap();
+        assert_eq!(s, env!("CARGO_PKG_VERSION"));
+        let header = include_str!("../../../include/smcbench.h");
+        for (k, n) in [
+            ("MAJOR", SMC_VERSION_MAJOR),
+            ("MINOR", SMC_VERSION_MINOR),
+            ("PATCH", SMC_VERSION_PATCH),
+        ] {
+            assert!(
+                header.contains(&std::format!("#define SMC_VERSION_{k} {n}\n")),
+                "{k}"
+            );
+        }
+        assert!(header.contains("const char *smc_version(void);"));
     }
 }

@@ -4,10 +4,12 @@
 use serde::{Deserialize, Serialize};
 use smcbench_core::f32::{AnyController as AnyController32, ControlLoop as ControlLoop32};
 use smcbench_core::{
-    AnyController, ControlLoop, DetectorKind, EsSosmc, EsSosmcParams, EstimatorParams, ParamError,
-    Pid, PidParams, Smc1, Smc1Params, Sosmc, SosmcParams, SuperTwisting, SuperTwistingParams,
-    Surface, Tsm, TsmParams, Twisting, TwistingParams,
+    AnyController, ControlLoop, DetectorKind, EsSosmc, EsSosmcParams, EstimatorParams, Param,
+    ParamError, Pid, PidParams, Smc1, Smc1Params, Sosmc, SosmcParams, SuperTwisting,
+    SuperTwistingParams, Surface, Tsm, TsmParams, Twisting, TwistingParams,
 };
+
+use smcbench_core::Reason;
 
 use crate::sections::{
     DisturbanceSection, EstimatorSection, PlantSection, SensorSection, SurfaceKind, SurfaceSection,
@@ -276,6 +278,42 @@ pub struct ParamSource {
     pub key: &'static str,
     /// The rule and the keys it reads, when the value is derived rather than set.
     pub derived: Option<Derivation>,
+    /// The keys the allowed range depends on (`controller.beta1` for `beta2`).
+    pub peers: Vec<&'static str>,
+}
+
+/// The scenario key of a core parameter: a `match` the compiler checks covers every
+/// parameter. `kind` tells a peer's own slope (`controller.slope`) from the linear surface's
+/// (`surface.slope`); `None` when it is not known.
+pub fn key_of(param: Param, kind: Option<ControllerKind>) -> &'static str {
+    match param {
+        Param::Amplitude => "controller.amplitude",
+        Param::Beta => "controller.beta",
+        Param::Beta1 => "controller.beta1",
+        Param::Beta2 => "controller.beta2",
+        Param::Gamma => "controller.gamma",
+        // the terminal surface's α, m, K (its δ is derived from them, see `param_source`)
+        Param::Alpha | Param::Delta => "surface.alpha",
+        Param::Mass => "plant.mass",
+        Param::Gain => "plant.gain",
+        Param::Slope => match kind {
+            Some(ControllerKind::Smc1 | ControllerKind::SuperTwisting) | None => "controller.slope",
+            Some(_) => "surface.slope",
+        },
+        Param::Rate => "sensor.rate",
+        Param::Cutoff => "estimator.cutoff",
+        Param::StallTime => "controller.stall_time",
+        Param::Hysteresis => "controller.hysteresis",
+        Param::StallBand => "controller.stall_band",
+        Param::NoiseGain => "controller.noise_gain",
+        Param::R1 => "controller.r1",
+        Param::R2 => "controller.r2",
+        Param::K1 => "controller.k1",
+        Param::K2 => "controller.k2",
+        Param::Kp => "controller.kp",
+        Param::Kd => "controller.kd",
+        Param::Ki => "controller.ki",
+    }
 }
 
 /// A derived value: its rule and the scenario keys it is computed from.
@@ -302,14 +340,23 @@ impl LoopParts<'_> {
     /// is not set, the terminal surface's δ).
     pub fn param_source(&self, kind: ControllerKind, e: &ParamError) -> ParamSource {
         let c = self.controller;
+        let peers = match e.reason {
+            Reason::Relative { peer, .. } => vec![key_of(peer, Some(kind))],
+            Reason::NotFinite | Reason::OutOfRange { .. } => Vec::new(),
+        };
         let set = |key, v: Option<f64>, rule, from: Vec<&'static str>| ParamSource {
             key,
             derived: v.is_none().then_some(Derivation { rule, from }),
+            peers: peers.clone(),
         };
-        let plain = |key| ParamSource { key, derived: None };
+        let plain = |key| ParamSource {
+            key,
+            derived: None,
+            peers: peers.clone(),
+        };
         if self.surface().err().as_ref() == Some(e) {
             return match (self.surface.kind, e.param) {
-                (SurfaceKind::Terminal, "delta") => ParamSource {
+                (SurfaceKind::Terminal, Param::Delta) => ParamSource {
                     key: "delta",
                     derived: Some(Derivation {
                         rule: "delta = alpha*m/(K*U)",
@@ -320,12 +367,10 @@ impl LoopParts<'_> {
                             "controller.amplitude",
                         ],
                     }),
+                    peers: Vec::new(),
                 },
-                (_, "alpha") => plain("surface.alpha"),
-                (_, "mass") => plain("plant.mass"),
-                (_, "gain") => plain("plant.gain"),
-                (_, "amplitude") => plain("controller.amplitude"),
-                _ => plain("surface.slope"),
+                (SurfaceKind::Linear, Param::Slope) => plain("surface.slope"),
+                (_, p) => plain(key_of(p, None)),
             };
         }
         let peer_slope = || {
@@ -350,57 +395,46 @@ impl LoopParts<'_> {
             k
         };
         const PD_KEYS: [&str; 4] = ["plant.mass", "plant.gain", "plant.lag", "sensor.rate"];
+        use ControllerKind as K;
         match (kind, e.param) {
-            (_, "amplitude") => plain("controller.amplitude"),
-            (_, "rate") => plain("sensor.rate"),
-            (_, "cutoff") => plain("estimator.cutoff"),
-            (ControllerKind::SuperTwisting | ControllerKind::Smc1, "slope") => peer_slope(),
-            (ControllerKind::SuperTwisting, "k1") => set(
+            (K::SuperTwisting | K::Smc1, Param::Slope) => peer_slope(),
+            (K::SuperTwisting, Param::K1) => set(
                 "controller.k1",
                 c.k1,
                 "k1 = 1.5*sqrt(L)/b, L = (K*U + D)/m, b = slope*K/m",
                 st_keys(),
             ),
-            (ControllerKind::SuperTwisting, "k2") => set(
+            (K::SuperTwisting, Param::K2) => set(
                 "controller.k2",
                 c.k2,
                 "k2 = 1.1*L/b, L = (K*U + D)/m, b = slope*K/m",
                 st_keys(),
             ),
-            (ControllerKind::Twisting, "r1") => set(
+            (K::Twisting, Param::R1) => set(
                 "controller.r1",
                 c.r1,
                 "r1 = 2U/3",
                 vec!["controller.amplitude"],
             ),
-            (ControllerKind::Twisting, "r2") => set(
+            (K::Twisting, Param::R2) => set(
                 "controller.r2",
                 c.r2,
                 "r2 = U/3",
                 vec!["controller.amplitude"],
             ),
-            (ControllerKind::Pd, "kp") => set(
+            (K::Pd, Param::Kp) => set(
                 "controller.kp",
                 c.kp,
                 "kp = m*wn^2/K, wn = 1/(10*lag) (rate/100 without lag)",
                 PD_KEYS.to_vec(),
             ),
-            (ControllerKind::Pd, "kd") => set(
+            (K::Pd, Param::Kd) => set(
                 "controller.kd",
                 c.kd,
                 "kd = 2*m*wn/K, wn = 1/(10*lag) (rate/100 without lag)",
                 PD_KEYS.to_vec(),
             ),
-            (_, "beta") => plain("controller.beta"),
-            (_, "beta1") => plain("controller.beta1"),
-            (_, "beta2") => plain("controller.beta2"),
-            (_, "gamma") => plain("controller.gamma"),
-            (_, "hysteresis") => plain("controller.hysteresis"),
-            (_, "stall_band") => plain("controller.stall_band"),
-            (_, "noise_gain") => plain("controller.noise_gain"),
-            (_, "ki") => plain("controller.ki"),
-            (_, "stall_time") => plain("controller.stall_time"),
-            (_, other) => plain(other),
+            (_, p) => plain(key_of(p, Some(kind))),
         }
     }
 }
@@ -617,12 +651,12 @@ mod tests {
         s.controller.r1 = Some(0.05);
         assert_eq!(
             ControllerKind::Twisting.build(s.parts()).unwrap_err().param,
-            "r1"
+            Param::R1
         );
         s.controller.slope = Some(-1.0);
         assert_eq!(
             ControllerKind::Smc1.build(s.parts()).unwrap_err().param,
-            "slope"
+            Param::Slope
         );
     }
 }

@@ -121,19 +121,22 @@ pub struct Engine<C = AnyController> {
 impl Engine<AnyController> {
     /// The loop for the built-in `kind` on a validated scenario, in the float type of
     /// `controller.precision`.
+    ///
+    /// Validation built the scenario's own `controller.kind`; for another `kind` a parameter
+    /// its loop rejects is an error that blames the key the user set, as validation's do.
     pub fn new(scenario: &ValidScenario, kind: ControllerKind) -> Result<Self, ScenarioError> {
+        let located = |e| {
+            let parts = scenario.parts();
+            let source = parts.param_source(kind, &e);
+            scenario.locate(ScenarioError::from_source(source, e))
+        };
         let control32 = match scenario.controller.precision {
             Precision::F64 => None,
-            Precision::F32 => Some(
-                kind.control_loop_f32(scenario.parts())
-                    .map_err(ScenarioError::from_param)?,
-            ),
+            Precision::F32 => Some(kind.control_loop_f32(scenario.parts()).map_err(located)?),
         };
         Ok(Self {
             plant: Plant::new(scenario),
-            control: kind
-                .control_loop(scenario.parts())
-                .map_err(ScenarioError::from_param)?,
+            control: kind.control_loop(scenario.parts()).map_err(located)?,
             control32,
             scenario: scenario.clone(),
             name: kind.name().into(),

@@ -43,5 +43,5 @@ pub mod summary;
 pub use controllers::{ControllerKind, LoopParts};
 pub use engine::{integrator_accuracy, DynController, Engine, Observer, RunSummary, Sample};
 pub use metrics::Metrics;
-pub use scenario::{Scenario, ScenarioError, ValidScenario, DEFAULT_SCENARIO};
+pub use scenario::{Provenance, Related, Scenario, ScenarioError, ValidScenario, DEFAULT_SCENARIO};
 pub use summary::{MetricDef, METRICS};

@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
-use smcbench_core::ParamError;
+use smcbench_core::{ParamError, Reason};
 
 pub use crate::controllers::{
     ControllerKind, ControllerSection, Derivation, DetectorName, LoopParts, ParamSource, Precision,
@@ -102,25 +102,10 @@ mod seed_serde {
 /// A number for a message: the shortest text that reads back to the same `f64` when it is
 /// short (`0.85`, `1e300`, `5e-324`), else rounded to four significant digits, as a decimal
 /// when that is short (`0.0124` for 0.012400000000000001) and in exponent form otherwise
-/// (`3.142e15`), never 300 digits.
+/// (`3.142e15`), never 300 digits. The core's [`smcbench_core::Compact`], the one formatter
+/// of every message.
 pub fn compact(v: f64) -> String {
-    let s = format!("{v}");
-    if s.len() <= 12 {
-        return s;
-    }
-    let e = format!("{v:e}");
-    if e.len() <= 12 {
-        return e;
-    }
-    let rounded = format!("{v:.3e}");
-    match rounded.parse::<f64>() {
-        Ok(r) if format!("{r}").len() <= 10 => format!("{r}"),
-        _ => {
-            let (m, x) = rounded.split_once('e').unwrap_or((&rounded, "0"));
-            let m = m.trim_end_matches('0').trim_end_matches('.');
-            format!("{m}e{x}")
-        }
-    }
+    smcbench_core::Compact(v).to_string()
 }
 
 /// User text in a one-line message: control characters (a newline in a key, a file name or
@@ -158,15 +143,19 @@ pub enum ScenarioError {
         origin: String,
         /// 1-based line, when known.
         line: Option<usize>,
-        /// The parser's message.
+        /// The parser's message (beginning with the key, when it is known).
         message: String,
+        /// The key (`section.key`) the error is about, when it is known.
+        key: Option<String>,
     },
-    /// A value out of range.
-    #[error("{}{}: {} = {} is out of range: allowed {}", Esc(origin), line.map(|l| format!(" line {l}")).unwrap_or_default(), Esc(key), Esc(value), Esc(allowed))]
+    /// A value out of range. When its range depends on other keys (`related`) and one of
+    /// those was set by the user rather than the key itself, that key is blamed and both are
+    /// named with their values.
+    #[error("{}", invalid_text(origin, *line, key, value, allowed, related.as_ref().and_then(|r| r.blame.as_ref())))]
     Invalid {
         /// File name, `--set` or `scenario`.
         origin: String,
-        /// 1-based line, when known.
+        /// 1-based line (of the blamed key), when known.
         line: Option<usize>,
         /// The key path, e.g. `controller.beta1`.
         key: String,
@@ -174,6 +163,10 @@ pub enum ScenarioError {
         value: String,
         /// The allowed range.
         allowed: String,
+        /// The keys the allowed range depends on and the one blamed, when it depends on
+        /// others (`controller.beta1` for `beta2`'s `(-1, beta1]`, `duration` for
+        /// `metrics.steady_from`).
+        related: Option<Box<Related>>,
     },
     /// A derived value out of range: a peer's gain that is not set, computed by its rule from
     /// other keys, or the terminal surface's δ.
@@ -187,6 +180,17 @@ pub enum ScenarioError {
         /// What is wrong.
         message: String,
     },
+}
+
+/// The keys the range of an out-of-range value depends on ([`ScenarioError::Invalid`]), and
+/// the one of them blamed.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Related {
+    /// The keys the allowed range depends on.
+    pub peers: Vec<String>,
+    /// The key among `peers` the user set (by `--set`, `--param` or in the file) and its
+    /// value, when it is blamed rather than the key itself.
+    pub blame: Option<(String, String)>,
 }
 
 /// A derived value out of range, with the rule and the keys it was computed from.
@@ -206,8 +210,42 @@ pub struct DerivedError {
     pub rule: String,
     /// The keys the rule reads.
     pub from: Vec<String>,
-    /// The key among `from` the user set (by `--set`, `--param` or in the file) and its value.
+    /// The keys the allowed range depends on (`controller.r2` for r1's `(r2, inf)`).
+    pub peers: Vec<String>,
+    /// The key among `peers` and `from` the user set (by `--set`, `--param` or in the file) and its value.
     pub blame: Option<(String, String)>,
+}
+
+/// The text of [`ScenarioError::Invalid`].
+fn invalid_text(
+    origin: &str,
+    line: Option<usize>,
+    key: &str,
+    value: &str,
+    allowed: &str,
+    blame: Option<&(String, String)>,
+) -> String {
+    let at = line.map(|l| format!(" line {l}")).unwrap_or_default();
+    match blame {
+        None => format!(
+            "{}{at}: {} = {} is out of range: allowed {}",
+            Esc(origin),
+            Esc(key),
+            Esc(value),
+            Esc(allowed)
+        ),
+        Some((b, v)) => format!(
+            "{}{at}: {} = {} makes {} = {} out of range: allowed {}; change {} or {}",
+            Esc(origin),
+            Esc(b),
+            Esc(v),
+            Esc(key),
+            Esc(value),
+            Esc(allowed),
+            Esc(b),
+            Esc(key)
+        ),
+    }
 }
 
 impl std::fmt::Display for DerivedError {
@@ -236,15 +274,96 @@ impl std::fmt::Display for DerivedError {
     }
 }
 
+/// Where a scenario's values came from, for an error to blame the key the user set: the file
+/// (`origin`, and the line of each key in it) and the keys set on top of it, in order (by
+/// `--set`, `--param`, the Python `Scenario.set` or the tuner's page), located as
+/// `set_origin`. See [`Scenario::validate_and_locate`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Provenance {
+    /// File name, `default scenario`, `scenario` …
+    pub origin: String,
+    /// The 1-based line of each key (`section.key`) in the file, when it is a TOML text.
+    pub lines: BTreeMap<String, usize>,
+    /// The keys set on top of the file, in the order they were set.
+    pub set: Vec<String>,
+    /// Where `set` came from: `--set`, `--param` …
+    pub set_origin: String,
+}
+
+impl Provenance {
+    /// A scenario from `origin` with no known lines and nothing set on top.
+    pub fn new(origin: &str) -> Self {
+        Self {
+            origin: origin.into(),
+            lines: BTreeMap::new(),
+            set: Vec::new(),
+            set_origin: "--set".into(),
+        }
+    }
+
+    /// A scenario read from the TOML `text` named `origin`: the lines of its keys are known.
+    pub fn toml(origin: &str, text: &str) -> Self {
+        Self {
+            lines: key_lines(text),
+            ..Self::new(origin)
+        }
+    }
+
+    /// The same, with `keys` set on top by `set_origin`.
+    pub fn with_set(mut self, set_origin: &str, keys: Vec<String>) -> Self {
+        self.set_origin = set_origin.into();
+        self.set = keys;
+        self
+    }
+}
+
 impl ScenarioError {
     /// An out-of-range error with no location yet.
     pub fn invalid(key: &str, value: impl ToString, allowed: impl ToString) -> Self {
+        Self::invalid_relative(key, value, allowed, &[])
+    }
+
+    /// An out-of-range error whose range depends on the keys `peers`, with no location yet.
+    pub fn invalid_relative(
+        key: &str,
+        value: impl ToString,
+        allowed: impl ToString,
+        peers: &[&str],
+    ) -> Self {
         Self::Invalid {
             origin: "scenario".into(),
             line: None,
             key: key.into(),
             value: value.to_string(),
             allowed: allowed.to_string(),
+            related: (!peers.is_empty()).then(|| {
+                Box::new(Related {
+                    peers: peers.iter().map(|p| p.to_string()).collect(),
+                    blame: None,
+                })
+            }),
+        }
+    }
+
+    /// The key the error blames: the one the user set among the key and those its range or
+    /// rule depends on, else the key itself; `None` for an error that names no key (a file
+    /// that cannot be read, a malformed `--set`).
+    pub fn key(&self) -> Option<&str> {
+        match self {
+            Self::Invalid { key, related, .. } => Some(
+                related
+                    .as_ref()
+                    .and_then(|r| r.blame.as_ref())
+                    .map_or(key, |b| &b.0),
+            ),
+            Self::Derived(d) => Some(d.blame.as_ref().map_or(&d.key, |b| &b.0)),
+            Self::Parse { key, .. } => key.as_deref(),
+            // `section.key=value` as given: the key is what precedes `=`
+            Self::Override { arg, .. } => arg
+                .split_once('=')
+                .map(|(k, _)| k.trim())
+                .filter(|k| !k.is_empty()),
+            Self::Io { .. } => None,
         }
     }
 
@@ -255,6 +374,7 @@ impl ScenarioError {
                 key,
                 value,
                 allowed,
+                related,
                 ..
             } => Self::Invalid {
                 origin: origin.into(),
@@ -262,6 +382,7 @@ impl ScenarioError {
                 key,
                 value,
                 allowed,
+                related,
             },
             Self::Derived(mut d) => {
                 d.origin = origin.into();
@@ -275,81 +396,99 @@ impl ScenarioError {
     /// The error of building a loop from a scenario: `e` named by its key, or, for a value
     /// derived by a rule, by the rule and the keys it reads.
     pub fn from_source(source: crate::controllers::ParamSource, e: ParamError) -> Self {
+        let peers: Vec<String> = source.peers.iter().map(|p| p.to_string()).collect();
         match source.derived {
-            None => Self::invalid(source.key, compact(e.value), e.allowed),
+            None => {
+                Self::invalid_relative(source.key, compact(e.value), e.allowed(), &source.peers)
+            }
             Some(d) => Self::Derived(Box::new(DerivedError {
                 origin: "scenario".into(),
                 line: None,
                 key: source.key.into(),
                 value: compact(e.value),
-                allowed: e.allowed.into(),
+                allowed: e.allowed().into(),
                 rule: d.rule.into(),
                 from: d.from.into_iter().map(String::from).collect(),
+                peers,
                 blame: None,
             })),
         }
     }
 
-    /// This error located at `origin`: the line of its key in `lines` (a file's), and for a
-    /// derived value the input key that was set (in `set`, else in the file) is blamed,
-    /// with its value in `scenario`.
-    fn locate(
-        self,
-        origin: &str,
-        lines: &BTreeMap<String, usize>,
-        set: &[String],
-        set_origin: &str,
-        scenario: &Scenario,
-    ) -> Self {
-        match self {
-            Self::Invalid { ref key, .. } if set.contains(key) => self.located(set_origin, None),
-            // a range relative to another key (`[0, duration)`) that was set
-            Self::Invalid { ref allowed, .. }
-                if set.iter().any(|k| allowed.contains(k.as_str())) =>
-            {
-                self.located(set_origin, None)
+    /// This error located by `p`: among its key, the keys its range depends on and (for a
+    /// derived value) the rule's inputs, the one set last on top of the file is blamed (at
+    /// `p.set_origin`), else the first that stands in the file (at its line); a blamed key
+    /// other than the error's own is named with its value in `scenario`.
+    pub fn locate(self, p: &Provenance, scenario: &Scenario) -> Self {
+        let (own, candidates): (&str, Vec<&String>) = match &self {
+            Self::Invalid { key, related, .. } => {
+                (key, related.iter().flat_map(|r| r.peers.iter()).collect())
             }
-            Self::Invalid { ref key, .. } => {
-                let line = lines.get(key).copied();
-                self.located(origin, line)
+            Self::Derived(d) => (&d.key, d.peers.iter().chain(&d.from).collect()),
+            _ => return self.located(&p.origin, None),
+        };
+        let own = own.to_string();
+        let all: Vec<&str> = std::iter::once(own.as_str())
+            .chain(candidates.iter().map(|k| k.as_str()))
+            .collect();
+        let by_set = all
+            .iter()
+            .filter_map(|k| p.set.iter().rposition(|s| s == k).map(|i| (i, *k)))
+            .max_by_key(|(i, _)| *i)
+            .map(|(_, k)| k.to_string());
+        let (blamed, origin, line) = match by_set {
+            Some(k) => (Some(k), p.set_origin.as_str(), None),
+            None => match all.iter().find(|k| p.lines.contains_key(**k)) {
+                Some(k) => (
+                    Some(k.to_string()),
+                    p.origin.as_str(),
+                    p.lines.get(*k).copied(),
+                ),
+                None => (None, p.origin.as_str(), None),
+            },
+        };
+        let blame = blamed.filter(|k| *k != own).map(|k| {
+            let v = scenario.value_text(&k);
+            (k, v)
+        });
+        match self.located(origin, line) {
+            Self::Invalid {
+                origin,
+                line,
+                key,
+                value,
+                allowed,
+                mut related,
+            } => {
+                if let Some(r) = &mut related {
+                    r.blame = blame;
+                }
+                Self::Invalid {
+                    origin,
+                    line,
+                    key,
+                    value,
+                    allowed,
+                    related,
+                }
             }
             Self::Derived(mut d) => {
-                let by_set = d.from.iter().find(|k| set.contains(k)).cloned();
-                let (blamed, o, line) = match by_set {
-                    Some(k) => (Some(k), set_origin, None),
-                    None => match d.from.iter().find(|k| lines.contains_key(*k)) {
-                        Some(k) => (Some(k.clone()), origin, lines.get(k).copied()),
-                        None => (None, origin, None),
-                    },
-                };
-                d.origin = o.into();
-                d.line = line;
-                d.blame = blamed.map(|k| {
-                    let v = scenario.value_text(&k);
-                    (k, v)
-                });
+                d.blame = blame;
                 Self::Derived(d)
             }
-            other => other.located(origin, None),
+            other => other,
         }
     }
 
-    /// Maps a core parameter error to the scenario key it came from.
+    /// Maps a core parameter error to the scenario key it came from, out of context (the
+    /// error of a loop built from a scenario is located by [`LoopParts::param_source`]).
     pub fn from_param(e: ParamError) -> Self {
-        let key = match e.param {
-            "amplitude" | "beta" | "beta1" | "beta2" | "gamma" | "hysteresis" | "stall_time"
-            | "stall_band" | "noise_gain" | "r1" | "r2" | "k1" | "k2" | "kp" | "kd" | "ki" => {
-                format!("controller.{}", e.param)
-            }
-            "cutoff" => "estimator.cutoff".into(),
-            "rate" => "sensor.rate".into(),
-            "alpha" => "surface.alpha".into(),
-            "slope" => "controller.slope".into(),
-            "delta" => "surface.alpha".into(),
-            "mass" | "gain" => format!("plant.{}", e.param),
-            other => other.into(),
+        let key = crate::controllers::key_of(e.param, None);
+        let peers: Vec<&str> = match e.reason {
+            Reason::Relative { peer, .. } => vec![crate::controllers::key_of(peer, None)],
+            Reason::NotFinite | Reason::OutOfRange { .. } => Vec::new(),
         };
-        Self::invalid(&key, compact(e.value), e.allowed)
+        Self::invalid_relative(key, compact(e.value), e.allowed(), &peers)
     }
 }
 
@@ -388,11 +527,88 @@ fn line_of(text: &str, offset: usize) -> usize {
 }
 
 fn parse_error(origin: &str, text: &str, e: &toml::de::Error) -> ScenarioError {
+    let line = e.span().map(|s| line_of(text, s.start));
+    // the key written on that line, if any (`seed = 18446744073709551615`)
+    let key = line.and_then(|l| {
+        key_lines(text)
+            .into_iter()
+            .find(|(k, at)| *at == l && !is_section_line(text, l, k))
+            .map(|(k, _)| k)
+    });
+    let message = one_line(e.message());
     ScenarioError::Parse {
         origin: origin.into(),
-        line: e.span().map(|s| line_of(text, s.start)),
-        message: one_line(e.message()),
+        line,
+        message: match &key {
+            Some(k) => format!("{k}: {message}"),
+            None => message,
+        },
+        key,
     }
+}
+
+/// Whether line `l` (1-based) of `text` is the header of section `k` rather than a key.
+fn is_section_line(text: &str, l: usize, k: &str) -> bool {
+    text.lines()
+        .nth(l - 1)
+        .is_some_and(|t| t.trim_start().starts_with('[') && !k.contains('.'))
+}
+
+/// The key path (`plant.mass`) of the value at byte `offset` of a JSON text, by a scan of
+/// its strings, colons and brackets (for a parser error that names only a line and a
+/// column); a summary's `scenario.` prefix is dropped.
+fn json_path_at(text: &str, offset: usize) -> Option<String> {
+    let b = text.as_bytes();
+    let end = offset.min(b.len());
+    // per open container: the key being read (objects), `None` in arrays
+    let mut stack: Vec<Option<String>> = Vec::new();
+    let mut last: Option<String> = None;
+    let mut i = 0;
+    while i < end {
+        match b[i] {
+            b'"' => {
+                let start = i + 1;
+                i += 1;
+                while i < b.len() && b[i] != b'"' {
+                    i += if b[i] == b'\\' { 2 } else { 1 };
+                }
+                last = text.get(start..i.min(b.len())).map(str::to_string);
+            }
+            b':' => {
+                if let Some(top) = stack.last_mut() {
+                    *top = last.take();
+                }
+            }
+            b'{' | b'[' => stack.push(None),
+            b'}' | b']' => {
+                stack.pop();
+            }
+            b',' => {
+                if let Some(top) = stack.last_mut() {
+                    *top = None;
+                }
+            }
+            _ => {}
+        }
+        i += 1;
+    }
+    let path: Vec<String> = stack.into_iter().flatten().collect();
+    let path = path.join(".");
+    let path = path
+        .strip_prefix("scenario.")
+        .map(str::to_string)
+        .unwrap_or(path);
+    (!path.is_empty()).then_some(path)
+}
+
+/// The byte offset of 1-based `line` and `column` in `text`.
+fn offset_of(text: &str, line: usize, column: usize) -> usize {
+    let start: usize = text
+        .split_inclusive('\n')
+        .take(line.saturating_sub(1))
+        .map(str::len)
+        .sum();
+    (start + column.saturating_sub(1)).min(text.len())
 }
 
 /// A parser message folded onto one line.
@@ -428,6 +644,18 @@ pub fn parse_override(arg: &str) -> Result<(Vec<String>, toml::Value), ScenarioE
         .ok()
         .and_then(|mut t| t.remove("v"));
     match parsed {
+        // a number too small for f64 (`1e-400`) reads as 0: refuse it rather than run with 0
+        Some(toml::Value::Float(x)) if x == 0.0 && underflows(value) => {
+            Err(ScenarioError::Invalid {
+                origin: "--set".into(),
+                line: None,
+                key: path.join("."),
+                value: value.into(),
+                allowed: "0 or a magnitude of at least 5e-324 (this one underflows f64 to 0)"
+                    .into(),
+                related: None,
+            })
+        }
         Some(v) => Ok((path, v)),
         // a number too large for f64 (`1e400`) is not a word: say what is wrong with it
         None if value.parse::<f64>().is_ok_and(f64::is_infinite) => Err(err(&format!(
@@ -436,6 +664,13 @@ pub fn parse_override(arg: &str) -> Result<(Vec<String>, toml::Value), ScenarioE
         ))),
         None => Ok((path, toml::Value::String(value.to_string()))),
     }
+}
+
+/// Whether the number text `t` has a non-zero digit in its mantissa (so that reading it as
+/// 0 means it underflowed).
+fn underflows(t: &str) -> bool {
+    let mantissa = t.split(['e', 'E']).next().unwrap_or("");
+    mantissa.chars().any(|c| matches!(c, '1'..='9'))
 }
 
 /// Sets `path` (`key` or `section.key`) in a TOML table; a missing section is created (and
@@ -511,14 +746,16 @@ where
             Some(f) => format!("{path}.{f}"),
             None => path,
         };
+        let named = !(key.is_empty() || key == ".");
         ScenarioError::Parse {
             origin: origin.into(),
             line: lines.get(&key).copied(),
-            message: if key.is_empty() || key == "." {
-                message
-            } else {
+            message: if named {
                 format!("{key}: {message}")
+            } else {
+                message
             },
+            key: named.then_some(key),
         }
     })
 }
@@ -593,17 +830,26 @@ impl Scenario {
         origin: &str,
         overrides: &[String],
     ) -> Result<ValidScenario, ScenarioError> {
-        let mut v: serde_json::Value =
-            serde_json::from_str(text).map_err(|e| ScenarioError::Parse {
+        let mut v: serde_json::Value = serde_json::from_str(text).map_err(|e| {
+            // name the key whose value failed (`1e999`), when the error is in a value
+            let key = json_path_at(text, offset_of(text, e.line(), e.column()));
+            let message = one_line(&e.to_string());
+            ScenarioError::Parse {
                 origin: origin.into(),
                 line: Some(e.line()),
-                message: one_line(&e.to_string()),
-            })?;
+                message: match &key {
+                    Some(k) => format!("{k}: {message}"),
+                    None => message,
+                },
+                key,
+            }
+        })?;
         if !v.is_object() {
             return Err(ScenarioError::Parse {
                 origin: origin.into(),
                 line: Some(1),
                 message: "expected a JSON object (a scenario or a summary)".into(),
+                key: None,
             });
         }
         if let Some(inner) = v.get_mut("scenario").map(serde_json::Value::take) {
@@ -614,6 +860,7 @@ impl Scenario {
                 origin: origin.into(),
                 line: None,
                 message: e.to_string(),
+                key: None,
             })?;
         merge_json(&mut base, v);
         let s = deserialize_named(base, origin, &BTreeMap::new())?;
@@ -654,9 +901,27 @@ impl Scenario {
             }
             deserialize_named(table, "--set", &BTreeMap::new())?
         };
-        scenario
-            .validate()
-            .map_err(|e| e.locate(origin, lines, &overridden, "--set", &scenario))
+        let p = Provenance {
+            lines: lines.clone(),
+            ..Provenance::new(origin)
+        }
+        .with_set("--set", overridden);
+        scenario.validate_and_locate(&p)
+    }
+
+    /// Validates (as [`Scenario::validate`]) and locates an error by where the values came
+    /// from: the key the user set is blamed, by its `--set` (or `--param`, …) or its line in
+    /// the file. The CLI, the Python binding and the tuner all validate through here. The
+    /// result keeps `p`, so that a loop built later for another controller
+    /// ([`crate::Engine::new`]) is blamed the same way.
+    pub fn validate_and_locate(&self, p: &Provenance) -> Result<ValidScenario, ScenarioError> {
+        match self.validate() {
+            Ok(mut v) => {
+                v.1 = std::sync::Arc::new(p.clone());
+                Ok(v)
+            }
+            Err(e) => Err(e.locate(p, self)),
+        }
     }
 
     /// Sets one key from a `--set` argument (`section.key=value`) in place and returns the key
@@ -692,8 +957,7 @@ impl Scenario {
         }
         let s = deserialize_named(table, origin, &BTreeMap::new())?;
         let set: Vec<String> = values.iter().map(|(p, _)| p.join(".")).collect();
-        s.validate()
-            .map_err(|e| e.locate(origin, &BTreeMap::new(), &set, origin, &s))
+        s.validate_and_locate(&Provenance::new(origin).with_set(origin, set))
     }
 
     /// The value of `key` (`key` or `section.key`) as TOML text, numbers compact; empty when
@@ -751,6 +1015,7 @@ impl Scenario {
             origin: "scenario".into(),
             line: None,
             message: one_line(&e.to_string()),
+            key: None,
         })
     }
 
@@ -833,13 +1098,41 @@ impl Scenario {
             num_in(key, v, allowed.to_string(), ok)
         }
         fn num_in(key: &str, v: f64, allowed: String, ok: bool) -> Result<(), ScenarioError> {
+            num_rel(key, v, allowed, &[], ok)
+        }
+        // a range that depends on the keys `peers`
+        fn num_rel(
+            key: &str,
+            v: f64,
+            allowed: String,
+            peers: &[&str],
+            ok: bool,
+        ) -> Result<(), ScenarioError> {
             if !v.is_finite() {
                 return Err(ScenarioError::invalid(key, compact(v), "a finite number"));
             }
             if !ok {
-                return Err(ScenarioError::invalid(key, compact(v), allowed));
+                return Err(ScenarioError::invalid_relative(
+                    key,
+                    compact(v),
+                    allowed,
+                    peers,
+                ));
             }
             Ok(())
+        }
+        // an optional key (a peer's gain): its own range whatever controller runs; the rules
+        // that relate it to other keys are checked when its controller is built
+        fn opt(
+            key: &str,
+            v: Option<f64>,
+            allowed: &str,
+            ok: fn(f64) -> bool,
+        ) -> Result<(), ScenarioError> {
+            match v {
+                Some(x) => num(key, x, allowed, ok(x)),
+                None => Ok(()),
+            }
         }
         let s = self;
         num("duration", s.duration, "(0, inf)", s.duration > 0.0)?;
@@ -910,10 +1203,11 @@ impl Scenario {
         )?;
         num("disturbance.random", d.random, "[0, inf)", d.random >= 0.0)?;
         let half_rate = format!("(0, sensor.rate/2) = (0, {})", compact(rate / 2.0));
-        num_in(
+        num_rel(
             "disturbance.random_bandwidth",
             d.random_bandwidth,
             half_rate.clone(),
+            &["sensor.rate"],
             d.random_bandwidth > 0.0 && d.random_bandwidth < rate / 2.0,
         )?;
         num("disturbance.bound", d.bound, "(0, inf)", d.bound > 0.0)?;
@@ -937,10 +1231,11 @@ impl Scenario {
                 "0 ..= 10000 samples",
             ));
         }
-        num_in(
+        num_rel(
             "estimator.cutoff",
             s.estimator.cutoff,
             half_rate,
+            &["sensor.rate"],
             s.estimator.cutoff > 0.0 && s.estimator.cutoff < rate / 2.0,
         )?;
         num(
@@ -962,10 +1257,11 @@ impl Scenario {
             "[0, inf)",
             c.hysteresis >= 0.0,
         )?;
-        num_in(
+        num_rel(
             "controller.stall_time",
             c.stall_time,
             format!("[1/sensor.rate, 1e3] s = [{}, 1000] s", compact(1.0 / rate)),
+            &["sensor.rate"],
             c.stall_time * rate >= 0.5 && c.stall_time <= 1e3,
         )?;
         num(
@@ -982,23 +1278,26 @@ impl Scenario {
         )?;
         let m = &s.metrics;
         num("metrics.band", m.band, "(0, inf)", m.band > 0.0)?;
-        num_in(
+        num_rel(
             "metrics.steady_from",
             m.steady_from,
             format!("[0, duration) = [0, {})", compact(s.duration)),
+            &["duration"],
             m.steady_from >= 0.0 && m.steady_from < s.duration,
         )?;
-        num_in(
+        num_rel(
             "metrics.chatter_min_freq",
             m.chatter_min_freq,
             format!("[0, sensor.rate/2) = [0, {})", compact(rate / 2.0)),
+            &["sensor.rate"],
             m.chatter_min_freq >= 0.0 && m.chatter_min_freq < rate / 2.0,
         )?;
         if s.step_size() == 0.0 {
-            return Err(ScenarioError::invalid(
+            return Err(ScenarioError::invalid_relative(
                 "reference",
                 compact(s.reference),
                 "a value different from plant.x0 (the settling band is a fraction of the step)",
+                &["plant.x0"],
             ));
         }
         if !(1..=1024).contains(&s.integrator.substeps) {
@@ -1010,17 +1309,18 @@ impl Scenario {
         }
         let n = s.duration * rate;
         if n.round() < 1.0 {
-            return Err(ScenarioError::invalid(
+            return Err(ScenarioError::invalid_relative(
                 "duration",
                 compact(s.duration),
                 format!(
                     "at least one sample period 1/rate = {} s",
                     compact(1.0 / rate)
                 ),
+                &["sensor.rate"],
             ));
         }
         if n > MAX_SAMPLES {
-            return Err(ScenarioError::invalid(
+            return Err(ScenarioError::invalid_relative(
                 "duration",
                 compact(s.duration),
                 format!(
@@ -1028,30 +1328,82 @@ impl Scenario {
                     compact(MAX_SAMPLES / rate),
                     compact(rate)
                 ),
+                &["sensor.rate"],
             ));
         }
-        // Build the core objects so that their checks run now.
-        let parts = s.parts();
-        for kind in ControllerKind::ALL {
-            if let Err(e) = kind.control_loop(parts) {
+        // each controller's own keys in their own ranges whatever controller runs (the
+        // rules that relate them to other keys are checked when their controller is built)
+        num(
+            "controller.beta",
+            c.beta,
+            "[0, 1)",
+            (0.0..1.0).contains(&c.beta),
+        )?;
+        num("controller.gamma", c.gamma, "[1, inf)", c.gamma >= 1.0)?;
+        num(
+            "controller.beta1",
+            c.beta1,
+            "[0, 1)",
+            (0.0..1.0).contains(&c.beta1),
+        )?;
+        num(
+            "controller.beta2",
+            c.beta2,
+            "(-1, beta1]",
+            c.beta2 > -1.0 && c.beta2 < 1.0,
+        )?;
+        let pos = |v: f64| v > 0.0;
+        let nonneg = |v: f64| v >= 0.0;
+        opt("controller.r1", c.r1, "(0, inf)", pos)?;
+        opt("controller.r2", c.r2, "(0, inf)", pos)?;
+        opt("controller.k1", c.k1, "(0, inf)", pos)?;
+        opt("controller.k2", c.k2, "(0, inf)", pos)?;
+        opt("controller.slope", c.slope, "[0, inf)", nonneg)?;
+        opt("controller.kp", c.kp, "[0, inf)", nonneg)?;
+        opt("controller.kd", c.kd, "[0, inf)", nonneg)?;
+        opt("controller.ki", c.ki, "[0, inf)", nonneg)?;
+        // Build the controller that runs, so that its checks run now (a loop for another
+        // controller is checked, and its error located the same way, by `Engine::new`).
+        s.check_loop(s.controller.kind)?;
+        Ok(ValidScenario(
+            s.clone(),
+            std::sync::Arc::new(Provenance::new("scenario")),
+        ))
+    }
+}
+
+impl Scenario {
+    /// Builds the loop of `kind` (in the scenario's precision) so that the core's checks run;
+    /// an error is named by its key (not yet located).
+    pub fn check_loop(&self, kind: ControllerKind) -> Result<(), ScenarioError> {
+        let parts = self.parts();
+        if let Err(e) = kind.control_loop(parts) {
+            return Err(ScenarioError::from_source(parts.param_source(kind, &e), e));
+        }
+        // in single precision every parameter must also survive the rounding to f32
+        if self.controller.precision == Precision::F32 {
+            if let Err(e) = kind.control_loop_f32(parts) {
                 return Err(ScenarioError::from_source(parts.param_source(kind, &e), e));
             }
-            // in single precision every parameter must also survive the rounding to f32
-            if s.controller.precision == Precision::F32 {
-                if let Err(e) = kind.control_loop_f32(parts) {
-                    return Err(ScenarioError::from_source(parts.param_source(kind, &e), e));
-                }
-            }
         }
-        Ok(ValidScenario(s.clone()))
+        Ok(())
     }
 }
 
 /// A scenario that passed [`Scenario::validate`]: only validation makes one, so the engine and
 /// the orchestration never meet an unchecked value. It reads as a [`Scenario`] (`Deref`).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+///
+/// It keeps where its values came from ([`Provenance`]), so that an error of a loop built
+/// from it later (another controller than its `controller.kind`) blames the key the user set.
+#[derive(Clone, Debug, Serialize)]
 #[serde(transparent)]
-pub struct ValidScenario(Scenario);
+pub struct ValidScenario(Scenario, #[serde(skip)] std::sync::Arc<Provenance>);
+
+impl PartialEq for ValidScenario {
+    fn eq(&self, other: &Self) -> bool {
+        self.0 == other.0
+    }
+}
 
 impl ValidScenario {
     /// The embedded default scenario (the paper's experiment).
@@ -1070,9 +1422,33 @@ impl ValidScenario {
         self.0.seed = seed;
     }
 
-    /// Sets the controller kind (validation builds every kind, so each is valid).
+    /// Sets the controller kind. Validation builds the scenario's own kind; the loop of
+    /// another is checked when it is built ([`crate::Engine::new`], [`Self::check_loop_located`]).
     pub fn set_controller(&mut self, kind: ControllerKind) {
         self.0.controller.kind = kind;
+    }
+
+    /// Where the values came from.
+    pub fn provenance(&self) -> &Provenance {
+        &self.1
+    }
+
+    /// [`Scenario::check_loop`] with the error located by where the values came from.
+    pub fn check_loop_located(&self, kind: ControllerKind) -> Result<(), ScenarioError> {
+        self.0.check_loop(kind).map_err(|e| self.locate(e))
+    }
+
+    /// [`Self::check_loop_located`] for every built-in controller: a scenario that any of
+    /// them can run (what `smcbench config` prints).
+    pub fn check_every_loop(&self) -> Result<(), ScenarioError> {
+        ControllerKind::ALL
+            .into_iter()
+            .try_for_each(|k| self.check_loop_located(k))
+    }
+
+    /// `e`, an error of this scenario, located by where its values came from.
+    pub fn locate(&self, e: ScenarioError) -> ScenarioError {
+        e.locate(&self.1, &self.0)
     }
 }
 
@@ -1206,7 +1582,8 @@ mod tests {
                 line: Some(line),
                 key: "controller.beta1".into(),
                 value: "1.5".into(),
-                allowed: "[0, 1)".into()
+                allowed: "[0, 1)".into(),
+                related: None,
             }
         );
         assert_eq!(
@@ -1420,7 +1797,7 @@ mod tests {
 
     #[test]
     fn derived_gain_error_names_the_rule_and_blames_the_key_set() {
-        let e = with(&["controller.slope=0"]).unwrap_err();
+        let e = with(&["controller.kind=super-twisting", "controller.slope=0"]).unwrap_err();
         let ScenarioError::Derived(d) = &e else {
             panic!("{e:?}");
         };
@@ -1434,7 +1811,12 @@ mod tests {
         let e = s.validate().unwrap_err().to_string();
         assert!(e.contains("delta") && e.contains("plant.mass"), "{e}");
         // a gain that is set is itself to blame
-        let e = with(&["controller.slope=0", "controller.k1=1"]).unwrap_err();
+        let e = with(&[
+            "controller.kind=super-twisting",
+            "controller.slope=0",
+            "controller.k1=1",
+        ])
+        .unwrap_err();
         assert!(
             matches!(&e, ScenarioError::Derived(d) if d.key == "controller.k2"),
             "{e:?}"
@@ -1467,6 +1849,172 @@ mod tests {
             "{e:?}"
         );
         assert!(e.to_string().contains("[0, duration) = [0, 0.1)"), "{e}");
+    }
+
+    /// The default scenario (origin `default scenario`, as the CLI loads it) with `--set`s.
+    fn cli(overrides: &[&str]) -> Result<ValidScenario, ScenarioError> {
+        let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+        Scenario::from_toml(DEFAULT_SCENARIO, "default scenario", &o)
+    }
+
+    #[test]
+    fn a_twisting_key_set_is_blamed_and_does_not_block_another_controller() {
+        // `--controller twisting --set controller.r2=1`: r2 is blamed, not the file's amplitude
+        let mut v = cli(&["controller.r2=1"]).expect("es-sosmc does not read r2");
+        assert!(crate::Engine::new(&v, ControllerKind::EsSosmc).is_ok());
+        v.set_controller(ControllerKind::Twisting);
+        let Err(e) = crate::Engine::new(&v, ControllerKind::Twisting) else {
+            panic!("r2 = 1 > r1 = 2U/3 is refused");
+        };
+        assert_eq!(e.key(), Some("controller.r2"), "{e}");
+        let m = e.to_string();
+        assert!(
+            m.starts_with("--set: controller.r2 = 1 makes the derived controller.r1 = 0.5333"),
+            "{m}"
+        );
+        assert!(!m.contains("line"), "{m}");
+        // the scenario's own kind is built at validation, with the same blame
+        let e = cli(&["controller.kind=twisting", "controller.r2=1"]).unwrap_err();
+        assert_eq!(e.key(), Some("controller.r2"), "{e}");
+        // and a loop for every kind (what `config` prints) is refused the same way
+        let e = cli(&["controller.r2=1"])
+            .unwrap()
+            .check_every_loop()
+            .unwrap_err();
+        assert_eq!(e.key(), Some("controller.r2"), "{e}");
+    }
+
+    #[test]
+    fn a_rate_set_is_blamed_for_the_sample_count_it_makes() {
+        let e = cli(&["sensor.rate=1e300"]).unwrap_err();
+        assert_eq!(e.key(), Some("sensor.rate"), "{e}");
+        let m = e.to_string();
+        assert!(
+            m.starts_with("--set: sensor.rate = 1e300 makes duration = 1 out of range"),
+            "{m}"
+        );
+        assert!(!m.contains("line 6"), "{m}");
+    }
+
+    #[test]
+    fn beta1_set_is_blamed_with_its_value_for_beta2() {
+        let e = cli(&["controller.beta1=0"]).unwrap_err();
+        assert_eq!(e.key(), Some("controller.beta1"), "{e}");
+        assert_eq!(
+            e.to_string(),
+            "--set: controller.beta1 = 0 makes controller.beta2 = 0.1 out of range: allowed (-1, beta1]; change controller.beta1 or controller.beta2"
+        );
+        // both set: the one set last is blamed
+        let e = cli(&["controller.beta2=0.5", "controller.beta1=0.3"]).unwrap_err();
+        assert_eq!(e.key(), Some("controller.beta1"), "{e}");
+        let e = cli(&["controller.beta1=0.3", "controller.beta2=0.5"]).unwrap_err();
+        assert_eq!(e.key(), Some("controller.beta2"), "{e}");
+        assert_eq!(
+            e.to_string(),
+            "--set: controller.beta2 = 0.5 is out of range: allowed (-1, beta1]"
+        );
+    }
+
+    #[test]
+    fn a_duration_set_is_blamed_for_steady_from() {
+        let e = cli(&["duration=0.0001"]).unwrap_err();
+        assert_eq!(e.key(), Some("duration"), "{e}");
+        assert!(
+            e.to_string().starts_with(
+                "--set: duration = 0.0001 makes metrics.steady_from = 0.6 out of range: allowed [0, duration) = [0, 0.0001)"
+            ),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_value_that_underflows_is_refused_not_read_as_zero() {
+        let e = cli(&["plant.mass=1e-400"]).unwrap_err();
+        assert_eq!(e.key(), Some("plant.mass"));
+        let m = e.to_string();
+        assert!(
+            m.contains("plant.mass = 1e-400") && m.contains("underflows"),
+            "{m}"
+        );
+        // zero written as zero, and the smallest subnormal, are numbers
+        assert!(cli(&["plant.v0=0e-400"]).is_ok());
+        assert!(cli(&["plant.v0=5e-324"]).is_ok());
+    }
+
+    #[test]
+    fn parser_errors_name_the_key() {
+        // a seed above i64::MAX written as a bare TOML integer
+        let e = Scenario::from_toml("name = \"x\"\nseed = 18446744073709551615\n", "s.toml", &[])
+            .unwrap_err();
+        assert_eq!(e.key(), Some("seed"), "{e}");
+        assert!(e.to_string().starts_with("s.toml line 2: seed: "), "{e}");
+        // a JSON number that overflows f64, in a scenario and in a summary
+        let e = Scenario::from_json("{\"plant\": {\"mass\": 1e999}}", "s.json", &[]).unwrap_err();
+        assert_eq!(e.key(), Some("plant.mass"), "{e}");
+        assert!(
+            e.to_string().contains("plant.mass: number out of range"),
+            "{e}"
+        );
+        let e = Scenario::from_json(
+            "{\"version\": 1,\n \"scenario\": {\"name\": \"a,b\", \"duration\": -1e999}}",
+            "s.json",
+            &[],
+        )
+        .unwrap_err();
+        assert_eq!(e.key(), Some("duration"), "{e}");
+    }
+
+    /// Every key of a scenario, the peers' optional gains included, as `section.key`.
+    fn every_key() -> Vec<String> {
+        let mut s = Scenario::paper_default();
+        let c = &mut s.controller;
+        c.precision = Precision::F32;
+        for k in [
+            &mut c.r1,
+            &mut c.r2,
+            &mut c.k1,
+            &mut c.k2,
+            &mut c.slope,
+            &mut c.kp,
+            &mut c.kd,
+            &mut c.ki,
+        ] {
+            *k = Some(1.0);
+        }
+        let mut keys = Vec::new();
+        for (k, v) in s.table().unwrap() {
+            match v {
+                toml::Value::Table(t) => keys.extend(t.keys().map(|k2| format!("{k}.{k2}"))),
+                _ => keys.push(k),
+            }
+        }
+        keys
+    }
+
+    #[test]
+    fn every_key_set_to_an_invalid_value_is_the_key_the_error_names() {
+        let keys = every_key();
+        assert!(keys.len() > 50, "{keys:?}");
+        for key in &keys {
+            // a value no key accepts: NaN for a number, an array for any other type
+            let is_float = matches!(
+                Scenario::paper_default().table().unwrap().get(key.split('.').next().unwrap()),
+                Some(toml::Value::Table(t)) if matches!(t.get(key.split('.').nth(1).unwrap_or("")), Some(toml::Value::Float(_)))
+            ) || ["duration", "reference"].contains(&key.as_str())
+                || key.starts_with("controller.")
+                    && ["r1", "r2", "k1", "k2", "slope", "kp", "kd", "ki"]
+                        .contains(&key.split('.').nth(1).unwrap());
+            for bad in [if is_float { "nan" } else { "[1]" }, "-1e300", "1e300"] {
+                let arg = format!("{key}={bad}");
+                let Err(e) = cli(&[&arg]) else {
+                    assert_ne!(bad, "nan", "{arg} accepted");
+                    assert_ne!(bad, "[1]", "{arg} accepted");
+                    continue;
+                };
+                assert_eq!(e.key(), Some(key.as_str()), "{arg}: {e}");
+                assert!(e.to_string().contains(key.as_str()), "{arg}: {e}");
+            }
+        }
     }
 
     #[test]

@@ -70,15 +70,10 @@ pub fn state(
     hash: &str,
 ) -> Result<(ValidScenario, Vec<ControllerKind>), Vec<KeyError>> {
     let h = parse_hash(hash);
-    let blame = |message: String| {
-        let key = h
-            .overrides
-            .iter()
-            .filter_map(|o| o.split_once('=').map(|(k, _)| k.trim()))
-            .filter(|k| !k.is_empty() && message.contains(*k))
-            .max_by_key(|k| k.len())
-            .map(str::to_string);
-        KeyError { key, message }
+    // the key the error blames, typed (the key the page set, or the one its rule reads)
+    let blame = |e: smcbench_sim::ScenarioError| KeyError {
+        key: e.key().map(str::to_string),
+        message: e.to_string(),
     };
     let mut errors: Vec<KeyError> = h
         .errors
@@ -88,8 +83,7 @@ pub fn state(
             message: m.clone(),
         })
         .collect();
-    let scenario =
-        Scenario::from_toml(base, "scenario", &h.overrides).map_err(|e| blame(e.to_string()));
+    let scenario = Scenario::from_toml(base, "scenario", &h.overrides).map_err(blame);
     let scenario = match scenario {
         Ok(s) => Some(s),
         Err(e) => {
@@ -98,6 +92,12 @@ pub fn state(
         }
     };
     if let Some(s) = &scenario {
+        // validation built the scenario's own controller; the page runs these too
+        for kind in &h.controllers {
+            if let Err(e) = s.check_loop_located(*kind) {
+                errors.push(blame(e));
+            }
+        }
         if s.samples() as f64 > hash::MAX_PAGE_SAMPLES {
             errors.push(KeyError {
                 key: Some("duration".into()),
@@ -116,8 +116,8 @@ pub fn state(
                 key: Some("controller.beta2".into()),
                 message: format!(
                     "(beta1, beta2) = ({}, {}) is not admissible for D/(K*U) = {}: {e}",
-                    s.controller.beta1,
-                    s.controller.beta2,
+                    smcbench_analysis::fmt::compact(s.controller.beta1),
+                    smcbench_analysis::fmt::compact(s.controller.beta2),
                     smcbench_analysis::fmt::compact(s.ratio())
                 ),
             });
@@ -305,6 +305,23 @@ mod tests {
             .contains("eq. (14)"));
         let out = run("controllers=tsm,nope");
         assert_eq!(out["errors"][0]["key"], "controllers");
+    }
+
+    #[test]
+    fn the_key_blamed_is_typed_not_found_in_the_text() {
+        // the message names duration, the page set sensor.rate: the key is the rate
+        let out = run("sensor.rate=1e300");
+        assert_eq!(out["errors"][0]["key"], "sensor.rate", "{out}");
+        let out = run("controller.beta1=0");
+        assert_eq!(out["errors"][0]["key"], "controller.beta1", "{out}");
+        // a controller the page shows is checked, and its key set blamed
+        let out = run("controllers=twisting&controller.r2=1");
+        assert_eq!(out["errors"][0]["key"], "controller.r2", "{out}");
+        // numbers in messages are compact: D/U = 3.049e10, not 30487804878.04878
+        let out = run("controller.amplitude=1e-11");
+        let text = out["errors"].to_string();
+        assert!(text.contains("D/U = 3.049e10"), "{text}");
+        assert!(!text.contains("30487804878"), "{text}");
     }
 
     #[test]

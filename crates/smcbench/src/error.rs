@@ -64,8 +64,22 @@ impl From<ScenarioError> for CliError {
     }
 }
 
+/// An analysis input out of range, named by its flag as clap spells it (`--jhat-max`): the
+/// library names the input (`jhat_max`), the CLI composes the flag.
+pub fn flag_error(e: &smcbench_analysis::AnalysisError) -> String {
+    format!(
+        "--{} = {} is out of range: allowed {}",
+        e.name.replace('_', "-"),
+        smcbench_analysis::fmt::compact(e.value),
+        e.allowed
+    )
+}
+
 impl From<smcbench_analysis::Error> for CliError {
     fn from(e: smcbench_analysis::Error) -> Self {
+        if let smcbench_analysis::Error::Analysis(a) = &e {
+            return Self::bad(flag_error(a));
+        }
         if e.is_bad_input() {
             Self::bad(e.to_string())
         } else {
@@ -82,3 +96,29 @@ impl From<std::io::Error> for CliError {
 
 /// The result of a command.
 pub type Result<T> = std::result::Result<T, CliError>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_analysis_input_is_named_by_its_clap_flag() {
+        let e = smcbench_analysis::AnalysisError {
+            name: "jhat_max",
+            value: -1.0,
+            allowed: "(0, inf)",
+        };
+        // the library names the input, never a flag
+        let lib = smcbench_analysis::Error::Analysis(e.clone()).to_string();
+        assert_eq!(lib, "jhat_max = -1 is out of range: allowed (0, inf)");
+        let cli = CliError::from(smcbench_analysis::Error::Analysis(e)).to_string();
+        assert_eq!(cli, "--jhat-max = -1 is out of range: allowed (0, inf)");
+        // and clap spells the flag so
+        use clap::CommandFactory;
+        let cmd = crate::cli::Cli::command();
+        let design = cmd.find_subcommand("design").expect("design");
+        assert!(design
+            .get_arguments()
+            .any(|a| a.get_long() == Some("jhat-max")));
+    }
+}

@@ -21,17 +21,63 @@ use smcbench_analysis::{Contender, CustomController, Progress};
 use smcbench_core::Surface;
 use smcbench_core::{AnyController, Branch, ControlLoop, Controller as CoreController, Step};
 use smcbench_sim::{
-    ControllerKind, Engine, Observer, Sample, Scenario, ScenarioError, ValidScenario,
+    ControllerKind, Engine, Observer, Provenance, Sample, Scenario, ScenarioError, ValidScenario,
 };
 
 /// The payload of an unwind that aborts a long call (Ctrl-C, or a failed Python controller).
 struct Cancelled;
 
+pyo3::create_exception!(
+    smcbench,
+    PyScenarioError,
+    PyValueError,
+    "A scenario value rejected (a ValueError): `str()` is the CLI's message; `.key` the key \
+     blamed (the one set, `None` when the error names none), `.value` and `.allowed` the \
+     value and its allowed range (`None` for a parse error), `.origin` the file, `--set` or \
+     `scenario`, `.line` the 1-based line in the file (`None` when unknown)."
+);
+
+/// A scenario error as Python raises it: `OSError` for a file that cannot be read, else
+/// `smcbench.ScenarioError` with the typed fields of the error (the same the CLI prints).
 fn scenario_err(e: ScenarioError) -> PyErr {
-    match e {
-        ScenarioError::Io { .. } => PyOSError::new_err(e.to_string()),
-        _ => PyValueError::new_err(e.to_string()),
+    if let ScenarioError::Io { .. } = e {
+        return PyOSError::new_err(e.to_string());
     }
+    let err = PyScenarioError::new_err(e.to_string());
+    let (origin, line, value, allowed): (Option<&str>, Option<usize>, Option<&str>, Option<&str>) =
+        match &e {
+            ScenarioError::Invalid {
+                origin,
+                line,
+                value,
+                allowed,
+                related,
+                ..
+            } => match related.as_ref().and_then(|r| r.blame.as_ref()) {
+                // the key set is blamed: its value, the range is the other key's
+                Some((_, v)) => (Some(origin), *line, Some(v), Some(allowed)),
+                None => (Some(origin), *line, Some(value), Some(allowed)),
+            },
+            ScenarioError::Derived(d) => (
+                Some(&d.origin),
+                d.line,
+                d.blame.as_ref().map(|b| b.1.as_str()).or(Some(&d.value)),
+                Some(&d.allowed),
+            ),
+            ScenarioError::Parse { origin, line, .. } => (Some(origin), *line, None, None),
+            ScenarioError::Override { .. } => (Some("--set"), None, None, None),
+            ScenarioError::Io { .. } => (None, None, None, None),
+        };
+    Python::with_gil(|py| {
+        let v = err.value(py);
+        let set = |k: &str, x: Option<String>| v.setattr(k, x);
+        let _ = set("key", e.key().map(str::to_string))
+            .and_then(|()| set("value", value.map(str::to_string)))
+            .and_then(|()| set("allowed", allowed.map(str::to_string)))
+            .and_then(|()| set("origin", origin.map(str::to_string)))
+            .and_then(|()| v.setattr("line", line));
+    });
+    err
 }
 
 fn analysis_err(e: smcbench_analysis::Error) -> PyErr {
@@ -162,12 +208,11 @@ impl PyScenario {
         }
     }
 
+    /// Validated and located by sim's one locator, as the CLI's: the keys changed by `set`
+    /// are `--set`s on top of the origin.
     fn valid(&self) -> PyResult<ValidScenario> {
-        self.inner.validate().map_err(|e| {
-            let from_set =
-                matches!(&e, ScenarioError::Invalid { key, .. } if self.overridden.contains(key));
-            scenario_err(e.located(if from_set { "--set" } else { &self.origin }, None))
-        })
+        let p = Provenance::new(&self.origin).with_set("--set", self.overridden.clone());
+        self.inner.validate_and_locate(&p).map_err(scenario_err)
     }
 }
 
@@ -1018,6 +1063,7 @@ fn _smcbench(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("TRACE_COLUMNS", TRACE_COLUMNS.to_vec())?;
     m.add_class::<PyScenario>()?;
+    m.add("ScenarioError", m.py().get_type::<PyScenarioError>())?;
     m.add_class::<PyCtl>()?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(compare, m)?)?;

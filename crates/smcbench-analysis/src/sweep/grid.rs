@@ -43,6 +43,7 @@ impl Param {
             origin: format!("--param {spec}"),
             line: None,
             message: m,
+            key: None,
         };
         // parse_override speaks of `--set`: say `--param` and the spec instead
         let reword = |e: ScenarioError| match e {

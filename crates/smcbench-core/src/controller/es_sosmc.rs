@@ -6,7 +6,7 @@
 
 use super::{check_amplitude, Branch, Controller, Extremum, Step};
 use crate::detector::DetectorKind;
-use crate::error::{check, ParamError};
+use crate::error::{check, check_relative, Param, ParamError};
 use crate::real::{cast, Real};
 use crate::surface::Surface;
 
@@ -68,12 +68,17 @@ impl<F: Real> EsSosmc<F> {
     /// Admissibility for a disturbance bound (eq. (14)) is a separate question:
     /// see [`crate::admissible()`].
     pub fn new(params: EsSosmcParams<F>, surface: Surface<F>) -> Result<Self, ParamError> {
-        let beta1 = check("beta1", params.beta1, "[0, 1)", |v| {
+        let beta1 = check(Param::Beta1, params.beta1, "[0, 1)", |v| {
             (F::ZERO..F::ONE).contains(&v)
         })?;
-        let beta2 = check("beta2", params.beta2, "(-1, beta1]", |v| {
-            v > -F::ONE && v <= beta1
-        })?;
+        let beta2 = check_relative(
+            Param::Beta2,
+            params.beta2,
+            "(-1, beta1]",
+            Param::Beta1,
+            beta1,
+            |v| v > -F::ONE && v <= beta1,
+        )?;
         Ok(Self {
             u: check_amplitude(params.amplitude)?,
             beta1,
@@ -176,7 +181,7 @@ mod tests {
                 beta1: f64::NAN,
                 ..d
             })
-            .allowed,
+            .allowed(),
             "a finite number"
         );
         assert_eq!(mk(EsSosmcParams { beta2: 0.9, ..d }).param, "beta2");

@@ -18,7 +18,7 @@ pub use sosmc::{Sosmc, SosmcParams};
 pub use tsm::{Tsm, TsmParams};
 
 use crate::detector::{Detector, DetectorKind};
-use crate::error::{check, ParamError};
+use crate::error::{check, Param, ParamError};
 use crate::estimator::{EstimatorParams, VelocityEstimator};
 use crate::math::sign;
 use crate::real::Real;
@@ -144,7 +144,7 @@ pub trait Controller<F = f64> {
 
 /// Validates an amplitude U > 0 \[V\].
 pub(crate) fn check_amplitude<F: Real>(u: F) -> Result<F, ParamError> {
-    check("amplitude", u, "(0, inf)", |v| v > F::ZERO)
+    check(Param::Amplitude, u, "(0, inf)", |v| v > F::ZERO)
 }
 
 /// σ from (e, w), or `None` when the inputs or σ are non-finite.
@@ -516,7 +516,7 @@ mod tests {
     fn amplitude_validation() {
         assert_eq!(check_amplitude(0.0).unwrap_err().param, "amplitude");
         assert_eq!(
-            check_amplitude(f64::NAN).unwrap_err().allowed,
+            check_amplitude(f64::NAN).unwrap_err().allowed(),
             "a finite number"
         );
         assert_eq!(Branch::Modulated.name(), "modulated");

@@ -24,7 +24,7 @@
 //!   as super-twisting.
 
 use super::{check_amplitude, sigma_of, Branch, Controller, Step};
-use crate::error::{check, ParamError};
+use crate::error::{check, check_relative, Param, ParamError};
 use crate::math::sign;
 use crate::real::{cast, Real};
 use crate::surface::Surface;
@@ -97,8 +97,8 @@ impl<F: Real> Twisting<F> {
     /// Validates r₁ > r₂ > 0 and U > 0.
     pub fn new(p: TwistingParams<F>) -> Result<Self, ParamError> {
         check_amplitude(p.amplitude)?;
-        check("r2", p.r2, "(0, r1)", |v| v > F::ZERO)?;
-        check("r1", p.r1, "(r2, inf)", |v| v > p.r2)?;
+        check(Param::R2, p.r2, "(0, r1)", |v| v > F::ZERO)?;
+        check_relative(Param::R1, p.r1, "(r2, inf)", Param::R2, p.r2, |v| v > p.r2)?;
         Ok(Self { p })
     }
 
@@ -188,9 +188,9 @@ impl<F: Real> SuperTwisting<F> {
         check_amplitude(p.amplitude)?;
         // the slope first: the gain rules divide by it
         let surface = Surface::linear(p.slope)?;
-        check("k1", p.k1, "(0, inf)", |v| v > F::ZERO)?;
-        check("k2", p.k2, "(0, inf)", |v| v > F::ZERO)?;
-        let rate = check("rate", p.rate, "(0, inf)", |v| v > F::ZERO)?;
+        check(Param::K1, p.k1, "(0, inf)", |v| v > F::ZERO)?;
+        check(Param::K2, p.k2, "(0, inf)", |v| v > F::ZERO)?;
+        let rate = check(Param::Rate, p.rate, "(0, inf)", |v| v > F::ZERO)?;
         Ok(Self {
             surface,
             p,
@@ -355,10 +355,10 @@ impl<F: Real> Pid<F> {
     /// Validates the gains and rate.
     pub fn new(p: PidParams<F>) -> Result<Self, ParamError> {
         check_amplitude(p.amplitude)?;
-        check("kp", p.kp, "[0, inf)", |v| v >= F::ZERO)?;
-        check("kd", p.kd, "[0, inf)", |v| v >= F::ZERO)?;
-        check("ki", p.ki, "[0, inf)", |v| v >= F::ZERO)?;
-        let rate = check("rate", p.rate, "(0, inf)", |v| v > F::ZERO)?;
+        check(Param::Kp, p.kp, "[0, inf)", |v| v >= F::ZERO)?;
+        check(Param::Kd, p.kd, "[0, inf)", |v| v >= F::ZERO)?;
+        check(Param::Ki, p.ki, "[0, inf)", |v| v >= F::ZERO)?;
+        let rate = check(Param::Rate, p.rate, "(0, inf)", |v| v > F::ZERO)?;
         Ok(Self {
             p,
             ts: F::ONE / rate,

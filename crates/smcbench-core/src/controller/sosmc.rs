@@ -8,7 +8,7 @@
 
 use super::{check_amplitude, Branch, Controller, Extremum, Step};
 use crate::detector::DetectorKind;
-use crate::error::{check, ParamError};
+use crate::error::{check, Param, ParamError};
 use crate::math::sign;
 use crate::real::{cast, Real};
 use crate::surface::Surface;
@@ -69,10 +69,10 @@ impl<F: Real> Sosmc<F> {
     pub fn new(params: SosmcParams<F>, surface: Surface<F>) -> Result<Self, ParamError> {
         Ok(Self {
             u: check_amplitude(params.amplitude)?,
-            beta: check("beta", params.beta, "[0, 1)", |v| {
+            beta: check(Param::Beta, params.beta, "[0, 1)", |v| {
                 (F::ZERO..F::ONE).contains(&v)
             })?,
-            gamma: check("gamma", params.gamma, "[1, inf)", |v| v >= F::ONE)?,
+            gamma: check(Param::Gamma, params.gamma, "[1, inf)", |v| v >= F::ONE)?,
             surface,
             extremum: Extremum::new(params.detector, params.init_phase)?,
         })
@@ -172,7 +172,7 @@ mod tests {
             Surface::Position,
         )
         .unwrap_err();
-        assert_eq!((e.param, e.allowed), ("beta", "[0, 1)"));
+        assert_eq!((e.param.name(), e.allowed()), ("beta", "[0, 1)"));
         let e = Sosmc::new(
             SosmcParams {
                 gamma: 0.5,

@@ -11,6 +11,9 @@ pub fn run(a: ConfigArgs) -> Result<()> {
     if s.scenario.is_none() && s.overrides.is_empty() && s.seed.is_none() {
         super::print_out(smcbench_sim::DEFAULT_SCENARIO)
     } else {
-        super::print_out(&super::load_scenario(s)?.to_annotated_toml())
+        // the printed scenario is for any controller: every built-in one must build from it
+        let v = super::load_scenario(s)?;
+        v.check_every_loop()?;
+        super::print_out(&v.to_annotated_toml())
     }
 }
