@@ -92,6 +92,16 @@ pub fn write_atomic(target: &Path, bytes: &[u8]) -> Result<()> {
 
 /// Creates the output directory (and parents).
 pub fn ensure_dir(dir: &Path) -> Result<()> {
+    // `--out` naming a file (or a path through one): say so, not the OS's "File exists"
+    if let Some(file) = dir.ancestors().find(|a| a.exists() && !a.is_dir()) {
+        return Err(Error::io(
+            dir,
+            format!(
+                "cannot create the output directory: {} exists and is not a directory",
+                file.display()
+            ),
+        ));
+    }
     fs::create_dir_all(dir)
         .map_err(|e| Error::io(dir, format!("cannot create the output directory: {e}")))
 }
@@ -257,6 +267,23 @@ impl Drop for Staged {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn an_out_that_is_a_file_is_named_as_not_a_directory() {
+        let d = tempfile::tempdir().unwrap();
+        let f = d.path().join("f");
+        fs::write(&f, b"x").unwrap();
+        for out in [f.clone(), f.join("sub")] {
+            let e = ensure_dir(&out).unwrap_err().to_string();
+            assert!(
+                e.contains(&format!("{} exists and is not a directory", f.display())),
+                "{e}"
+            );
+            assert!(!e.contains("File exists"), "{e}");
+        }
+        assert!(ensure_dir(&d.path().join("new/dir")).is_ok());
+    }
+
     use super::*;
 
     #[test]

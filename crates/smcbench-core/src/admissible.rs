@@ -112,6 +112,18 @@ mod tests {
     const R: f64 = 1.0 / 2.624;
 
     #[test]
+    fn messages_write_numbers_compactly() {
+        // `design --ratio 1e-300 --beta1 0 --beta2 -1e-300` printed a 683-character sum
+        let e = admissible(0.0, -1e-300, 1e-300).unwrap_err();
+        let m = std::format!("{e}");
+        assert!(m.len() < 100, "{m}");
+        assert!(m.contains("beta1 + beta2 = -1e-300"), "{m}");
+        // the tuner's D/U = 30487804878.04878
+        let m = std::format!("{}", admissible(0.85, 0.1, 1.0 / 3.28e-11).unwrap_err());
+        assert!(m.contains("D/U = 3.049e10"), "{m}");
+    }
+
+    #[test]
     fn paper_pair_is_admissible() {
         assert_eq!(admissible(0.85, 0.1, R), Ok(()));
     }

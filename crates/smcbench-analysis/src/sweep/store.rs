@@ -434,14 +434,10 @@ pub fn run_sweep(def: &SweepDef, dir: &Path, opts: &SweepOptions<'_>) -> Result<
                 .map_err(|e| Error::input(format!("{}: {e}", mpath.display())))?;
         let new = serde_json::to_value(&manifest).map_err(|e| Error::Failed(e.to_string()))?;
         if old != new {
-            let differs: Vec<&str> = ["version", "sweep", "shard", "seeds", "controller"]
-                .into_iter()
-                .filter(|k| old.get(k) != new.get(k))
-                .collect();
             return Err(Error::input(format!(
-                "--resume: {} describes another sweep ({} differ)",
+                "--resume: {} describes another sweep ({})",
                 mpath.display(),
-                differs.join(", ")
+                manifest_differences(&old, &new)
             )));
         }
     } else {
@@ -863,4 +859,59 @@ pub fn merge(dirs: &[impl AsRef<Path>], out: &Path) -> Result<MergeReport> {
         manifest: merged,
         cells,
     })
+}
+
+/// What differs between two manifests, for a message: the top-level keys whose values differ
+/// (in either, so a key only one has is named), never an empty list.
+fn manifest_differences(old: &serde_json::Value, new: &serde_json::Value) -> String {
+    let keys = |v: &serde_json::Value| -> Vec<String> {
+        v.as_object()
+            .map(|o| o.keys().cloned().collect())
+            .unwrap_or_default()
+    };
+    let mut all = keys(old);
+    all.extend(keys(new));
+    all.sort();
+    all.dedup();
+    let differs: Vec<String> = all
+        .into_iter()
+        .filter(|k| old.get(k) != new.get(k))
+        .collect();
+    match differs.len() {
+        0 => "its manifest is not a JSON object like this sweep's".into(),
+        1 => format!("{} differs", differs[0]),
+        _ => format!("{} differ", differs.join(", ")),
+    }
+}
+
+#[cfg(test)]
+mod manifest_tests {
+    use super::manifest_differences;
+    use serde_json::json;
+
+    #[test]
+    fn the_differences_are_never_an_empty_list() {
+        let new = json!({"version": 1, "sweep": "a", "metrics": ["e"]});
+        // a key outside the usual five, and a key only one manifest has
+        assert_eq!(
+            manifest_differences(&json!({"version": 1, "sweep": "a", "metrics": ["j"]}), &new),
+            "metrics differs"
+        );
+        assert_eq!(
+            manifest_differences(&json!({"version": 1, "sweep": "a"}), &new),
+            "metrics differs"
+        );
+        assert_eq!(
+            manifest_differences(&json!({"version": 2, "sweep": "b", "metrics": ["e"]}), &new),
+            "sweep, version differ"
+        );
+        assert_eq!(
+            manifest_differences(&json!([1]), &new),
+            "metrics, sweep, version differ"
+        );
+        assert_eq!(
+            manifest_differences(&json!([1]), &json!(2)),
+            "its manifest is not a JSON object like this sweep's"
+        );
+    }
 }
