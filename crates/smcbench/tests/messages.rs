@@ -1,0 +1,84 @@
+//! Messages blame the key the user set (issue 22, class 8), end to end through the CLI: the
+//! mechanism is tested in-process in `smcbench-sim` (scenario tests); these pin what a user
+//! reads.
+
+mod common;
+
+use common::*;
+
+#[test]
+fn a_twisting_key_is_blamed_for_twisting_and_does_not_block_es_sosmc() {
+    let dir = tempfile::tempdir().unwrap();
+    let short = [
+        "--set",
+        "duration=0.05",
+        "--set",
+        "metrics.steady_from=0.01",
+    ];
+    let mut args = vec![
+        "run",
+        "--controller",
+        "twisting",
+        "--set",
+        "controller.r2=1",
+    ];
+    args.extend(short);
+    let o = run_in(dir.path(), &args);
+    assert_bad_input(
+        &o,
+        &["--set: controller.r2 = 1 makes the derived controller.r1 = 0.5333"],
+    );
+    assert!(!stderr(&o).contains("line"), "{}", stderr(&o));
+    let mut args = vec![
+        "run",
+        "--controller",
+        "es-sosmc",
+        "--set",
+        "controller.r2=1",
+    ];
+    args.extend(short);
+    let o = run_in(dir.path(), &args);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn design_numbers_are_compact_and_flags_are_spelled_as_clap_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = run_in(
+        dir.path(),
+        &[
+            "design", "--ratio", "1e-300", "--beta1", "0", "--beta2", "-1e-300",
+        ],
+    );
+    let out = stdout(&o);
+    assert!(out.lines().all(|l| l.len() < 120), "{out}");
+    assert!(out.contains("beta1 + beta2 = -1e-300"), "{out}");
+    let o = run_in(
+        dir.path(),
+        &["design", "--ratio", "0.3", "--jhat-max", "-1"],
+    );
+    assert_bad_input(&o, &["--jhat-max = -1"]);
+    assert!(!stderr(&o).contains("jhat_max"), "{}", stderr(&o));
+}
+
+#[test]
+fn an_out_that_is_a_file_is_not_a_directory() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("f"), "x").unwrap();
+    let o = run_in(
+        dir.path(),
+        &[
+            "run",
+            "--set",
+            "duration=0.05",
+            "--set",
+            "metrics.steady_from=0.01",
+            "--out",
+            "f",
+        ],
+    );
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(e.contains("f exists and is not a directory"), "{e}");
+    assert!(!e.contains("File exists"), "{e}");
+}
