@@ -24,7 +24,15 @@ from typing import Any, Callable, Dict, Iterable, Mapping, Optional, Sequence, T
 import numpy as _np
 
 from . import _smcbench
-from ._smcbench import Controller, Scenario, chatter, controllers, design, metric_info
+from ._smcbench import (
+    Controller,
+    Scenario,
+    ScenarioError,
+    chatter,
+    controllers,
+    design,
+    metric_info,
+)
 
 __version__ = _smcbench.__version__
 
@@ -33,6 +41,7 @@ TRACE_COLUMNS = tuple(_smcbench.TRACE_COLUMNS)
 
 __all__ = [
     "Scenario",
+    "ScenarioError",
     "Run",
     "Rows",
     "Controller",
