@@ -14,6 +14,7 @@ pub mod evaluate;
 pub mod findings;
 pub mod fmt;
 pub mod harmonic;
+pub mod invocation;
 pub mod output;
 pub mod progress;
 pub mod rig;

@@ -488,6 +488,58 @@ fn merge_json(base: &mut serde_json::Value, over: serde_json::Value) {
     }
 }
 
+/// The scenario object of a JSON artifact `v` (see [`Scenario::from_json`]): a run summary
+/// (`controller` a string), a compare summary (`controllers`), a sweep manifest
+/// (`sweep.scenario`), or `v` itself (a scenario object). An artifact whose controller is
+/// custom (`"custom": true`, a manifest's `controller`, or a name that is not a built-in kind)
+/// is refused: its scenario does not say which controller ran.
+fn artifact_scenario(
+    mut v: serde_json::Value,
+    origin: &str,
+) -> Result<serde_json::Value, ScenarioError> {
+    use serde_json::Value;
+    let refuse = |name: &str, kind: Option<&Value>| {
+        let kind = kind
+            .and_then(Value::as_str)
+            .map(|k| format!(" (its scenario's controller.kind = {k} is not the controller that ran)"))
+            .unwrap_or_default();
+        ScenarioError::Parse {
+            origin: origin.into(),
+            line: None,
+            message: format!(
+                "made by the custom controller '{}' (from Python or the library); it cannot be rerun from the CLI{kind}",
+                Esc(name)
+            ),
+        }
+    };
+    let builtin = |n: &str| ControllerKind::parse(n).is_some();
+    let is_manifest = v.get("sweep").and_then(|s| s.get("scenario")).is_some()
+        && v.get("scenario").is_none();
+    if is_manifest {
+        let inner = v["sweep"]["scenario"].take();
+        if let Some(name) = v.get("controller").and_then(Value::as_str) {
+            return Err(refuse(name, inner.pointer("/controller/kind")));
+        }
+        return Ok(inner);
+    }
+    let Some(inner) = v.get_mut("scenario").map(Value::take) else {
+        return Ok(v);
+    };
+    let kind = inner.pointer("/controller/kind");
+    if let Some(name) = v.get("controller").and_then(Value::as_str) {
+        if v.get("custom").and_then(Value::as_bool) == Some(true) || !builtin(name) {
+            return Err(refuse(name, kind));
+        }
+    }
+    if let Some(list) = v.get("controllers").and_then(Value::as_array) {
+        let custom = list.iter().filter_map(Value::as_str).find(|n| !builtin(n));
+        if let Some(name) = custom {
+            return Err(refuse(name, None));
+        }
+    }
+    Ok(inner)
+}
+
 /// The largest scenario file read (1 MiB); the default is 4 KiB.
 pub const MAX_FILE_BYTES: u64 = 1 << 20;
 
@@ -586,8 +638,10 @@ impl Scenario {
         Self::finish_table(table, origin, &key_lines(text), overrides)
     }
 
-    /// Parses JSON text: a scenario object, or a summary (`run --json`, `compare --json`)
-    /// whose `scenario` object is taken; absent keys take the paper's defaults.
+    /// Parses JSON text: a scenario object, a summary (`run --json`, `compare --json`)
+    /// whose `scenario` object is taken, or a sweep's `manifest.json` whose `sweep.scenario`
+    /// is taken; absent keys take the paper's defaults. A summary or manifest made by a custom
+    /// controller is refused in one line (its `controller.kind` is not what ran).
     pub fn from_json(
         text: &str,
         origin: &str,
@@ -606,9 +660,7 @@ impl Scenario {
                 message: "expected a JSON object (a scenario or a summary)".into(),
             });
         }
-        if let Some(inner) = v.get_mut("scenario").map(serde_json::Value::take) {
-            v = inner;
-        }
+        v = artifact_scenario(v, origin)?;
         let mut base =
             serde_json::to_value(Self::paper_default()).map_err(|e| ScenarioError::Parse {
                 origin: origin.into(),

@@ -69,6 +69,12 @@ pub struct RunSummary {
     pub invalid_samples: u64,
     /// Largest |ẋ| \[m/s\].
     pub speed_max: f64,
+    /// `true` for a custom controller's run (Python's, or a library `CustomController`):
+    /// its scenario's `controller.kind` is not the controller that ran, so the file cannot be
+    /// rerun from the CLI and loading it as a scenario is refused. Absent (not serialized)
+    /// for a built-in controller.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub custom: bool,
     /// The tool version that made the run.
     pub version: String,
     /// The whole scenario (with the seed), so that the run can be reproduced from this file.
@@ -126,10 +132,15 @@ impl RunSummary {
             sigma_m_updates: m.sigma_m_updates,
             invalid_samples: m.invalid_samples,
             speed_max: m.speed_max,
+            custom: kind.is_none(),
             version: env!("CARGO_PKG_VERSION").into(),
             scenario,
         }
     }
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 impl RunSummary {

@@ -140,9 +140,10 @@ pub struct CompareArgs {
     /// The scenario.
     #[command(flatten)]
     pub scenario: ScenarioArgs,
-    /// Repeat over N seeds (seed, seed+1, …) in parallel and report statistics.
-    #[arg(long, default_value_t = 1)]
-    pub seeds: u64,
+    /// Repeat over N seeds (seed, seed+1, …) in parallel and report statistics [default: 1,
+    /// or the seed count a compare summary given as --scenario records].
+    #[arg(long)]
+    pub seeds: Option<u64>,
     /// Output directory for summary.json, traces, figures and report.html.
     #[arg(long, value_name = "DIR", default_value = "smcbench-out")]
     pub out: PathBuf,
@@ -150,16 +151,17 @@ pub struct CompareArgs {
     #[arg(long)]
     pub json: bool,
     /// Skip the robustness variants of the report (noise off, load, 100 Hz filter).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "robustness")]
     pub no_robustness: bool,
-    /// Controllers to compare, comma-separated (the findings need tsm and es-sosmc).
-    #[arg(
-        long,
-        value_enum,
-        default_value = "tsm,es-sosmc",
-        value_delimiter = ','
-    )]
-    pub controllers: Vec<ControllerArg>,
+    /// Run the robustness variants even when the compare summary given as --scenario was made
+    /// without them (they run by default otherwise).
+    #[arg(long)]
+    pub robustness: bool,
+    /// Controllers to compare, comma-separated (the findings need tsm and es-sosmc)
+    /// [default: tsm,es-sosmc, or the controllers a compare summary given as --scenario
+    /// records].
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub controllers: Option<Vec<ControllerArg>>,
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -230,12 +232,15 @@ pub struct SweepArgs {
     /// The base scenario.
     #[command(flatten)]
     pub scenario: ScenarioArgs,
-    /// A swept key: `key=start:stop:n` or `key=v1,v2,…` (repeatable; the first varies slowest).
-    #[arg(long = "param", value_name = "KEY=SPEC", required = true)]
+    /// A swept key: `key=start:stop:n` or `key=v1,v2,…` (repeatable; the first varies
+    /// slowest). Required unless --scenario is a sweep's manifest.json, whose grid is then
+    /// rerun (given --param replace the recorded grid).
+    #[arg(long = "param", value_name = "KEY=SPEC")]
     pub params: Vec<String>,
-    /// Seeds per cell: seed, seed+1, …
-    #[arg(long, default_value_t = 1)]
-    pub seeds: u64,
+    /// Seeds per cell: seed, seed+1, … [default: 1, or the count a manifest.json given as
+    /// --scenario records]
+    #[arg(long)]
+    pub seeds: Option<u64>,
     /// Output directory: manifest.json, results.csv, cells.csv and heat maps.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,

@@ -4,7 +4,7 @@
 use smcbench_analysis::compare::{compare, CompareOptions, CompareSummary};
 use smcbench_analysis::fmt::{num, opt};
 use smcbench_analysis::Contender;
-use smcbench_sim::METRICS;
+use smcbench_sim::{ControllerKind, METRICS};
 
 use crate::cli::CompareArgs;
 use crate::error::Result;
@@ -166,13 +166,29 @@ fn statistics(summary: &CompareSummary, width: usize) -> String {
 
 /// Runs the command.
 pub fn run(a: CompareArgs) -> Result<()> {
-    let scenario = super::load_scenario(&a.scenario)?;
-    let contenders: Vec<Contender> = a.controllers.iter().map(|c| c.0.into()).collect();
+    // a compare summary as --scenario reruns what it records (controllers, seed count,
+    // robustness); a flag given explicitly overrides it, anything unrecorded takes the default
+    let inv = super::load_invocation(&a.scenario)?;
+    let scenario = inv.scenario;
+    let kinds: Vec<ControllerKind> = match (&a.controllers, inv.controllers) {
+        (Some(list), _) => list.iter().map(|c| c.0).collect(),
+        (None, Some(recorded)) => recorded,
+        (None, None) => vec![ControllerKind::Tsm, ControllerKind::EsSosmc],
+    };
+    let contenders: Vec<Contender> = kinds.into_iter().map(Contender::from).collect();
+    let seeds = a.seeds.or(inv.seeds).unwrap_or(1);
+    let robustness = if a.no_robustness {
+        false
+    } else if a.robustness {
+        true
+    } else {
+        inv.robustness.unwrap_or(true)
+    };
     let bar = super::progress_bar("{msg} [{bar:40}] {pos}/{len} seeds, {rate}, eta {eta}");
     let drive = super::drive(&bar);
     let opts = CompareOptions {
-        seeds: a.seeds,
-        robustness: !a.no_robustness,
+        seeds,
+        robustness,
         traces: true,
         threads: a.threads,
         progress: Some(&drive),

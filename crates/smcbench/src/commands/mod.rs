@@ -16,6 +16,7 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressState, ProgressStyle};
+use smcbench_analysis::invocation::Invocation;
 use smcbench_sim::{Scenario, ValidScenario};
 
 use crate::cli::{Cli, Command, ScenarioArgs};
@@ -52,6 +53,26 @@ pub fn load_scenario(args: &ScenarioArgs) -> Result<ValidScenario> {
         s.set_seed(seed);
     }
     Ok(s)
+}
+
+/// The invocation of `--scenario` (any artifact the tool writes, or a scenario file; the
+/// embedded default when absent) with `--set` and `--seed` applied: the one loader of every
+/// rerun. A file written by another version gets a warning on stderr.
+pub fn load_invocation(args: &ScenarioArgs) -> Result<Invocation> {
+    let mut inv = match &args.scenario {
+        Some(path) => {
+            let inv = Invocation::load(path, &args.overrides)?;
+            if let Some(w) = inv.version_warning(&path.display().to_string()) {
+                eprintln!("smcbench: warning: {w}");
+            }
+            inv
+        }
+        None => Invocation::of_scenario(load_scenario(args)?),
+    };
+    if let Some(seed) = args.seed {
+        inv.scenario.set_seed(seed);
+    }
+    Ok(inv)
 }
 
 /// Writes `text` to stdout as is: every command's output goes through here (never

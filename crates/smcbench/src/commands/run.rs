@@ -88,7 +88,7 @@ pub fn render_summary(r: &RunSummary, width: usize) -> String {
 
 /// Runs the command.
 pub fn run(a: RunArgs) -> Result<()> {
-    let mut scenario = super::load_scenario(&a.scenario)?;
+    let mut scenario = super::load_invocation(&a.scenario)?.scenario;
     if let Some(c) = a.controller {
         scenario.set_controller(c.0);
     }

@@ -4,18 +4,32 @@
 use smcbench_analysis::sweep::{merge as merge_dirs, run_sweep, Param, SweepDef, SweepOptions};
 
 use crate::cli::{MergeArgs, SweepArgs};
-use crate::error::Result;
+use crate::error::{CliError, Result};
 use crate::table::count;
 
 /// Runs the command.
 pub fn run(a: SweepArgs) -> Result<()> {
-    let scenario = super::load_scenario(&a.scenario)?;
-    let params = a
-        .params
-        .iter()
-        .map(|p| Param::parse(p))
-        .collect::<std::result::Result<Vec<_>, _>>()?;
-    let def = SweepDef::new(&scenario, params, a.seeds)?;
+    // a manifest.json as --scenario reruns its grid and seed count; --param and --seeds
+    // given explicitly replace them
+    let inv = super::load_invocation(&a.scenario)?;
+    let recorded = inv.sweep.map(|(def, _)| def);
+    let params = if a.params.is_empty() {
+        match &recorded {
+            Some(def) => def.params.clone(),
+            None => {
+                return Err(CliError::bad(
+                    "--param: name at least one swept key (key=start:stop:n or key=v1,v2,...), or give a sweep's manifest.json as --scenario",
+                ))
+            }
+        }
+    } else {
+        a.params
+            .iter()
+            .map(|p| Param::parse(p))
+            .collect::<std::result::Result<Vec<_>, _>>()?
+    };
+    let seeds = a.seeds.or(recorded.map(|d| d.seeds)).unwrap_or(1);
+    let def = SweepDef::new(&inv.scenario, params, seeds)?;
     let bar = super::progress_bar("sweep [{bar:40}] {pos}/{len} runs, {rate}, eta {eta}");
     let drive = super::drive(&bar);
     let report = run_sweep(
