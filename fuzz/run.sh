@@ -9,7 +9,8 @@
 # Targets (fuzz/fuzz_targets/): scenario (TOML + --set), scenario_json (summary.json as a
 # scenario), param (--param specs and the grid), sweep_store (results.csv beside a manifest
 # through finalize and merge), manifest (manifest.json through resume and merge), rig_log
-# (experiment logs with --columns/--scale through replay).
+# (experiment logs with --columns/--scale through replay), roundtrip (a scenario TOML written
+# out as every artifact kind and loaded back through the one rerun loader, Invocation).
 # The committed seeds are in fuzz/corpus/TARGET; what the run adds goes to a temporary
 # directory (FUZZ_WORK, default a new one), so the checkout stays clean. A crash stops the
 # run with the input saved under FUZZ_WORK/artifacts/TARGET/ and exit 1.
@@ -20,7 +21,7 @@ secs="${1:-25}"
 shift || true
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
-    targets=(scenario scenario_json param sweep_store manifest rig_log)
+    targets=(scenario scenario_json param sweep_store manifest rig_log roundtrip)
 fi
 work="${FUZZ_WORK:-$(mktemp -d -t smcbench-fuzz.XXXXXX)}"
 host="$(rustc -vV | sed -n 's/^host: //p')"

@@ -233,7 +233,9 @@ impl Invocation {
                     ControllerKind::parse(n).ok_or_else(|| {
                         refuse(
                             origin,
-                            format!("controller '{n}' is not built in; it cannot be rerun from the CLI"),
+                            format!(
+                                "controller '{n}' is not built in; it cannot be rerun from the CLI"
+                            ),
                         )
                     })
                 })
@@ -255,7 +257,9 @@ impl Invocation {
                     ),
                 ));
             });
-        } else if v.get("controller").is_some_and(serde_json::Value::is_string)
+        } else if v
+            .get("controller")
+            .is_some_and(serde_json::Value::is_string)
             && v.get("scenario").is_some()
         {
             let r: RunRecord = serde_json::from_value(v).map_err(bad)?;

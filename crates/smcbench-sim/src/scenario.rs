@@ -501,7 +501,9 @@ fn artifact_scenario(
     let refuse = |name: &str, kind: Option<&Value>| {
         let kind = kind
             .and_then(Value::as_str)
-            .map(|k| format!(" (its scenario's controller.kind = {k} is not the controller that ran)"))
+            .map(|k| {
+                format!(" (its scenario's controller.kind = {k} is not the controller that ran)")
+            })
             .unwrap_or_default();
         ScenarioError::Parse {
             origin: origin.into(),
@@ -513,8 +515,8 @@ fn artifact_scenario(
         }
     };
     let builtin = |n: &str| ControllerKind::parse(n).is_some();
-    let is_manifest = v.get("sweep").and_then(|s| s.get("scenario")).is_some()
-        && v.get("scenario").is_none();
+    let is_manifest =
+        v.get("sweep").and_then(|s| s.get("scenario")).is_some() && v.get("scenario").is_none();
     if is_manifest {
         let inner = v["sweep"]["scenario"].take();
         if let Some(name) = v.get("controller").and_then(Value::as_str) {
