@@ -16,7 +16,7 @@
 //! use smcbench_analysis::invocation::{Invocation, Recorded};
 //! use smcbench_sim::{ControllerKind, Scenario};
 //!
-//! let s = Scenario::from_toml("duration = 0.2", "s.toml", &[])?;
+//! let s = Scenario::from_toml("duration = 0.3\n[metrics]\nsteady_from = 0.2", "s.toml", &[])?;
 //! let controllers = [ControllerKind::Tsm.into(), ControllerKind::EsSosmc.into()];
 //! let opts = CompareOptions { seeds: 2, robustness: false, traces: false, ..Default::default() };
 //! let c = compare(&s, &controllers, &opts)?;
