@@ -118,7 +118,8 @@ pub struct Invocation {
 /// The fields of a compare summary that say what ran (the rest is results).
 #[derive(Deserialize)]
 struct CompareRecord {
-    version: String,
+    #[serde(default)]
+    version: Option<String>,
     seed: u64,
     seeds: Vec<u64>,
     controllers: Vec<String>,
@@ -132,7 +133,8 @@ struct VariantRecord {
 
 #[derive(Deserialize)]
 struct RunRecord {
-    version: String,
+    #[serde(default)]
+    version: Option<String>,
 }
 
 fn refuse(origin: &str, what: String) -> Error {
@@ -202,7 +204,7 @@ impl Invocation {
         } else if v.get("controllers").is_some() && v.get("scenario").is_some() {
             let c: CompareRecord = serde_json::from_value(v).map_err(bad)?;
             inv.recorded = Recorded::CompareSummary;
-            inv.version = Some(c.version);
+            inv.version = c.version;
             let n = c.seeds.len() as u64;
             let consecutive = c.seeds.first() == Some(&c.seed)
                 && c.seeds
@@ -264,7 +266,7 @@ impl Invocation {
         {
             let r: RunRecord = serde_json::from_value(v).map_err(bad)?;
             inv.recorded = Recorded::RunSummary;
-            inv.version = Some(r.version);
+            inv.version = r.version;
         }
         Ok(inv)
     }
