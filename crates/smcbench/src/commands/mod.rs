@@ -16,6 +16,7 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressState, ProgressStyle};
+use smcbench_analysis::invocation::Invocation;
 use smcbench_analysis::output::OutputDir;
 use smcbench_sim::{Scenario, ValidScenario};
 
@@ -84,6 +85,26 @@ pub fn finish_output(out: OutputDir) -> Result<()> {
         ));
     }
     Ok(())
+}
+
+/// The invocation of `--scenario` (any artifact the tool writes, or a scenario file; the
+/// embedded default when absent) with `--set` and `--seed` applied: the one loader of every
+/// rerun. A file written by another version gets a warning on stderr.
+pub fn load_invocation(args: &ScenarioArgs) -> Result<Invocation> {
+    let mut inv = match &args.scenario {
+        Some(path) => {
+            let inv = Invocation::load(path, &args.overrides)?;
+            if let Some(w) = inv.version_warning(&path.display().to_string()) {
+                print_err(&format!("smcbench: warning: {w}"));
+            }
+            inv
+        }
+        None => Invocation::of_scenario(load_scenario(args)?),
+    };
+    if let Some(seed) = args.seed {
+        inv.scenario.set_seed(seed);
+    }
+    Ok(inv)
 }
 
 /// Writes `text` to stdout, its control characters but newline and tab escaped

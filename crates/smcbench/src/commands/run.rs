@@ -92,7 +92,7 @@ pub fn run(a: RunArgs) -> Result<()> {
         Some(dir) => Some(super::output_dir(dir, FILES, &a.scenario.scenario)?),
         None => None,
     };
-    let mut scenario = super::load_scenario(&a.scenario)?;
+    let mut scenario = super::load_invocation(&a.scenario)?.scenario;
     if let Some(c) = a.controller {
         scenario.set_controller(c.0);
     }
