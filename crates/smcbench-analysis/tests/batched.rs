@@ -60,6 +60,7 @@ fn sweep_rows_equal_single_runs() {
         assert_eq!(row.fields(), alone.fields(), "item {id}");
         refused += !row.error.is_empty() as u32;
     }
-    // β₂ = 0.95 > β₁ = 0.85 is refused by validation whatever the kind: 3 cells of 11 seeds
-    assert_eq!(refused, 33);
+    // β₂ = 0.95 > β₁ = 0.85 is refused where it is used: the es-sosmc cell of 11 seeds (only
+    // the controller that runs is built, so tsm and twisting run with any β₂)
+    assert_eq!(refused, 11);
 }

@@ -79,6 +79,6 @@ fn an_out_that_is_a_file_is_not_a_directory() {
     );
     assert!(!o.status.success());
     let e = stderr(&o);
-    assert!(e.contains("f exists and is not a directory"), "{e}");
+    assert!(e.contains("f: is a regular file, not a directory"), "{e}");
     assert!(!e.contains("File exists"), "{e}");
 }
