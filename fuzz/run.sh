@@ -31,8 +31,17 @@ export RUSTFLAGS="-Cpasses=sancov-module -Cllvm-args=-sanitizer-coverage-level=4
 -Cllvm-args=-sanitizer-coverage-inline-8bit-counters -Cllvm-args=-sanitizer-coverage-pc-table \
 -Cllvm-args=-sanitizer-coverage-trace-compares --cfg fuzzing -Cdebug-assertions -Coverflow-checks"
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$here/target}"
+build_status=0
 timeout 1200 cargo build --release --locked --manifest-path "$here/Cargo.toml" --target "$host" \
-    $(printf -- '--bin %s ' "${targets[@]}")
+    $(printf -- '--bin %s ' "${targets[@]}") || build_status=$?
+if [ "$build_status" -ne 0 ]; then
+    if [ "$build_status" -eq 124 ]; then
+        echo "fuzz: building the targets took over 1200 s; stopped" >&2
+    else
+        echo "fuzz: building the targets failed (exit $build_status)" >&2
+    fi
+    exit 1
+fi
 
 for t in "${targets[@]}"; do
     mkdir -p "$work/corpus/$t" "$work/artifacts/$t"
