@@ -1,4 +1,4 @@
-//! `smcbench identify`: measured logs through the library's [`identify()`]; this module parses
+//! `smcbench identify`: measured logs through the library's [`identify_with_progress()`]; this module parses
 //! the flags, prints the parameter table and writes the files.
 
 use smcbench_analysis::fmt::{num, opt};
