@@ -378,6 +378,18 @@ mod tests {
         }
     }
 
+    /// The measured logs of a TSM and an ES-SOSMC run of `s`, seed 1.
+    fn tsm_and_es_sosmc_logs(s: &ValidScenario) -> Vec<Log> {
+        [ControllerKind::Tsm, ControllerKind::EsSosmc]
+            .iter()
+            .map(|&k| {
+                let mut trace = Vec::new();
+                Engine::new(s, k).unwrap().run(1, &mut trace);
+                log_of(&trace, false)
+            })
+            .collect()
+    }
+
     fn kinds(r: &Replay) -> Vec<Vec<crate::rig::WarningKind>> {
         r.logs
             .iter()
@@ -392,14 +404,7 @@ mod tests {
     fn one_glitch_sample_cannot_flip_the_class_and_an_all_zero_log_is_es_sosmc() {
         use crate::rig::WarningKind;
         let s = ValidScenario::paper_default();
-        let logs: Vec<Log> = [ControllerKind::Tsm, ControllerKind::EsSosmc]
-            .iter()
-            .map(|&k| {
-                let mut trace = Vec::new();
-                Engine::new(&s, k).unwrap().run(1, &mut trace);
-                log_of(&trace, false)
-            })
-            .collect();
+        let logs = tsm_and_es_sosmc_logs(&s);
         let clean = replay(logs.clone(), &s, &[]).unwrap();
         assert_eq!(kinds(&clean), vec![vec![], vec![]]);
         let mut glitched = logs.clone();
@@ -461,14 +466,7 @@ mod tests {
     #[test]
     fn findings_need_one_tsm_and_one_es_sosmc_log() {
         let s = ValidScenario::paper_default();
-        let logs: Vec<Log> = [ControllerKind::Tsm, ControllerKind::EsSosmc]
-            .iter()
-            .map(|&k| {
-                let mut trace = Vec::new();
-                Engine::new(&s, k).unwrap().run(1, &mut trace);
-                log_of(&trace, false)
-            })
-            .collect();
+        let logs = tsm_and_es_sosmc_logs(&s);
         let r = replay(logs.clone(), &s, &[]).unwrap();
         assert_eq!(r.findings.as_ref().map(Vec::len), Some(5));
         assert_eq!(r.logs[0].summary.controller, "tsm");
