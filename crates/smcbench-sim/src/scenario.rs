@@ -1032,12 +1032,12 @@ impl Scenario {
         }
     }
 
-    /// Whether `path` (`key` or `section.key`) names a key of the scenario.
-    pub fn has_key(&self, path: &[String]) -> bool {
-        // optional keys (the peers' gains) are absent from the serialized form when unset
+    /// This scenario with every key present in its serialized form: the optional keys (the
+    /// peers' gains) set where unset, and the precision, which is left out at its default, at
+    /// f32.
+    fn with_every_key(&self) -> Scenario {
         let mut full = self.clone();
         let c = &mut full.controller;
-        // and so is the default precision
         c.precision = Precision::F32;
         for k in [
             &mut c.r1,
@@ -1051,7 +1051,12 @@ impl Scenario {
         ] {
             k.get_or_insert(0.0);
         }
-        let Ok(table) = full.table() else {
+        full
+    }
+
+    /// Whether `path` (`key` or `section.key`) names a key of the scenario.
+    pub fn has_key(&self, path: &[String]) -> bool {
+        let Ok(table) = self.with_every_key().table() else {
             return false;
         };
         match path {
@@ -2021,21 +2026,7 @@ mod tests {
 
     /// Every key of a scenario, the peers' optional gains included, as `section.key`.
     fn every_key() -> Vec<String> {
-        let mut s = Scenario::paper_default();
-        let c = &mut s.controller;
-        c.precision = Precision::F32;
-        for k in [
-            &mut c.r1,
-            &mut c.r2,
-            &mut c.k1,
-            &mut c.k2,
-            &mut c.slope,
-            &mut c.kp,
-            &mut c.kd,
-            &mut c.ki,
-        ] {
-            *k = Some(1.0);
-        }
+        let s = Scenario::paper_default().with_every_key();
         let mut keys = Vec::new();
         for (k, v) in s.table().unwrap() {
             match v {
