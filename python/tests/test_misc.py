@@ -51,7 +51,10 @@ def test_set_changes_in_place_and_chains():
     assert s.set("duration", 0.5) is s
     assert s.to_dict()["duration"] == 0.5
     # the steady-state window must start inside the run: [0, duration)
-    with pytest.raises(ValueError, match=r"metrics.steady_from = 0.6 is out of range"):
+    # the key set last (duration) is blamed, and the rule's other key is named with its value
+    with pytest.raises(
+        ValueError, match=r"duration = 0.5 makes metrics.steady_from = 0.6 out of range"
+    ):
         s.validate()
     s.set("metrics.steady_from", 0.3)
     # interdependent keys can be set one after the other: ranges are checked at the run
