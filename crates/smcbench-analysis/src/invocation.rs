@@ -148,10 +148,12 @@ impl Invocation {
         let is_json = path
             .extension()
             .is_some_and(|x| x.eq_ignore_ascii_case("json"));
-        // the scenario loader reads the file (size limit, UTF-8, JSON or TOML) and refuses a
-        // custom controller's artifact; the record is then read from the same text
-        let scenario = Scenario::load(path, overrides)?;
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        // read once (size limit, UTF-8; a FIFO or /dev/stdin works, and a file rewritten
+        // meanwhile cannot give the scenario of one text and the record of another); the
+        // scenario parser refuses a custom controller's artifact, the record is read from the
+        // same text
+        let text = Scenario::read_text(path)?;
+        let scenario = Scenario::parse(&text, path, overrides)?;
         if is_json || text.trim_start().starts_with('{') {
             Self::record(&text, &origin, scenario)
         } else {

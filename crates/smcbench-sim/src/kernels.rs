@@ -189,15 +189,39 @@ mod tests {
 
     #[test]
     fn sincos_within_4e_16_of_libm() {
+        // where the error comes from, each sampled where it is largest: the polynomials over the
+        // whole reduced interval |r| ≤ π/4 (densely), the reduction over the whole range
+        // |θ| ≤ 10⁵ (a stride incommensurate with π), and the quadrant edges k·π/2 and the
+        // octant edges k·π/2 ± π/4 of every k in the range, where the reduction cancels most
+        // and the quadrant select switches (2.6·10⁶ points; a sweep at a fixed 9.2e-4 stride
+        // took 2.2·10⁸ points to cover the same, and 20 s)
         let mut worst: f64 = 0.0;
-        let mut t = -1e5;
-        while t <= 1e5 {
+        let mut check = |t: f64| {
             let (s, c) = sincos(t);
             worst = worst
                 .max((s - libm::sin(t)).abs())
                 .max((c - libm::cos(t)).abs());
-            t += 0.000_917_3;
+        };
+        let quarter = std::f64::consts::FRAC_PI_4;
+        for j in -500_000..=500_000 {
+            check(f64::from(j) * (1.01 * quarter / 500_000.0));
         }
+        let mut t = -1e5;
+        while t <= 1e5 {
+            check(t);
+            t += 0.173_205_080_756_887_72; // √3/10
+        }
+        let half = std::f64::consts::FRAC_PI_2;
+        let k_max = (1e5 / half) as i32;
+        for k in -k_max..=k_max {
+            let edge = f64::from(k) * half;
+            for d in [0.0, 1e-12, -1e-12, 1e-6, -1e-6, quarter, -quarter] {
+                check(edge + d);
+                check(f64::from_bits((edge + d).to_bits() + 1));
+            }
+        }
+        check(-1e5);
+        check(1e5);
         assert!(worst < 4e-16, "max absolute deviation {worst:e}");
         assert_eq!(sincos(0.0), (0.0, 1.0));
         assert!(sin(f64::NAN).is_nan() && sin(f64::INFINITY).is_nan());

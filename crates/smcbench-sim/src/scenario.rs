@@ -832,6 +832,13 @@ impl Scenario {
     /// paper's defaults for every absent key), or JSON (`*.json`: a run's or compare's
     /// `summary.json`, whose `scenario` object is taken, or a scenario object itself).
     pub fn load(path: &Path, overrides: &[String]) -> Result<ValidScenario, ScenarioError> {
+        let text = Self::read_text(path)?;
+        Self::parse(&text, path, overrides)
+    }
+
+    /// Reads a scenario file's text, once (a FIFO or `/dev/stdin` works): at most
+    /// `MAX_FILE_BYTES`, UTF-8.
+    pub fn read_text(path: &Path) -> Result<String, ScenarioError> {
         use std::io::Read;
         let io = |e: std::io::Error| ScenarioError::Io {
             path: path.display().to_string(),
@@ -848,19 +855,29 @@ impl Scenario {
                 message: format!("larger than {MAX_FILE_BYTES} bytes; not a scenario"),
             });
         }
-        let text = String::from_utf8(bytes).map_err(|e| ScenarioError::Io {
+        String::from_utf8(bytes).map_err(|e| ScenarioError::Io {
             path: path.display().to_string(),
             message: format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to()),
-        })?;
+        })
+    }
+
+    /// Parses the text of scenario file `path` (read by [`Scenario::read_text`]) as
+    /// [`Scenario::load`] does: JSON when the name ends in `.json` or the text is an object,
+    /// TOML otherwise.
+    pub fn parse(
+        text: &str,
+        path: &Path,
+        overrides: &[String],
+    ) -> Result<ValidScenario, ScenarioError> {
         let origin = path.display().to_string();
         let is_json = path
             .extension()
             .is_some_and(|x| x.eq_ignore_ascii_case("json"))
             || text.trim_start().starts_with('{');
         if is_json {
-            Self::from_json(&text, &origin, overrides)
+            Self::from_json(text, &origin, overrides)
         } else {
-            Self::from_toml(&text, &origin, overrides)
+            Self::from_toml(text, &origin, overrides)
         }
     }
 

@@ -1,174 +1,11 @@
-//! `identify` on synthetic experiments with known truth.
+//! `identify` on synthetic experiments with known truth (`synthetic`) and on the README's
+//! example rig logs. The 8-seed identification study runs as an example, in CI:
+//! `cargo run --release -p smcbench-analysis --example identify_study`.
 
-use smcbench_analysis::rig::{identify, ControlSignal, IdentifyOptions, Log, LogFormat};
-use smcbench_sim::{ControllerKind, Engine, Sample, Scenario};
+use smcbench_analysis::rig::{identify, IdentifyOptions, Log, LogFormat};
+use smcbench_sim::{ControllerKind, Scenario};
 
-fn truth() -> Scenario {
-    let mut s = Scenario::paper_default();
-    s.plant.gain = 3.0;
-    s.plant.lag = 2.0e-3;
-    s.disturbance.coulomb = 0.35;
-    s.disturbance.viscous = 1.5;
-    s
-}
-
-fn log_of(s: &Scenario, kind: ControllerKind, seed: u64) -> (Log, smcbench_sim::Metrics) {
-    let v = s.validate().unwrap();
-    let mut trace: Vec<Sample> = Vec::new();
-    let m = Engine::new(&v, kind).unwrap().run(seed, &mut trace);
-    (
-        Log {
-            origin: format!("{}-{seed}", kind.name()),
-            rate: s.sensor.rate,
-            t0: 0.0,
-            x: trace.iter().map(|q| q.x_meas).collect(),
-            control: trace.iter().map(|q| q.u_sm).collect(),
-            signal: ControlSignal::USm,
-            format: LogFormat::default(),
-        },
-        m,
-    )
-}
-
-/// (name, true value, tolerance, relative?) of the issue's tolerances.
-fn tolerances(s: &Scenario) -> [(&'static str, f64, f64, bool); 5] {
-    let r = s.plant.gain * s.plant.gravity_compensation - s.plant.gravity;
-    [
-        ("gain", s.plant.gain, 0.03, true),
-        ("lag", s.plant.lag, 0.20, true),
-        ("gravity_residual", r, 0.05, false),
-        ("coulomb", s.disturbance.coulomb, 0.20, true),
-        ("viscous", s.disturbance.viscous, 0.30, true),
-    ]
-}
-
-/// One seed: identify from its TSM and ES-SOSMC logs together; per parameter the error
-/// (relative or absolute as in the tolerance) and whether the truth is inside the 99 %
-/// interval; and per controller the identified scenario's energy and settling time relative
-/// to the run that made the log.
-#[allow(clippy::type_complexity)]
-fn one_seed(seed: u64) -> (Vec<(&'static str, f64, bool)>, Vec<(f64, f64)>, f64) {
-    let s = truth();
-    let kinds = [ControllerKind::Tsm, ControllerKind::EsSosmc];
-    let runs: Vec<_> = kinds.iter().map(|&k| log_of(&s, k, seed)).collect();
-    let logs: Vec<Log> = runs.iter().map(|r| r.0.clone()).collect();
-    let t = std::time::Instant::now();
-    let id = identify(
-        &logs,
-        &Scenario::paper_default(),
-        &IdentifyOptions::new(0.538),
-    )
-    .unwrap();
-    let secs = t.elapsed().as_secs_f64();
-    let mut errs = Vec::new();
-    for (name, truth, _, rel) in tolerances(&s) {
-        let p = id.parameters.iter().find(|p| p.name == name).unwrap();
-        let e = if rel {
-            (p.value - truth) / truth
-        } else {
-            p.value - truth
-        };
-        let [lo, hi] = p.ci99.unwrap();
-        errs.push((name, e, lo <= truth && truth <= hi));
-    }
-    let p = id.parameters.iter().find(|p| p.name == "cogging").unwrap();
-    let [lo, hi] = p.ci99.unwrap();
-    let c = s.disturbance.cogging;
-    errs.push(("cogging", (p.value - c) / c, lo <= c && c <= hi));
-    // the identified scenario, simulated with the same controller and seed
-    let v = id.scenario.validate().unwrap();
-    let mut repro = Vec::new();
-    for (k, (_, m)) in kinds.iter().zip(&runs) {
-        let mi = Engine::new(&v, *k).unwrap().run(seed, &mut ());
-        let de = (mi.energy - m.energy) / m.energy;
-        let dt = match (m.settling_time, mi.settling_time) {
-            (Some(a), Some(b)) => (b - a) / a,
-            (None, None) => 0.0,
-            (a, b) => panic!("seed {seed} {k:?}: settling time of the log's run {a:?}, of the identified scenario {b:?}"),
-        };
-        repro.push((de, dt));
-    }
-    (errs, repro, secs)
-}
-
-fn study(seeds: std::ops::RangeInclusive<u64>) {
-    let s = truth();
-    let tol = tolerances(&s);
-    let results: Vec<_> = seeds.clone().map(one_seed).collect();
-    let n = results.len();
-    eprintln!("identify on {n} seeds (TSM + ES-SOSMC logs per seed), truth K = 3.0, mu = 2 ms, F_c = 0.35, b = 1.5:");
-    eprintln!(
-        "{:18} {:>12} {:>12} {:>12}",
-        "parameter", "mean |err|", "worst |err|", "99 % cover"
-    );
-    for (i, name) in [
-        "gain",
-        "lag",
-        "gravity_residual",
-        "coulomb",
-        "viscous",
-        "cogging",
-    ]
-    .iter()
-    .enumerate()
-    {
-        let e: Vec<f64> = results.iter().map(|r| r.0[i].1.abs()).collect();
-        let cover = results.iter().filter(|r| r.0[i].2).count();
-        let unit = if *name == "gravity_residual" { "N" } else { "" };
-        let pct = |v: f64| {
-            if unit.is_empty() {
-                format!("{:.1} %", 100.0 * v)
-            } else {
-                format!("{v:.4} N")
-            }
-        };
-        eprintln!(
-            "{name:18} {:>12} {:>12} {:>9}/{n}",
-            pct(e.iter().sum::<f64>() / n as f64),
-            pct(e.iter().fold(0.0, |a: f64, b| a.max(*b))),
-            cover
-        );
-    }
-    for (j, kind) in ["tsm", "es-sosmc"].iter().enumerate() {
-        let de = results.iter().map(|r| r.1[j].0.abs()).fold(0.0, f64::max);
-        let dt = results.iter().map(|r| r.1[j].1.abs()).fold(0.0, f64::max);
-        eprintln!("{kind}: identified scenario vs log: worst |energy error| {:.2} %, worst |settling-time error| {:.2} %", 100.0 * de, 100.0 * dt);
-    }
-    let secs: f64 = results.iter().map(|r| r.2).sum();
-    eprintln!("{:.1} s per seed", secs / n as f64);
-    for (seed, (errs, repro, _)) in seeds.zip(&results) {
-        for ((name, e, _), (_, _, tolv, _)) in errs.iter().zip(&tol) {
-            assert!(
-                e.abs() <= *tolv,
-                "seed {seed}: {name} error {e} beyond {tolv}"
-            );
-        }
-        for (de, dt) in repro {
-            assert!(
-                de.abs() <= 0.05 && dt.abs() <= 0.05,
-                "seed {seed}: energy {de}, settling {dt}"
-            );
-        }
-    }
-    for i in 0..6 {
-        let cover = results.iter().filter(|r| r.0[i].2).count();
-        assert!(
-            2 * cover > n,
-            "{}: truth inside the 99 % interval for {cover} of {n} seeds",
-            results[0].0[i].0
-        );
-    }
-}
-
-/// The issue's study: 8 seeds × the two controllers.
-#[test]
-#[cfg_attr(
-    debug_assertions,
-    ignore = "the 8-seed study runs in release: cargo test --release -p smcbench-analysis --test identify"
-)]
-fn identify_recovers_the_truth_on_8_seeds_and_two_controllers() {
-    study(1..=8);
-}
+use crate::synthetic::{log_of, tolerances, truth};
 
 /// The quick version for the debug test run: the gain and the gravity residual from one TSM
 /// log, the other parameters held at the truth.
@@ -210,10 +47,6 @@ fn identify_gain_and_gravity_residual_from_one_log() {
 /// Data without motion (the steady state of a log only) cannot determine the friction
 /// parameters: the fit says so, with numbers.
 #[test]
-#[cfg_attr(
-    debug_assertions,
-    ignore = "runs in release: cargo test --release -p smcbench-analysis --test identify"
-)]
 fn data_without_motion_do_not_determine_everything() {
     let s = truth();
     let (mut log, _) = log_of(&s, ControllerKind::Tsm, 3);
@@ -387,114 +220,55 @@ fn tiny_or_too_many_windows_are_refused_before_fitting() {
     assert_eq!(seen, vec![(1, 2), (2, 2)]);
 }
 
-/// One log at a time (8 seeds × 2 controllers): less data than a pair, so wider intervals;
-/// the gain and the gravity residual still meet the pair's tolerances on every log. Prints
-/// the per-parameter errors and interval coverage (the README quotes them).
-#[test]
-#[ignore = "a 1-minute study in release, run by CI: cargo test --release -p smcbench-analysis --test identify -- --include-ignored"]
-fn single_logs_8_seeds_each_controller() {
-    let s = truth();
-    let names = [
-        "gain",
-        "lag",
-        "gravity_residual",
-        "coulomb",
-        "viscous",
-        "cogging",
-    ];
-    let r_true = s.plant.gain * s.plant.gravity_compensation - s.plant.gravity;
-    let truths = [s.plant.gain, s.plant.lag, r_true, 0.35, 1.5, 0.2];
-    for kind in [ControllerKind::Tsm, ControllerKind::EsSosmc] {
-        let mut errs = vec![Vec::new(); 6];
-        let mut cover = [0usize; 6];
-        for seed in 1..=8 {
-            let (log, _) = log_of(&s, kind, seed);
-            let id = identify(
-                &[log],
-                &Scenario::paper_default(),
-                &IdentifyOptions::new(0.538),
-            )
-            .unwrap();
-            for (i, p) in id.parameters.iter().enumerate() {
-                let e = if i == 2 {
-                    p.value - truths[i]
-                } else {
-                    p.value / truths[i] - 1.0
-                };
-                errs[i].push(e.abs());
-                let [lo, hi] = p.ci99.unwrap();
-                cover[i] += (lo <= truths[i] && truths[i] <= hi) as usize;
-            }
-            assert!(errs[0].last().unwrap() < &0.03, "{kind:?} seed {seed}: K");
-            assert!(errs[2].last().unwrap() < &0.05, "{kind:?} seed {seed}: r");
-        }
-        eprintln!("{kind:?}, one log per fit, 8 seeds:");
-        for i in 0..6 {
-            let mean = errs[i].iter().sum::<f64>() / 8.0;
-            let worst = errs[i].iter().fold(0.0f64, |a, b| a.max(*b));
-            let f = |v: f64| {
-                if i == 2 {
-                    format!("{v:.4} N")
-                } else {
-                    format!("{:.1} %", 100.0 * v)
-                }
-            };
-            eprintln!(
-                "  {:18} mean {:>10} worst {:>10} 99 % cover {}/8",
-                names[i],
-                f(mean),
-                f(worst),
-                cover[i]
-            );
-        }
-    }
-}
-
-/// The README's example logs (testdata/rig, a rig's units), each alone and as a pair: the
-/// truth within the issue's tolerances, nothing left but noise. The TSM log alone once sent
-/// the optimizer to a negative F_c (before the staged start): a regression test.
-#[test]
-#[cfg_attr(
-    debug_assertions,
-    ignore = "runs in release: cargo test --release -p smcbench-analysis --test identify"
-)]
-fn the_example_rig_logs() {
+/// The README's example logs (testdata/rig, a rig's units), alone and as a pair: the truth
+/// within the issue's tolerances, nothing left but noise.
+fn example_rig_logs(files: &[&str]) {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../testdata/rig");
     let format = LogFormat::load(&dir.join("log-format.toml")).unwrap();
-    let read = |f: &str| Log::read(&dir.join(f), &format).unwrap();
+    let logs: Vec<Log> = files
+        .iter()
+        .map(|f| Log::read(&dir.join(f), &format).unwrap())
+        .collect();
     let s = truth();
-    for logs in [
-        vec![read("rig-tsm.csv")],
-        vec![read("rig-tsm.csv"), read("rig-es-sosmc.csv")],
-    ] {
-        assert_eq!(logs[0].rate, 10_000.0);
-        let id = identify(
-            &logs,
-            &Scenario::paper_default(),
-            &IdentifyOptions::new(0.538),
-        )
-        .unwrap();
-        for (name, truth, tol, rel) in tolerances(&s) {
-            let p = id.parameters.iter().find(|p| p.name == name).unwrap();
-            let e = if rel {
-                p.value / truth - 1.0
-            } else {
-                p.value - truth
-            };
-            // one TSM log: the lag within its single-log spread (see the single-log study)
-            let tol = if name == "lag" && logs.len() == 1 {
-                0.5
-            } else {
-                tol
-            };
-            assert!(
-                e.abs() <= tol,
-                "{} logs: {name} = {} (error {e})",
-                logs.len(),
-                p.value
-            );
-        }
-        assert!(id.warnings.is_empty(), "{:?}", id.warnings);
-        assert!(id.residual_rms <= 1.01 * id.noise_floor);
+    assert_eq!(logs[0].rate, 10_000.0);
+    let id = identify(
+        &logs,
+        &Scenario::paper_default(),
+        &IdentifyOptions::new(0.538),
+    )
+    .unwrap();
+    for (name, truth, tol, rel) in tolerances(&s) {
+        let p = id.parameters.iter().find(|p| p.name == name).unwrap();
+        let e = if rel {
+            p.value / truth - 1.0
+        } else {
+            p.value - truth
+        };
+        // one TSM log: the lag within its single-log spread (see the single-log study)
+        let tol = if name == "lag" && logs.len() == 1 {
+            0.5
+        } else {
+            tol
+        };
+        assert!(
+            e.abs() <= tol,
+            "{} logs: {name} = {} (error {e})",
+            logs.len(),
+            p.value
+        );
     }
+    assert!(id.warnings.is_empty(), "{:?}", id.warnings);
+    assert!(id.residual_rms <= 1.01 * id.noise_floor);
+}
+
+/// The TSM log alone once sent the optimizer to a negative F_c (before the staged start): a
+/// regression test.
+#[test]
+fn the_example_tsm_rig_log_alone() {
+    example_rig_logs(&["rig-tsm.csv"]);
+}
+
+#[test]
+fn the_example_rig_logs_as_a_pair() {
+    example_rig_logs(&["rig-tsm.csv", "rig-es-sosmc.csv"]);
 }

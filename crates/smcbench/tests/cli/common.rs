@@ -1,5 +1,4 @@
 //! Helpers: run the binary as a user would.
-#![allow(dead_code)]
 
 use std::path::Path;
 use std::process::{Command, Output};
@@ -45,4 +44,13 @@ pub fn assert_bad_input(o: &Output, needles: &[&str]) {
         assert!(err.contains(n), "stderr lacks {n:?}: {err}");
     }
     assert!(o.stdout.is_empty(), "nothing on stdout on failure");
+}
+
+/// Makes a FIFO (named pipe) at `p`, with the system's `mkfifo`.
+pub fn mkfifo(p: &Path) {
+    assert!(Command::new("mkfifo")
+        .arg(p)
+        .status()
+        .expect("mkfifo runs")
+        .success());
 }

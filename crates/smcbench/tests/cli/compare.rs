@@ -1,10 +1,8 @@
 //! `smcbench compare`: files, figures, report and the golden summary of the default run.
 
-mod common;
-
 use std::path::Path;
 
-use common::*;
+use crate::common::*;
 
 const FIGURES: [&str; 4] = ["position", "energy", "control", "phase"];
 

@@ -1,8 +1,6 @@
 //! `smcbench design` and `smcbench chatter`, as a user runs them.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 
 #[test]
 fn chatter_reproduces_the_papers_numbers() {

@@ -4,11 +4,9 @@
 //! newline and tab, and the machine-readable outputs (JSON, TOML) still read back to the
 //! exact name.
 
-mod common;
-
 use std::process::Output;
 
-use common::*;
+use crate::common::*;
 
 /// Every C0 control, DEL, two C1 controls (NEL, CSI) and the markup breakers.
 fn hostile_name() -> String {

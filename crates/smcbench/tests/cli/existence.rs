@@ -3,9 +3,7 @@
 //! tested in the library (smcbench-sim `existence_tests`, smcbench-analysis `findings`); these
 //! check the reproducers end to end.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 
 #[test]
 fn an_empty_steady_window_is_null_and_finding_2_is_not_evaluated() {

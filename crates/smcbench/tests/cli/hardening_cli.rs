@@ -1,13 +1,11 @@
 //! The CLI under hostile input and hostile output: a closed or full stdout, seeds above
 //! i64::MAX, bad values for every scenario key, files that are not scenarios.
 
-mod common;
-
 use std::fs::File;
 use std::process::{Output, Stdio};
 use std::time::{Duration, Instant};
 
-use common::*;
+use crate::common::*;
 
 const SHORT: [&str; 4] = ["--set", "duration=0.1", "--set", "metrics.steady_from=0.05"];
 const BIG_SEED: &str = "18446744073709551615";

@@ -3,12 +3,10 @@
 //! fails the findings of a diverged controller, and design/chatter answer finite numbers or
 //! refuse the input.
 
-mod common;
-
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-use common::*;
+use crate::common::*;
 
 /// Runs `cmd` and kills it if it has not finished after `limit`.
 fn run_with_timeout(mut cmd: Command, limit: Duration) -> Output {

@@ -3,14 +3,12 @@
 //! directory, corrupted rows on resume and merge, write errors mid-sweep, and a compare or
 //! design whose files cannot all be written.
 
-mod common;
-
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use common::*;
+use crate::common::*;
 
 const SHORT: [&str; 4] = [
     "--set",
@@ -213,11 +211,16 @@ fn the_largest_accepted_grid_runs_in_bounded_memory() {
 
 #[test]
 fn a_second_sweep_on_a_locked_directory_is_refused_naming_the_holder() {
+    const SCENARIO: &str = "[sensor]\nnoise_std = 1e-5\n";
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
+    // the first sweep reads its scenario from a FIFO: it takes the lock (before reading any
+    // input), then waits for the scenario, so it holds the lock until the test writes it,
+    // however fast or slow the machine is
+    let fifo = d.join("scenario.toml");
+    mkfifo(&fifo);
     let mut args = p_grid(&[], "shared");
-    // long enough runs that the first is still running when the second starts
-    args.extend(["--set", "duration=0.2"].map(String::from));
+    args.extend(["--scenario", "scenario.toml"].map(String::from));
     let first = bin()
         .current_dir(d)
         .args(&args)
@@ -226,24 +229,21 @@ fn a_second_sweep_on_a_locked_directory_is_refused_naming_the_holder() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    // the lock is taken before the manifest is written
+    // the lock names its holder once taken
+    let holder = format!("pid {}", first.id());
     let t0 = Instant::now();
-    while !d.join("shared/manifest.json").exists() && t0.elapsed() < Duration::from_secs(60) {
-        std::thread::sleep(Duration::from_millis(5));
+    while !std::fs::read_to_string(d.join("shared/.lock")).is_ok_and(|t| t.contains(&holder)) {
+        assert!(t0.elapsed() < Duration::from_secs(60), "no lock taken");
+        std::thread::sleep(Duration::from_millis(2));
     }
     let mut resume = args.clone();
     resume.push("--resume".into());
     for second in [args.clone(), resume] {
         let o = run_args(d, &second);
-        assert_bad_input(
-            &o,
-            &[
-                "shared",
-                "in use by another smcbench",
-                &format!("pid {}", first.id()),
-            ],
-        );
+        assert_bad_input(&o, &["shared", "in use by another smcbench", &holder]);
     }
+    // now the first may go on (opening the FIFO for writing waits for its reader)
+    std::fs::write(&fifo, SCENARIO).unwrap();
     let out = first.wait_with_output().unwrap();
     assert!(
         out.status.success(),
@@ -254,10 +254,13 @@ fn a_second_sweep_on_a_locked_directory_is_refused_naming_the_holder() {
     let rows: Vec<&str> = text.lines().skip(1).collect();
     let unique: std::collections::BTreeSet<&str> = rows.iter().copied().collect();
     assert_eq!((rows.len(), unique.len()), (4000, 4000));
-    // released: the directory can be resumed (nothing left to run) once the first is done
-    let mut again = args.clone();
-    again.push("--resume".into());
-    let o = run_args(d, &again);
+    // released: the directory can be resumed (nothing left to run) once the first is done,
+    // with the scenario the FIFO gave, now from a file
+    std::fs::write(d.join("same.toml"), SCENARIO).unwrap();
+    let mut again = p_grid(&[], "shared");
+    again.extend(["--scenario", "same.toml", "--resume"].map(String::from));
+    let again: Vec<&str> = again.iter().map(String::as_str).collect();
+    let o = run_in(d, &again);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(
         stdout(&o).contains("4000 were already done"),

@@ -2,9 +2,7 @@
 //! custom controller runs through the same engine, compare and sweep as the built-in kinds,
 //! and partial scenarios and summaries rerun bit for bit.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use smcbench_analysis::compare::{compare, CompareOptions};
 use smcbench_analysis::sweep::{run_sweep, Param, SweepDef, SweepOptions};
 use smcbench_analysis::{Contender, CustomController};

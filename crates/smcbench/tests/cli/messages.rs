@@ -2,9 +2,7 @@
 //! mechanism is tested in-process in `smcbench-sim` (scenario tests); these pin what a user
 //! reads.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 
 #[test]
 fn a_twisting_key_is_blamed_for_twisting_and_does_not_block_es_sosmc() {

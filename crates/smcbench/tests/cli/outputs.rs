@@ -3,15 +3,12 @@
 //! written through nor replaced), a planted `.lock` link is never followed, the temporaries
 //! of dead processes go, and the files of an earlier output set that this one did not write
 //! go (listed on stderr).
-#![cfg(unix)]
-
-mod common;
 
 use std::os::unix::fs::FileTypeExt;
 use std::path::Path;
 use std::process::Output;
 
-use common::*;
+use crate::common::*;
 
 const SHORT: [&str; 4] = ["--set", "duration=0.3", "--set", "metrics.steady_from=0.2"];
 
@@ -21,14 +18,6 @@ fn dead_pid() -> u32 {
     let pid = c.id();
     c.wait().unwrap();
     pid
-}
-
-fn mkfifo(p: &Path) {
-    assert!(std::process::Command::new("mkfifo")
-        .arg(p)
-        .status()
-        .unwrap()
-        .success());
 }
 
 fn args_of(v: &[&str], out: &str) -> Vec<String> {

@@ -1,8 +1,6 @@
 //! `smcbench replay` and `smcbench identify` on logs, tested as a user runs them.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 
 fn json(o: &std::process::Output) -> serde_json::Value {
     assert!(o.status.success(), "{}", stderr(o));
@@ -289,11 +287,9 @@ fn every_malformed_log_is_a_one_line_exit_2() {
     );
 }
 
-#[test]
-fn identify_writes_a_scenario_that_compare_runs() {
-    let dir = tempfile::tempdir().unwrap();
-    let d = dir.path();
-    // a rig with another gain and gravity residual than the default scenario
+/// A rig with another gain and gravity residual than the default scenario: a TSM run's
+/// trace in `d/rig/trace.csv`.
+fn rig_trace(d: &std::path::Path) {
     let o = run_in(
         d,
         &[
@@ -309,6 +305,13 @@ fn identify_writes_a_scenario_that_compare_runs() {
         ],
     );
     assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn identify_writes_a_scenario_that_compare_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    rig_trace(d);
     let o = run_in(
         d,
         &[
@@ -348,6 +351,13 @@ fn identify_writes_a_scenario_that_compare_runs() {
     let o = run_in(d, &["run", "--scenario", "id/identified.toml", "--json"]);
     let run = json(&o);
     assert_eq!(run["scenario"]["plant"]["gain"].as_f64(), Some(k));
+}
+
+#[test]
+fn identify_searches_the_cogging_period() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    rig_trace(d);
     // the cogging period searched (gain and gravity residual free, the rest held)
     let o = run_in(
         d,
@@ -371,6 +381,13 @@ fn identify_writes_a_scenario_that_compare_runs() {
         id2["cogging_period"], 0.01,
         "the true period has the smallest residual"
     );
+}
+
+#[test]
+fn bad_identify_input_is_a_one_line_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    rig_trace(d);
     assert_bad_input(
         &run_in(
             d,

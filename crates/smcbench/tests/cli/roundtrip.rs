@@ -4,11 +4,9 @@
 //! controller). The numbers are compared as their JSON text: serde_json writes the shortest
 //! text that reads back to the same f64, so equal text is equal bits.
 
-mod common;
-
 use std::path::Path;
 
-use common::*;
+use crate::common::*;
 use smcbench_analysis::compare::{compare, CompareOptions, CompareSummary};
 use smcbench_analysis::invocation::{Artifact, Invocation};
 use smcbench_analysis::rig::{identify, IdentifyOptions, Log, LogFormat};

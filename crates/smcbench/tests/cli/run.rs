@@ -1,8 +1,6 @@
 //! `smcbench config` and `smcbench run`, tested as a user runs them.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 
 const SUMMARY_FIELDS: [&str; 17] = [
     "controller",
@@ -231,4 +229,49 @@ fn bad_input_is_exit_code_2_with_one_line() {
         let o = run_in(d, &args);
         assert_bad_input(&o, &needles);
     }
+}
+
+/// A scenario is read once, so a pipe works: `--scenario /dev/stdin` (and a FIFO, as the lock
+/// test uses) gives the same run as the file, and a run's summary.json piped in reruns it.
+#[test]
+fn a_scenario_piped_on_stdin_is_read_once() {
+    use std::io::Write;
+    use std::process::Stdio;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let toml = "seed = 7\n[controller]\nbeta2 = 0.2\n";
+    std::fs::write(d.join("s.toml"), toml).unwrap();
+    let piped = |args: &[&str], input: &[u8]| {
+        let mut c = bin()
+            .current_dir(d)
+            .args(args)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        c.stdin.take().unwrap().write_all(input).unwrap();
+        c.wait_with_output().unwrap()
+    };
+    let file = run_in(d, &["run", "--scenario", "s.toml", "--json"]);
+    assert!(file.status.success(), "{}", stderr(&file));
+    let pipe = piped(
+        &["run", "--scenario", "/dev/stdin", "--json"],
+        toml.as_bytes(),
+    );
+    assert!(pipe.status.success(), "{}", stderr(&pipe));
+    let strip = |o: &std::process::Output| {
+        let mut v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        v.as_object_mut().unwrap().remove("scenario_origin");
+        v
+    };
+    let (a, b) = (strip(&file), strip(&pipe));
+    assert_eq!(a["seed"], 7);
+    assert_eq!(a["energy"], b["energy"]);
+    assert_eq!(a["scenario"], b["scenario"]);
+    // a summary piped back reruns bit for bit
+    let again = piped(&["run", "--scenario", "/dev/stdin", "--json"], &file.stdout);
+    assert!(again.status.success(), "{}", stderr(&again));
+    assert_eq!(strip(&again)["energy"], a["energy"]);
+    assert_eq!(strip(&again)["seed"], 7);
 }

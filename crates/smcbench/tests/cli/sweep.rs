@@ -1,12 +1,10 @@
 //! `smcbench sweep` and `smcbench merge`: kill and resume a real process, shards, threads.
 
-mod common;
-
 use std::collections::BTreeSet;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use common::*;
+use crate::common::*;
 
 const SHORT: [&str; 4] = ["--set", "duration=0.1", "--set", "metrics.steady_from=0.05"];
 

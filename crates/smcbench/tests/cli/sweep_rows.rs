@@ -2,11 +2,9 @@
 //! `sweep --resume` and by `merge`, naming the file, line and column, and changes nothing
 //! (the full table of corruptions runs in-process: smcbench-analysis/tests/sweep_rows.rs).
 
-mod common;
-
 use std::path::Path;
 
-use common::*;
+use crate::common::*;
 
 /// `sweep` of 2 cells × 2 seeds on a 0.2 s run into `d/out`, plus `extra`.
 fn args(out: &str, extra: &[&str]) -> Vec<String> {

@@ -1,11 +1,9 @@
 //! What the terminal shows: tables fit the width, flags, plural counts, help without a
 //! command.
 
-mod common;
-
 use std::process::Output;
 
-use common::*;
+use crate::common::*;
 
 const ALL: &str = "tsm,es-sosmc,sosmc,twisting,super-twisting,smc1,pd";
 

@@ -1,9 +1,7 @@
 //! `smcbench tuner`, tested as a user runs it (the page itself is driven in headless
 //! Chromium by .ci/tuner-test.py).
 
-mod common;
-
-use common::*;
+use crate::common::*;
 
 #[test]
 fn tuner_writes_one_self_contained_page_with_the_scenario_and_the_module() {

@@ -1,0 +1,12 @@
+//! The analysis crate's integration tests, as one test binary (one link): abort through the
+//! progress callback, batched = single runs, identify on synthetic and example logs, and the
+//! typed reader of sweep rows.
+//!
+//! Run one module with `cargo test -p smcbench-analysis --test analysis <module>::`.
+
+mod synthetic;
+
+mod abort;
+mod batched;
+mod identify;
+mod sweep_rows;
