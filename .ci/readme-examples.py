@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """Runs every `smcbench …` command of the README as written, in one scratch directory, in
-order, with the release binary on PATH; fails on the first non-zero exit.
+order, with the binary of the given directory (CI: the one `cargo test` built) on PATH; fails
+on the first non-zero exit.
 
 Skipped: synopsis lines (with [options], placeholders such as FILE or DIR, alternatives `a|b`,
 ellipses), lines of job scripts (with `$VAR` or globs), commands the README itself marks

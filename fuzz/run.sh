@@ -4,7 +4,7 @@
 # instrumentation cargo-fuzz uses (SanitizerCoverage: 8-bit counters, PC table, comparison
 # tracing) plus debug assertions and overflow checks, on the stable toolchain.
 #
-#   fuzz/run.sh [SECONDS_PER_TARGET] [TARGET…]      (default: 25 s each, every target)
+#   FUZZ_JOBS=2 fuzz/run.sh [SECONDS_PER_TARGET] [TARGET…]   (default: 25 s each, every target, 1 at a time)
 #
 # Targets (fuzz/fuzz_targets/): scenario (TOML + --set), scenario_json (summary.json as a
 # scenario), param (--param specs and the grid), sweep_store (results.csv beside a manifest
@@ -43,22 +43,43 @@ if [ "$build_status" -ne 0 ]; then
     exit 1
 fi
 
-for t in "${targets[@]}"; do
+# FUZZ_JOBS targets at a time (default 1; CI runs 2, one a core): each still fuzzes for
+# SECONDS_PER_TARGET of its own
+jobs="${FUZZ_JOBS:-1}"
+fuzz_one() {
+    local t=$1
     mkdir -p "$work/corpus/$t" "$work/artifacts/$t"
-    printf '\n== fuzz %s for %s s\n' "$t" "$secs"
     # -timeout: an input taking over 10 s is a hang; -rss_limit_mb: over 2 GB is a leak
-    status=0
     timeout $((secs + 120)) "$CARGO_TARGET_DIR/$host/release/$t" \
         -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
         -artifact_prefix="$work/artifacts/$t/" "$work/corpus/$t" "$here/corpus/$t" \
-        > "$work/$t.log" 2>&1 || status=$?
+        > "$work/$t.log" 2>&1
+}
+report() {
+    local t=$1 status=$2
+    printf '\n== fuzz %s for %s s\n' "$t" "$secs"
     grep -E '^(#[0-9]+[[:space:]]+(INITED|DONE)|Done |stat::number_of_executed_units|stat::peak_rss_mb|SUMMARY)|panicked at' \
         "$work/$t.log" || true
     if [ "$status" -ne 0 ] || [ -n "$(ls -A "$work/artifacts/$t")" ]; then
         tail -40 "$work/$t.log" >&2
         echo "fuzz $t FAILED (exit $status); inputs in $work/artifacts/$t/" >&2
         ls -l "$work/artifacts/$t" >&2 || true
-        exit 1
+        return 1
     fi
+}
+failed=0
+for ((k = 0; k < ${#targets[@]}; k += jobs)); do
+    batch=("${targets[@]:k:jobs}")
+    pids=()
+    for t in "${batch[@]}"; do
+        fuzz_one "$t" &
+        pids+=($!)
+    done
+    for n in "${!batch[@]}"; do
+        status=0
+        wait "${pids[$n]}" || status=$?
+        report "${batch[$n]}" "$status" || failed=1
+    done
+    [ "$failed" -eq 0 ] || exit 1
 done
 echo "fuzzing passed: ${targets[*]} (${secs} s each), 0 crashes"

@@ -6,6 +6,7 @@
 #   python/run-tests.sh [pytest args…]
 #
 # Environment: PYTHON (default python3), SMCBENCH_VENV (default: a new temporary directory),
+# SMCBENCH_BIN (the CLI the comparisons run; default: built here in release),
 # CARGO_TARGET_DIR (shared by the CLI build and maturin when set).
 set -euo pipefail
 
@@ -24,10 +25,14 @@ echo "== pip install ./python (builds the extension with maturin)"
 echo "== test dependencies"
 timeout 600 "${pip[@]}" install pytest numpy pandas pyarrow dask distributed matplotlib
 
-echo "== the CLI, for the comparisons"
-(cd "$root" && cargo build --release -p smcbench)
-target="${CARGO_TARGET_DIR:-$root/target}"
-export SMCBENCH_BIN="$target/release/smcbench"
+if [ -n "${SMCBENCH_BIN:-}" ]; then
+    echo "== the CLI, for the comparisons: $SMCBENCH_BIN (SMCBENCH_BIN)"
+else
+    echo "== the CLI, for the comparisons"
+    (cd "$root" && cargo build --release -p smcbench)
+    target="${CARGO_TARGET_DIR:-$root/target}"
+    export SMCBENCH_BIN="$target/release/smcbench"
+fi
 
 echo "== pytest"
 # from the checkout's root, so that the installed package (not python/smcbench) is imported
