@@ -12,15 +12,17 @@ use smcbench_sim::ControllerKind;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ControllerArg(pub ControllerKind);
 
-const CONTROLLER_ARGS: [ControllerArg; 7] = [
-    ControllerArg(ControllerKind::ALL[0]),
-    ControllerArg(ControllerKind::ALL[1]),
-    ControllerArg(ControllerKind::ALL[2]),
-    ControllerArg(ControllerKind::ALL[3]),
-    ControllerArg(ControllerKind::ALL[4]),
-    ControllerArg(ControllerKind::ALL[5]),
-    ControllerArg(ControllerKind::ALL[6]),
-];
+/// Every kind of [`ControllerKind::ALL`], in its order: generated, so a new kind is a flag
+/// value without an edit here.
+const CONTROLLER_ARGS: [ControllerArg; ControllerKind::ALL.len()] = {
+    let mut out = [ControllerArg(ControllerKind::ALL[0]); ControllerKind::ALL.len()];
+    let mut i = 1;
+    while i < out.len() {
+        out[i] = ControllerArg(ControllerKind::ALL[i]);
+        i += 1;
+    }
+    out
+};
 
 impl ValueEnum for ControllerArg {
     fn value_variants<'a>() -> &'a [Self] {
@@ -353,4 +355,28 @@ pub struct IdentifyArgs {
     /// Print exactly the identification as one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    /// clap's own consistency checks over every command, flag and default (duplicate names,
+    /// conflicts naming absent flags, defaults outside their possible values, …).
+    #[test]
+    fn the_command_line_definition_is_consistent() {
+        Cli::command().debug_assert();
+    }
+
+    /// `--controller` takes exactly the kinds the simulator defines, by their names.
+    #[test]
+    fn every_controller_kind_is_a_flag_value() {
+        let names: Vec<String> = ControllerArg::value_variants()
+            .iter()
+            .map(|v| v.to_possible_value().unwrap().get_name().to_string())
+            .collect();
+        let kinds: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
+        assert_eq!(names, kinds);
+    }
 }
