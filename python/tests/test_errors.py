@@ -75,13 +75,23 @@ def test_sweep_over_the_seed_has_the_cli_message(cli_error, tmp_path):
 def test_compare_zero_seeds_has_the_cli_message(cli_error, tmp_path):
     with pytest.raises(ValueError) as e:
         smcbench.compare(smcbench.Scenario.default(), seeds=0)
-    assert message(e) == cli_error("compare", "--seeds", 0, "--out", tmp_path)
+    # the library names the argument (`seeds`); only the CLI spells it as its flag (`--seeds`)
+    assert message(e).startswith("seeds = 0 is out of range")
+    assert "--" + message(e) == cli_error("compare", "--seeds", 0, "--out", tmp_path)
 
 
-def test_design_ratio_out_of_range_has_the_cli_message(cli_error):
+def test_design_ratio_out_of_range_names_the_argument_and_the_cli_its_flag(cli_error):
     with pytest.raises(ValueError) as e:
         smcbench.design(d_over_u=1.5)
-    assert message(e) == cli_error("design", "--ratio", 1.5)
+    assert message(e).startswith("d_over_u = 1.5 is out of range: allowed ")
+    assert message(e).replace("d_over_u", "--ratio", 1) == cli_error("design", "--ratio", 1.5)
+
+
+def test_an_empty_or_repeated_controller_list_names_the_argument(cli_error, tmp_path):
+    with pytest.raises(ValueError) as e:
+        smcbench.compare(smcbench.Scenario.default(), controllers=["tsm", "tsm"])
+    assert message(e) == "controllers: tsm is listed twice"
+    assert "--" + message(e) == cli_error("compare", "--controllers", "tsm,tsm", "--out", tmp_path)
 
 
 def test_chatter_bad_lag_has_the_cli_message(cli_error):

@@ -292,9 +292,10 @@ pub fn compare(
 ) -> Result<Comparison> {
     check_contenders(contenders)?;
     if opts.seeds == 0 || opts.seeds > MAX_SEEDS {
-        return Err(Error::input(format!(
-            "--seeds {} is out of range: allowed 1 ..= {MAX_SEEDS}",
-            opts.seeds
+        return Err(Error::Analysis(crate::AnalysisError::new(
+            "seeds",
+            opts.seeds as f64,
+            format!("1 ..= {MAX_SEEDS}"),
         )));
     }
     if opts.traces && scenario.samples() > MAX_TRACE_SAMPLES {

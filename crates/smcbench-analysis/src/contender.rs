@@ -97,16 +97,17 @@ impl Contender {
 /// Checks a list of contenders: at least one, names unique, custom names not built-in ones.
 pub fn check_contenders(list: &[Contender]) -> crate::Result<()> {
     if list.is_empty() {
-        return Err(crate::Error::input(
-            "--controllers: name at least one controller",
-        ));
+        return Err(crate::Error::Argument {
+            name: "controllers",
+            message: "name at least one controller".into(),
+        });
     }
     for (i, c) in list.iter().enumerate() {
         if list[..i].iter().any(|d| d.name() == c.name()) {
-            return Err(crate::Error::input(format!(
-                "--controllers: {} is listed twice",
-                c.name()
-            )));
+            return Err(crate::Error::Argument {
+                name: "controllers",
+                message: format!("{} is listed twice", c.name()),
+            });
         }
         if let Contender::Custom(cc) = c {
             if ControllerKind::parse(cc.name()).is_some() || cc.name().trim().is_empty() {

@@ -227,7 +227,7 @@ pub fn beta1_min_j_hat(ratio: f64) -> Result<(f64, f64), AnalysisError> {
     minimize(f, r, 1.0, 400).ok_or(AnalysisError {
         name: "ratio",
         value: ratio,
-        allowed: "a ratio with a convergent SOSMC",
+        allowed: "a ratio with a convergent SOSMC".into(),
     })
 }
 

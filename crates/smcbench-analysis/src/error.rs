@@ -18,6 +18,15 @@ pub enum Error {
     /// A design input out of range.
     #[error("{0}")]
     Analysis(#[from] AnalysisError),
+    /// A bad argument that is not a number out of range (an empty or repeated list), named
+    /// as the library's argument; the CLI names its flag instead.
+    #[error("{name}: {}", Esc(message))]
+    Argument {
+        /// The argument's name (`controllers`).
+        name: &'static str,
+        /// What is wrong with it.
+        message: String,
+    },
     /// Any other bad input (an option, a grid, a file's content), with its message.
     #[error("{}", Esc(.0))]
     Input(String),
@@ -50,7 +59,10 @@ impl Error {
 
     /// Whether the input was at fault (rather than the machine).
     pub fn is_bad_input(&self) -> bool {
-        matches!(self, Self::Scenario(_) | Self::Analysis(_) | Self::Input(_))
+        matches!(
+            self,
+            Self::Scenario(_) | Self::Analysis(_) | Self::Argument { .. } | Self::Input(_)
+        )
     }
 }
 

@@ -97,12 +97,9 @@ fn bad(e: AnalysisError) -> Error {
     Error::Analysis(e)
 }
 
-fn check_beta(name: &str, v: f64) -> Result<f64> {
+fn check_beta(name: &'static str, v: f64) -> Result<f64> {
     if !v.is_finite() || v <= -1.0 || v >= 1.0 {
-        return Err(Error::input(format!(
-            "--{name} = {} is out of range: allowed (-1, 1)",
-            crate::fmt::compact(v)
-        )));
+        return Err(bad(AnalysisError::new(name, v, "(-1, 1)")));
     }
     Ok(v)
 }
@@ -142,10 +139,7 @@ pub fn design(a: &DesignRequest) -> Result<DesignOutput> {
         ),
         (None, Some(r)) => {
             if !ratio_in_range(r) {
-                return Err(Error::input(format!(
-                    "--ratio = {} is out of range: allowed {RATIO_ALLOWED}",
-                    crate::fmt::compact(r)
-                )));
+                return Err(bad(AnalysisError::new("ratio", r, RATIO_ALLOWED)));
             }
             (r, "ratio".into(), 1.0, r)
         }
@@ -171,7 +165,15 @@ pub fn design(a: &DesignRequest) -> Result<DesignOutput> {
         match beta1_for_j_hat_max(jm * scale, ratio).map_err(bad)? {
             Some(b) => (b, "jhat-max"),
             None => {
-                return Err(Error::input(format!("--jhat-max = {} is out of range: allowed at least the smallest Ĵ = {} (at beta1 = {})", crate::fmt::compact(jm), crate::fmt::compact(j_min / scale), crate::fmt::compact(b_min))))
+                return Err(bad(AnalysisError::new(
+                    "jhat_max",
+                    jm,
+                    format!(
+                        "at least the smallest Ĵ = {} (at beta1 = {})",
+                        crate::fmt::compact(j_min / scale),
+                        crate::fmt::compact(b_min)
+                    ),
+                )))
             }
         }
     } else if let Some(s) = &scenario {

@@ -41,7 +41,22 @@ pub struct AnalysisError {
     /// The rejected value.
     pub value: f64,
     /// The allowed range.
-    pub allowed: &'static str,
+    pub allowed: std::borrow::Cow<'static, str>,
+}
+
+impl AnalysisError {
+    /// `name` = `value` out of `allowed`.
+    pub fn new(
+        name: &'static str,
+        value: f64,
+        allowed: impl Into<std::borrow::Cow<'static, str>>,
+    ) -> Self {
+        Self {
+            name,
+            value,
+            allowed: allowed.into(),
+        }
+    }
 }
 
 pub(crate) fn check(
@@ -54,14 +69,14 @@ pub(crate) fn check(
         return Err(AnalysisError {
             name,
             value,
-            allowed: "a finite number",
+            allowed: "a finite number".into(),
         });
     }
     if !ok {
         return Err(AnalysisError {
             name,
             value,
-            allowed,
+            allowed: allowed.into(),
         });
     }
     Ok(value)

@@ -18,9 +18,9 @@ pub const MAX_THREADS: usize = 1024;
 pub fn in_pool<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> crate::Result<T> {
     match threads {
         None => Ok(f()),
-        Some(t) if t == 0 || t > MAX_THREADS => Err(crate::Error::input(format!(
-            "--threads {t} is out of range: allowed 1 ..= {MAX_THREADS}"
-        ))),
+        Some(t) if t == 0 || t > MAX_THREADS => Err(crate::Error::Analysis(
+            crate::AnalysisError::new("threads", t as f64, format!("1 ..= {MAX_THREADS}")),
+        )),
         Some(t) => {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(t)

@@ -48,7 +48,7 @@ pub fn simulate_cycle(
     .map_err(|e| AnalysisError {
         name: e.param.name(),
         value: e.value,
-        allowed: e.allowed(),
+        allowed: e.allowed().into(),
     })?;
     let dist = match worst {
         Worst::Min => -d,
@@ -69,7 +69,7 @@ pub fn simulate_cycle(
     Err(AnalysisError {
         name: "beta1",
         value: beta1,
-        allowed: "a pair whose cycle ends within 100 s",
+        allowed: "a pair whose cycle ends within 100 s".into(),
     })
 }
 
@@ -113,10 +113,10 @@ pub fn simulate_chatter(
     let period = 2.0 * std::f64::consts::PI / hb.omega;
     let rate = rate.min(20_000.0 / period).max(1e4);
     if rate * period < 100.0 {
-        return Err(AnalysisError { name: "lag", value: lag, allowed: "a lag whose predicted period spans at least 100 samples at the simulation rate (1 MHz)" });
+        return Err(AnalysisError { name: "lag", value: lag, allowed: "a lag whose predicted period spans at least 100 samples at the simulation rate (1 MHz)".into() });
     }
     if 60.0 * period * rate > MAX_CHATTER_SAMPLES {
-        return Err(AnalysisError { name: "lag", value: lag, allowed: "a lag whose predicted period is at most 2e7/(60*1e4) = 33 s for the simulation (60 periods at >= 10 kHz)" });
+        return Err(AnalysisError { name: "lag", value: lag, allowed: "a lag whose predicted period is at most 2e7/(60*1e4) = 33 s for the simulation (60 periods at >= 10 kHz)".into() });
     }
     let mut s = Scenario::paper_default();
     smcbench_sim::plant::Plant::double_integrator(&mut s, gain, lag);
@@ -140,7 +140,7 @@ pub fn simulate_chatter(
         .map_err(|_| AnalysisError {
             name: "beta1",
             value: beta1,
-            allowed: "a simulable configuration",
+            allowed: "a simulable configuration".into(),
         })?;
     // keep (t, x, u_sm) of the last third only
     struct Tail {
@@ -178,7 +178,7 @@ pub fn simulate_chatter(
         return Err(AnalysisError {
             name: "beta1",
             value: beta1,
-            allowed: "a pair that settles into a limit cycle",
+            allowed: "a pair that settles into a limit cycle".into(),
         });
     }
     let n = maxima.len() - 1;
@@ -191,7 +191,7 @@ pub fn simulate_chatter(
         return Err(AnalysisError {
             name: "beta1",
             value: beta1,
-            allowed: "a pair that settles into a limit cycle of finite, nonzero amplitude",
+            allowed: "a pair that settles into a limit cycle of finite, nonzero amplitude".into(),
         });
     }
     Ok(SimulatedChatter {

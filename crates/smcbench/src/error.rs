@@ -77,8 +77,15 @@ pub fn flag_error(e: &smcbench_analysis::AnalysisError) -> String {
 
 impl From<smcbench_analysis::Error> for CliError {
     fn from(e: smcbench_analysis::Error) -> Self {
-        if let smcbench_analysis::Error::Analysis(a) = &e {
-            return Self::bad(flag_error(a));
+        match &e {
+            smcbench_analysis::Error::Analysis(a) => return Self::bad(flag_error(a)),
+            smcbench_analysis::Error::Argument { name, .. } => {
+                // the library's text after its argument's name, with the flag instead
+                let text = e.to_string();
+                let rest = text.strip_prefix(name).unwrap_or(&text);
+                return Self::bad(format!("--{}{rest}", name.replace('_', "-")));
+            }
+            _ => {}
         }
         if e.is_bad_input() {
             Self::bad(e.to_string())
@@ -103,11 +110,7 @@ mod tests {
 
     #[test]
     fn an_analysis_input_is_named_by_its_clap_flag() {
-        let e = smcbench_analysis::AnalysisError {
-            name: "jhat_max",
-            value: -1.0,
-            allowed: "(0, inf)",
-        };
+        let e = smcbench_analysis::AnalysisError::new("jhat_max", -1.0, "(0, inf)");
         // the library names the input, never a flag
         let lib = smcbench_analysis::Error::Analysis(e.clone()).to_string();
         assert_eq!(lib, "jhat_max = -1 is out of range: allowed (0, inf)");

@@ -963,7 +963,14 @@ fn design<'py>(
         beta2,
         jhat_max,
     })
-    .map_err(analysis_err)?;
+    .map_err(|e| match e {
+        // the library's `ratio` is this function's `d_over_u`
+        smcbench_analysis::Error::Analysis(mut a) if a.name == "ratio" => {
+            a.name = "d_over_u";
+            analysis_err(smcbench_analysis::Error::Analysis(a))
+        }
+        e => analysis_err(e),
+    })?;
     to_py(py, &out)
 }
 

@@ -290,9 +290,10 @@ impl SweepDef {
             }
         }
         if self.seeds == 0 || self.seeds > MAX_SEEDS {
-            return Err(Error::input(format!(
-                "--seeds {} is out of range: allowed 1 ..= {MAX_SEEDS}",
-                self.seeds
+            return Err(Error::Analysis(crate::AnalysisError::new(
+                "seeds",
+                self.seeds as f64,
+                format!("1 ..= {MAX_SEEDS}"),
             )));
         }
         match self.checked_items() {
