@@ -86,13 +86,48 @@ pub fn render_summary(r: &RunSummary, width: usize) -> String {
 /// The files `run --out` writes.
 pub const FILES: &[&str] = &["summary.json", "trace.csv"];
 
+/// A compare summary or a sweep manifest records more than one run: `run` would rerun one
+/// of them under another name, so without `--controller` it refuses, naming the command that
+/// reruns what the file records.
+fn refuse_a_multi_run_artifact(
+    inv: &smcbench_analysis::invocation::Invocation,
+    path: Option<&std::path::Path>,
+) -> Result<()> {
+    use smcbench_analysis::invocation::Recorded;
+    let path = path.map(|p| p.display().to_string()).unwrap_or_default();
+    let what = match inv.recorded {
+        Recorded::CompareSummary => {
+            let names: Vec<&str> = inv
+                .controllers
+                .iter()
+                .flatten()
+                .map(|k| k.name())
+                .collect();
+            format!(
+                "is a compare summary ({} controllers: {}); rerun it with `smcbench compare --scenario {path}`, or run one of them with --controller",
+                names.len(),
+                names.join(", ")
+            )
+        }
+        Recorded::SweepManifest => format!(
+            "is a sweep's manifest (a grid of runs); rerun it with `smcbench sweep --scenario {path}`, or run its base scenario with --controller"
+        ),
+        Recorded::Scenario | Recorded::RunSummary => return Ok(()),
+    };
+    Err(CliError::bad(format!("{path}: {what}")))
+}
+
 /// Runs the command.
 pub fn run(a: RunArgs) -> Result<()> {
     let out = match &a.out {
         Some(dir) => Some(super::output_dir(dir, FILES, &a.scenario.scenario)?),
         None => None,
     };
-    let mut scenario = super::load_invocation(&a.scenario)?.scenario;
+    let inv = super::load_invocation(&a.scenario)?;
+    if a.controller.is_none() {
+        refuse_a_multi_run_artifact(&inv, a.scenario.scenario.as_deref())?;
+    }
+    let mut scenario = inv.scenario;
     if let Some(c) = a.controller {
         scenario.set_controller(c.0);
     }

@@ -442,3 +442,65 @@ fn sweep_reruns_its_manifest() {
     let o = run_in(d, &["sweep", "--out", "s3"]);
     assert_bad_input(&o, &["--param"]);
 }
+
+/// `run` reruns one run: given a compare summary or a sweep manifest without `--controller`,
+/// it refuses in one line naming the command that reruns what the file records (it used to
+/// run the scenario's own controller, one of several, as if that were the artifact); with
+/// `--controller` it runs that controller on the recorded scenario.
+#[test]
+fn run_refuses_a_compare_summary_or_sweep_manifest_without_a_controller() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let short = ["--set", "duration=0.3", "--set", "metrics.steady_from=0.2"];
+    let mut args = vec![
+        "compare",
+        "--controllers",
+        "tsm,pd",
+        "--no-robustness",
+        "--out",
+        "c",
+    ];
+    args.extend(short);
+    let o = run_in(d, &args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_bad_input(
+        &run_in(d, &["run", "--scenario", "c/summary.json"]),
+        &[
+            "c/summary.json: is a compare summary (2 controllers: tsm, pd)",
+            "smcbench compare --scenario c/summary.json",
+        ],
+    );
+    let o = run_in(
+        d,
+        &[
+            "run",
+            "--scenario",
+            "c/summary.json",
+            "--controller",
+            "pd",
+            "--json",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["controller"], "pd");
+    let mut args = vec![
+        "sweep",
+        "--param",
+        "controller.beta1=0.6,0.8",
+        "--seeds",
+        "1",
+        "--out",
+        "s",
+    ];
+    args.extend(short);
+    let o = run_in(d, &args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_bad_input(
+        &run_in(d, &["run", "--scenario", "s/manifest.json"]),
+        &[
+            "s/manifest.json: is a sweep's manifest",
+            "smcbench sweep --scenario s/manifest.json",
+        ],
+    );
+}
