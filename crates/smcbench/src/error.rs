@@ -79,11 +79,12 @@ impl From<smcbench_analysis::Error> for CliError {
     fn from(e: smcbench_analysis::Error) -> Self {
         match &e {
             smcbench_analysis::Error::Analysis(a) => return Self::bad(flag_error(a)),
-            smcbench_analysis::Error::Argument { name, .. } => {
-                // the library's text after its argument's name, with the flag instead
-                let text = e.to_string();
-                let rest = text.strip_prefix(name).unwrap_or(&text);
-                return Self::bad(format!("--{}{rest}", name.replace('_', "-")));
+            smcbench_analysis::Error::Argument { name, message } => {
+                return Self::bad(format!(
+                    "--{}: {}",
+                    name.replace('_', "-"),
+                    smcbench_analysis::fmt::Esc(message)
+                ));
             }
             _ => {}
         }
