@@ -185,16 +185,17 @@ fn the_largest_accepted_grid_runs_in_bounded_memory() {
         .unwrap();
     let results = dir.path().join("big/results.csv");
     let t0 = Instant::now();
-    // running: some rows on disk (the done-bitset and the lazy list are set up by then)
+    // running well past its start: the done-bitset and the lazy list are set up before the
+    // first row, and 200 rows on disk means the writer has flushed several times (an event
+    // to wait for, not a time)
     while std::fs::read_to_string(&results)
         .map(|t| t.lines().count())
         .unwrap_or(0)
-        < 20
+        < 200
         && t0.elapsed() < Duration::from_secs(120)
     {
         std::thread::sleep(Duration::from_millis(20));
     }
-    std::thread::sleep(Duration::from_millis(500));
     let peak = peak_rss_kb(child.id());
     child.kill().unwrap();
     child.wait().unwrap();
@@ -204,7 +205,7 @@ fn the_largest_accepted_grid_runs_in_bounded_memory() {
         "peak resident memory {peak} kB at the largest grid"
     );
     assert!(
-        std::fs::read_to_string(&results).unwrap().lines().count() >= 20,
+        std::fs::read_to_string(&results).unwrap().lines().count() >= 200,
         "the sweep was running"
     );
 }
