@@ -4,17 +4,20 @@ use std::borrow::Cow;
 use std::fmt::Write;
 
 pub use smcbench_sim::scenario::compact;
+/// The one rule of what text for a terminal never shows raw (controls, bidi formatting).
+pub use smcbench_sim::scenario::is_hidden;
 /// User text in a one-line message: every control character escaped (see [`terminal`]).
 pub use smcbench_sim::scenario::Esc;
 
-/// `text` as it may reach a terminal: every control character (C0, DEL, C1: what
-/// `char::is_control` says) other than newline and tab is written as its Rust escape, as
-/// [`Esc`] writes it in one-line messages (`\r`, `\u{1b}`, `\u{7}`, `\u{9b}`), so a name
-/// `x\u{1b}[31mRED\u{7}` cannot colour, move or ring the terminal; everything else as is
-/// (borrowed when nothing is escaped). The CLI writes all of its stdout and stderr through
-/// it.
+/// `text` as it may reach a terminal: every control character (C0, DEL, C1) other than
+/// newline and tab, and every bidirectional formatting character ([`is_hidden`]), is written
+/// as its Rust escape, as [`Esc`] writes it in one-line messages (`\r`, `\u{1b}`, `\u{7}`,
+/// `\u{9b}`, `\u{202e}`), so a name `x\u{1b}[31mRED\u{7}` cannot colour, move or ring the
+/// terminal, and a right-to-left override cannot make a name read as another; everything else
+/// as is (borrowed when nothing is escaped). The CLI writes all of its stdout and stderr
+/// through it.
 pub fn terminal(text: &str) -> Cow<'_, str> {
-    let escaped = |c: char| c.is_control() && c != '\n' && c != '\t';
+    let escaped = |c: char| is_hidden(c) && c != '\n' && c != '\t';
     if !text.chars().any(escaped) {
         return Cow::Borrowed(text);
     }
@@ -29,11 +32,12 @@ pub fn terminal(text: &str) -> Cow<'_, str> {
     Cow::Owned(out)
 }
 
-/// JSON text with every raw DEL and C1 control (which JSON allows unescaped inside strings,
-/// and serde_json writes as is) written as a `\u00XX` escape: the same value, and nothing
-/// left for [`terminal`] to escape (C0 controls are escaped by serde_json already).
+/// JSON text with every raw DEL, C1 control and bidirectional formatting character (which
+/// JSON allows unescaped inside strings, and serde_json writes as is) written as a `\uXXXX`
+/// escape: the same value, and nothing left for [`terminal`] to escape (C0 controls are
+/// escaped by serde_json already).
 pub fn json_ascii_controls(json: &str) -> Cow<'_, str> {
-    let raw = |c: char| ('\u{7f}'..='\u{9f}').contains(&c);
+    let raw = |c: char| c >= '\u{7f}' && is_hidden(c);
     if !json.chars().any(raw) {
         return Cow::Borrowed(json);
     }
@@ -125,20 +129,31 @@ mod tests {
         for c in (0u32..=0x10ffff).filter_map(char::from_u32) {
             let text = format!("a{c}b\n\tc");
             let t = terminal(&text);
-            let kept = !c.is_control() || c == '\n' || c == '\t';
+            let kept = !is_hidden(c) || c == '\n' || c == '\t';
             assert_eq!(t == text, kept, "{c:?}");
             assert!(
-                t.chars().all(|c| !c.is_control() || c == '\n' || c == '\t'),
+                t.chars().all(|c| !is_hidden(c) || c == '\n' || c == '\t'),
                 "{c:?}: {t:?}"
             );
         }
         assert_eq!(terminal("x\u{1b}[31mRED\u{7}"), "x\\u{1b}[31mRED\\u{7}");
         assert_eq!(terminal("x\u{1b}"), Esc("x\u{1b}").to_string());
+        // a right-to-left override would show "abc\u{202e}fdp.exe" as "abcexe.pdf"
+        assert_eq!(terminal("abc\u{202e}fdp.exe"), "abc\\u{202e}fdp.exe");
+        let bidi = (0u32..=0x10ffff)
+            .filter_map(char::from_u32)
+            .filter(|&c| is_hidden(c) && !c.is_control())
+            .count();
+        assert_eq!(
+            bidi, 12,
+            "the bidi formatting characters: 3 marks, 5 embeddings and overrides, 4 isolates"
+        );
     }
 
     #[test]
     fn json_controls_are_escaped_and_read_back_to_the_same_value() {
-        let v = serde_json::json!({"name": "x\u{1b}\u{7f}\u{85}\u{9f}\u{a0}y"});
+        let v =
+            serde_json::json!({"name": "x\u{1b}\u{7f}\u{85}\u{9f}\u{a0}\u{202e}\u{2066}\u{200f}y"});
         let raw = serde_json::to_string(&v).unwrap();
         let safe = json_ascii_controls(&raw);
         assert_eq!(terminal(&safe), safe);

@@ -108,14 +108,28 @@ pub fn compact(v: f64) -> String {
     smcbench_core::Compact(v).to_string()
 }
 
-/// User text in a one-line message: control characters (a newline in a key, a file name or
-/// a `--set` argument) are written as escapes (`\n`, `\t`, `\u{1b}`), everything else as is.
+/// Whether `c` is never shown raw in text for a terminal: the controls (C0, DEL, C1: what
+/// `char::is_control` says), which a terminal acts on, and the Unicode bidirectional
+/// formatting characters (the marks U+061C, U+200E, U+200F, the embeddings and overrides
+/// U+202A–U+202E, the isolates U+2066–U+2069), which reorder the text around them so that a
+/// name can read as another. [`Esc`] and the CLI's terminal escaping use this one rule.
+pub fn is_hidden(c: char) -> bool {
+    c.is_control()
+        || matches!(
+            c,
+            '\u{61c}' | '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}'
+        )
+}
+
+/// User text in a one-line message: control and bidirectional formatting characters
+/// ([`is_hidden`]: a newline in a key, a file name or a `--set` argument) are written as
+/// escapes (`\n`, `\t`, `\u{1b}`, `\u{202e}`), everything else as is.
 pub struct Esc<'a>(pub &'a str);
 
 impl std::fmt::Display for Esc<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         for c in self.0.chars() {
-            if c.is_control() {
+            if is_hidden(c) {
                 write!(f, "{}", c.escape_default())?;
             } else {
                 write!(f, "{c}")?;

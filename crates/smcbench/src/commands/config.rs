@@ -18,12 +18,14 @@ pub fn run(a: ConfigArgs) -> Result<()> {
     }
 }
 
-/// `toml` with every string that holds a DEL or C1 control (which TOML allows raw, and toml
-/// writes raw, in literal strings too, where no escape is read) rewritten as a basic string
-/// with `\uXXXX` escapes: the same document, and nothing left for the terminal escaping of
-/// [`super::print_out`] to change (toml escapes the C0 controls itself).
+/// `toml` with every string that holds a DEL, a C1 control or a bidirectional formatting
+/// character (which TOML allows raw, and toml writes raw, in literal strings too, where no
+/// escape is read) rewritten as a basic string with `\uXXXX` escapes: the same document, and
+/// nothing left for the terminal escaping of [`super::print_out`] to change (toml escapes the
+/// C0 controls itself).
 fn terminal_toml(toml: &str) -> String {
-    let raw = |c: char| ('\u{7f}'..='\u{9f}').contains(&c);
+    use smcbench_analysis::fmt::is_hidden;
+    let raw = |c: char| c >= '\u{7f}' && is_hidden(c);
     if !toml.chars().any(raw) {
         return toml.to_string();
     }
@@ -36,7 +38,7 @@ fn terminal_toml(toml: &str) -> String {
             match c {
                 '"' => out.push_str("\\\""),
                 '\\' => out.push_str("\\\\"),
-                c if c.is_control() => out.push_str(&format!("\\u{:04X}", c as u32)),
+                c if is_hidden(c) => out.push_str(&format!("\\u{:04X}", c as u32)),
                 c => out.push(c),
             }
         }
@@ -45,7 +47,7 @@ fn terminal_toml(toml: &str) -> String {
     }
     fn value(v: &mut toml_edit::Value) {
         match v {
-            toml_edit::Value::String(s) if s.value().chars().any(char::is_control) => {
+            toml_edit::Value::String(s) if s.value().chars().any(is_hidden) => {
                 if let Ok(mut new) = basic(s.value()).parse::<toml_edit::Value>() {
                     *new.decor_mut() = s.decor().clone();
                     *v = new;
@@ -82,6 +84,8 @@ mod tests {
             "a\"b\u{9b}",
             "a'b\u{7f}\"",
             "a\nb'\"\u{85}",
+            "abc\u{202e}fdp.exe",
+            "a'\u{2066}b\u{2069}\u{200f}",
         ] {
             let t: toml::Table = [("name".to_string(), toml::Value::from(name))]
                 .into_iter()
@@ -89,7 +93,8 @@ mod tests {
             let text = format!("# a comment\n{}", toml::to_string(&t).unwrap());
             let safe = terminal_toml(&text);
             assert!(
-                safe.chars().all(|c| !c.is_control() || c == '\n'),
+                safe.chars()
+                    .all(|c| !smcbench_analysis::fmt::is_hidden(c) || c == '\n'),
                 "{name:?}: {safe}"
             );
             assert!(safe.starts_with("# a comment\n"));

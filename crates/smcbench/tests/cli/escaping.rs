@@ -1,5 +1,5 @@
 //! Issue 22, class 6: text reaches the terminal only escaped. A scenario named with every
-//! C0 control, DEL, C1 controls and markup breakers goes through `run`, `run --json`,
+//! C0 control, DEL, C1 controls, bidirectional formatting and markup breakers goes through `run`, `run --json`,
 //! `compare`, `config` and an error: no byte of stdout or stderr is a control other than
 //! newline and tab, and the machine-readable outputs (JSON, TOML) still read back to the
 //! exact name.
@@ -13,6 +13,10 @@ fn hostile_name() -> String {
     let mut s = String::from("x\u{1b}[31mRED\u{7}<!--<script>]]>&\"'");
     s.extend((0u32..0x20).filter_map(char::from_u32));
     s.extend(['\u{7f}', '\u{85}', '\u{9b}', 'z']);
+    // bidirectional formatting: a right-to-left override, an isolate, a mark
+    s.extend([
+        '\u{202e}', 'f', 'd', 'p', '\u{2067}', '\u{2069}', '\u{200f}', '\u{61c}',
+    ]);
     s
 }
 
@@ -33,11 +37,21 @@ fn set_name(name: &str) -> String {
     v
 }
 
-/// The bytes a terminal would act on: C0 controls but newline and tab, DEL, and the UTF-8
-/// encodings of the C1 controls (C2 80 ..= C2 9F).
+/// The bytes a terminal would act on: C0 controls but newline and tab, DEL, the UTF-8
+/// encodings of the C1 controls (C2 80 ..= C2 9F), and of the bidirectional formatting
+/// characters (U+061C: D8 9C; U+200E, U+200F: E2 80 8E/8F; U+202A..=U+202E: E2 80 AA..=AE;
+/// U+2066..=U+2069: E2 81 A6..=A9).
 fn control_bytes(bytes: &[u8]) -> Vec<(usize, u8)> {
     let mut bad = Vec::new();
     for (i, &b) in bytes.iter().enumerate() {
+        let next = |k: usize| bytes.get(i + k).copied().unwrap_or(0);
+        let bidi = (b == 0xd8 && next(1) == 0x9c)
+            || (b == 0xe2
+                && ((next(1) == 0x80 && matches!(next(2), 0x8e | 0x8f | 0xaa..=0xae))
+                    || (next(1) == 0x81 && (0xa6..=0xa9).contains(&next(2)))));
+        if bidi {
+            bad.push((i, next(2)));
+        }
         if (b < 0x20 && b != b'\n' && b != b'\t') || b == 0x7f {
             bad.push((i, b));
         }
