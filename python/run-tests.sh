@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# The Python package's test suite, as CI runs it: the wheel built from this checkout into a
-# fresh venv (`pip install ./python`, maturin from PyPI as its PEP 517 backend), the test
-# dependencies from PyPI, the CLI built for the comparisons, then pytest.
+# The Python package's test suite, as CI runs it: a fresh venv; the README's own install line
+# (the wheel built from this checkout, maturin from PyPI as its PEP 517 backend) and then the
+# README's Python blocks, each as a script, with nothing else installed (readme-blocks.py);
+# then the test dependencies from PyPI, the CLI built for the comparisons, and pytest.
 #
 #   python/run-tests.sh [pytest args…]
 #
@@ -19,8 +20,8 @@ echo "== fresh venv in $venv"
 "$python" -m venv "$venv"
 pip=("$venv/bin/python" -m pip --disable-pip-version-check)
 
-echo "== pip install ./python (builds the extension with maturin)"
-(cd "$root" && timeout 900 "${pip[@]}" install ./python)
+echo "== the README's install line, then its Python blocks as scripts (readme-blocks.py)"
+timeout 2400 "$python" "$here/readme-blocks.py" "$venv"
 
 echo "== test dependencies"
 timeout 600 "${pip[@]}" install pytest numpy pandas pyarrow dask distributed matplotlib

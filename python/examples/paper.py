@@ -1,4 +1,4 @@
-"""The paper's Fig. 5 from Python: position and control energy of TSM vs ES-SOSMC on the
+"""The paper's Fig. 6 from Python: position and control energy of TSM vs ES-SOSMC on the
 paper's scenario (seed 1), as in a notebook.
 
     python python/examples/paper.py [OUT.png]
@@ -43,7 +43,7 @@ ax_e.set_ylabel("energy E [V·s]")
 ax_e.set_xlabel("time t [s]")
 ax_x.legend()
 ax_e.legend()
-ax_x.set_title("Fig. 5: TSM vs ES-SOSMC (paper's scenario, seed 1)")
+ax_x.set_title("Fig. 6: TSM vs ES-SOSMC (paper's scenario, seed 1)")
 fig.tight_layout()
 fig.savefig(out, dpi=120)
 print(f"wrote {out}")

@@ -7,7 +7,7 @@ in m, velocities in m/s, times in s, voltages in V, forces in N, frequencies in 
 E = T_s·Σ|u_sm| in V·s.
 
 >>> import smcbench
->>> s = smcbench.Scenario.default().set("controller.beta1", 0.9)
+>>> s = smcbench.Scenario.default().replace({"controller.beta1": 0.9})
 >>> r = smcbench.run(s, controller="es-sosmc", seed=1)
 >>> r.metrics["energy"]          # V·s, as `smcbench run --json --set controller.beta1=0.9`
 >>> r.trace["x"]                 # m, one float64 per control sample

@@ -34,10 +34,19 @@ class Scenario:
         ``Scenario.from_dict`` of it gives this scenario back."""
     def to_toml(self) -> str:
         """TOML in the layout of the default file with its unit comments."""
-    def set(self, key: str, value: Union[bool, int, float, str]) -> "Scenario":
-        """Sets ``"section.key"`` (the keys of ``--set``) in place; returns self. Unknown keys
-        and wrong types raise ValueError now, ranges at ``validate()``. Integers are taken
-        as integers (numpy integers too); ``seed`` in 0 ..= 2⁶⁴−1."""
+    def set(self, key: str, value: Union[bool, int, float, str]) -> None:
+        """Sets ``"section.key"`` (the keys of ``--set``) in place and returns None, as
+        ``list.sort``: use ``replace`` for a changed copy. Unknown keys and wrong types raise
+        ValueError now (the scenario stays as it was), ranges at ``validate()``. Integers are
+        taken as integers (numpy integers too); ``seed`` in 0 ..= 2⁶⁴−1."""
+    def replace(
+        self, changes: Optional[Mapping[str, Union[bool, int, float, str]]] = None, /,
+        **keys: Union[bool, int, float, str],
+    ) -> "Scenario":
+        """A copy with ``changes`` (``{"controller.beta1": 0.7}``) and the top-level keyword
+        keys (``duration=0.5``, ``seed=3``, ``name="mine"``) set; this scenario is left as
+        it is. All or nothing: a refused key raises ValueError (TypeError for a key that is
+        not a str)."""
     def get(self, key: str) -> Any:
         """The value of ``"section.key"`` or ``"key"`` (``"seed"``: always an int)."""
     def validate(self) -> "Scenario":

@@ -11,7 +11,7 @@ def test_compare_equals_cli_compare_json_with_robustness(cli_json, tmp_path):
 
 def test_compare_several_seeds_without_robustness_equals_cli(cli_json, tmp_path):
     got = smcbench.compare(
-        smcbench.Scenario.default().set("seed", 4), controllers=("tsm", "es-sosmc", "sosmc"),
+        smcbench.Scenario.default().replace({"seed": 4}), controllers=("tsm", "es-sosmc", "sosmc"),
         seeds=3, robustness=False,
     )
     want = cli_json(
@@ -24,7 +24,7 @@ def test_compare_several_seeds_without_robustness_equals_cli(cli_json, tmp_path)
 
 
 def test_compare_threads_do_not_change_the_result():
-    s = smcbench.Scenario.default().set("duration", 0.3).set("metrics.steady_from", 0.2)
+    s = smcbench.Scenario.default().replace({"duration": 0.3, "metrics.steady_from": 0.2})
     one = smcbench.compare(s, seeds=4, robustness=False, threads=1)
     two = smcbench.compare(s, seeds=4, robustness=False, threads=2)
     assert one == two
@@ -34,7 +34,7 @@ def test_compare_accepts_a_python_controller():
     def relay(e, w):
         return -0.8 if e + w / 50.0 > 0 else 0.8
 
-    s = smcbench.Scenario.default().set("duration", 0.2).set("metrics.steady_from", 0.1)
+    s = smcbench.Scenario.default().replace({"duration": 0.2, "metrics.steady_from": 0.1})
     got = smcbench.compare(s, controllers=("tsm", "es-sosmc", relay), seeds=2, robustness=False)
     assert got["controllers"] == ["tsm", "es-sosmc", "relay"]
     assert got["runs"]["relay"]["energy"] > 0

@@ -10,7 +10,7 @@ def message(excinfo):
 
 
 def test_out_of_range_set_value_has_the_cli_message(cli_error):
-    s = smcbench.Scenario.default().set("controller.beta1", 2)
+    s = smcbench.Scenario.default().replace({"controller.beta1": 2})
     with pytest.raises(ValueError) as e:
         smcbench.run(s)
     assert message(e) == cli_error("run", "--set", "controller.beta1=2")
@@ -20,7 +20,7 @@ def test_out_of_range_set_value_has_the_cli_message(cli_error):
 
 
 def test_non_finite_value_has_the_cli_message(cli_error):
-    s = smcbench.Scenario.default().set("duration", float("inf"))
+    s = smcbench.Scenario.default().replace({"duration": float("inf")})
     with pytest.raises(ValueError) as e:
         s.validate()
     assert message(e) == cli_error("run", "--set", "duration=inf")

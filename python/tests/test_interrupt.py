@@ -38,7 +38,7 @@ COMPARE = textwrap.dedent(
 RUN = textwrap.dedent(
     """
     import sys, smcbench
-    s = smcbench.Scenario.default().set("duration", 20000.0)
+    s = smcbench.Scenario.default().replace({"duration": 20000.0})
     print("start", flush=True)
     try:
         smcbench.run(s, trace=False)

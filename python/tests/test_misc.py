@@ -16,7 +16,7 @@ def test_design_equals_cli_design_json(cli_json):
         "design", "--json", "--ratio", 0.381, "--beta1", 0.85
     )
     assert smcbench.design() == cli_json("design", "--json")
-    s = smcbench.Scenario.default().set("controller.beta2", 0.2)
+    s = smcbench.Scenario.default().replace({"controller.beta2": 0.2})
     assert smcbench.design(scenario=s) == cli_json("design", "--json", "--set", "controller.beta2=0.2")
 
 
@@ -30,7 +30,7 @@ def test_chatter_equals_cli_chatter_json(cli_json):
 
 
 def test_scenario_round_trips_through_toml_dict_and_pickle(tmp_path):
-    s = smcbench.Scenario.default().set("controller.beta1", 0.9).set("name", "mine")
+    s = smcbench.Scenario.default().replace({"controller.beta1": 0.9, "name": "mine"})
     p = tmp_path / "s.toml"
     p.write_text(s.to_toml())
     assert smcbench.Scenario.from_toml(p) == s
@@ -42,13 +42,13 @@ def test_scenario_round_trips_through_toml_dict_and_pickle(tmp_path):
 
 def test_partial_dict_takes_the_defaults():
     s = smcbench.Scenario.from_dict({"controller": {"beta2": 0.1}})
-    d = smcbench.Scenario.default().set("controller.beta2", 0.1)
+    d = smcbench.Scenario.default().replace({"controller.beta2": 0.1})
     assert s == d
 
 
-def test_set_changes_in_place_and_chains():
+def test_set_changes_in_place_and_returns_none():
     s = smcbench.Scenario.default()
-    assert s.set("duration", 0.5) is s
+    assert s.set("duration", 0.5) is None
     assert s.to_dict()["duration"] == 0.5
     # the steady-state window must start inside the run: [0, duration)
     # the key set last (duration) is blamed, and the rule's other key is named with its value
@@ -58,12 +58,45 @@ def test_set_changes_in_place_and_chains():
         s.validate()
     s.set("metrics.steady_from", 0.3)
     # interdependent keys can be set one after the other: ranges are checked at the run
-    s.set("controller.beta1", 0.3).set("controller.beta2", 0.2)
+    s.set("controller.beta1", 0.3)
+    s.set("controller.beta2", 0.2)
     s.validate()
+    # a chain fails loudly instead of changing one scenario through two names
+    with pytest.raises(AttributeError):
+        s.set("seed", 2).set("seed", 3)
+
+
+def test_a_refused_set_leaves_the_scenario_as_it_was():
+    s = smcbench.Scenario.default()
+    before = s.to_dict()
+    with pytest.raises(ValueError):
+        s.set("duration", "abc")
+    with pytest.raises(ValueError):
+        s.set("controller.nope", 1)
+    assert s.to_dict() == before
+
+
+def test_replace_returns_a_changed_copy_and_leaves_the_original():
+    base = smcbench.Scenario.default()
+    s2 = base.replace({"controller.beta1": 0.7}, duration=0.5, seed=9)
+    assert s2 is not base
+    assert (s2.get("controller.beta1"), s2.get("duration"), s2.get("seed")) == (0.7, 0.5, 9)
+    assert base == smcbench.Scenario.default()
+    assert base.replace() == base and base.replace() is not base
+    # all or nothing: a refused key raises and returns no half-changed copy
+    with pytest.raises(ValueError, match="controller.nope"):
+        base.replace({"controller.beta1": 0.6, "controller.nope": 1})
+    with pytest.raises(TypeError, match="key must be a str"):
+        base.replace({1: 2})
+    assert base == smcbench.Scenario.default()
+    # a replaced key is located as a --set in the error of a later run, as with set
+    bad = base.replace({"controller.beta1": 2})
+    with pytest.raises(ValueError, match=r"--set: controller.beta1 = 2 is out of range"):
+        bad.validate()
 
 
 def test_summary_json_of_a_run_reloads_the_scenario(tmp_path, cli):
-    s = smcbench.Scenario.default().set("controller.beta1", 0.88)
+    s = smcbench.Scenario.default().replace({"controller.beta1": 0.88})
     r = smcbench.run(s, trace=False)
     p = tmp_path / "summary.json"
     import json

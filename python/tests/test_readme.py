@@ -21,21 +21,23 @@ def test_readme_api_tour_runs(tmp_path, monkeypatch):
     exec(compile(blocks()[0], "README.md (Python tour)", "exec"), ns)
     assert ns["r"].metrics["seed"] == 3
     assert ns["rows"].nrows == 10 * 2 * 10
-    assert (tmp_path / "b1" / "results.csv").is_file()
+    # set changed s in place; replace gave a copy and left s as it was
+    assert ns["s"].get("controller.beta2") == 0.2
+    assert ns["s"].get("sensor.noise_std") != 5e-6 and ns["quiet"].get("sensor.noise_std") == 5e-6
+    assert (tmp_path / "smcbench-out" / "b1" / "results.csv").is_file()
 
 
 def test_readme_dask_example_runs_and_equals_a_local_sweep(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    ns = {}
+    # as a script: the block's `if __name__ == "__main__":` guard runs, and it closes its client
+    ns = {"__name__": "__main__"}
     code = blocks()[1]
     exec(compile(code, "README.md (Dask)", "exec"), ns)
-    try:
-        import smcbench
+    import smcbench
 
-        local = smcbench.sweep(smcbench.Scenario.default(), {"controller.beta1": (0.5, 0.95, 40)}, seeds=20)
-        rows = ns["rows"]
-        assert rows.nrows == local.nrows == 800
-        for k in ("cell", "seed", "energy"):
-            assert (rows[k].tobytes() == local[k].tobytes()), k
-    finally:
-        ns["client"].close()
+    local = smcbench.sweep(smcbench.Scenario.default(), {"controller.beta1": (0.5, 0.95, 40)}, seeds=20)
+    rows = ns["rows"]
+    assert rows.nrows == local.nrows == 800
+    for k in ("cell", "seed", "energy"):
+        assert (rows[k].tobytes() == local[k].tobytes()), k
+    assert ns["client"].status == "closed"

@@ -21,7 +21,7 @@ def test_metrics_equal_cli_run_json_bit_for_bit(cli_json, controller, seed):
 
 
 def test_metrics_with_set_keys_equal_cli(cli_json):
-    s = smcbench.Scenario.default().set("controller.beta1", 0.9).set("duration", 0.5)
+    s = smcbench.Scenario.default().replace({"controller.beta1": 0.9}, duration=0.5)
     s.set("metrics.steady_from", 0.3)
     r = smcbench.run(s, seed=3, trace=False)
     want = cli_json(
@@ -60,19 +60,19 @@ def test_trace_columns_and_values_equal_trace_csv(cli, tmp_path):
 
 
 def test_seed_none_takes_the_scenarios_seed():
-    s = smcbench.Scenario.default().set("seed", 5)
+    s = smcbench.Scenario.default().replace({"seed": 5})
     assert smcbench.run(s, seed=None, trace=False).metrics == smcbench.run(s, seed=5, trace=False).metrics
     assert smcbench.run(s, seed=None, trace=False).metrics["seed"] == 5
 
 
 def test_controller_none_takes_the_scenarios_kind():
-    s = smcbench.Scenario.default().set("controller.kind", "tsm")
+    s = smcbench.Scenario.default().replace({"controller.kind": "tsm"})
     assert smcbench.run(s, controller=None, trace=False).metrics["controller"] == "tsm"
 
 
 def test_to_pandas_has_the_trace():
     pd = pytest.importorskip("pandas")
-    df = smcbench.run(smcbench.Scenario.default().set("duration", 0.1).set("metrics.steady_from", 0.05), trace=True).to_pandas()
+    df = smcbench.run(smcbench.Scenario.default().replace({"duration": 0.1, "metrics.steady_from": 0.05}), trace=True).to_pandas()
     assert isinstance(df, pd.DataFrame) and len(df) == 1000 and "energy" in df.columns
 
 
@@ -94,7 +94,7 @@ def test_python_callable_controller_runs_and_is_deterministic():
 
 
 def test_python_callable_that_returns_zero_spends_no_energy():
-    r = smcbench.run(smcbench.Scenario.default().set("duration", 0.1).set("metrics.steady_from", 0.05), controller=("zero", lambda e, w: 0.0))
+    r = smcbench.run(smcbench.Scenario.default().replace({"duration": 0.1, "metrics.steady_from": 0.05}), controller=("zero", lambda e, w: 0.0))
     assert r.metrics["controller"] == "zero" and r.metrics["energy"] == 0.0
 
 
@@ -128,7 +128,7 @@ def test_python_callable_reset_is_called_before_each_run():
             return 0.0
 
     c = Counting()
-    s = smcbench.Scenario.default().set("duration", 0.01).set("metrics.steady_from", 0.005)
+    s = smcbench.Scenario.default().replace({"duration": 0.01, "metrics.steady_from": 0.005})
     smcbench.run(s, controller=c)
     smcbench.run(s, controller=c)
     assert c.resets == 2 and c.calls == 100

@@ -6,7 +6,7 @@ import smcbench
 
 
 def test_scenario_error_carries_key_value_allowed_origin_line(cli_error):
-    s = smcbench.Scenario.default().set("controller.beta1", 2)
+    s = smcbench.Scenario.default().replace({"controller.beta1": 2})
     with pytest.raises(smcbench.ScenarioError) as e:
         s.validate()
     assert isinstance(e.value, ValueError)
@@ -20,7 +20,7 @@ def test_scenario_error_carries_key_value_allowed_origin_line(cli_error):
 
 def test_the_key_set_is_blamed_for_a_cross_key_rule(cli_error):
     # beta1 = 0 makes the default beta2 = 0.1 out of range: beta1 is the key set
-    s = smcbench.Scenario.default().set("controller.beta1", 0)
+    s = smcbench.Scenario.default().replace({"controller.beta1": 0})
     with pytest.raises(smcbench.ScenarioError) as e:
         s.validate()
     assert e.value.key == "controller.beta1"

@@ -11,7 +11,7 @@ SPECS = ["controller.beta1=0.5:0.95:4", "controller.beta2=0.0,0.1"]
 
 
 def short():
-    return smcbench.Scenario.default().set("duration", 0.3).set("metrics.steady_from", 0.2)
+    return smcbench.Scenario.default().replace({"duration": 0.3, "metrics.steady_from": 0.2})
 
 
 def short_flags():

@@ -20,7 +20,7 @@ U64_MAX = 2**64 - 1
 
 
 def short():
-    return smcbench.Scenario.default().set("duration", 0.3).set("metrics.steady_from", 0.2)
+    return smcbench.Scenario.default().replace({"duration": 0.3, "metrics.steady_from": 0.2})
 
 
 # --- integers: numpy integers are integers, seeds are u64 with a ValueError out of range ---
@@ -28,13 +28,14 @@ def short():
 
 @pytest.mark.parametrize("value", [np.int64(3), np.uint64(3), np.int32(3), np.int8(3), 3])
 def test_numpy_integer_sets_the_seed_as_an_integer(value):
-    s = smcbench.Scenario.default().set("seed", value)
+    s = smcbench.Scenario.default().replace({"seed": value})
     assert s.get("seed") == 3 and type(s.get("seed")) is int
 
 
 def test_numpy_integer_sets_an_integer_key_and_a_float_key():
     s = smcbench.Scenario.default()
-    s.set("controller.beta1", np.float32(0.875)).set("duration", np.int64(2))
+    s.set("controller.beta1", np.float32(0.875))
+    s.set("duration", np.int64(2))
     assert s.get("controller.beta1") == 0.875 and s.get("duration") == 2.0
     s.set("controller.detector", np.str_("hysteresis"))
     assert s.get("controller.detector") == "hysteresis"
@@ -42,7 +43,7 @@ def test_numpy_integer_sets_an_integer_key_and_a_float_key():
 
 @pytest.mark.parametrize("seed", [0, 1, 2**63 - 1, 2**63, U64_MAX])
 def test_seed_is_an_int_at_every_size_and_round_trips(seed):
-    s = smcbench.Scenario.default().set("seed", seed)
+    s = smcbench.Scenario.default().replace({"seed": seed})
     assert s.get("seed") == seed and type(s.get("seed")) is int
     d = s.to_dict()
     assert d["seed"] == seed and type(d["seed"]) is int
@@ -55,7 +56,7 @@ def test_seed_out_of_range_is_a_value_error_naming_the_seed_and_range(bad):
     with pytest.raises(ValueError, match=r"seed = -?\d+ is out of range: allowed an integer in 0 \.\.= 18446744073709551615"):
         smcbench.run(short(), seed=bad, trace=False)
     with pytest.raises(ValueError, match=r"seed = -?\d+ is out of range"):
-        smcbench.Scenario.default().set("seed", bad)
+        smcbench.Scenario.default().replace({"seed": bad})
 
 
 def test_run_takes_a_numpy_seed_and_a_seed_above_2_63():
@@ -165,7 +166,7 @@ def test_sweep_out_takes_bytes_and_pathlike(tmp_path, kind, monkeypatch):
 
 def test_from_toml_takes_bytes_and_pathlike(tmp_path):
     p = tmp_path / "s.toml"
-    s = smcbench.Scenario.default().set("controller.beta1", 0.9)
+    s = smcbench.Scenario.default().replace({"controller.beta1": 0.9})
     p.write_text(s.to_toml())
     assert smcbench.Scenario.from_toml(os.fsencode(str(p))) == s
     assert smcbench.Scenario.from_toml(p) == s
@@ -195,7 +196,7 @@ def test_from_dict_takes_numpy_scalars():
 
 
 def test_run_honours_the_scenarios_controller_kind_and_seed(cli_json, tmp_path):
-    s = short().set("controller.kind", "tsm").set("seed", 5)
+    s = short().replace({"controller.kind": "tsm"}, seed=5)
     r = smcbench.run(s, trace=False).metrics
     assert r["controller"] == "tsm" and r["seed"] == 5
     p = tmp_path / "s.toml"
@@ -221,7 +222,7 @@ def test_run_refuses_a_custom_law_named_like_a_builtin_or_empty(name):
 
 
 def test_to_dict_from_dict_rerun_is_bit_identical():
-    s = short().set("controller.kind", "sosmc").set("seed", 2**63 + 5).set("controller.beta1", 0.9)
+    s = short().replace({"controller.kind": "sosmc", "controller.beta1": 0.9}, seed=2**63 + 5)
     t = smcbench.Scenario.from_dict(s.to_dict())
     assert t == s
     a = smcbench.run(s, trace=False).metrics
@@ -231,7 +232,7 @@ def test_to_dict_from_dict_rerun_is_bit_identical():
 
 
 def test_run_summary_reruns_bit_identically(tmp_path):
-    s = short().set("controller.kind", "tsm").set("seed", 11)
+    s = short().replace({"controller.kind": "tsm"}, seed=11)
     a = smcbench.run(s, trace=False).metrics
     p = tmp_path / "summary.json"
     p.write_text(json.dumps(a))
@@ -278,7 +279,7 @@ SLOW_COMPARE = textwrap.dedent(
     def slow(e, w):
         time.sleep(0.0002)
         return -e
-    s = smcbench.Scenario.default().set("duration", 2.0)
+    s = smcbench.Scenario.default().replace({"duration": 2.0})
     print("start", flush=True)
     try:
         smcbench.compare(s, controllers=[("slow", slow)], seeds=8, robustness=False, threads=1)

@@ -8,7 +8,7 @@
 //! ```
 
 use smcbench_analysis::rig::{identify, IdentifyOptions, Log};
-use smcbench_sim::{ControllerKind, Engine, Scenario};
+use smcbench_sim::{ControllerKind, Engine, Sample, Scenario};
 
 #[path = "../tests/analysis/synthetic.rs"]
 mod synthetic;
@@ -28,15 +28,27 @@ fn main() {
     );
 }
 
+/// The noise seeds of pair `seed`'s TSM and ES-SOSMC logs: distinct, so the two logs do not
+/// share one noise sequence (which would understate the pair's spread).
+fn pair_seeds(seed: u64) -> [u64; 2] {
+    [seed, seed + 1000]
+}
+
 /// One seed: identify from its TSM and ES-SOSMC logs together; per parameter the error
 /// (relative or absolute as in the tolerance) and whether the truth is inside the 99 %
 /// interval; and per controller the identified scenario's energy and settling time relative
 /// to the run that made the log.
 #[allow(clippy::type_complexity)]
-fn one_seed(seed: u64) -> (Vec<(&'static str, f64, bool)>, Vec<(f64, f64)>, f64) {
+fn one_seed(seed: u64) -> (Vec<(&'static str, f64, bool)>, Vec<(f64, f64, f64)>, f64) {
     let s = truth();
     let kinds = [ControllerKind::Tsm, ControllerKind::EsSosmc];
-    let runs: Vec<_> = kinds.iter().map(|&k| log_of(&s, k, seed)).collect();
+    // each log its own noise realization, as two experiments on a rig record
+    let seeds = pair_seeds(seed);
+    let runs: Vec<_> = kinds
+        .iter()
+        .zip(seeds)
+        .map(|(&k, sd)| log_of(&s, k, sd))
+        .collect();
     let logs: Vec<Log> = runs.iter().map(|r| r.0.clone()).collect();
     let t = std::time::Instant::now();
     let id = identify(
@@ -61,18 +73,24 @@ fn one_seed(seed: u64) -> (Vec<(&'static str, f64, bool)>, Vec<(f64, f64)>, f64)
     let [lo, hi] = p.ci99.unwrap();
     let c = s.disturbance.cogging;
     errs.push(("cogging", (p.value - c) / c, lo <= c && c <= hi));
-    // the identified scenario, simulated with the same controller and seed
+    // the identified scenario, simulated with the same controller and seed: its energy, its
+    // settling time and its position trajectory against the run that made the log
     let v = id.scenario.validate().unwrap();
+    let vt = s.validate().unwrap();
     let mut repro = Vec::new();
-    for (k, (_, m)) in kinds.iter().zip(&runs) {
-        let mi = Engine::new(&v, *k).unwrap().run(seed, &mut ());
+    for ((k, (_, m)), sd) in kinds.iter().zip(&runs).zip(seeds) {
+        let (mut a, mut b): (Vec<Sample>, Vec<Sample>) = (Vec::new(), Vec::new());
+        Engine::new(&vt, *k).unwrap().run(sd, &mut a);
+        let mi = Engine::new(&v, *k).unwrap().run(sd, &mut b);
         let de = (mi.energy - m.energy) / m.energy;
         let dt = match (m.settling_time, mi.settling_time) {
             (Some(a), Some(b)) => (b - a) / a,
             (None, None) => 0.0,
             (a, b) => panic!("seed {seed} {k:?}: settling time of the log's run {a:?}, of the identified scenario {b:?}"),
         };
-        repro.push((de, dt));
+        let sq: f64 = a.iter().zip(&b).map(|(p, q)| (p.x - q.x).powi(2)).sum();
+        let dx = (sq / a.len() as f64).sqrt() / s.sensor.noise_std;
+        repro.push((de, dt, dx));
     }
     (errs, repro, secs)
 }
@@ -118,7 +136,8 @@ fn study(seeds: std::ops::RangeInclusive<u64>) {
     for (j, kind) in ["tsm", "es-sosmc"].iter().enumerate() {
         let de = results.iter().map(|r| r.1[j].0.abs()).fold(0.0, f64::max);
         let dt = results.iter().map(|r| r.1[j].1.abs()).fold(0.0, f64::max);
-        eprintln!("{kind}: identified scenario vs log: worst |energy error| {:.2} %, worst |settling-time error| {:.2} %", 100.0 * de, 100.0 * dt);
+        let dx = results.iter().map(|r| r.1[j].2).fold(0.0, f64::max);
+        eprintln!("{kind}: identified scenario vs log: worst |energy error| {:.2} %, worst position RMS difference {:.2} sigma_n, worst |settling-time error| {:.1} % (not a criterion: see below)", 100.0 * de, dx, 100.0 * dt);
     }
     let secs: f64 = results.iter().map(|r| r.2).sum();
     eprintln!("{:.1} s per seed", secs / n as f64);
@@ -129,10 +148,14 @@ fn study(seeds: std::ops::RangeInclusive<u64>) {
                 "seed {seed}: {name} error {e} beyond {tolv}"
             );
         }
-        for (de, dt) in repro {
+        // the settling time is the last exit from the ±1 % band: where the steady state sits
+        // near the band's edge (an uncompensated gravity residual), a trajectory within a
+        // fraction of the noise of the log's exits a few noise spikes earlier or later, so the
+        // trajectory is the criterion and the settling time is printed only
+        for (de, _, dx) in repro {
             assert!(
-                de.abs() <= 0.05 && dt.abs() <= 0.05,
-                "seed {seed}: energy {de}, settling {dt}"
+                de.abs() <= 0.05 && *dx <= 1.0,
+                "seed {seed}: energy {de}, position RMS difference {dx} sigma_n"
             );
         }
     }

@@ -349,6 +349,12 @@ pub struct IdentifyArgs {
     /// (it names them in a comment); without it such a fit exits 3 without identified.toml.
     #[arg(long)]
     pub allow_undetermined: bool,
+    /// Write into identified.toml the gravity feed-forward u_gr = G/K that cancels the
+    /// identified gravity residual (without it, identified.toml keeps the scenario's u_gr and
+    /// names the cancelling value in a comment). Refused (exit 3) when the residual or the
+    /// gain is not determined.
+    #[arg(long)]
+    pub retune_feedforward: bool,
     /// Write identified.toml, identified.json, the fit figures and report.html to DIR.
     #[arg(long, value_name = "DIR", default_value = "smcbench-identify")]
     pub out: PathBuf,

@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyOSError, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyByteArray, PyBytes, PyDict, PyList};
 
@@ -221,6 +221,16 @@ impl PyScenario {
         Ok(v)
     }
 
+    /// One `--set`-style key on this scenario; a refused key leaves it unchanged.
+    fn apply(&mut self, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
+        let arg = conv::set_arg(key, value)?;
+        let k = self.inner.set(&arg).map_err(scenario_err)?;
+        if !self.overridden.contains(&k) {
+            self.overridden.push(k);
+        }
+        Ok(())
+    }
+
     /// Validated and located by sim's one locator, as the CLI's: the keys changed by `set`
     /// are `--set`s on top of the origin.
     fn valid(&self) -> PyResult<ValidScenario> {
@@ -334,19 +344,39 @@ impl PyScenario {
     }
 
     /// Sets one key, `"section.key"` or `"key"` as in `--set` (e.g. `"controller.beta1"`,
-    /// `"duration"` in s), in place, and returns the scenario for chaining. Unknown keys and
-    /// wrong types raise ValueError now; ranges are checked by `validate()` and the runs.
-    fn set<'py>(
-        mut slf: PyRefMut<'py, Self>,
-        key: &str,
-        value: &Bound<'py, PyAny>,
-    ) -> PyResult<PyRefMut<'py, Self>> {
-        let arg = conv::set_arg(key, value)?;
-        let k = slf.inner.set(&arg).map_err(scenario_err)?;
-        if !slf.overridden.contains(&k) {
-            slf.overridden.push(k);
+    /// `"duration"` in s), in place, and returns `None` (as `list.sort`): a chain or an
+    /// assignment of the result fails loudly instead of sharing one scenario. `replace` gives
+    /// a changed copy. Unknown keys and wrong types raise ValueError now, leaving the
+    /// scenario as it was; ranges are checked by `validate()` and the runs.
+    fn set(&mut self, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.apply(key, value)
+    }
+
+    /// A copy with the given keys changed, this scenario left as it is: `changes` maps
+    /// `"section.key"` to a value (e.g. `{"controller.beta1": 0.7}`), and keyword arguments
+    /// set top-level keys (`duration=0.5`, `seed=3`, `name="mine"`). If any key is refused,
+    /// ValueError is raised and nothing is returned.
+    #[pyo3(signature = (changes = None, /, **keys))]
+    fn replace(
+        &self,
+        changes: Option<&Bound<'_, PyDict>>,
+        keys: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let mut copy = self.clone();
+        for dict in [changes, keys].into_iter().flatten() {
+            for (k, v) in dict.iter() {
+                let key: String = k.extract().map_err(|_| {
+                    PyTypeError::new_err(format!(
+                        "replace: a key must be a str like \"controller.beta1\", not {}",
+                        k.get_type()
+                            .name()
+                            .map_or_else(|_| "?".into(), |n| n.to_string())
+                    ))
+                })?;
+                copy.apply(&key, &v)?;
+            }
         }
-        Ok(slf)
+        Ok(copy)
     }
 
     /// The value of one key (`"section.key"` or `"key"`).

@@ -53,7 +53,7 @@
 //! grows with their square); outside these the call is refused naming `--window`, the value
 //! and the bound in seconds at the log's rate.
 
-use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
+use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt, TerminationReason};
 use nalgebra::{storage::Owned, DMatrix, DVector, Dyn};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -204,6 +204,72 @@ pub struct Fit {
     pub spectrum: Vec<(f64, f64)>,
 }
 
+/// The gravity feed-forward that cancels the identified residual: the logs were recorded
+/// with `current`, which leaves the net force r = K·u_gr − G on the mover; `cancelling` =
+/// G/K makes it zero on the identified plant (`identify --retune-feedforward` writes it).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Feedforward {
+    /// The scenario's u_gr \[V\], the feed-forward the logs were recorded with.
+    pub current: f64,
+    /// The identified residual r = K·u_gr − G \[N\] it leaves.
+    pub residual: f64,
+    /// u_gr = G/K \[V\]: the feed-forward with a zero residual on the identified plant.
+    pub cancelling: f64,
+}
+
+impl Feedforward {
+    /// The feed-forward of `id`: `None` unless the gravity residual is fitted and both it and
+    /// the gain are determined (a held residual is the scenario's, not the data's), or when
+    /// the identified gain is not positive.
+    pub fn of(id: &Identification) -> Option<Self> {
+        let known = |name: &str, held_ok: bool| {
+            id.parameters
+                .iter()
+                .any(|p| p.name == name && (p.determined || (held_ok && p.fixed)))
+        };
+        let plant = &id.scenario.plant;
+        let cancelling = plant.gravity / plant.gain;
+        let known = known("gain", true) && known("gravity_residual", false);
+        (known && cancelling.is_finite()).then_some(Self {
+            current: plant.gravity_compensation,
+            residual: plant.gain * plant.gravity_compensation - plant.gravity,
+            cancelling,
+        })
+    }
+}
+
+/// The optimizer's stop in words (the crate's reasons are Rust enum variants).
+fn termination_words(t: &TerminationReason) -> String {
+    match t {
+        TerminationReason::Converged { ftol, xtol } => format!(
+            "converged: {}",
+            match (ftol, xtol) {
+                (true, true) => "the cost and the parameters stopped changing (ftol and xtol)",
+                (true, false) => "the cost stopped decreasing (relative change below ftol)",
+                (false, true) => "the parameters stopped changing (relative step below xtol)",
+                (false, false) => "by the optimizer's tolerances",
+            }
+        ),
+        TerminationReason::Orthogonal => {
+            "converged: the residuals are orthogonal to the Jacobian's columns (gtol)".into()
+        }
+        TerminationReason::ResidualsZero => "converged: the residuals are zero".into(),
+        TerminationReason::LostPatience => {
+            "stopped: the evaluation budget ran out before convergence".into()
+        }
+        TerminationReason::NoImprovementPossible(what) => {
+            format!("stopped: no further improvement possible at machine precision ({what})")
+        }
+        TerminationReason::Numerical(what) => format!("stopped: a non-finite {what}"),
+        TerminationReason::User(what) => format!("stopped: the residuals failed ({what})"),
+        TerminationReason::NoParameters => "stopped: nothing to fit".into(),
+        TerminationReason::NoResiduals => "stopped: no residuals".into(),
+        TerminationReason::WrongDimensions(what) => {
+            format!("stopped: wrong dimensions of the {what}")
+        }
+    }
+}
+
 /// The result of [`identify`].
 #[derive(Clone, Debug, Serialize)]
 pub struct Identification {
@@ -228,8 +294,11 @@ pub struct Identification {
     pub fitted_values: usize,
     /// Residual evaluations of the optimizer.
     pub evaluations: usize,
-    /// Why it stopped.
+    /// Why the optimizer stopped, in words ("converged: the cost stopped decreasing …").
     pub termination: String,
+    /// The feed-forward that cancels the identified gravity residual; null when the residual
+    /// or the gain is not determined (see [`Feedforward::of`]).
+    pub feedforward: Option<Feedforward>,
     /// Correlation matrix of the fitted physical parameters (in the order of `parameters`,
     /// held ones left out).
     pub correlation: Vec<Vec<f64>>,
@@ -746,8 +815,8 @@ fn identify_at(
         evaluations += r.number_of_evaluations;
         if r.termination.was_usage_issue() {
             return Err(Error::Failed(format!(
-                "identify: the optimizer stopped: {:?}",
-                r.termination
+                "identify: the optimizer stopped: {}",
+                termination_words(&r.termination)
             )));
         }
         let (p, nu) = done.split(&done.theta);
@@ -909,7 +978,7 @@ fn identify_at(
             spectrum: welch(&r, l.rate, 1024),
         });
     }
-    Ok(Identification {
+    let mut id = Identification {
         mass: opts.mass,
         parameters,
         scenario,
@@ -919,7 +988,8 @@ fn identify_at(
         windows: windows.len(),
         fitted_values: n,
         evaluations,
-        termination: format!("{:?}", report.termination),
+        termination: termination_words(&report.termination),
+        feedforward: None,
         correlation: corr,
         correlation_names: free.iter().map(|&j| PARAMETERS[j].0).collect(),
         warnings,
@@ -930,7 +1000,9 @@ fn identify_at(
         cogging_period: s.disturbance.cogging_period,
         cogging_period_search: Vec::new(),
         fits,
-    })
+    };
+    id.feedforward = Feedforward::of(&id);
+    Ok(id)
 }
 
 /// Whether any log holds a transient (its position's excursion, 99.5th − 0.5th percentile,

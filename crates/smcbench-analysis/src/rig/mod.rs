@@ -9,7 +9,7 @@ pub mod replay;
 
 pub use check::{check_log, Levels, Warning, WarningKind};
 pub use identify::{
-    identify, identify_with_progress, Estimate, Fit, Identification, IdentifyOptions,
+    identify, identify_with_progress, Estimate, Feedforward, Fit, Identification, IdentifyOptions,
 };
 pub use log::{ControlSignal, Log, LogFormat};
 pub use replay::{replay, Replay, ReplaySummary, ReplayedLog};

@@ -244,12 +244,19 @@ fn example_rig_logs(files: &[&str]) {
         } else {
             p.value - truth
         };
-        // one TSM log: the lag within its single-log spread (see the single-log study)
-        let tol = if name == "lag" && logs.len() == 1 {
-            0.5
-        } else {
-            tol
+        // the lag is the least determined parameter (a standard error near 15 % on these
+        // logs): one TSM log within its single-log spread (see the single-log study); the
+        // pair (two noise realizations, seeds 42 and 43) within 30 % and its 99 % interval
+        let tol = match (name, logs.len()) {
+            ("lag", 1) => 0.5,
+            ("lag", _) => 0.3,
+            _ => tol,
         };
+        let [lo, hi] = p.ci99.unwrap();
+        assert!(
+            lo <= truth && truth <= hi,
+            "{name}: truth {truth} outside [{lo}, {hi}]"
+        );
         assert!(
             e.abs() <= tol,
             "{} logs: {name} = {} (error {e})",
@@ -259,6 +266,23 @@ fn example_rig_logs(files: &[&str]) {
     }
     assert!(id.warnings.is_empty(), "{:?}", id.warnings);
     assert!(id.residual_rms <= 1.01 * id.noise_floor);
+    // the optimizer's stop in words, not a Rust enum's Debug text
+    assert!(
+        id.termination.starts_with("converged: ") && !id.termination.contains('{'),
+        "{}",
+        id.termination
+    );
+    // the feed-forward that cancels the fitted residual: r = K·u_gr − G, zero at G/K
+    let f = id.feedforward.expect("gain and residual are determined");
+    let r = id.parameters.iter().find(|p| p.name == "gravity_residual");
+    assert!((f.residual - r.unwrap().value).abs() < 1e-9, "{f:?}");
+    let (k, g) = (id.scenario.plant.gain, id.scenario.plant.gravity);
+    assert!(
+        (k * f.cancelling - g).abs() < 1e-12 && f.current == 1.61,
+        "{f:?}"
+    );
+    // truth: G = 5.27 N on K = 3.0 N/V
+    assert!((f.cancelling - 5.27 / 3.0).abs() < 0.01, "{f:?}");
 }
 
 /// The TSM log alone once sent the optimizer to a negative F_c (before the staged start): a

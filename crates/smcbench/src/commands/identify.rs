@@ -73,12 +73,53 @@ pub fn render(id: &Identification, width: usize) -> String {
         let ws = words(&line);
         out.push_str(&fill(ws.iter().map(String::as_str), "", "  ", width));
     }
+    if let Some(line) = feedforward_line(id) {
+        let ws = words(&line);
+        out.push_str(&fill(ws.iter().map(String::as_str), "", "  ", width));
+    }
     for w in &id.warnings {
         let line = format!("WARNING: {w}");
         let ws = words(&line);
         out.push_str(&fill(ws.iter().map(String::as_str), "", "  ", width));
     }
     out
+}
+
+/// What the identified gravity residual means for the feed-forward, in one sentence.
+fn feedforward_line(id: &Identification) -> Option<String> {
+    let f = id.feedforward?;
+    Some(format!(
+        "feed-forward: u_gr = {} V leaves a gravity residual r = K·u_gr − G = {} N on the identified plant; u_gr = G/K = {} V cancels it (--retune-feedforward writes it into identified.toml)",
+        num(f.current),
+        num(f.residual),
+        num(f.cancelling)
+    ))
+}
+
+/// The comment lines of identified.toml about the feed-forward, and the scenario to write.
+fn feedforward_toml(id: &Identification, retune: bool) -> (String, smcbench_sim::Scenario) {
+    let mut s = id.scenario.clone();
+    let Some(f) = id.feedforward else {
+        return (String::new(), s);
+    };
+    if retune {
+        s.plant.gravity_compensation = f.cancelling;
+        let note = format!(
+            "# plant.gravity_compensation retuned by --retune-feedforward from {} V to G/K = {} V: it cancels the identified gravity residual {} N\n",
+            num(f.current),
+            num(f.cancelling),
+            num(f.residual)
+        );
+        (note, s)
+    } else {
+        let note = format!(
+            "# the identified gravity residual K·u_gr − G = {} N is left as the rig had it (u_gr = {} V); plant.gravity_compensation = {} (G/K) cancels it: smcbench identify --retune-feedforward writes that\n",
+            num(f.residual),
+            num(f.current),
+            num(f.cancelling)
+        );
+        (note, s)
+    }
 }
 
 /// `MIN:MAX:N` as N equally spaced values.
@@ -174,9 +215,22 @@ pub fn run(a: IdentifyArgs) -> Result<()> {
             a.out.display()
         )));
     }
+    if a.retune_feedforward && id.feedforward.is_none() {
+        super::finish_output(out)?;
+        return Err(CliError::diverged(format!(
+            "identify: --retune-feedforward: the gravity residual {} (see {}/report.html); identified.toml not written",
+            if id.parameters.iter().any(|p| p.name == "gravity_residual" && p.fixed) {
+                "is held (--fix), so the data say nothing about it"
+            } else {
+                "or the gain is not determined by the data, so there is no residual to cancel"
+            },
+            a.out.display()
+        )));
+    }
+    let (ff_note, scenario) = feedforward_toml(&id, a.retune_feedforward);
     // identified.toml only for a scenario the simulator accepts; otherwise the fit's files
     // stay for diagnosis and the command fails naming the rejected value
-    let valid = match id.scenario.validate() {
+    let valid = match scenario.validate() {
         Ok(v) => v,
         Err(e) => {
             // the set is complete without identified.toml: an earlier one goes too
@@ -196,7 +250,7 @@ pub fn run(a: IdentifyArgs) -> Result<()> {
         )
     };
     let toml = format!(
-        "# identified by smcbench {} from {} (mass {} kg given)\n{caveat}{}",
+        "# identified by smcbench {} from {} (mass {} kg given)\n{caveat}{ff_note}{}",
         env!("CARGO_PKG_VERSION"),
         a.logs
             .iter()

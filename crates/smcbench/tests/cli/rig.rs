@@ -353,6 +353,118 @@ fn identify_writes_a_scenario_that_compare_runs() {
     assert_eq!(run["scenario"]["plant"]["gain"].as_f64(), Some(k));
 }
 
+/// Issue 24: identify names the feed-forward that cancels the identified gravity residual
+/// (terminal, JSON, a comment in identified.toml); `--retune-feedforward` writes it, so the
+/// retuned scenario has no residual; with the residual held there is nothing to cancel (exit 3,
+/// no identified.toml).
+#[test]
+fn identify_reports_and_retunes_the_cancelling_feedforward() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    rig_trace(d);
+    let base = [
+        "identify",
+        "rig/trace.csv",
+        "--mass",
+        "0.538",
+        "--fix",
+        "lag,coulomb,viscous,cogging",
+    ];
+    let with = |extra: &[&str]| {
+        let mut a = base.to_vec();
+        a.extend_from_slice(extra);
+        run_in(d, &a)
+    };
+    let toml_of = |dir: &str| {
+        let text = std::fs::read_to_string(d.join(dir).join("identified.toml")).unwrap();
+        let v: toml::Value = text.parse().unwrap();
+        let plant = v["plant"].clone();
+        let f = |k: &str| plant[k].as_float().unwrap();
+        (text, f("gain"), f("gravity"), f("gravity_compensation"))
+    };
+
+    let o = with(&["--out", "kept"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(
+        out.contains("feed-forward: u_gr = 1.610 V leaves a gravity residual"),
+        "{out}"
+    );
+    assert!(out.contains("--retune-feedforward"), "{out}");
+    let (text, k, g, u_gr) = toml_of("kept");
+    // kept as the rig had it, the cancelling value named in a comment
+    assert_eq!(u_gr, 1.61);
+    let residual = k * u_gr - g;
+    assert!(
+        (residual - (3.0 * 1.61 - 5.27)).abs() < 0.05,
+        "r = {residual}"
+    );
+    let comment = text
+        .lines()
+        .find(|l| l.contains("(G/K) cancels it"))
+        .unwrap();
+    assert!(comment.starts_with('#'), "{comment}");
+    assert!(comment.contains(&format!("{:.3}", g / k)), "{comment}");
+
+    let o = with(&["--out", "retuned", "--retune-feedforward", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let ff = json(&o)["feedforward"].clone();
+    assert_eq!(ff["current"].as_f64(), Some(1.61));
+    let (text, k2, g2, u_gr2) = toml_of("retuned");
+    assert_eq!((k2, g2), (k, g), "the retune changes the feed-forward only");
+    assert_eq!(ff["cancelling"].as_f64(), Some(u_gr2));
+    assert!(
+        (k2 * u_gr2 - g2).abs() < 1e-12,
+        "residual left: {}",
+        k2 * u_gr2 - g2
+    );
+    assert!(
+        text.contains("retuned by --retune-feedforward from 1.610 V"),
+        "{text}"
+    );
+    // the benchmark on the rig as identified: the kept residual leaves ES-SOSMC resting
+    // outside the band (finding 1 fails); cancelled, every finding holds
+    let holds = |dir: &str| {
+        let o = run_in(
+            d,
+            &[
+                "compare",
+                "--scenario",
+                &format!("{dir}/identified.toml"),
+                "--no-robustness",
+                "--json",
+                "--out",
+                &format!("{dir}-compare"),
+            ],
+        );
+        let c = json(&o);
+        assert_eq!(
+            c["scenario"]["plant"]["gravity_compensation"].as_f64(),
+            Some(if dir == "kept" { u_gr } else { u_gr2 })
+        );
+        let f = c["findings"].as_array().unwrap().clone();
+        f.iter()
+            .map(|f| f["status"].as_str().unwrap().to_string())
+            .collect::<Vec<_>>()
+    };
+    assert_ne!(holds("kept")[0], "holds");
+    assert_eq!(holds("retuned"), vec!["holds"; 5]);
+
+    // a held residual says nothing: no feed-forward, and the retune is refused
+    let mut a = base.to_vec();
+    a[5] = "lag,coulomb,viscous,cogging,gravity_residual";
+    a.extend_from_slice(&["--out", "held", "--json"]);
+    let o = run_in(d, &a);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(json(&o)["feedforward"].is_null());
+    a.pop();
+    a.push("--retune-feedforward");
+    let o = run_in(d, &a);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--retune-feedforward: the gravity residual is held"));
+    assert!(!d.join("held/identified.toml").exists());
+}
+
 #[test]
 fn identify_searches_the_cogging_period() {
     let dir = tempfile::tempdir().unwrap();
