@@ -96,6 +96,7 @@ macro_rules! delegate_backend {
 pub mod escape;
 pub mod figures;
 pub mod html;
+pub mod layout;
 pub mod plot;
 pub mod rig;
 pub mod text;

@@ -9,12 +9,18 @@ use std::sync::Once;
 use smcbench_analysis::Error;
 
 use crate::escape::VisibleText;
+use crate::layout::{
+    along, count_inside, emptiest_corner, fit_text, inside_polygon, legend_columns, legend_flow,
+    map_axis, nice_ticks, text_width, Corner, LegendBox, Mapping, Rect, TextBlock, TextLine,
+    LEGEND_FONT, MIN_TEXT_SIZE, SWATCH, SWATCH_GAP,
+};
 use crate::text::GlyphText;
 
 use plotters::coord::Shift;
 use plotters::element::PointCollection;
 use plotters::prelude::*;
-use plotters::style::FontStyle;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use plotters::style::{FontStyle, FontTransform};
 use plotters_backend::DrawingErrorKind;
 
 pub(crate) const FONT: &[u8] = include_bytes!("../../../assets/DejaVuSans.ttf");
@@ -459,22 +465,396 @@ fn err<E: std::fmt::Debug>(e: E) -> String {
     format!("{e:?}")
 }
 
-fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<(), String> {
-    let (x0, x1) = p.x_range.map_or_else(
+/// The margin around a panel and a heat map.
+pub const MARGIN: i32 = 12;
+/// Font size of a figure's title.
+pub const FIGURE_TITLE: f64 = 22.0;
+/// Font size of a panel's (and a heat map's) title.
+pub const PANEL_TITLE: f64 = 20.0;
+/// Height of the x-axis label area (tick labels and the axis title).
+pub const X_LABELS: i32 = 44;
+/// Width of a panel's y-axis label area.
+pub const Y_LABELS: i32 = 86;
+/// Gap between a plotting area and a legend outside it.
+pub const LEGEND_GAP: i32 = 14;
+
+/// A legend as placed: its box, and where.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlacedLegend {
+    /// The box and its entries.
+    pub boxed: LegendBox,
+    /// The place inside the plotting area, or `None` outside it (right of the area).
+    pub corner: Option<Corner>,
+    /// The data pixels the box covers.
+    pub covered: usize,
+}
+
+/// Where a panel's parts go.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PanelLayout {
+    /// The panel's share of the figure.
+    pub area: Rect,
+    /// Its title.
+    pub title: TextBlock,
+    /// The chart: the plotting area with the axes' label areas.
+    pub chart: Rect,
+    /// The plotting area.
+    pub plot: Rect,
+    /// The axes' ranges.
+    pub x: (f64, f64),
+    /// The y range.
+    pub y: (f64, f64),
+    /// The legend, when a series is named.
+    pub legend: Option<PlacedLegend>,
+}
+
+impl PanelLayout {
+    /// The pixel mapping of the plotting area.
+    pub fn mapping(&self) -> Mapping {
+        Mapping {
+            plot: self.plot,
+            x: self.x,
+            y: self.y,
+        }
+    }
+}
+
+/// Where a figure's parts go.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FigureLayout {
+    /// The canvas.
+    pub canvas: Rect,
+    /// The title across the top.
+    pub title: TextBlock,
+    /// The panels, top to bottom.
+    pub panels: Vec<PanelLayout>,
+}
+
+/// The axis ranges of a panel: its fixed ones, or its data's padded.
+pub fn panel_ranges(p: &Panel) -> ((f64, f64), (f64, f64)) {
+    let x = p.x_range.map_or_else(
         || range(p.series.iter().flat_map(|s| s.points.iter().map(|q| q.0))),
         |(a, b)| axis_range(a, b),
     );
-    let (y0, y1) = p.y_range.map_or_else(
+    let y = p.y_range.map_or_else(
         || range(p.series.iter().flat_map(|s| s.points.iter().map(|q| q.1))),
         |(a, b)| axis_range(a, b),
     );
-    let mut chart = ChartBuilder::on(area)
-        .caption(&p.title, ("sans-serif", 20))
-        .margin(12)
-        .x_label_area_size(44)
-        .y_label_area_size(86)
+    (x, y)
+}
+
+/// The points of `s` as its line runs (a staircase expanded).
+fn line_points(s: &Series) -> Vec<(f64, f64)> {
+    if !s.step {
+        return s.points.clone();
+    }
+    let mut v = Vec::with_capacity(2 * s.points.len());
+    for (i, &(x, y)) in s.points.iter().enumerate() {
+        if i > 0 {
+            v.push((x, s.points[i - 1].1));
+        }
+        v.push((x, y));
+    }
+    v
+}
+
+/// The pixels of the plotting area that the panel's data cover: along every line (every
+/// 3 px), every marker (centre and extremes) and a 6 px grid inside every filled polygon.
+pub fn data_pixels(p: &Panel, m: &Mapping) -> Vec<(i32, i32)> {
+    let mut out = Vec::new();
+    for s in &p.series {
+        let px = |pts: &[(f64, f64)]| -> Vec<(i32, i32)> {
+            pts.iter().filter_map(|&q| m.pixel(q)).collect()
+        };
+        if s.fill {
+            out.extend(inside_polygon(&px(&s.points), 6, &m.plot));
+            continue;
+        }
+        if !s.markers_only {
+            out.extend(along(&px(&line_points(s)), 3.0, &m.plot));
+        }
+        if s.marker.is_some() {
+            for (x, y) in px(&s.marker_points()) {
+                for q in [(x, y), (x - 6, y), (x + 6, y), (x, y - 6), (x, y + 6)] {
+                    if m.plot.contains(q) {
+                        out.push(q);
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+fn corner_of(p: &SeriesLabelPosition) -> Corner {
+    match p {
+        SeriesLabelPosition::UpperLeft | SeriesLabelPosition::MiddleLeft => Corner::UpperLeft,
+        SeriesLabelPosition::UpperMiddle | SeriesLabelPosition::MiddleMiddle => Corner::UpperMiddle,
+        SeriesLabelPosition::LowerLeft => Corner::LowerLeft,
+        SeriesLabelPosition::LowerMiddle => Corner::LowerMiddle,
+        SeriesLabelPosition::LowerRight => Corner::LowerRight,
+        _ => Corner::UpperRight,
+    }
+}
+
+fn legend_labels(p: &Panel) -> Vec<String> {
+    p.series
+        .iter()
+        .filter(|s| !s.name.is_empty())
+        .map(|s| s.name.clone())
+        .collect()
+}
+
+/// The layout of panel `p` in `area`, `reserve` px kept free right of the chart for
+/// legends outside. The legend goes to the place inside the plotting area where it covers
+/// no data (the panel's `legend` when that is free), else outside (when `reserve` > 0).
+pub fn panel_layout(p: &Panel, area: Rect, reserve: i32) -> PanelLayout {
+    let title = fit_text(
+        &p.title,
+        (area.x0 + area.x1) / 2,
+        area.y0 + MARGIN,
+        area.width() - 2 * MARGIN,
+        PANEL_TITLE,
+    );
+    let top = if title.lines.is_empty() {
+        area.y0 + MARGIN
+    } else {
+        title.bottom + 10
+    };
+    let chart = Rect::new(
+        area.x0 + MARGIN,
+        top,
+        area.x1 - MARGIN - reserve,
+        area.y1 - MARGIN,
+    );
+    let plot = Rect::new(chart.x0 + Y_LABELS, chart.y0, chart.x1, chart.y1 - X_LABELS);
+    let (x, y) = panel_ranges(p);
+    let mut out = PanelLayout {
+        area,
+        title,
+        chart,
+        plot,
+        x,
+        y,
+        legend: None,
+    };
+    let labels = legend_labels(p);
+    if labels.is_empty() {
+        return out;
+    }
+    let one = legend_columns(&labels, 1);
+    let size = (one.rect.width(), one.rect.height());
+    let pixels = data_pixels(p, &out.mapping());
+    let best = emptiest_corner(plot, size, &pixels, corner_of(&p.legend));
+    out.legend = Some(match best {
+        Some((c, r, 0)) => PlacedLegend {
+            boxed: one.moved_to(r.x0, r.y0),
+            corner: Some(c),
+            covered: 0,
+        },
+        _ => {
+            // outside, right of the plotting area: as many columns as its height needs
+            let room = area.y1 - MARGIN - plot.y0;
+            let boxed = (1..=labels.len())
+                .map(|c| legend_columns(&labels, c))
+                .find(|b| b.rect.height() <= room)
+                .unwrap_or_else(|| legend_columns(&labels, labels.len()));
+            let boxed = boxed.moved_to(plot.x1 + LEGEND_GAP, plot.y0);
+            let covered = if reserve > 0 {
+                count_inside(&boxed.rect, &pixels)
+            } else {
+                best.map_or(pixels.len(), |b| b.2)
+            };
+            PlacedLegend {
+                boxed,
+                corner: None,
+                covered,
+            }
+        }
+    });
+    out
+}
+
+/// The layout of figure `f`: its title fitted to the canvas, the panels stacked, each
+/// legend inside its plotting area where it covers no data, else right of it (then every
+/// panel keeps the same room there, so that the time axes stay aligned).
+pub fn figure_layout(f: &Figure) -> FigureLayout {
+    let (w, h) = (f.size.0 as i32, f.size.1 as i32);
+    let canvas = Rect::new(0, 0, w, h);
+    let title = fit_text(&f.title, w / 2, 8, w - 2 * MARGIN, FIGURE_TITLE);
+    let top = title.bottom + 4;
+    let n = f.panels.len().max(1) as i32;
+    let areas: Vec<Rect> = (0..n)
+        .map(|i| Rect::new(0, top + (h - top) * i / n, w, top + (h - top) * (i + 1) / n))
+        .collect();
+    let lay = |reserve: i32| -> Vec<PanelLayout> {
+        f.panels
+            .iter()
+            .zip(&areas)
+            .map(|(p, a)| panel_layout(p, *a, reserve))
+            .collect()
+    };
+    let mut reserve = 0;
+    let mut panels = lay(0);
+    for _ in 0..4 {
+        let need = panels
+            .iter()
+            .filter_map(|p| p.legend.as_ref())
+            .filter(|l| l.corner.is_none())
+            .map(|l| l.boxed.rect.width() + LEGEND_GAP)
+            .max()
+            .unwrap_or(0);
+        if need <= reserve {
+            break;
+        }
+        reserve = need;
+        panels = lay(reserve);
+    }
+    FigureLayout {
+        canvas,
+        title,
+        panels,
+    }
+}
+
+/// A legend entry's swatch.
+#[derive(Clone, Debug)]
+enum Swatch {
+    /// A series' line and marker, `width` px thick.
+    Line(Series, u32),
+    /// A filled patch of a colour and opacity.
+    Patch(RGBColor, f64),
+    /// The cross of a marked cell.
+    Cross,
+    /// The ring of a partial cell.
+    Ring,
+}
+
+/// `s` without its points: its look, for a swatch.
+fn look(s: &Series) -> Series {
+    Series {
+        name: s.name.clone(),
+        color: s.color,
+        points: Vec::new(),
+        dashed: s.dashed,
+        dash: s.dash,
+        step: s.step,
+        fill: s.fill,
+        marker: s.marker,
+        markers_only: s.markers_only,
+        width: s.width,
+    }
+}
+
+fn panel_swatches(p: &Panel) -> Vec<(String, Swatch)> {
+    p.series
+        .iter()
+        .filter(|s| !s.name.is_empty())
+        .map(|s| {
+            let sw = if s.fill {
+                Swatch::Patch(s.color, 0.3)
+            } else {
+                Swatch::Line(look(s), 2)
+            };
+            (s.name.clone(), sw)
+        })
+        .collect()
+}
+
+fn draw_block<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    b: &TextBlock,
+) -> Result<(), String> {
+    let style = ("sans-serif", b.size)
+        .into_font()
+        .color(&BLACK)
+        .pos(Pos::new(HPos::Center, VPos::Top));
+    for l in &b.lines {
+        let cx = l.rect.x0 + l.rect.width() / 2;
+        root.draw_text(&l.text, &style, (cx, l.rect.y0))
+            .map_err(err)?;
+    }
+    Ok(())
+}
+
+fn draw_legend<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    b: &LegendBox,
+    entries: &[(String, Swatch)],
+    opacity: f64,
+) -> Result<(), String> {
+    let r = b.rect;
+    let corners = [(r.x0, r.y0), (r.x1 - 1, r.y1 - 1)];
+    root.draw(&Rectangle::new(corners, WHITE.mix(opacity).filled()))
+        .map_err(err)?;
+    root.draw(&Rectangle::new(corners, RGBColor(160, 160, 160)))
+        .map_err(err)?;
+    let font = ("sans-serif", LEGEND_FONT)
+        .into_font()
+        .color(&BLACK)
+        .pos(Pos::new(HPos::Left, VPos::Center));
+    for ((label, sw), &(x, y)) in entries.iter().zip(&b.anchors) {
+        match sw {
+            Swatch::Line(s, w) => root.draw(&LegendGlyph::of(s, (x, y), *w)),
+            Swatch::Patch(c, a) => root.draw(&Rectangle::new(
+                [(x + 2, y - 5), (x + SWATCH - 2, y + 5)],
+                c.mix(*a).filled(),
+            )),
+            Swatch::Cross => root
+                .draw(&PathElement::new(
+                    vec![(x + 6, y - 5), (x + 18, y + 5)],
+                    BLACK.stroke_width(1),
+                ))
+                .and_then(|_| {
+                    root.draw(&PathElement::new(
+                        vec![(x + 6, y + 5), (x + 18, y - 5)],
+                        BLACK.stroke_width(1),
+                    ))
+                }),
+            Swatch::Ring => root
+                .draw(&Circle::new((x + SWATCH / 2, y), 5, BLACK.filled()))
+                .and_then(|_| root.draw(&Circle::new((x + SWATCH / 2, y), 3, WHITE.filled()))),
+        }
+        .map_err(err)?;
+        root.draw_text(label, &font, (x + SWATCH + SWATCH_GAP, y))
+            .map_err(err)?;
+    }
+    Ok(())
+}
+
+/// `Ok` when plotters' plotting area is the computed rectangle.
+fn check_plot(
+    real: (std::ops::Range<i32>, std::ops::Range<i32>),
+    want: Rect,
+) -> Result<(), String> {
+    let got = Rect::new(real.0.start, real.1.start, real.0.end, real.1.end);
+    if got == want {
+        Ok(())
+    } else {
+        Err(format!(
+            "the plotting area {got:?} is not the laid-out {want:?}"
+        ))
+    }
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    p: &Panel,
+    lay: &PanelLayout,
+) -> Result<(), String> {
+    draw_block(root, &lay.title)?;
+    let ((x0, x1), (y0, y1)) = (lay.x, lay.y);
+    let c = lay.chart;
+    let area = root.clone().shrink(
+        (c.x0, c.y0),
+        (c.width().max(1) as u32, c.height().max(1) as u32),
+    );
+    let mut chart = ChartBuilder::on(&area)
+        .x_label_area_size(X_LABELS)
+        .y_label_area_size(Y_LABELS)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(err)?;
+    check_plot(chart.plotting_area().get_pixel_range(), lay.plot)?;
     chart
         .configure_mesh()
         .x_labels(MAX_TICKS)
@@ -491,18 +871,7 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
         .map_err(err)?;
     for s in &p.series {
         let style = ShapeStyle::from(&s.color).stroke_width(s.width);
-        let pts: Vec<(f64, f64)> = if s.step {
-            let mut v = Vec::with_capacity(2 * s.points.len());
-            for (i, &(x, y)) in s.points.iter().enumerate() {
-                if i > 0 {
-                    v.push((x, s.points[i - 1].1));
-                }
-                v.push((x, y));
-            }
-            v
-        } else {
-            s.points.clone()
-        };
+        let pts = line_points(s);
         let inside = |q: &(f64, f64)| {
             q.0.is_finite() && q.1.is_finite() && q.0 >= x0 && q.0 <= x1 && q.1 >= y0 && q.1 <= y1
         };
@@ -513,68 +882,44 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
         };
         let color = s.color;
         if s.fill {
-            let anno = chart
+            chart
                 .draw_series(std::iter::once(Polygon::new(
                     clipped,
                     color.mix(0.3).filled(),
                 )))
                 .map_err(err)?;
-            if !s.name.is_empty() {
-                anno.label(&s.name).legend(move |(x, y)| {
-                    Rectangle::new([(x, y - 5), (x + 20, y + 5)], color.mix(0.3).filled())
-                });
-            }
             continue;
         }
-        let marks: Vec<(f64, f64)> = s
-            .marker_points()
-            .into_iter()
-            .filter(|q| inside(q))
-            .collect();
-        let named = !s.name.is_empty();
-        let glyph = s.clone();
         if !s.markers_only {
-            let anno = if s.dashed {
+            if s.dashed {
                 chart
                     .draw_series(DashedLineSeries::new(clipped, s.dash.0, s.dash.1, style))
-                    .map_err(err)?
+                    .map_err(err)?;
             } else {
                 chart
                     .draw_series(LineSeries::new(clipped, style))
-                    .map_err(err)?
-            };
-            if named && s.marker.is_none() {
-                anno.label(&s.name)
-                    .legend(move |at| LegendGlyph::of(&glyph, at, 2));
-                continue;
+                    .map_err(err)?;
             }
         }
         if let Some(m) = s.marker {
             let outline = m.outline();
-            let anno =
-                chart
-                    .draw_series(marks.into_iter().map(|q| {
+            let marks: Vec<(f64, f64)> = s
+                .marker_points()
+                .into_iter()
+                .filter(|q| inside(q))
+                .collect();
+            chart
+                .draw_series(
+                    marks.into_iter().map(|q| {
                         EmptyElement::at(q) + Polygon::new(outline.clone(), color.filled())
-                    }))
-                    .map_err(err)?;
-            if named {
-                let glyph = s.clone();
-                anno.label(&s.name)
-                    .legend(move |at| LegendGlyph::of(&glyph, at, 2));
-            }
+                    }),
+                )
+                .map_err(err)?;
         }
     }
-    if !p.series.iter().any(|s| !s.name.is_empty()) {
-        return Ok(());
+    if let Some(l) = &lay.legend {
+        draw_legend(root, &l.boxed, &panel_swatches(p), 0.85)?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(160, 160, 160))
-        .label_font(("sans-serif", 15))
-        .position(p.legend.clone())
-        .draw()
-        .map_err(err)?;
     Ok(())
 }
 
@@ -617,9 +962,6 @@ pub struct Heatmap {
     pub size: (u32, u32),
 }
 
-/// The width of the colour bar's tick labels and title (of its 150 px).
-const COLOUR_BAR_LABELS: u32 = 100;
-
 /// Sequential colour map (dark blue → yellow, perceptually ordered) at t ∈ [0, 1].
 fn sequential(t: f64) -> RGBColor {
     let stops = [
@@ -658,24 +1000,58 @@ fn lerp_stops(stops: &[(f64, f64, f64)], t: f64) -> RGBColor {
     RGBColor(c(a.0, b.0), c(a.1, b.1), c(a.2, b.2))
 }
 
-fn draw_heatmap<DB: DrawingBackend>(
-    root: DrawingArea<DB, Shift>,
-    h: &Heatmap,
-) -> Result<(), String> {
-    root.fill(&WHITE).map_err(err)?;
-    let (main, bar) = root.split_horizontally(h.size.0.saturating_sub(150));
-    let dx = if h.xs.len() > 1 {
-        h.xs[1] - h.xs[0]
-    } else {
-        1.0
-    };
-    let dy = if h.ys.len() > 1 {
-        h.ys[1] - h.ys[0]
-    } else {
-        1.0
-    };
-    let (x0, x1) = axis_range(h.xs[0] - dx / 2.0, h.xs[h.xs.len() - 1] + dx / 2.0);
-    let (y0, y1) = axis_range(h.ys[0] - dy / 2.0, h.ys[h.ys.len() - 1] + dy / 2.0);
+/// Width of a heat map's y-axis label area.
+pub const MAP_Y_LABELS: i32 = 70;
+/// The gap between a heat map and its colour bar.
+pub const BAR_GAP: i32 = 10;
+/// The colour bar's width.
+pub const BAR_WIDTH: i32 = 20;
+/// The length of a colour-bar tick.
+pub const BAR_TICK: i32 = 5;
+/// Font size of the colour bar's tick labels.
+pub const BAR_TICK_FONT: f64 = 14.0;
+/// Font size of the colour bar's title (shrunk when longer than the bar).
+pub const BAR_TITLE_FONT: f64 = 15.0;
+
+/// A colour-bar tick: its value, its pixel row and its label's box.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BarTick {
+    /// The value.
+    pub value: f64,
+    /// The pixel row on the bar.
+    pub y: i32,
+    /// The label, drawn from its box's left edge, centred on `y`.
+    pub label: TextLine,
+}
+
+/// Where a heat map's parts go.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HeatmapLayout {
+    /// The canvas.
+    pub canvas: Rect,
+    /// The title.
+    pub title: TextBlock,
+    /// The chart: the map with its axes' label areas.
+    pub chart: Rect,
+    /// The map (plotting area).
+    pub plot: Rect,
+    /// The colour range.
+    pub z: (f64, f64),
+    /// The colour bar, beside the map and as tall.
+    pub bar: Rect,
+    /// The colour bar's ticks.
+    pub ticks: Vec<BarTick>,
+    /// The colour bar's title, rotated to run up along the bar: its box is its footprint.
+    pub bar_title: TextLine,
+    /// Its font size.
+    pub bar_title_size: f64,
+    /// The legend, below the map (every place on the map has cells).
+    pub legend: LegendBox,
+}
+
+/// The colour range of a heat map: its fixed one, else its finite values' (symmetric about
+/// 0 when diverging).
+pub fn heatmap_z_range(h: &Heatmap) -> (f64, f64) {
     let finite: Vec<f64> =
         h.z.iter()
             .flatten()
@@ -699,7 +1075,130 @@ fn draw_heatmap<DB: DrawingBackend>(
     if hi <= lo {
         hi = lo + 1.0;
     }
-    (lo, hi) = axis_range(lo, hi);
+    axis_range(lo, hi)
+}
+
+fn any(m: &[Vec<bool>]) -> bool {
+    m.iter().flatten().any(|&b| b)
+}
+
+fn heatmap_swatches(h: &Heatmap) -> Vec<(String, Swatch)> {
+    let mut out = Vec::new();
+    if any(&h.marked) {
+        out.push((h.marked_label.clone(), Swatch::Cross));
+    }
+    if any(&h.partial) {
+        out.push((h.partial_label.clone(), Swatch::Ring));
+    }
+    out.push((h.masked_label.clone(), Swatch::Patch(MASKED_GREY, 1.0)));
+    for s in h.overlay.iter().filter(|s| !s.name.is_empty()) {
+        out.push((s.name.clone(), Swatch::Line(look(s), 3)));
+    }
+    out
+}
+
+/// The grey of cells without a value.
+const MASKED_GREY: RGBColor = RGBColor(200, 200, 200);
+
+/// The layout of heat map `h`: the title fitted to the canvas, the legend below the map,
+/// the colour bar [`BAR_GAP`] right of the map and as tall, its tick labels right of it and
+/// its title, rotated, right of those.
+pub fn heatmap_layout(h: &Heatmap) -> HeatmapLayout {
+    let (w, ht) = (h.size.0 as i32, h.size.1 as i32);
+    let canvas = Rect::new(0, 0, w, ht);
+    let title = fit_text(&h.title, w / 2, 8, w - 2 * MARGIN, PANEL_TITLE);
+    let plot_x0 = MARGIN + MAP_Y_LABELS;
+    let labels: Vec<String> = heatmap_swatches(h).into_iter().map(|e| e.0).collect();
+    let legend = legend_flow(&labels, w - MARGIN - plot_x0);
+    let chart_y0 = title.bottom + 14;
+    let chart_y1 = ht - MARGIN - legend.rect.height() - 4;
+    let (plot_y0, plot_y1) = (chart_y0, chart_y1 - X_LABELS);
+    let z = heatmap_z_range(h);
+    let n = ((plot_y1 - plot_y0) / 45).clamp(2, 11) as usize;
+    let values = nice_ticks(z.0, z.1, n);
+    let tick_w = values
+        .iter()
+        .map(|v| text_width(&tick(*v), BAR_TICK_FONT))
+        .max()
+        .unwrap_or(0);
+    let bar_h = plot_y1 - plot_y0;
+    let mut ts = BAR_TITLE_FONT;
+    while text_width(&h.z_label, ts) > bar_h && ts > MIN_TEXT_SIZE {
+        ts -= 1.0;
+    }
+    let right = BAR_GAP + BAR_WIDTH + BAR_TICK + 4 + tick_w + 10 + ts.ceil() as i32 + 4;
+    let chart = Rect::new(MARGIN, chart_y0, w - MARGIN - right, chart_y1);
+    let plot = Rect::new(
+        chart.x0 + MAP_Y_LABELS,
+        chart.y0,
+        chart.x1,
+        chart.y1 - X_LABELS,
+    );
+    let bar = Rect::new(
+        plot.x1 + BAR_GAP,
+        plot.y0,
+        plot.x1 + BAR_GAP + BAR_WIDTH,
+        plot.y1,
+    );
+    let lx = bar.x1 + BAR_TICK + 4;
+    let half = (BAR_TICK_FONT / 2.0).ceil() as i32;
+    let ticks = values
+        .iter()
+        .map(|&v| {
+            let y = map_axis(v, z, (bar.y1 - 1, bar.y0));
+            let text = tick(v);
+            let tw = text_width(&text, BAR_TICK_FONT);
+            BarTick {
+                value: v,
+                y,
+                label: TextLine {
+                    rect: Rect::new(lx, y - half, lx + tw, y + half),
+                    text,
+                },
+            }
+        })
+        .collect();
+    let tx = lx + tick_w + 10;
+    let tw = text_width(&h.z_label, ts);
+    let cy = (bar.y0 + bar.y1) / 2;
+    let bar_title = TextLine {
+        text: h.z_label.clone(),
+        rect: Rect::new(tx, cy - tw / 2, tx + ts.ceil() as i32, cy - tw / 2 + tw),
+    };
+    HeatmapLayout {
+        canvas,
+        title,
+        chart,
+        plot,
+        z,
+        bar,
+        ticks,
+        bar_title,
+        bar_title_size: ts,
+        legend: legend.moved_to(plot.x0, chart.y1 + 4),
+    }
+}
+
+fn draw_heatmap<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    h: &Heatmap,
+) -> Result<(), String> {
+    let lay = heatmap_layout(h);
+    root.fill(&WHITE).map_err(err)?;
+    draw_block(&root, &lay.title)?;
+    let dx = if h.xs.len() > 1 {
+        h.xs[1] - h.xs[0]
+    } else {
+        1.0
+    };
+    let dy = if h.ys.len() > 1 {
+        h.ys[1] - h.ys[0]
+    } else {
+        1.0
+    };
+    let (x0, x1) = axis_range(h.xs[0] - dx / 2.0, h.xs[h.xs.len() - 1] + dx / 2.0);
+    let (y0, y1) = axis_range(h.ys[0] - dy / 2.0, h.ys[h.ys.len() - 1] + dy / 2.0);
+    let (lo, hi) = lay.z;
     let color = |v: f64| {
         if h.diverging {
             diverging((v - lo) / (hi - lo))
@@ -707,13 +1206,17 @@ fn draw_heatmap<DB: DrawingBackend>(
             sequential((v - lo) / (hi - lo))
         }
     };
+    let c = lay.chart;
+    let main = root.clone().shrink(
+        (c.x0, c.y0),
+        (c.width().max(1) as u32, c.height().max(1) as u32),
+    );
     let mut chart = ChartBuilder::on(&main)
-        .caption(&h.title, ("sans-serif", 20))
-        .margin(12)
-        .x_label_area_size(44)
-        .y_label_area_size(70)
+        .x_label_area_size(X_LABELS)
+        .y_label_area_size(MAP_Y_LABELS)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(err)?;
+    check_plot(chart.plotting_area().get_pixel_range(), lay.plot)?;
     chart
         .configure_mesh()
         .disable_mesh()
@@ -727,7 +1230,6 @@ fn draw_heatmap<DB: DrawingBackend>(
         .y_label_formatter(&|v| tick(*v))
         .draw()
         .map_err(err)?;
-    let grey = RGBColor(200, 200, 200);
     let mut cells = Vec::with_capacity(h.xs.len() * h.ys.len());
     for (iy, &y) in h.ys.iter().enumerate() {
         for (ix, &x) in h.xs.iter().enumerate() {
@@ -736,7 +1238,7 @@ fn draw_heatmap<DB: DrawingBackend>(
                     .and_then(|r| r.get(ix))
                     .copied()
                     .unwrap_or(f64::NAN);
-            let c = if v.is_finite() { color(v) } else { grey };
+            let c = if v.is_finite() { color(v) } else { MASKED_GREY };
             cells.push(Rectangle::new(
                 [(x - dx / 2.0, y - dy / 2.0), (x + dx / 2.0, y + dy / 2.0)],
                 c.filled(),
@@ -744,15 +1246,14 @@ fn draw_heatmap<DB: DrawingBackend>(
         }
     }
     chart.draw_series(cells).map_err(err)?;
+    let flag = |m: &[Vec<bool>], iy: usize, ix: usize| {
+        m.get(iy).and_then(|r| r.get(ix)).copied().unwrap_or(false)
+    };
     let mut crosses = Vec::new();
+    let mut rings = Vec::new();
     for (iy, &y) in h.ys.iter().enumerate() {
         for (ix, &x) in h.xs.iter().enumerate() {
-            if h.marked
-                .get(iy)
-                .and_then(|r| r.get(ix))
-                .copied()
-                .unwrap_or(false)
-            {
+            if flag(&h.marked, iy, ix) {
                 let (a, b) = (dx * 0.3, dy * 0.3);
                 crosses.push(PathElement::new(
                     vec![(x - a, y - b), (x + a, y + b)],
@@ -763,111 +1264,70 @@ fn draw_heatmap<DB: DrawingBackend>(
                     BLACK.stroke_width(1),
                 ));
             }
-        }
-    }
-    if !crosses.is_empty() {
-        chart
-            .draw_series(crosses)
-            .map_err(err)?
-            .label(&h.marked_label)
-            .legend(|(x, y)| {
-                // the cross as drawn on the cells
-                EmptyElement::at((x, y))
-                    + PathElement::new(vec![(2, -5), (14, 5)], BLACK.stroke_width(1))
-                    + PathElement::new(vec![(2, 5), (14, -5)], BLACK.stroke_width(1))
-            });
-    }
-    let mut rings = Vec::new();
-    for (iy, &y) in h.ys.iter().enumerate() {
-        for (ix, &x) in h.xs.iter().enumerate() {
-            if h.partial
-                .get(iy)
-                .and_then(|r| r.get(ix))
-                .copied()
-                .unwrap_or(false)
-            {
+            if flag(&h.partial, iy, ix) {
                 // a white dot ringed in black: visible on every colour of the map
                 rings.push(Circle::new((x, y), 5, BLACK.filled()));
                 rings.push(Circle::new((x, y), 3, WHITE.filled()));
             }
         }
     }
-    if !rings.is_empty() {
-        chart
-            .draw_series(rings)
-            .map_err(err)?
-            .label(&h.partial_label)
-            .legend(|(x, y)| {
-                EmptyElement::at((x + 8, y))
-                    + Circle::new((0, 0), 5, BLACK.filled())
-                    + Circle::new((0, 0), 3, WHITE.filled())
-            });
-    }
-    chart
-        .draw_series(std::iter::once(Rectangle::new(
-            [(x0, y0), (x0, y0)],
-            grey.filled(),
-        )))
-        .map_err(err)?
-        .label(&h.masked_label)
-        .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 16, y + 5)], grey.filled()));
+    chart.draw_series(crosses).map_err(err)?;
+    chart.draw_series(rings).map_err(err)?;
     for s in &h.overlay {
-        let c = s.color;
         let pts = drawable(s.points.clone(), (x0, x1), (y0, y1));
-        let anno = if s.dashed {
+        let style = s.color.stroke_width(3);
+        if s.dashed {
             chart
-                .draw_series(DashedLineSeries::new(
-                    pts,
-                    s.dash.0,
-                    s.dash.1,
-                    c.stroke_width(3),
-                ))
-                .map_err(err)?
+                .draw_series(DashedLineSeries::new(pts, s.dash.0, s.dash.1, style))
+                .map_err(err)?;
         } else {
             chart
-                .draw_series(LineSeries::new(pts, c.stroke_width(3)))
-                .map_err(err)?
-        };
-        if !s.name.is_empty() {
-            let glyph = s.clone();
-            anno.label(&s.name)
-                .legend(move |at| LegendGlyph::of(&glyph, at, 3));
+                .draw_series(LineSeries::new(pts, style))
+                .map_err(err)?;
         }
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.9))
-        .border_style(RGBColor(160, 160, 160))
-        .label_font(("sans-serif", 15))
-        .position(SeriesLabelPosition::UpperLeft)
-        .draw()
+    draw_legend(&root, &lay.legend, &heatmap_swatches(h), 1.0)?;
+    // the colour bar, beside the map
+    let b = lay.bar;
+    let bands = 100;
+    for k in 0..bands {
+        let a = lo + (hi - lo) * k as f64 / bands as f64;
+        let z = lo + (hi - lo) * (k + 1) as f64 / bands as f64;
+        let ya = map_axis(a, (lo, hi), (b.y1 - 1, b.y0));
+        let yz = map_axis(z, (lo, hi), (b.y1 - 1, b.y0));
+        root.draw(&Rectangle::new(
+            [(b.x0, yz), (b.x1 - 1, ya)],
+            color(0.5 * (a + z)).filled(),
+        ))
         .map_err(err)?;
-    // colour bar
-    // the colour bar's title runs along it (rotated), where a long one has the bar's height
-    let mut cb = ChartBuilder::on(&bar)
-        .margin_top(44)
-        .margin_bottom(56)
-        .margin_right(10)
-        .y_label_area_size(COLOUR_BAR_LABELS)
-        .build_cartesian_2d(0.0..1.0, lo..hi)
-        .map_err(err)?;
-    cb.configure_mesh()
-        .disable_mesh()
-        .y_labels(MAX_TICKS)
-        .disable_x_axis()
-        .y_desc(&h.z_label)
-        .axis_desc_style(("sans-serif", 15))
-        .label_style(("sans-serif", 14))
-        .y_label_formatter(&|v| tick(*v))
-        .draw()
-        .map_err(err)?;
-    let n = 100;
-    cb.draw_series((0..n).map(|i| {
-        let a = lo + (hi - lo) * i as f64 / n as f64;
-        let b = lo + (hi - lo) * (i + 1) as f64 / n as f64;
-        Rectangle::new([(0.0, a), (1.0, b)], color(0.5 * (a + b)).filled())
-    }))
+    }
+    root.draw(&Rectangle::new(
+        [(b.x0, b.y0), (b.x1 - 1, b.y1 - 1)],
+        RGBColor(90, 90, 90),
+    ))
     .map_err(err)?;
+    let font = ("sans-serif", BAR_TICK_FONT)
+        .into_font()
+        .color(&BLACK)
+        .pos(Pos::new(HPos::Left, VPos::Center));
+    for t in &lay.ticks {
+        root.draw(&PathElement::new(
+            vec![(b.x1, t.y), (b.x1 + BAR_TICK, t.y)],
+            BLACK.stroke_width(1),
+        ))
+        .map_err(err)?;
+        root.draw_text(&t.label.text, &font, (t.label.rect.x0, t.y))
+            .map_err(err)?;
+    }
+    // the bar's title runs up along it, where a long one has the bar's height
+    let r = lay.bar_title.rect;
+    let style = ("sans-serif", lay.bar_title_size)
+        .into_font()
+        .transform(FontTransform::Rotate270)
+        .color(&BLACK)
+        .pos(Pos::new(HPos::Center, VPos::Top));
+    root.draw_text(&lay.bar_title.text, &style, (r.x0, (r.y0 + r.y1) / 2))
+        .map_err(err)?;
     root.present().map_err(err)?;
     Ok(())
 }
@@ -907,12 +1367,11 @@ impl Drawable for Heatmap {
 }
 
 fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Figure) -> Result<(), String> {
+    let lay = figure_layout(f);
     root.fill(&WHITE).map_err(err)?;
-    let root = root.titled(&f.title, ("sans-serif", 22)).map_err(err)?;
-    let n = f.panels.len().max(1);
-    let areas = root.split_evenly((n, 1));
-    for (a, p) in areas.iter().zip(&f.panels) {
-        draw_panel(a, p)?;
+    draw_block(&root, &lay.title)?;
+    for (p, pl) in f.panels.iter().zip(&lay.panels) {
+        draw_panel(&root, p, pl)?;
     }
     root.present().map_err(err)?;
     Ok(())
