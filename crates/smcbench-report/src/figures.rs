@@ -1,7 +1,8 @@
-//! The benchmark's figures, built from kept traces (the paper's Fig. 5 and two more).
+//! The benchmark's figures, built from kept traces (the paper's Fig. 5 and Fig. 6, and two
+//! more).
 
 use smcbench_core::Surface;
-use smcbench_sim::{Metrics, Sample, Scenario};
+use smcbench_sim::{ControllerKind, Metrics, Sample, Scenario};
 
 use plotters::chart::SeriesLabelPosition;
 
@@ -36,6 +37,32 @@ impl<'a> RunView<'a> {
 
 const MAX_POINTS: usize = 3000;
 
+/// The name a controller has in the paper and in figure text: "TSM", "ES-SOSMC",
+/// "twisting", … for a built-in kind (its id `tsm`, `es-sosmc`, …), the id itself for a
+/// custom controller.
+pub fn display_name(id: &str) -> String {
+    match ControllerKind::parse(id) {
+        Some(ControllerKind::Tsm) => "TSM".into(),
+        Some(ControllerKind::Sosmc) => "SOSMC".into(),
+        Some(ControllerKind::EsSosmc) => "ES-SOSMC".into(),
+        Some(ControllerKind::Twisting) => "twisting".into(),
+        Some(ControllerKind::SuperTwisting) => "super-twisting".into(),
+        Some(ControllerKind::Smc1) => "first-order SMC".into(),
+        Some(ControllerKind::Pd) => "PD".into(),
+        None => id.into(),
+    }
+}
+
+/// A figure title: `what`, with the scenario's name when it is not the default scenario
+/// (the caption names it), and the seed.
+pub fn figure_title(what: &str, s: &Scenario, seed: u64) -> String {
+    if s.name == Scenario::paper_default().name {
+        format!("{what}, seed {seed}")
+    } else {
+        format!("{what}, scenario \"{}\", seed {seed}", s.name)
+    }
+}
+
 /// The most controllers told apart by colour alone; with more, each line also gets a dash
 /// pattern and a marker ([`styled`]).
 pub const COLOUR_ONLY_UP_TO: usize = 2;
@@ -59,7 +86,7 @@ fn series(i: usize, n: usize, r: &RunView, f: impl Fn(&Sample) -> (f64, f64)) ->
     let pts: Vec<(f64, f64)> = r.trace.iter().map(f).collect();
     styled(
         Series::line(
-            r.name,
+            &display_name(r.name),
             controller_color(r.name, i),
             decimate(&pts, MAX_POINTS),
         ),
@@ -68,9 +95,11 @@ fn series(i: usize, n: usize, r: &RunView, f: impl Fn(&Sample) -> (f64, f64)) ->
     )
 }
 
-/// Fig. 5a: x(t) of every run with x_r, and a zoom on the steady-state error; with `measured`
-/// the measured position x_meas of every run too, thin and pale behind the true one (what
-/// the controller saw: the true position plus the sensor noise).
+/// The paper's Fig. 6a: x(t) of every run with x_r and its settling time, and a zoom on the
+/// steady-state error with the ±1 % settling band (shaded: on the full axis it is thinner
+/// than the x_r line) and ±σ_n; with `measured` the measured position x_meas of every run
+/// too, thin and pale behind the true one (what the controller saw: the true position plus
+/// the sensor noise).
 pub fn position(s: &Scenario, runs: &[RunView], seed: u64, measured: bool) -> Figure {
     // x_meas of every run, thin and pale, drawn first (behind the true position)
     let measured_series = |from: f64, f: &dyn Fn(&Sample) -> f64, what: &str| -> Vec<Series> {
@@ -89,7 +118,7 @@ pub fn position(s: &Scenario, runs: &[RunView], seed: u64, measured: bool) -> Fi
                     .map(|q| (q.t, f(q)))
                     .collect();
                 Series::line(
-                    &format!("{} {what} (measured)", r.name),
+                    &format!("{} {what} (measured)", display_name(r.name)),
                     plotters::style::RGBColor(pale(red), pale(green), pale(blue)),
                     decimate(&pts, MAX_POINTS),
                 )
@@ -98,11 +127,14 @@ pub fn position(s: &Scenario, runs: &[RunView], seed: u64, measured: bool) -> Fi
             .collect()
     };
     let mut top = measured_series(0.0, &|q| q.x_meas * 1e3, "x_meas");
-    top.extend(
-        runs.iter()
-            .enumerate()
-            .map(|(i, r)| series(i, runs.len(), r, |q| (q.t, q.x * 1e3))),
-    );
+    // each controller's line names its settling time (the dotted line at it is unnamed)
+    top.extend(runs.iter().enumerate().map(|(i, r)| {
+        let mut l = series(i, runs.len(), r, |q| (q.t, q.x * 1e3));
+        if let Some(ts) = r.metrics.settling_time {
+            l.name = format!("{}, settles at {} s", l.name, crate::num_s(ts));
+        }
+        l
+    }));
     top.push(
         Series::line(
             "x_r",
@@ -111,40 +143,38 @@ pub fn position(s: &Scenario, runs: &[RunView], seed: u64, measured: bool) -> Fi
         )
         .dashed(),
     );
-    // the settling band x_r ± band·|x_r − x0| and each controller's settling time
-    let band = s.metrics.band * (s.reference - s.plant.x0).abs() * 1e3;
     let grey = plotters::style::RGBColor(120, 120, 120);
     let r_mm = s.reference * 1e3;
-    top.push(
-        Series::line(
-            &format!("x_r ± {} % band", s.metrics.band * 100.0),
-            grey,
-            vec![(0.0, r_mm + band), (s.duration, r_mm + band)],
-        )
-        .dash_pattern(3, 3),
-    );
-    top.push(
-        Series::line(
-            "",
-            grey,
-            vec![(0.0, r_mm - band), (s.duration, r_mm - band)],
-        )
-        .dash_pattern(3, 3),
-    );
     for (i, r) in runs.iter().enumerate() {
         if let Some(ts) = r.metrics.settling_time {
             top.push(
-                Series::line(
-                    &format!("{} settles at {} s", r.name, crate::num_s(ts)),
-                    controller_color(r.name, i),
-                    vec![(ts, 0.0), (ts, r_mm)],
-                )
-                .dash_pattern(2, 4),
+                Series::line("", controller_color(r.name, i), vec![(ts, 0.0), (ts, r_mm)])
+                    .dash_pattern(2, 4),
             );
         }
     }
     let t0 = s.metrics.steady_from;
-    let mut zoom = measured_series(t0, &|q| (q.x_meas - s.reference) * 1e6, "x_meas − x_r");
+    // the settling band x_r ± band·|x_r − x0|, in µm about x_r, shaded behind everything
+    let band = s.metrics.band * (s.reference - s.plant.x0).abs() * 1e6;
+    let mut zoom = vec![Series::polygon(
+        &format!(
+            "±{} % settling band (x_r ± {} µm)",
+            crate::num_s(s.metrics.band * 100.0),
+            crate::num_s(band)
+        ),
+        plotters::style::RGBColor(160, 160, 160),
+        vec![
+            (t0, -band),
+            (s.duration, -band),
+            (s.duration, band),
+            (t0, band),
+        ],
+    )];
+    zoom.extend(measured_series(
+        t0,
+        &|q| (q.x_meas - s.reference) * 1e6,
+        "x_meas − x_r",
+    ));
     zoom.extend(runs.iter().enumerate().map(|(i, r)| {
         let pts: Vec<(f64, f64)> = r
             .trace
@@ -154,7 +184,7 @@ pub fn position(s: &Scenario, runs: &[RunView], seed: u64, measured: bool) -> Fi
             .collect();
         styled(
             Series::line(
-                r.name,
+                &display_name(r.name),
                 controller_color(r.name, i),
                 decimate(&pts, MAX_POINTS),
             ),
@@ -175,7 +205,7 @@ pub fn position(s: &Scenario, runs: &[RunView], seed: u64, measured: bool) -> Fi
         zoom.push(Series::line("", grey, vec![(t0, -sn), (s.duration, -sn)]).dashed());
     }
     Figure {
-        title: format!("Position response, scenario \"{}\", seed {seed}", s.name),
+        title: figure_title("Position response", s, seed),
         size: (1100, 820),
         panels: vec![
             Panel {
@@ -208,7 +238,7 @@ pub fn position(s: &Scenario, runs: &[RunView], seed: u64, measured: bool) -> Fi
     }
 }
 
-/// Fig. 5b: E(t) = ∫|u_sm| dt of every run.
+/// The paper's Fig. 6b: E(t) = ∫|u_sm| dt of every run.
 pub fn energy(s: &Scenario, runs: &[RunView], seed: u64) -> Figure {
     let mut series: Vec<Series> = runs
         .iter()
@@ -217,7 +247,7 @@ pub fn energy(s: &Scenario, runs: &[RunView], seed: u64) -> Figure {
         .collect();
     series.extend(energy_gaps(runs));
     Figure {
-        title: format!("Control energy E(t), scenario \"{}\", seed {seed}", s.name),
+        title: figure_title("Control energy E(t)", s, seed),
         size: (1100, 520),
         panels: vec![Panel {
             title: "E(t) = ∫|u_sm| dt".into(),
@@ -282,9 +312,10 @@ pub fn energy_gaps(runs: &[RunView]) -> Vec<Series> {
     out
 }
 
-/// The paper's Fig. 4: the measured-position noise as a histogram against the fitted normal
-/// N(0, σ̂²), and the estimated velocity w against the true ẋ during the transient, from the
-/// first run (every run of a comparison has the same noise).
+/// The paper's Fig. 5: the measured-position noise as a histogram against the fitted normal
+/// N(μ̂, σ̂²) (μ̂ and σ̂ in µm, the axis's unit, in the legend), and the estimated velocity w
+/// against the true ẋ during the transient, from the first run (every run of a comparison
+/// has the same noise).
 pub fn noise(s: &Scenario, runs: &[RunView], seed: u64) -> Figure {
     let first = runs.first();
     let e: Vec<f64> = first
@@ -310,15 +341,17 @@ pub fn noise(s: &Scenario, runs: &[RunView], seed: u64) -> Figure {
             )
         })
         .collect();
+    // the density axis reaches 1.4 × the highest bar or the pdf's peak: room at the top
+    // for the legend, clear of the histogram
+    let headroom = density_headroom(&hist, &pdf);
     let grey = plotters::style::RGBColor(120, 120, 120);
     let red = plotters::style::RGBColor(214, 39, 40);
     let top = vec![
         Series::polygon(&format!("x_meas − x, {} samples", e.len()), grey, bars),
         Series::line(
             &format!(
-                "fitted N({}, σ̂²), σ̂ = {} µm (σ_n = {} µm)",
-                crate::num_s(mean),
-                crate::num_s(sigma),
+                "fitted N(μ̂, σ̂²): {} (σ_n = {} µm)",
+                normal_fit_text(mean, sigma, "µm"),
                 crate::num_s(s.sensor.noise_std * 1e6)
             ),
             red,
@@ -341,7 +374,7 @@ pub fn noise(s: &Scenario, runs: &[RunView], seed: u64) -> Figure {
         let color = controller_color(r.name, 0);
         bottom.push(
             Series::line(
-                &format!("estimated w ({})", r.name),
+                &format!("estimated w ({})", display_name(r.name)),
                 color,
                 decimate(
                     &part.iter().map(|q| (q.t, q.w * 1e3)).collect::<Vec<_>>(),
@@ -363,7 +396,7 @@ pub fn noise(s: &Scenario, runs: &[RunView], seed: u64) -> Figure {
         );
     }
     Figure {
-        title: format!("Sensor noise and velocity estimate (cf. the paper's Fig. 4), scenario \"{}\", seed {seed}", s.name),
+        title: figure_title("Sensor noise and velocity estimate", s, seed),
         size: (1100, 820),
         panels: vec![
             Panel {
@@ -371,12 +404,15 @@ pub fn noise(s: &Scenario, runs: &[RunView], seed: u64) -> Figure {
                 x_label: "x_meas − x [µm]".into(),
                 y_label: "density [1/µm]".into(),
                 series: top,
-                y_range: None,
+                y_range: Some((0.0, headroom)),
                 x_range: Some((lo, hi)),
                 legend: SeriesLabelPosition::UpperRight,
             },
             Panel {
-                title: format!("velocity during the transient, t ≤ {} s", crate::num_s(t_end)),
+                title: format!(
+                    "velocity during the transient, t ≤ {} s",
+                    crate::num_s(t_end)
+                ),
                 x_label: "time t [s]".into(),
                 y_label: "velocity [mm/s]".into(),
                 series: bottom,
@@ -386,6 +422,31 @@ pub fn noise(s: &Scenario, runs: &[RunView], seed: u64) -> Figure {
             },
         ],
     }
+}
+
+/// The top of a density axis: 1.4 × the highest bar of `hist` or point of `pdf` (room for
+/// the legend above the histogram), 1 when both are empty or zero.
+pub fn density_headroom(hist: &[(f64, f64, f64)], pdf: &[(f64, f64)]) -> f64 {
+    let peak = hist
+        .iter()
+        .map(|h| h.2)
+        .chain(pdf.iter().map(|p| p.1))
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max);
+    if peak > 0.0 {
+        1.4 * peak
+    } else {
+        1.0
+    }
+}
+
+/// The fitted normal's parameters with their unit: "μ̂ = −0.3156 µm, σ̂ = 45.68 µm".
+pub fn normal_fit_text(mean: f64, sigma: f64, unit: &str) -> String {
+    format!(
+        "μ̂ = {} {unit}, σ̂ = {} {unit}",
+        crate::num_s(mean).replace('-', "−"),
+        crate::num_s(sigma)
+    )
 }
 
 /// Mean and sample standard deviation of `v` ((0, 0) when empty).
@@ -451,7 +512,7 @@ pub fn control(s: &Scenario, runs: &[RunView], seed: u64) -> Figure {
                 .map(|q| (q.t, q.u_sm))
                 .collect();
             Panel {
-                title: format!("{}: u_sm over [{lo:.3}, {hi:.3}] s", r.name),
+                title: format!("{}: u_sm over [{lo:.3}, {hi:.3}] s", display_name(r.name)),
                 x_label: "time t [s]".into(),
                 y_label: "u_sm [V]".into(),
                 // no legend: the panel's title names the controller, and a legend box
@@ -464,10 +525,7 @@ pub fn control(s: &Scenario, runs: &[RunView], seed: u64) -> Figure {
         })
         .collect();
     Figure {
-        title: format!(
-            "Sliding-mode control u_sm, scenario \"{}\", seed {seed}",
-            s.name
-        ),
+        title: figure_title("Sliding-mode control u_sm", s, seed),
         size: (1100, 300 + 260 * runs.len() as u32),
         panels,
     }
@@ -517,7 +575,7 @@ pub fn phase(s: &Scenario, runs: &[RunView], seed: u64, surface: Surface) -> Fig
         * 1e3;
     let pad = 0.05 * (e_hi - e_lo).max(1e-6);
     Figure {
-        title: format!("Phase plane, scenario \"{}\", seed {seed}", s.name),
+        title: figure_title("Phase plane", s, seed),
         size: (1100, 720),
         panels: vec![Panel {
             title: "true state (x − x_r, ẋ) and the switching surface".into(),
@@ -531,16 +589,23 @@ pub fn phase(s: &Scenario, runs: &[RunView], seed: u64, surface: Surface) -> Fig
     }
 }
 
-/// The caption of a compare figure (for the report and the docs).
+/// The caption of a compare figure (for the report and the docs); the paper's figure
+/// numbers: Fig. 5 the noisy signals, Fig. 6a/6b the responses.
 pub fn caption(name: &str) -> &'static str {
     match name {
-        "position" => "Position response x(t) of both controllers with the reference x_r, the ±1 % settling band and each settling time, and the steady-state error with ±σ_n (cf. the paper's Fig. 5a).",
-        "energy" => "Control energy E(t) = ∫|u_sm| dt of the sliding-mode part u_sm only (eq. (32); cf. the paper's Fig. 5b), with the TSM − ES-SOSMC gap at the later settling time and at T (finding 4); energy_total, with the feed-forward u_gr, is explained under the metrics.",
+        "position" => "Position response x(t) of every controller with the reference x_r and each settling time, and the steady-state error with the ±1 % settling band (shaded) and ±σ_n (cf. the paper's Fig. 6a).",
+        "energy" => "Control energy E(t) = ∫|u_sm| dt of the sliding-mode part u_sm only (eq. (32); cf. the paper's Fig. 6b), with the TSM − ES-SOSMC gap at the later settling time and at T (finding 4); energy_total, with the feed-forward u_gr, is explained under the metrics.",
         "control" => "The sliding-mode control u_sm over a short window: TSM switches between ±U, ES-SOSMC between −U, 0 and U.",
-        "phase" => "The true state (x − x_r, ẋ) of both runs and the switching surface σ = 0.",
-        "noise" => "The measured-position noise x_meas − x as a histogram against the fitted normal N(0, σ̂²), and the estimated velocity w against the true ẋ during the transient (cf. the paper's Fig. 4).",
+        "phase" => "The true state (x − x_r, ẋ) of every run and the switching surface σ = 0.",
+        "noise" => "The measured-position noise x_meas − x as a histogram against the fitted normal N(μ̂, σ̂²), μ̂ and σ̂ in µm as the legend gives them, and the estimated velocity w against the true ẋ during the transient (cf. the paper's Fig. 5).",
         _ => "",
     }
+}
+
+/// [`caption`] with the run it shows: the scenario (which the figure's title names only
+/// when it is not the default) and the seed.
+pub fn figure_caption(name: &str, s: &Scenario, seed: u64) -> String {
+    format!("{} Scenario \"{}\", seed {seed}.", caption(name), s.name)
 }
 
 #[cfg(test)]
@@ -602,7 +667,7 @@ mod tests {
                 "{label} not in {names:?}"
             );
         }
-        // Fig. 4: the fitted σ̂ of x_meas − x is the scenario's σ_n (10,000 samples)
+        // Fig. 5: the fitted σ̂ of x_meas − x is the scenario's σ_n (10,000 samples)
         let e: Vec<f64> = c.traces[0].iter().map(|q| q.x_meas - q.x).collect();
         let (_, sigma) = mean_std(&e);
         let sn = s.sensor.noise_std;
@@ -617,6 +682,6 @@ mod tests {
         assert!(pos.panels[0]
             .series
             .iter()
-            .any(|l| l.name == format!("tsm settles at {} s", crate::num_s(ts))));
+            .any(|l| l.name == format!("TSM, settles at {} s", crate::num_s(ts))));
     }
 }

@@ -9,7 +9,7 @@ use smcbench_analysis::fmt::{finding_share, finding_value, metric, num};
 use smcbench_analysis::CompareSummary;
 use smcbench_sim::METRICS;
 
-use crate::figures::caption;
+use crate::figures::figure_caption;
 
 pub use crate::escape::esc;
 
@@ -348,7 +348,7 @@ pub fn html(summary: &CompareSummary, figures: &[(&str, &str)]) -> String {
         let _ = writeln!(
             h,
             "<figure id=\"fig-{name}\">{svg}<figcaption>{}</figcaption></figure>",
-            esc(caption(name))
+            esc(&figure_caption(name, s, summary.seed))
         );
     }
     h.push_str("</section>\n");

@@ -199,8 +199,8 @@ pub struct FigureOptions {
     pub measured: bool,
 }
 
-/// The five compare figures of a comparison (first seed), rendered: position, energy,
-/// control, phase and noise (the paper's Fig. 4).
+/// The five compare figures of a comparison (first seed), rendered: position and energy
+/// (the paper's Fig. 6a and 6b), control, phase, and noise (the paper's Fig. 5).
 pub fn compare_figures(c: &Comparison) -> Result<Vec<Rendered>> {
     compare_figures_with(c, &FigureOptions::default())
 }
@@ -544,11 +544,15 @@ fn sweep_maps(def: &SweepDef, cells: &[CellAgg]) -> Option<Vec<(String, Fig)>> {
                 .collect()
         })
         .collect();
+    // the scenario only when it is not the default one (the caption names it)
+    let default = def.scenario.name == smcbench_sim::Scenario::paper_default().name;
     let title = |label: &str| {
-        format!(
-            "{label} over {} seeds, scenario \"{}\", seeds from {}",
-            def.seeds, def.scenario.name, def.base_seed
-        )
+        let seeds = format!("over {} seeds from seed {}", def.seeds, def.base_seed);
+        if default {
+            format!("{label} {seeds}")
+        } else {
+            format!("{label} {seeds}, scenario \"{}\"", def.scenario.name)
+        }
     };
     let map = |title: String, z_label: &str, z: Vec<Vec<f64>>, masked: &str| Heatmap {
         title,
@@ -580,7 +584,7 @@ fn sweep_maps(def: &SweepDef, cells: &[CellAgg]) -> Option<Vec<(String, Fig)>> {
         h.partial_label = COMPLETED_ONLY_LABEL.into();
         if k == settle {
             h.masked_label = NO_SETTLING_LABEL.into();
-            h.title = title(&format!("{label}, of the seeds that settled,"));
+            h.title = title(&format!("{label} of the seeds that settled,"));
             h.partial = partial.clone();
             h.partial_label = SETTLED_ONLY_LABEL.into();
         }
@@ -737,6 +741,35 @@ mod tests {
         assert!(svg.contains(NO_VALUE_LABEL) && svg.contains(COMPLETED_ONLY_LABEL));
     }
 
+    #[test]
+    fn map_titles_fit_their_canvas_and_name_only_another_scenario() {
+        let (mut def, cells) = diverged_cells();
+        let titles = |def: &SweepDef| -> Vec<String> {
+            sweep_maps(def, &cells)
+                .unwrap()
+                .into_iter()
+                .map(|(_, f)| match f {
+                    Fig::Map(h) => {
+                        let lay = plot::heatmap_layout(&h);
+                        for l in &lay.title.lines {
+                            assert!(l.rect.within(&lay.canvas), "{:?}", l);
+                        }
+                        h.title.clone()
+                    }
+                    Fig::Line(_) => unreachable!(),
+                })
+                .collect()
+        };
+        for t in titles(&def) {
+            assert!(!t.contains("scenario"), "{t}");
+            assert!(t.contains("over 4 seeds from seed 1"), "{t}");
+        }
+        def.scenario.name = "stiff-spring".into();
+        for t in titles(&def) {
+            assert!(t.contains("scenario \"stiff-spring\""), "{t}");
+        }
+    }
+
     /// TSM against ES-SOSMC on a 0.2 s run of the paper's scenario, one seed, with traces.
     fn short_comparison() -> Comparison {
         use smcbench_analysis::compare::{compare, CompareOptions};
@@ -768,7 +801,7 @@ mod tests {
         };
         let (plain, with) = (position(false), position(true));
         assert!(!plain.contains("x_meas"));
-        for name in ["tsm", "es-sosmc"] {
+        for name in ["TSM", "ES-SOSMC"] {
             assert!(
                 with.contains(&format!("{name} x_meas (measured)")),
                 "{name}"
@@ -782,8 +815,8 @@ mod tests {
         let c = short_comparison();
         let figs = compare_figures(&c).unwrap();
         let svg = |name: &str| figs.iter().find(|f| f.name == name).unwrap().svg.clone();
-        // a legend entry is a text of the controller's name alone
-        let legend = |svg: &str| svg.lines().filter(|l| l.trim() == "tsm").count();
+        // a legend entry is a text of the controller's (display) name alone
+        let legend = |svg: &str| svg.lines().filter(|l| l.trim() == "TSM").count();
         assert_eq!(legend(&svg("energy")), 1);
         assert_eq!(legend(&svg("control")), 0);
     }
