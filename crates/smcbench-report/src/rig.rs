@@ -16,10 +16,63 @@ use crate::plot::{controller_color, decimate, Figure, Panel, Series};
 const MAX_POINTS: usize = 4000;
 const PALE: RGBColor = RGBColor(150, 150, 150);
 const BLACK: RGBColor = RGBColor(0, 0, 0);
+/// The measured data: near-black, drawn last (in front of the model).
+const DATA: RGBColor = RGBColor(30, 30, 30);
 
 fn pale(c: RGBColor) -> RGBColor {
-    let p = |v: u8| ((u16::from(v) + 2 * 255) / 3) as u8;
+    let p = |v: u8| ((u16::from(v) + 255) / 2) as u8;
     RGBColor(p(c.0), p(c.1), p(c.2))
+}
+
+/// The optimizer's stopping reason (the `Debug` text of levenberg-marquardt's
+/// `TerminationReason`, as `Identification::termination` records it) in words.
+pub fn termination_words(debug: &str) -> String {
+    let d = debug.trim();
+    let inner = |prefix: &str| {
+        d.strip_prefix(prefix)
+            .and_then(|r| r.strip_suffix(')'))
+            .map(|r| r.trim_matches('"').to_string())
+    };
+    if let Some(flags) = d.strip_prefix("Converged") {
+        let ftol = flags.contains("ftol: true");
+        let xtol = flags.contains("xtol: true");
+        return match (ftol, xtol) {
+            (true, false) => {
+                "converged: the cost stopped decreasing (relative change below ftol)".into()
+            }
+            (false, true) => {
+                "converged: the parameters stopped changing (relative step below xtol)".into()
+            }
+            _ => "converged: the cost stopped decreasing and the parameters stopped changing (relative changes below ftol and xtol)".into(),
+        };
+    }
+    match d {
+        "Orthogonal" => {
+            return "converged: the residuals are orthogonal to the Jacobian's columns (gradient test below gtol)".into()
+        }
+        "ResidualsZero" => return "converged: the residuals are zero".into(),
+        "LostPatience" => {
+            return "not converged: the limit of residual evaluations was reached".into()
+        }
+        "NoParameters" => return "not run: there is no parameter to fit".into(),
+        "NoResiduals" => return "not run: there is no residual".into(),
+        _ => {}
+    }
+    if let Some(what) = inner("Numerical(") {
+        return format!("stopped: a non-finite number (NaN or ∞) in {what}");
+    }
+    if let Some(what) = inner("User(") {
+        return format!("stopped: the model could not be evaluated ({what})");
+    }
+    if let Some(what) = inner("NoImprovementPossible(") {
+        return format!(
+            "stopped: no further improvement possible within machine precision ({what})"
+        );
+    }
+    if let Some(what) = inner("WrongDimensions(") {
+        return format!("stopped: the residuals or the Jacobian have the wrong shape ({what})");
+    }
+    format!("stopped: {d}")
 }
 
 fn panel(title: &str, y: &str, series: Vec<Series>, x: (f64, f64)) -> Panel {
@@ -41,8 +94,9 @@ pub fn replay_figures(r: &Replay) -> Vec<(String, Figure, String)> {
     let mut out = Vec::new();
     for (i, l) in r.logs.iter().enumerate() {
         let s = &l.scenario;
-        let name = l.controller.name();
-        let color = controller_color(name, 0);
+        let id = l.controller.name();
+        let name = crate::figures::display_name(id);
+        let color = controller_color(id, 0);
         let ts = 1.0 / l.log.rate;
         let dur = l.log.duration();
         let t = |k: usize| k as f64 * ts;
@@ -62,18 +116,15 @@ pub fn replay_figures(r: &Replay) -> Vec<(String, Figure, String)> {
             .enumerate()
             .map(|(k, (x, q))| (t(k), (x - q.x) * 1e6))
             .collect();
+        // the model behind, the data in front
         let top = vec![
             Series::line(
-                "experiment: logged x",
-                pale(color),
-                decimate(&meas, MAX_POINTS),
-            )
-            .width(1),
-            Series::line(
                 "simulation: x of the scenario",
-                color,
+                pale(color),
                 decimate(&sim, MAX_POINTS),
-            ),
+            )
+            .width(3),
+            Series::line("experiment: logged x", DATA, decimate(&meas, MAX_POINTS)).width(1),
             Series::line(
                 "x_r",
                 BLACK,
@@ -96,7 +147,7 @@ pub fn replay_figures(r: &Replay) -> Vec<(String, Figure, String)> {
                 ],
             },
             format!(
-                "Log {} ({name}): the logged position (pale) over the simulated run of scenario \"{}\" with the same controller (seed {}); below, the residual logged − simulated (RMS {} µm).",
+                "Log {} ({name}): the logged position (dark, in front) over the simulated run (pale, behind) of scenario \"{}\" with the same controller (seed {}); below, the residual logged − simulated (RMS {} µm).",
                 i + 1,
                 s.name,
                 l.summary.simulation_seed,
@@ -122,8 +173,8 @@ pub fn replay_figures(r: &Replay) -> Vec<(String, Figure, String)> {
                     "E(t) = ∫|u_sm| dt",
                     "E [V s]",
                     vec![
-                        Series::line("experiment", pale(color), decimate(&e_log, MAX_POINTS)).width(2),
-                        Series::line("simulation", color, decimate(&e_sim, MAX_POINTS)).dashed(),
+                        Series::line("simulation", pale(color), decimate(&e_sim, MAX_POINTS)).width(3),
+                        Series::line("experiment", DATA, decimate(&e_log, MAX_POINTS)),
                     ],
                     (0.0, dur),
                 )],
@@ -152,10 +203,10 @@ pub fn replay_figures(r: &Replay) -> Vec<(String, Figure, String)> {
                     "u_sm(t)",
                     "u_sm [V]",
                     vec![
-                        Series::line("experiment", pale(color), c_log)
+                        Series::line("simulation", pale(color), c_sim)
                             .steps()
                             .width(3),
-                        Series::line("simulation", color, c_sim).steps(),
+                        Series::line("experiment", DATA, c_log).steps(),
                     ],
                     (0.0, kmax as f64 * ts),
                 )],
@@ -318,8 +369,8 @@ pub fn identify_figures(id: &Identification) -> Vec<(String, Figure, String)> {
                         "measured and fitted position",
                         "position x [mm]",
                         vec![
-                            Series::line("measured", pale(blue), decimate(&pts(&f.measured, 1e3), MAX_POINTS)).width(1),
-                            Series::line("fitted (identified plant, window by window)", blue, decimate(&pts(&f.fitted, 1e3), MAX_POINTS)),
+                            Series::line("fitted (identified plant, window by window)", pale(blue), decimate(&pts(&f.fitted, 1e3), MAX_POINTS)).width(3),
+                            Series::line("measured", DATA, decimate(&pts(&f.measured, 1e3), MAX_POINTS)).width(1),
                         ],
                         (0.0, dur),
                     ),
@@ -332,7 +383,7 @@ pub fn identify_figures(id: &Identification) -> Vec<(String, Figure, String)> {
                 ],
             },
             format!(
-                "Log {}: the logged position and the identified plant driven by the logged input from each window's fitted initial state; residual RMS {} µm.",
+                "Log {}: the logged position (dark, in front) and the identified plant (pale, behind) driven by the logged input from each window's fitted initial state; residual RMS {} µm.",
                 i + 1,
                 crate::num_s(f.residual_rms * 1e6)
             ),
@@ -405,6 +456,7 @@ pub fn identify_figures(id: &Identification) -> Vec<(String, Figure, String)> {
             )
         })
         .collect();
+    let top = crate::figures::density_headroom(&hist, &pdf);
     out.push((
         "fit-residual-histogram".into(),
         Figure {
@@ -417,17 +469,17 @@ pub fn identify_figures(id: &Identification) -> Vec<(String, Figure, String)> {
                 series: vec![
                     Series::polygon(&format!("residual, {} samples", all.len()), PALE, bars),
                     Series::line(
-                        &format!("N({}, σ̂²), σ̂ = {} µm", crate::num_s(mean), crate::num_s(sigma)),
+                        &format!("fitted N(μ̂, σ̂²): {}", crate::figures::normal_fit_text(mean, sigma, "µm")),
                         RGBColor(214, 39, 40),
                         pdf,
                     ),
                 ],
-                y_range: None,
+                y_range: Some((0.0, top)),
                 x_range: Some((lo, -lo)),
                 legend: SeriesLabelPosition::UpperRight,
             }],
         },
-        "With the right model and white sensor noise the residual is normal with the sensor's standard deviation.".into(),
+        "The residuals of every log as a histogram against the fitted normal N(μ̂, σ̂²), μ̂ and σ̂ in µm as the legend gives them: with the right model and white sensor noise the residual is normal with the sensor's standard deviation.".into(),
     ));
     out
 }
@@ -500,7 +552,7 @@ pub fn write_identify(dir: &Path, id: &Identification) -> Result<()> {
         crate::num_s(id.residual_rms * 1e6),
         crate::num_s(id.noise_floor * 1e6),
         id.evaluations,
-        esc(&id.termination)
+        esc(&termination_words(&id.termination))
     );
     let html = page(
         "smcbench identify",
@@ -509,4 +561,69 @@ pub fn write_identify(dir: &Path, id: &Identification) -> Result<()> {
         &figs,
     );
     smcbench_analysis::output::write_atomic(&dir.join("report.html"), html.as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_replay_draws_the_measured_data_in_front_of_the_simulation() {
+        use smcbench_analysis::rig::log::{Log, LogFormat};
+        use smcbench_sim::{ControllerKind, Engine, ValidScenario};
+        let mut s = ValidScenario::paper_default().into_inner();
+        s.duration = 0.1;
+        s.metrics.steady_from = 0.05;
+        let v = s.clone().validate().unwrap();
+        let mut trace = Vec::new();
+        Engine::new(&v, ControllerKind::Tsm)
+            .unwrap()
+            .run(v.seed, &mut trace);
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("trace.csv");
+        smcbench_analysis::trace::write_trace(&path, v.seed, &trace).unwrap();
+        let log = Log::read(&path, &LogFormat::default()).unwrap();
+        let r =
+            smcbench_analysis::rig::replay(vec![log], &s, &[Some(ControllerKind::Tsm)]).unwrap();
+        let figs = replay_figures(&r);
+        assert_eq!(figs.len(), 3);
+        for (name, f, caption) in &figs {
+            let series = &f.panels[0].series;
+            let at = |w: &str| series.iter().position(|l| l.name.starts_with(w)).unwrap();
+            // drawn in order: the experiment after (in front of) the simulation, in a dark
+            // colour, not a pale one
+            assert!(at("experiment") > at("simulation"), "{name}");
+            assert_eq!(series[at("experiment")].color, DATA, "{name}");
+            assert!(f.title.contains("(TSM)"), "{}", f.title);
+            assert!(!caption.contains("(pale) over"), "{caption}");
+        }
+    }
+
+    #[test]
+    fn the_fit_status_is_said_in_words() {
+        assert_eq!(
+            termination_words("Converged { ftol: true, xtol: false }"),
+            "converged: the cost stopped decreasing (relative change below ftol)"
+        );
+        assert!(termination_words("Converged { ftol: false, xtol: true }")
+            .contains("parameters stopped changing"));
+        assert!(termination_words("LostPatience").starts_with("not converged"));
+        assert!(termination_words("Numerical(\"jacobian\")").ends_with("in jacobian"));
+        // every reason the optimizer gives reads as words, none as Rust's Debug text
+        for d in [
+            "Converged { ftol: true, xtol: true }",
+            "Orthogonal",
+            "ResidualsZero",
+            "LostPatience",
+            "NoParameters",
+            "NoResiduals",
+            "User(\"residuals\")",
+            "Numerical(\"residuals\")",
+            "NoImprovementPossible(\"ftol\")",
+            "WrongDimensions(\"jacobian\")",
+        ] {
+            let w = termination_words(d);
+            assert!(!w.contains('{') && !w.contains(d), "{d}: {w}");
+        }
+    }
 }
