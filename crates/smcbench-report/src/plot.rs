@@ -10,9 +10,9 @@ use smcbench_analysis::Error;
 
 use crate::escape::VisibleText;
 use crate::layout::{
-    along, count_inside, emptiest_corner, fit_text, inside_polygon, legend_columns, legend_flow,
-    map_axis, nice_ticks, text_width, Corner, LegendBox, Mapping, Rect, TextBlock, TextLine,
-    LEGEND_FONT, MIN_TEXT_SIZE, SWATCH, SWATCH_GAP,
+    along, corner_rect, count_inside, emptiest_corner, fit_text, inside_polygon, legend_columns,
+    legend_flow, map_axis, nice_ticks, text_width, Corner, LegendBox, Mapping, Rect, TextBlock,
+    TextLine, LEGEND_FONT, MIN_TEXT_SIZE, SWATCH, SWATCH_GAP,
 };
 use crate::text::GlyphText;
 
@@ -478,6 +478,10 @@ pub const Y_LABELS: i32 = 86;
 /// Gap between a plotting area and a legend outside it.
 pub const LEGEND_GAP: i32 = 14;
 
+/// The most of a panel's width a legend beside the plotting area may take (in per cent);
+/// a wider legend stays inside, where it covers the fewest data points.
+pub const MAX_RESERVE_PERCENT: i32 = 40;
+
 /// A legend as placed: its box, and where.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlacedLegend {
@@ -659,6 +663,16 @@ pub fn panel_layout(p: &Panel, area: Rect, reserve: i32) -> PanelLayout {
                 .map(|c| legend_columns(&labels, c))
                 .find(|b| b.rect.height() <= room)
                 .unwrap_or_else(|| legend_columns(&labels, labels.len()));
+            if boxed.rect.width() + LEGEND_GAP > area.width() * MAX_RESERVE_PERCENT / 100 {
+                // too wide to stand beside the data: inside, where it covers the least
+                let r = best.map_or_else(|| corner_rect(plot, size, corner_of(&p.legend)), |b| b.1);
+                out.legend = Some(PlacedLegend {
+                    boxed: one.moved_to(r.x0, r.y0),
+                    corner: Some(best.map_or(corner_of(&p.legend), |b| b.0)),
+                    covered: count_inside(&r, &pixels),
+                });
+                return out;
+            }
             let boxed = boxed.moved_to(plot.x1 + LEGEND_GAP, plot.y0);
             let covered = if reserve > 0 {
                 count_inside(&boxed.rect, &pixels)
@@ -1503,6 +1517,35 @@ mod tests {
             Some((1e-310, 2e-310)),
         ));
         renders_within_a_minute(panel(Vec::new(), Some((1.0, 0.0)), Some((5.0, 5.0))));
+    }
+
+    #[test]
+    fn a_legend_too_wide_to_stand_beside_the_data_stays_inside() {
+        // data over the whole area: no free place inside
+        let pts: Vec<(f64, f64)> = (0..400)
+            .map(|k| (k as f64, if k % 2 == 0 { 0.0 } else { 1.0 }))
+            .collect();
+        let mut p = panel(pts, None, None);
+        p.series[0].name = "a very long legend entry ".repeat(4);
+        let fig = Figure {
+            title: "wide legend".into(),
+            size: (900, 400),
+            panels: vec![p],
+        };
+        let lay = figure_layout(&fig);
+        let pl = &lay.panels[0];
+        let l = pl.legend.as_ref().unwrap();
+        assert!(l.corner.is_some() && l.covered > 0, "{l:?}");
+        // the plotting area keeps its width, and the figure draws
+        assert_eq!(pl.plot.x1, 900 - MARGIN);
+        svg(&fig).unwrap();
+        // a narrow legend on the same data goes beside it
+        let mut q = fig.clone();
+        q.panels[0].series[0].name = "a".into();
+        let lay = figure_layout(&q);
+        assert!(lay.panels[0].legend.as_ref().unwrap().corner.is_none());
+        assert!(lay.panels[0].plot.x1 < 900 - MARGIN);
+        svg(&q).unwrap();
     }
 
     #[test]
