@@ -6,7 +6,7 @@ on the first non-zero exit.
 Skipped: synopsis lines (with [options], placeholders such as FILE or DIR, alternatives `a|b`,
 ellipses), lines of job scripts (with `$VAR` or globs), commands the README itself marks
 as failing (an "exit 2" example in the same line), and lines marked `# not in CI` (long
-measurements the README reports)."""
+measurements the README reports). Afterwards, every output must be under smcbench-out/."""
 import os
 import re
 import shlex
@@ -71,4 +71,10 @@ for cmd in todo:
         failed += 1
         sys.stderr.write(p.stderr.decode(errors="replace")[-2000:])
 print(f"readme-examples: {len(todo) - failed} passed, {failed} failed")
+# every output of the README's commands is under the one ignored folder smcbench-out/ (a
+# user's checkout stays clean): nothing else may appear beside what was put there above
+stray = sorted(set(os.listdir(scratch)) - {"scenarios", "testdata", "beta2.toml", "smcbench-out"})
+if stray:
+    print(f"readme-examples: outputs outside smcbench-out/: {', '.join(stray)}")
+    failed += 1
 sys.exit(1 if failed else 0)

@@ -418,7 +418,7 @@ fn identities(inputs: &[&Path]) -> Vec<(FileId, PathBuf)> {
 /// Checks the single-file output `target` (`tuner --out FILE`) before it is written: it must
 /// be absent or a regular file (bad input otherwise: a device, FIFO or directory is never
 /// written through nor replaced) and none of `inputs` (by identity); the temporaries of
-/// `target` left by dead processes are removed.
+/// `target` left by dead processes are removed; a missing parent directory is made.
 pub fn claim_file(target: &Path, inputs: &[&Path]) -> Result<()> {
     if let Ok(md) = fs::metadata(target) {
         if !md.is_file() {
@@ -445,6 +445,8 @@ pub fn claim_file(target: &Path, inputs: &[&Path]) -> Result<()> {
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
+    // `--out results/tuner.html` makes results/, as a directory output makes its directory
+    fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     if let Some(name) = target.file_name() {
         remove_stale_temporaries(dir, Some(&name.to_string_lossy()))?;
     }

@@ -1,5 +1,5 @@
-//! The benchmark's figures, built from kept traces (the paper's Fig. 5 and Fig. 6, and two
-//! more).
+//! The benchmark's figures, built from kept traces: the paper's Fig. 5 (the noisy signals),
+//! Fig. 6 (the position and energy responses), and two more.
 
 use smcbench_core::Surface;
 use smcbench_sim::{ControllerKind, Metrics, Sample, Scenario};

@@ -866,3 +866,11 @@ mod tests {
         }
     }
 }
+
+/// The README's Rust blocks, compiled (and, but for `no_run` and `ignore`, run) as doctests:
+/// a snippet that stops compiling fails `cargo test`. The firmware block (`ignore`, a
+/// `no_std` binary) is the file `examples/firmware/src/bin/minimal.rs`, checked by the CLI's
+/// README test and built for the target in CI.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+pub struct ReadmeDoctests;

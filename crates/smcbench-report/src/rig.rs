@@ -24,57 +24,6 @@ fn pale(c: RGBColor) -> RGBColor {
     RGBColor(p(c.0), p(c.1), p(c.2))
 }
 
-/// The optimizer's stopping reason (the `Debug` text of levenberg-marquardt's
-/// `TerminationReason`, as `Identification::termination` records it) in words.
-pub fn termination_words(debug: &str) -> String {
-    let d = debug.trim();
-    let inner = |prefix: &str| {
-        d.strip_prefix(prefix)
-            .and_then(|r| r.strip_suffix(')'))
-            .map(|r| r.trim_matches('"').to_string())
-    };
-    if let Some(flags) = d.strip_prefix("Converged") {
-        let ftol = flags.contains("ftol: true");
-        let xtol = flags.contains("xtol: true");
-        return match (ftol, xtol) {
-            (true, false) => {
-                "converged: the cost stopped decreasing (relative change below ftol)".into()
-            }
-            (false, true) => {
-                "converged: the parameters stopped changing (relative step below xtol)".into()
-            }
-            _ => "converged: the cost stopped decreasing and the parameters stopped changing (relative changes below ftol and xtol)".into(),
-        };
-    }
-    match d {
-        "Orthogonal" => {
-            return "converged: the residuals are orthogonal to the Jacobian's columns (gradient test below gtol)".into()
-        }
-        "ResidualsZero" => return "converged: the residuals are zero".into(),
-        "LostPatience" => {
-            return "not converged: the limit of residual evaluations was reached".into()
-        }
-        "NoParameters" => return "not run: there is no parameter to fit".into(),
-        "NoResiduals" => return "not run: there is no residual".into(),
-        _ => {}
-    }
-    if let Some(what) = inner("Numerical(") {
-        return format!("stopped: a non-finite number (NaN or ∞) in {what}");
-    }
-    if let Some(what) = inner("User(") {
-        return format!("stopped: the model could not be evaluated ({what})");
-    }
-    if let Some(what) = inner("NoImprovementPossible(") {
-        return format!(
-            "stopped: no further improvement possible within machine precision ({what})"
-        );
-    }
-    if let Some(what) = inner("WrongDimensions(") {
-        return format!("stopped: the residuals or the Jacobian have the wrong shape ({what})");
-    }
-    format!("stopped: {d}")
-}
-
 fn panel(title: &str, y: &str, series: Vec<Series>, x: (f64, f64)) -> Panel {
     Panel {
         title: title.into(),
@@ -552,7 +501,7 @@ pub fn write_identify(dir: &Path, id: &Identification) -> Result<()> {
         crate::num_s(id.residual_rms * 1e6),
         crate::num_s(id.noise_floor * 1e6),
         id.evaluations,
-        esc(&termination_words(&id.termination))
+        esc(&id.termination)
     );
     let html = page(
         "smcbench identify",
@@ -596,34 +545,6 @@ mod tests {
             assert_eq!(series[at("experiment")].color, DATA, "{name}");
             assert!(f.title.contains("(TSM)"), "{}", f.title);
             assert!(!caption.contains("(pale) over"), "{caption}");
-        }
-    }
-
-    #[test]
-    fn the_fit_status_is_said_in_words() {
-        assert_eq!(
-            termination_words("Converged { ftol: true, xtol: false }"),
-            "converged: the cost stopped decreasing (relative change below ftol)"
-        );
-        assert!(termination_words("Converged { ftol: false, xtol: true }")
-            .contains("parameters stopped changing"));
-        assert!(termination_words("LostPatience").starts_with("not converged"));
-        assert!(termination_words("Numerical(\"jacobian\")").ends_with("in jacobian"));
-        // every reason the optimizer gives reads as words, none as Rust's Debug text
-        for d in [
-            "Converged { ftol: true, xtol: true }",
-            "Orthogonal",
-            "ResidualsZero",
-            "LostPatience",
-            "NoParameters",
-            "NoResiduals",
-            "User(\"residuals\")",
-            "Numerical(\"residuals\")",
-            "NoImprovementPossible(\"ftol\")",
-            "WrongDimensions(\"jacobian\")",
-        ] {
-            let w = termination_words(d);
-            assert!(!w.contains('{') && !w.contains(d), "{d}: {w}");
         }
     }
 }

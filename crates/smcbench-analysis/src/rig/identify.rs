@@ -1205,3 +1205,51 @@ pub fn welch(x: &[f64], rate: f64, seg: usize) -> Vec<(f64, f64)> {
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every reason the optimizer can give reads as words (identify's terminal report,
+    /// identified.json and report.html print it), none as Rust's Debug text.
+    #[test]
+    fn every_stop_of_the_optimizer_is_said_in_words() {
+        use TerminationReason as T;
+        let all = [
+            T::Converged {
+                ftol: true,
+                xtol: false,
+            },
+            T::Converged {
+                ftol: false,
+                xtol: true,
+            },
+            T::Converged {
+                ftol: true,
+                xtol: true,
+            },
+            T::Orthogonal,
+            T::ResidualsZero,
+            T::LostPatience,
+            T::NoParameters,
+            T::NoResiduals,
+            T::User("residuals"),
+            T::Numerical("jacobian"),
+            T::NoImprovementPossible("ftol"),
+            T::WrongDimensions("jacobian"),
+        ];
+        let mut seen = std::collections::BTreeSet::new();
+        for t in &all {
+            let w = termination_words(t);
+            let debug = format!("{t:?}");
+            assert!(!w.contains('{') && !w.contains(&debug), "{debug}: {w}");
+            assert!(
+                w.starts_with("converged: ") || w.starts_with("stopped: "),
+                "{w}"
+            );
+            assert_eq!(w.starts_with("converged"), t.was_successful(), "{w}");
+            seen.insert(w);
+        }
+        assert_eq!(seen.len(), all.len(), "two stops read alike");
+    }
+}

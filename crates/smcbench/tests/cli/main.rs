@@ -9,6 +9,7 @@ mod common;
 
 mod compare;
 mod design;
+mod docs;
 mod escaping;
 mod existence;
 mod hardening_cli;

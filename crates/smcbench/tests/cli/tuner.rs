@@ -16,12 +16,13 @@ fn tuner_writes_one_self_contained_page_with_the_scenario_and_the_module() {
                 "/../../scenarios/double-integrator.toml"
             ),
             "--out",
-            "t.html",
+            "smcbench-out/pages/t.html",
         ],
     );
+    // the missing folders of --out are made, as a directory output makes its own
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stdout(&o).starts_with("wrote t.html"));
-    let page = std::fs::read_to_string(dir.path().join("t.html")).unwrap();
+    assert!(stdout(&o).starts_with("wrote smcbench-out/pages/t.html"));
+    let page = std::fs::read_to_string(dir.path().join("smcbench-out/pages/t.html")).unwrap();
     // no placeholder left, nothing loaded from elsewhere
     assert!(!page.contains("__"), "a placeholder is left");
     for external in ["src=\"http", "href=\"http", "<link", "import(", "fetch("] {
