@@ -2,7 +2,8 @@
 """The README's Python section as a new user runs it: its install line exactly as written
 (with the venv's `pip` and `python` first on PATH), its `python -c` line (checked against
 the value its comment gives), then every ```python block as a script of its own in a
-scratch directory, with nothing installed but what that line installed.
+scratch directory (with testdata/ linked in, as from the checkout's root), with nothing
+installed but what that line installed.
 
     python3 python/readme-blocks.py VENV
 
@@ -61,6 +62,8 @@ def main():
             print(f"== block {i}: not run ({first.lstrip('# ')})", flush=True)
             continue
         with tempfile.TemporaryDirectory() as tmp:
+            # the files the README's paths name, as from the checkout's root
+            os.symlink(ROOT / "testdata", pathlib.Path(tmp) / "testdata")
             script = pathlib.Path(tmp) / f"readme_block_{i}.py"
             script.write_text(code, encoding="utf-8")
             print(f"== block {i}: {venv / 'bin' / 'python'} {script.name}", flush=True)

@@ -24,7 +24,7 @@ echo "== the README's install line, then its Python blocks as scripts (readme-bl
 timeout 2400 "$python" "$here/readme-blocks.py" "$venv"
 
 echo "== test dependencies"
-timeout 600 "${pip[@]}" install pytest numpy pandas pyarrow dask distributed matplotlib
+timeout 600 "${pip[@]}" install pytest numpy pandas pyarrow scipy tables dask distributed matplotlib
 
 if [ -n "${SMCBENCH_BIN:-}" ]; then
     echo "== the CLI, for the comparisons: $SMCBENCH_BIN (SMCBENCH_BIN)"

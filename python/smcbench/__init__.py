@@ -20,8 +20,9 @@ message the CLI prints.
 from __future__ import annotations
 
 import json as _json
+import operator as _operator
 import os as _os
-from typing import Any, Callable, Dict, Iterable, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as _np
 
@@ -52,6 +53,9 @@ __all__ = [
     "sweep",
     "design",
     "chatter",
+    "replay",
+    "identify",
+    "Replay",
     "controllers",
     "metric_info",
     "TRACE_COLUMNS",
@@ -234,6 +238,161 @@ def sweep(
     """
     cols, report = _smcbench.sweep(scenario, params, seeds, out, shard, threads)
     return Rows(cols, report)
+
+
+# --- the rig: replay and identify ---------------------------------------------------------
+
+#: A log: a CSV file (path), a pandas or polars DataFrame, or a mapping of column names to
+#: 1-D arrays, with one row per control sample.
+LogLike = Union[str, bytes, "_os.PathLike[str]", Mapping[str, Any], Any]
+
+
+def _flags(what: str, mapping: Optional[Mapping[str, Any]], value: Callable[[Any], str]) -> Optional[str]:
+    """A ``columns=``/``scale=`` mapping as the CLI's flag text (``t=time_ms,x=pos_mm``)."""
+    if mapping is None:
+        return None
+    if isinstance(mapping, (str, bytes)) or not isinstance(mapping, Mapping):
+        raise TypeError(f"{what}: a mapping like {{'t': …, 'x': …}}, not {type(mapping).__name__}")
+    parts = []
+    for k, v in mapping.items():
+        text = value(v)
+        if not isinstance(k, str) or any(c in k + text for c in ",="):
+            raise ValueError(f"{what}: {k!r}: {text!r}: keys and names without ',' or '='")
+        parts.append(f"{k}={text}")
+    return ",".join(parts)
+
+
+def _operator_index(v: Any, what: str) -> int:
+    if isinstance(v, bool):
+        raise TypeError(f"{what}: an integer, not a bool")
+    try:
+        return int(_operator.index(v))
+    except TypeError:
+        raise TypeError(f"{what}: an integer, not {type(v).__name__}") from None
+
+
+def _column_name(v: Any) -> str:
+    if not isinstance(v, str):
+        raise TypeError(f"columns: a column name is a str, not {type(v).__name__}")
+    return v
+
+
+def _factor(v: Any) -> str:
+    if isinstance(v, bool) or not isinstance(v, (int, float, _np.integer, _np.floating)):
+        raise TypeError(f"scale: a factor is a number, not {type(v).__name__}")
+    return repr(float(v))
+
+
+def _logs(logs: Union[LogLike, Sequence[LogLike]]) -> list:
+    """Each log as the extension takes it: a path, or (origin, {column: array})."""
+    one = isinstance(logs, (str, bytes, _os.PathLike, Mapping)) or hasattr(logs, "columns")
+    items = [logs] if one else list(logs)
+    out = []
+    for i, log in enumerate(items, 1):
+        if isinstance(log, (str, bytes, _os.PathLike)):
+            out.append(log)
+        elif hasattr(log, "columns") and hasattr(log, "__getitem__"):  # pandas, polars
+            data = {str(c): _np.asarray(log[c].to_numpy()) for c in log.columns}
+            out.append((f"log {i} ({type(log).__module__.split('.')[0]} DataFrame)", data))
+        elif isinstance(log, Mapping):
+            out.append((f"log {i}", {str(k): v for k, v in log.items()}))
+        else:
+            raise TypeError(
+                f"logs: log {i} is a {type(log).__name__}: allowed a path, a DataFrame or a "
+                "mapping of column names to arrays"
+            )
+    return out
+
+
+class Replay:
+    """A replay: ``summary`` (the object of ``smcbench replay --json``: per log the metrics
+    a measurement allows, and the five findings when one log is TSM and one ES-SOSMC),
+    ``findings`` (that list, or None) and ``logs``, per log the arrays ``t`` [s], ``x`` (the
+    logged position [m]), ``u_sm`` [V] and ``simulation_x`` (the simulated run's measured
+    position [m])."""
+
+    def __init__(self, summary: Dict[str, Any], logs: List[Dict[str, Any]]) -> None:
+        self.summary = summary
+        self.logs = logs
+
+    @property
+    def findings(self) -> Optional[List[Dict[str, Any]]]:
+        return self.summary.get("findings")
+
+    def __repr__(self) -> str:
+        kinds = ", ".join(l["controller"] for l in self.summary["logs"])
+        return f"Replay({len(self.logs)} logs: {kinds})"
+
+
+def replay(
+    logs: Union[LogLike, Sequence[LogLike]],
+    scenario: Optional[Scenario] = None,
+    controllers: Optional[Sequence[str]] = None,
+    columns: Optional[Mapping[str, str]] = None,
+    scale: Optional[Mapping[str, float]] = None,
+    log_format: Union[None, str, "_os.PathLike[str]"] = None,
+) -> Replay:
+    """``smcbench replay`` on logs in memory or on disk: the same metrics, findings and
+    warnings as the CLI on the same numbers. ``columns`` maps ``t``, ``x`` and ``u`` (the
+    total input) or ``u_sm`` to column names, ``scale`` gives factors to SI (``{"t": 1e-3,
+    "x": 1e-3}`` for ms and mm), as ``--columns``/``--scale``; or ``log_format``, a ``[log]``
+    TOML file. Without them the columns of trace.csv are read (t, x_meas, u_sm).
+    ``controllers``: one name per log, in order (default: inferred from the control
+    levels). Bad logs raise ValueError naming the log, the row (counted from 0; the line for
+    a file) and the column."""
+    out = _smcbench.replay(
+        _logs(logs),
+        scenario,
+        list(controllers) if controllers is not None else None,
+        _flags("columns", columns, _column_name),
+        _flags("scale", scale, _factor),
+        log_format,
+    )
+    return Replay(out["summary"], out["logs"])
+
+
+def identify(
+    logs: Union[LogLike, Sequence[LogLike]],
+    mass: float,
+    scenario: Optional[Scenario] = None,
+    window: float = 0.1,
+    fix: Sequence[str] = (),
+    columns: Optional[Mapping[str, str]] = None,
+    scale: Optional[Mapping[str, float]] = None,
+    log_format: Union[None, str, "_os.PathLike[str]"] = None,
+    allow_undetermined: bool = False,
+    retune_feedforward: bool = False,
+    delay_search: Optional[int] = None,
+) -> Any:
+    """``smcbench identify``: the voice-coil parameters the logs determine, with the mass
+    ``mass`` [kg] given, the fit starting from ``scenario`` (default: the paper's).
+    ``window`` [s] the multiple-shooting windows, ``fix`` parameters held (gain, lag,
+    gravity_residual, coulomb, viscous, cogging); ``delay_search``: search the measurement
+    delay over 0 ..= that many samples (``--delay-search``; else the scenario's
+    ``sensor.delay`` is held); the logs as for ``replay``.
+
+    Returns an object with ``summary`` (the object of ``identify --json``: estimates,
+    standard errors, 99 % intervals, determined or not and why, ``feedforward``), ``fits``
+    (per log the arrays ``measured``, ``fitted``, ``residual`` [m]), ``scenario`` (the
+    identified scenario as identify writes identified.toml: ValueError while a fitted
+    parameter is undetermined unless ``allow_undetermined``; with ``retune_feedforward`` its
+    gravity feed-forward cancels the identified residual) and ``comments`` (the lines
+    identified.toml carries above it)."""
+    if isinstance(fix, str):
+        raise TypeError("fix: a sequence of parameter names, not a str")
+    return _smcbench.identify(
+        _logs(logs),
+        float(mass),
+        scenario,
+        float(window),
+        list(fix),
+        _flags("columns", columns, _column_name),
+        _flags("scale", scale, _factor),
+        log_format,
+        bool(allow_undetermined),
+        bool(retune_feedforward),
+        None if delay_search is None else _operator_index(delay_search, "delay_search"),
+    )
 
 
 def __getattr__(name: str):

@@ -12,6 +12,7 @@ from ._smcbench import chatter as chatter
 from ._smcbench import controllers as controllers
 from ._smcbench import design as design
 from ._smcbench import metric_info as metric_info
+from ._smcbench import _Identification as _Identification
 from . import dask as dask
 
 __version__: str
@@ -85,3 +86,40 @@ def sweep(
 ) -> Rows:
     """A grid over scenario keys × seeds (``smcbench sweep``): rows sorted by (cell, seed);
     ``out`` gets the CLI's files and resumes."""
+
+LogLike = Union[str, bytes, "os.PathLike[str]", Mapping[str, Any], Any]
+"""A log: a CSV path, a pandas or polars DataFrame, or a mapping of column names to arrays."""
+
+class Replay:
+    """A replay: ``summary`` (the object of ``replay --json``), ``findings`` and ``logs`` (per
+    log the arrays ``t`` [s], ``x`` [m], ``u_sm`` [V], ``simulation_x`` [m])."""
+
+    summary: Dict[str, Any]
+    logs: List[Dict[str, np.ndarray]]
+    def __init__(self, summary: Dict[str, Any], logs: List[Dict[str, Any]]) -> None: ...
+    @property
+    def findings(self) -> Optional[List[Dict[str, Any]]]: ...
+
+def replay(
+    logs: Union[LogLike, Sequence[LogLike]],
+    scenario: Optional[Scenario] = None,
+    controllers: Optional[Sequence[str]] = None,
+    columns: Optional[Mapping[str, str]] = None,
+    scale: Optional[Mapping[str, float]] = None,
+    log_format: Union[None, str, "os.PathLike[str]"] = None,
+) -> Replay:
+    """``smcbench replay`` on logs in memory or on disk (columns/scale as --columns/--scale)."""
+def identify(
+    logs: Union[LogLike, Sequence[LogLike]],
+    mass: float,
+    scenario: Optional[Scenario] = None,
+    window: float = 0.1,
+    fix: Sequence[str] = (),
+    columns: Optional[Mapping[str, str]] = None,
+    scale: Optional[Mapping[str, float]] = None,
+    log_format: Union[None, str, "os.PathLike[str]"] = None,
+    allow_undetermined: bool = False,
+    retune_feedforward: bool = False,
+    delay_search: Optional[int] = None,
+) -> _Identification:
+    """``smcbench identify``: ``summary``, ``fits``, ``scenario`` (by the CLI's rule), ``comments``."""

@@ -128,3 +128,43 @@ def metric_info() -> List[Tuple[str, str, str]]:
     """The metric registry: (name, unit, meaning)."""
 
 
+
+class _Identification:
+    """The result of ``identify`` (see ``smcbench.identify``)."""
+
+    @property
+    def summary(self) -> Dict[str, Any]:
+        """The object of ``identify --json``."""
+    @property
+    def fits(self) -> List[Dict[str, Any]]:
+        """Per log: ``log``, ``rate`` [Hz], arrays ``measured``, ``fitted``, ``residual`` [m]."""
+    @property
+    def scenario(self) -> Scenario:
+        """The identified scenario by the CLI's rule (ValueError when refused)."""
+    @property
+    def comments(self) -> List[str]:
+        """The comment lines identified.toml carries above the scenario."""
+
+_RawLog = Union[str, bytes, "os.PathLike[str]", Tuple[str, Dict[str, Any]]]
+
+def replay(
+    logs: Sequence[_RawLog],
+    scenario: Optional[Scenario] = None,
+    controllers: Optional[Sequence[str]] = None,
+    columns: Optional[str] = None,
+    scale: Optional[str] = None,
+    log_format: Union[None, str, "os.PathLike[str]"] = None,
+) -> Dict[str, Any]: ...
+def identify(
+    logs: Sequence[_RawLog],
+    mass: float,
+    scenario: Optional[Scenario] = None,
+    window: float = 0.1,
+    fix: Optional[Sequence[str]] = None,
+    columns: Optional[str] = None,
+    scale: Optional[str] = None,
+    log_format: Union[None, str, "os.PathLike[str]"] = None,
+    allow_undetermined: bool = False,
+    retune_feedforward: bool = False,
+    delay_search: Optional[int] = None,
+) -> _Identification: ...

@@ -1,5 +1,6 @@
-"""The README's Python examples run as written (its first two ```python blocks: the tour of
-the API and the Dask LocalCluster sweep)."""
+"""The README's Python examples run as written (the tour of the API and the Dask
+LocalCluster sweep, checked here for their values; python/readme-blocks.py runs every block
+as a script after the README's own install line)."""
 
 import pathlib
 import re
@@ -31,7 +32,7 @@ def test_readme_dask_example_runs_and_equals_a_local_sweep(tmp_path, monkeypatch
     monkeypatch.chdir(tmp_path)
     # as a script: the block's `if __name__ == "__main__":` guard runs, and it closes its client
     ns = {"__name__": "__main__"}
-    code = blocks()[1]
+    code = next(b for b in blocks() if "LocalCluster" in b)
     exec(compile(code, "README.md (Dask)", "exec"), ns)
     import smcbench
 

@@ -338,13 +338,17 @@ pub struct IdentifyArgs {
     #[arg(long, default_value_t = 0.1)]
     pub window: f64,
     /// Parameters held at the scenario's value, comma-separated (gain, lag,
-    /// gravity_residual, coulomb, viscous, cogging).
+    /// gravity_residual, coulomb, viscous, cogging; delay, held unless --delay-search).
     #[arg(long, value_delimiter = ',')]
     pub fix: Vec<String>,
     /// Search the cogging period \[m\] instead of taking the scenario's: `MIN:MAX:N` (N equally
     /// spaced candidates, one fit each; the smallest residual wins).
     #[arg(long, value_name = "MIN:MAX:N")]
     pub cogging_period_search: Option<String>,
+    /// Search the measurement delay over 0 ..= MAX samples instead of taking the scenario's
+    /// sensor.delay (one fit each, the smallest residual wins; `--fix delay` holds it).
+    #[arg(long, value_name = "MAX", value_parser = clap::value_parser!(u32).range(0..=50))]
+    pub delay_search: Option<u32>,
     /// Write identified.toml even when some fitted parameter is not determined by the data
     /// (it names them in a comment); without it such a fit exits 3 without identified.toml.
     #[arg(long)]

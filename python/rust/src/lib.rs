@@ -26,6 +26,7 @@ use smcbench_sim::{
 };
 
 mod conv;
+mod rig;
 
 /// The payload of an unwind that aborts a long call (Ctrl-C, or a failed Python controller).
 struct Cancelled;
@@ -1160,6 +1161,9 @@ fn _smcbench(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(param_specs, m)?)?;
     m.add_function(wrap_pyfunction!(design, m)?)?;
     m.add_function(wrap_pyfunction!(chatter, m)?)?;
+    m.add_function(wrap_pyfunction!(rig::replay, m)?)?;
+    m.add_function(wrap_pyfunction!(rig::identify, m)?)?;
+    m.add_class::<rig::PyIdentification>()?;
     m.add_function(wrap_pyfunction!(controllers, m)?)?;
     m.add_function(wrap_pyfunction!(metric_info, m)?)?;
     Ok(())

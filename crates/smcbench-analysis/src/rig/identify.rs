@@ -9,8 +9,10 @@
 //! scenario's, or the best of a search
 //! ([`IdentifyOptions::cogging_periods`]: one fit per candidate). The
 //! remaining scenario values (the Coulomb smoothing velocity, the gain ripple, F_0, …) are
-//! held; the measurement is taken as undelayed (a scenario with `sensor.delay` > 0 is
-//! refused) and its quantization as part of the noise. Any of the six can be held too ([`IdentifyOptions::fixed`]).
+//! held; the measurement delay is the scenario's `sensor.delay` (whole samples), or the best
+//! of a search ([`IdentifyOptions::delays`]: one fit per candidate, the position column
+//! compared with the simulation that many samples later), and the quantization is taken as
+//! part of the noise. Any of the six can be held too ([`IdentifyOptions::fixed`]).
 //!
 //! ## How
 //! Each log is cut into windows of [`IdentifyOptions::window`] seconds. In each window the
@@ -146,6 +148,9 @@ pub struct IdentifyOptions {
     /// Search the cogging period over these values \[m\] (one full fit each, the smallest
     /// residual wins); empty: the scenario's period is given.
     pub cogging_periods: Vec<f64>,
+    /// Search the measurement delay over these values \[samples\] (one fit each, the
+    /// smallest residual wins); empty: the scenario's `sensor.delay` is given.
+    pub delays: Vec<u32>,
 }
 
 impl IdentifyOptions {
@@ -156,6 +161,7 @@ impl IdentifyOptions {
             window: 0.1,
             fixed: Vec::new(),
             cogging_periods: Vec::new(),
+            delays: Vec::new(),
         }
     }
 }
@@ -235,6 +241,100 @@ impl Feedforward {
             residual: plant.gain * plant.gravity_compensation - plant.gravity,
             cancelling,
         })
+    }
+}
+
+/// Why an identification gives no scenario to write (see [`Identification::written`]).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Refusal {
+    /// Fitted parameters the data do not determine (and undetermined ones were not allowed).
+    Undetermined(Vec<&'static str>),
+    /// The feed-forward was to be retuned, but there is no identified residual to cancel:
+    /// it is held (`held`), or it or the gain is not determined.
+    NothingToCancel {
+        /// The gravity residual was held at the scenario's value.
+        held: bool,
+    },
+    /// The fitted values do not make a scenario the simulator accepts.
+    Invalid(String),
+}
+
+impl std::fmt::Display for Refusal {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Undetermined(names) => {
+                write!(f, "not determined by the data: {}", names.join(", "))
+            }
+            Self::NothingToCancel { held: true } => f.write_str(
+                "the gravity residual is held, so the data say nothing about it: no feed-forward to retune",
+            ),
+            Self::NothingToCancel { held: false } => f.write_str(
+                "the gravity residual or the gain is not determined by the data: no feed-forward to retune",
+            ),
+            Self::Invalid(e) => {
+                write!(f, "the fitted parameters do not make a valid scenario ({e})")
+            }
+        }
+    }
+}
+
+/// The scenario `identify` writes to identified.toml, and the comment lines above it.
+#[derive(Clone, Debug)]
+pub struct Written {
+    /// The identified scenario, validated (with the cancelling feed-forward when retuned).
+    pub scenario: smcbench_sim::ValidScenario,
+    /// Comment lines (without `# `): the caveat of undetermined parameters, the feed-forward.
+    pub comments: Vec<String>,
+}
+
+impl Identification {
+    /// The one rule for the identified scenario (identified.toml, Python's `.scenario`): none
+    /// while a fitted parameter is undetermined unless `allow_undetermined` (then a caveat
+    /// names them); with `retune_feedforward` the gravity feed-forward is G/K (refused when
+    /// there is no identified residual); otherwise the cancelling value is named in a comment.
+    pub fn written(
+        &self,
+        retune_feedforward: bool,
+        allow_undetermined: bool,
+    ) -> std::result::Result<Written, Refusal> {
+        if !self.undetermined.is_empty() && !allow_undetermined {
+            return Err(Refusal::Undetermined(self.undetermined.clone()));
+        }
+        let mut comments = Vec::new();
+        if !self.undetermined.is_empty() {
+            comments.push(format!(
+                "WARNING: not determined by the data (written with --allow-undetermined): {}",
+                self.undetermined.join(", ")
+            ));
+        }
+        let mut s = self.scenario.clone();
+        match (self.feedforward, retune_feedforward) {
+            (None, true) => {
+                let held = self
+                    .parameters
+                    .iter()
+                    .any(|p| p.name == "gravity_residual" && p.fixed);
+                return Err(Refusal::NothingToCancel { held });
+            }
+            (None, false) => {}
+            (Some(f), true) => {
+                s.plant.gravity_compensation = f.cancelling;
+                comments.push(format!(
+                    "plant.gravity_compensation retuned by --retune-feedforward from {} V to G/K = {} V: it cancels the identified gravity residual {} N",
+                    crate::fmt::num(f.current),
+                    crate::fmt::num(f.cancelling),
+                    crate::fmt::num(f.residual)
+                ));
+            }
+            (Some(f), false) => comments.push(format!(
+                "the identified gravity residual K·u_gr − G = {} N is left as the rig had it (u_gr = {} V); plant.gravity_compensation = {} (G/K) cancels it: smcbench identify --retune-feedforward writes that",
+                crate::fmt::num(f.residual),
+                crate::fmt::num(f.current),
+                crate::fmt::num(f.cancelling)
+            )),
+        }
+        let scenario = s.validate().map_err(|e| Refusal::Invalid(e.to_string()))?;
+        Ok(Written { scenario, comments })
     }
 }
 
@@ -320,7 +420,12 @@ pub struct Identification {
     pub cogging_period: f64,
     /// The period search: (period \[m\], residual RMS \[m\]) per candidate; empty without one.
     pub cogging_period_search: Vec<(f64, f64)>,
-    /// Per log.
+    /// The measurement delay \[samples\] of the fit (the scenario's, or the best of the
+    /// search); the identified scenario's `sensor.delay`.
+    pub delay: u32,
+    /// The delay search: (delay \[samples\], residual RMS \[m\]) per candidate; empty without.
+    pub delay_search: Vec<(u32, f64)>,
+    /// Per log (with a delay d, the position from sample d on against the simulation).
     pub fits: Vec<Fit>,
 }
 
@@ -598,7 +703,7 @@ pub fn identify_with_progress(
     progress: Option<&(dyn Fn(crate::Progress) + Sync)>,
 ) -> Result<Identification> {
     let free = free_parameters(opts)?;
-    let candidates = opts.cogging_periods.len().max(1) as u64;
+    let candidates = (opts.cogging_periods.len().max(1) * opts.delays.len().max(1)) as u64;
     let total = candidates * (1 + stage_sets(&free).len() as u64);
     let done = std::sync::atomic::AtomicU64::new(0);
     let tick = || {
@@ -611,8 +716,66 @@ pub fn identify_with_progress(
             });
         }
     };
+    let delays = if opts.delays.is_empty() {
+        vec![s.sensor.delay]
+    } else {
+        opts.delays.clone()
+    };
+    let mut best: Option<Identification> = None;
+    let mut scan = Vec::new();
+    for &d in &delays {
+        let shifted = delayed(logs, d)?;
+        let mut sd = s.clone();
+        sd.sensor.delay = 0;
+        let mut id = identify_periods(&shifted, &sd, opts, &tick)?;
+        id.delay = d;
+        id.scenario.sensor.delay = d;
+        scan.push((d, id.residual_rms));
+        if best
+            .as_ref()
+            .is_none_or(|b| id.residual_rms < b.residual_rms)
+        {
+            best = Some(id);
+        }
+    }
+    let mut id = best.ok_or_else(|| Error::input("no delay to search"))?;
+    if !opts.delays.is_empty() {
+        id.delay_search = scan;
+    }
+    Ok(id)
+}
+
+/// The logs as an undelayed sensor would have recorded them with a delay of `d` samples:
+/// the position from sample d on, against the control up to d samples before the end.
+fn delayed(logs: &[Log], d: u32) -> Result<Vec<Log>> {
+    crate::check("delay", f64::from(d), "0 ..= 10000 samples", d <= 10_000)?;
+    let d = d as usize;
+    logs.iter()
+        .map(|l| {
+            if l.len() < d + 2 {
+                return Err(Error::input(format!(
+                    "identify: {}: {} samples cannot hold a delay of {d} samples",
+                    l.origin,
+                    l.len()
+                )));
+            }
+            let mut out = l.clone();
+            out.x.drain(..d);
+            out.control.truncate(l.len() - d);
+            Ok(out)
+        })
+        .collect()
+}
+
+/// [`identify_at`] at the scenario's cogging period, or the best of the period search.
+fn identify_periods(
+    logs: &[Log],
+    s: &Scenario,
+    opts: &IdentifyOptions,
+    tick: &dyn Fn(),
+) -> Result<Identification> {
     if opts.cogging_periods.is_empty() {
-        return identify_at(logs, s, opts, &tick);
+        return identify_at(logs, s, opts, tick);
     }
     let mut best: Option<Identification> = None;
     let mut scan = Vec::new();
@@ -620,7 +783,7 @@ pub fn identify_with_progress(
         crate::check("cogging period", p, "> 0 m", p > 0.0)?;
         let mut sp = s.clone();
         sp.disturbance.cogging_period = p;
-        let id = identify_at(logs, &sp, opts, &tick)?;
+        let id = identify_at(logs, &sp, opts, tick)?;
         scan.push((p, id.residual_rms));
         if best
             .as_ref()
@@ -637,9 +800,18 @@ pub fn identify_with_progress(
 /// The indices of the fitted parameters (all but the held ones), after checking the names.
 fn free_parameters(opts: &IdentifyOptions) -> Result<Vec<usize>> {
     for f in &opts.fixed {
+        // the delay is held unless searched: `delay` says so
+        if f == "delay" {
+            if !opts.delays.is_empty() {
+                return Err(Error::input(
+                    "--fix delay with a delay search: hold the delay or search it, not both",
+                ));
+            }
+            continue;
+        }
         if !PARAMETERS.iter().any(|p| p.0 == f) {
             return Err(Error::input(format!(
-                "--fix {f}: not a parameter (allowed: {})",
+                "--fix {f}: not a parameter (allowed: {}, delay)",
                 PARAMETERS
                     .iter()
                     .map(|p| p.0)
@@ -999,6 +1171,8 @@ fn identify_at(
         log_warnings,
         cogging_period: s.disturbance.cogging_period,
         cogging_period_search: Vec::new(),
+        delay: s.sensor.delay,
+        delay_search: Vec::new(),
         fits,
     };
     id.feedforward = Feedforward::of(&id);

@@ -217,6 +217,14 @@ fn split_pairs(s: &str, flag: &str, expected: &str) -> Result<Vec<(String, Strin
     Ok(out)
 }
 
+/// The message of a log with fewer than 2 samples.
+fn too_short(n: usize) -> String {
+    format!(
+        "{n} data row{}: a log needs at least 2 samples to define its rate",
+        if n == 1 { "" } else { "s" }
+    )
+}
+
 /// A validated log: equally spaced samples from t = 0.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Log {
@@ -330,36 +338,97 @@ impl Log {
             lines.push(line);
         }
         if t.len() < 2 {
-            return Err(bad(
-                2,
-                None,
-                format!(
-                    "{} data row{}: a log needs at least 2 samples to define its rate",
-                    t.len(),
-                    if t.len() == 1 { "" } else { "s" }
-                ),
-            ));
+            return Err(bad(2, None, too_short(t.len())));
         }
+        Self::validated(origin, format, t, x, u, &|k| format!("line {}", lines[k]))
+    }
+
+    /// A log from columns already in memory (a DataFrame's, numpy arrays), in the file's
+    /// units: `t`, `x` and the control column `u` as `format` names them, scaled by its
+    /// factors and validated as a CSV log is; a message names the row (counted from 0) and
+    /// the column.
+    pub fn from_columns(
+        origin: &str,
+        format: &LogFormat,
+        t: &[f64],
+        x: &[f64],
+        u: &[f64],
+    ) -> Result<Self> {
+        let (signal, ucol) = &format.control;
+        if t.len() != x.len() || t.len() != u.len() {
+            return Err(Error::input(format!(
+                "{origin}: the columns differ in length: {} = {} rows, {} = {}, {} ({}) = {}",
+                format.t,
+                t.len(),
+                format.x,
+                x.len(),
+                ucol,
+                signal.key(),
+                u.len()
+            )));
+        }
+        if t.len() < 2 {
+            return Err(Error::input(format!("{origin}: {}", too_short(t.len()))));
+        }
+        let row = |k: usize| format!("row {k}");
+        let scaled = |col: &[f64], name: &str, scale: f64| -> Result<Vec<f64>> {
+            col.iter()
+                .enumerate()
+                .map(|(k, &v)| {
+                    let s = v * scale;
+                    if s.is_finite() {
+                        Ok(s)
+                    } else {
+                        Err(Error::input(format!(
+                            "{origin} {} column {name}: not a finite number: {v}",
+                            row(k)
+                        )))
+                    }
+                })
+                .collect()
+        };
+        let t = scaled(t, &format.t, format.t_scale)?;
+        let x = scaled(x, &format.x, format.x_scale)?;
+        let u = scaled(u, ucol, format.u_scale)?;
+        Self::validated(origin, format, t, x, u, &row)
+    }
+
+    /// The checks every log passes, on scaled, finite columns of at least 2 samples: time
+    /// increasing at one rate (each interval within [`RATE_TOLERANCE`] of the median);
+    /// `at(k)` names sample k in messages ("line 7", "row 5").
+    fn validated(
+        origin: &str,
+        format: &LogFormat,
+        t: Vec<f64>,
+        x: Vec<f64>,
+        u: Vec<f64>,
+        at: &dyn Fn(usize) -> String,
+    ) -> Result<Self> {
+        let (signal, _) = &format.control;
+        let bad = |k: usize, col: Option<&str>, what: String| {
+            let place = at(k);
+            Error::input(match col {
+                Some(c) => format!("{origin} {place} column {c}: {what}"),
+                None => format!("{origin} {place}: {what}"),
+            })
+        };
         for k in 1..t.len() {
             if !(t[k] - t[k - 1]).is_finite() {
                 return Err(bad(
-                    lines[k],
+                    k,
                     Some(&format.t),
-                    format!(
-                        "the interval since line {} is not a finite number",
-                        lines[k - 1]
-                    ),
+                    format!("the interval since {} is not a finite number", at(k - 1)),
                 ));
             }
             if t[k] <= t[k - 1] {
                 return Err(bad(
-                    lines[k],
+                    k,
                     Some(&format.t),
                     format!(
-                        "time does not increase ({} after {} on line {})",
+                        "time does not increase ({} after {} on {})",
                         t[k],
                         t[k - 1],
-                        lines[k - 1]
+                        at(k - 1)
                     ),
                 ));
             }
@@ -374,12 +443,12 @@ impl Log {
             if ((dt - median) / median).abs() > RATE_TOLERANCE {
                 let (ts, rate) = (median, 1.0 / median);
                 return Err(bad(
-                    lines[k],
+                    k,
                     Some(&format.t),
                     format!(
-                        "irregular rate: the interval {} s since line {} deviates from the median interval {} s (f_s = {} Hz) by more than {} %",
+                        "irregular rate: the interval {} s since {} deviates from the median interval {} s (f_s = {} Hz) by more than {} %",
                         crate::fmt::compact(dt),
-                        lines[k - 1],
+                        at(k - 1),
                         crate::fmt::compact(ts),
                         crate::fmt::compact(rate),
                         RATE_TOLERANCE * 100.0
@@ -391,7 +460,7 @@ impl Log {
         let rate = round_sig((n - 1) as f64 / span, 9);
         if !(span.is_finite() && rate.is_finite() && rate > 0.0) {
             return Err(bad(
-                lines[n - 1],
+                n - 1,
                 Some(&format.t),
                 format!(
                     "the time stamps span {span} s over {} samples: no finite sample rate",
@@ -540,6 +609,54 @@ mod tests {
             (None, Some("y=2")),
         ] {
             assert!(LogFormat::from_flags(c, s).is_err(), "{c:?} {s:?}");
+        }
+    }
+
+    /// Columns in memory pass the checks of a file, by the same code: the same log from
+    /// the same numbers, and each malformed case refused naming its row (from 0).
+    #[test]
+    fn columns_in_memory_are_read_as_a_file_is() {
+        let f =
+            LogFormat::from_flags(Some("t=time,x=pos_mm,u=u_V"), Some("x=1e-3,t=1e-3")).unwrap();
+        let file = read("time,pos_mm,u_V\n5,1.0,2\n5.1,2.0,2.5\n5.2,3.0,0\n", &f).unwrap();
+        let mem = Log::from_columns(
+            "log.csv",
+            &f,
+            &[5.0, 5.1, 5.2],
+            &[1.0, 2.0, 3.0],
+            &[2.0, 2.5, 0.0],
+        )
+        .unwrap();
+        assert_eq!(mem, file);
+        let cases: [(&[f64], &[f64], &str); 5] = [
+            (&[0.0], &[1.0], "1 data row: a log needs at least 2"),
+            (
+                &[0.0, 0.1, 0.2],
+                &[1.0, f64::NAN, 1.0],
+                "row 1 column pos_mm: not a finite",
+            ),
+            (
+                &[0.0, 0.2, 0.1],
+                &[1.0; 3],
+                "row 2 column time: time does not increase (0.0001 after 0.0002 on row 1)",
+            ),
+            (
+                &[0.0, 0.1, 0.2, 0.4, 0.5],
+                &[1.0; 5],
+                "row 3 column time: irregular rate",
+            ),
+            (
+                &[0.0, 0.1],
+                &[1.0; 3],
+                "the columns differ in length: time = 2 rows, pos_mm = 3",
+            ),
+        ];
+        for (t, x, want) in cases {
+            let u = vec![0.0; t.len()];
+            let e = Log::from_columns("df", &f, t, x, &u)
+                .unwrap_err()
+                .to_string();
+            assert!(e.starts_with("df") && e.contains(want), "{want}: {e}");
         }
     }
 

@@ -10,6 +10,7 @@ pub mod replay;
 pub use check::{check_log, Levels, Warning, WarningKind};
 pub use identify::{
     identify, identify_with_progress, Estimate, Feedforward, Fit, Identification, IdentifyOptions,
+    Refusal, Written,
 };
 pub use log::{ControlSignal, Log, LogFormat};
 pub use replay::{replay, Replay, ReplaySummary, ReplayedLog};

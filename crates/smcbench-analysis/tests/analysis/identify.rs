@@ -296,3 +296,47 @@ fn the_example_tsm_rig_log_alone() {
 fn the_example_rig_logs_as_a_pair() {
     example_rig_logs(&["rig-tsm.csv", "rig-es-sosmc.csv"]);
 }
+
+/// Issue 28: a sensor that reads 2 samples late. The scenario's delay is held (the fit on
+/// the shifted position), or searched: the smallest residual is at the true delay, which
+/// the identified scenario carries. (A 0.2 ms delay moves the position by v·0.2 ms, about
+/// the paper's 46 µm noise at the transient's speed only, and the windows' initial states
+/// absorb most of it: it shows on a quieter sensor, 2 µm here.)
+#[test]
+fn a_measurement_delay_is_found_by_the_search() {
+    let mut s = truth();
+    s.sensor.delay = 2;
+    s.sensor.noise_std = 2e-6;
+    let (log, _) = log_of(&s, ControllerKind::Tsm, 3);
+    let mut start = s.clone();
+    start.sensor.delay = 0;
+    let mut o = quick(0.538);
+    o.delays = (0..=4).collect();
+    let id = identify(std::slice::from_ref(&log), &start, &o).unwrap();
+    assert_eq!(id.delay, 2, "{:?}", id.delay_search);
+    assert_eq!(id.scenario.sensor.delay, 2);
+    let rms: Vec<f64> = id.delay_search.iter().map(|d| d.1).collect();
+    assert_eq!(
+        id.delay_search.iter().map(|d| d.0).collect::<Vec<_>>(),
+        [0, 1, 2, 3, 4]
+    );
+    // the profile has its minimum at 2 and rises on both sides
+    assert!(
+        rms[1] > rms[2] && rms[3] > rms[2] && rms[0] > rms[1],
+        "{rms:?}"
+    );
+    assert!(
+        id.residual_rms <= 1.02 * id.noise_floor,
+        "{}",
+        id.residual_rms
+    );
+    assert_eq!(id.fits[0].measured.len(), log.len() - 2);
+    // held at the scenario's delay: the same fit as the search's best
+    let held = identify(std::slice::from_ref(&log), &s, &quick(0.538)).unwrap();
+    assert_eq!((held.delay, held.residual_rms), (2, id.residual_rms));
+    assert!(held.delay_search.is_empty());
+    // holding and searching at once is refused
+    o.fixed.push("delay".into());
+    let e = identify(&[log], &start, &o).unwrap_err().to_string();
+    assert!(e.contains("hold the delay or search it, not both"), "{e}");
+}

@@ -3,7 +3,7 @@
 
 use smcbench_analysis::fmt::{num, opt};
 use smcbench_analysis::output::write_atomic;
-use smcbench_analysis::rig::{identify_with_progress, Identification, IdentifyOptions};
+use smcbench_analysis::rig::{identify_with_progress, Identification, IdentifyOptions, Refusal};
 
 use crate::cli::IdentifyArgs;
 use crate::error::{CliError, Result};
@@ -73,6 +73,25 @@ pub fn render(id: &Identification, width: usize) -> String {
         let ws = words(&line);
         out.push_str(&fill(ws.iter().map(String::as_str), "", "  ", width));
     }
+    if !id.delay_search.is_empty() {
+        let scan: Vec<String> = id
+            .delay_search
+            .iter()
+            .map(|(d, r)| format!("{d}: {} m,", num(*r)))
+            .collect();
+        let line = format!(
+            "measurement delay searched: {} samples has the smallest residual RMS (delay: RMS) {}",
+            id.delay,
+            scan.join(" ").trim_end_matches(',')
+        );
+        let ws = words(&line);
+        out.push_str(&fill(ws.iter().map(String::as_str), "", "  ", width));
+    } else if id.delay > 0 {
+        out.push_str(&format!(
+            "measurement delay: {} samples (the scenario's sensor.delay, held)\n",
+            id.delay
+        ));
+    }
     if let Some(line) = feedforward_line(id) {
         let ws = words(&line);
         out.push_str(&fill(ws.iter().map(String::as_str), "", "  ", width));
@@ -94,32 +113,6 @@ fn feedforward_line(id: &Identification) -> Option<String> {
         num(f.residual),
         num(f.cancelling)
     ))
-}
-
-/// The comment lines of identified.toml about the feed-forward, and the scenario to write.
-fn feedforward_toml(id: &Identification, retune: bool) -> (String, smcbench_sim::Scenario) {
-    let mut s = id.scenario.clone();
-    let Some(f) = id.feedforward else {
-        return (String::new(), s);
-    };
-    if retune {
-        s.plant.gravity_compensation = f.cancelling;
-        let note = format!(
-            "# plant.gravity_compensation retuned by --retune-feedforward from {} V to G/K = {} V: it cancels the identified gravity residual {} N\n",
-            num(f.current),
-            num(f.cancelling),
-            num(f.residual)
-        );
-        (note, s)
-    } else {
-        let note = format!(
-            "# the identified gravity residual K·u_gr − G = {} N is left as the rig had it (u_gr = {} V); plant.gravity_compensation = {} (G/K) cancels it: smcbench identify --retune-feedforward writes that\n",
-            num(f.residual),
-            num(f.current),
-            num(f.cancelling)
-        );
-        (note, s)
-    }
 }
 
 /// `MIN:MAX:N` as N equally spaced values.
@@ -180,6 +173,9 @@ pub fn run(a: IdentifyArgs) -> Result<()> {
             Some(spec) => period_grid(spec)?,
             None => Vec::new(),
         },
+        delays: a
+            .delay_search
+            .map_or_else(Vec::new, |max| (0..=max).collect()),
     };
     let bar = super::progress_bar("{msg} [{bar:40}] {pos}/{len} fit stages, eta {eta}");
     let drive = super::drive(&bar);
@@ -193,64 +189,52 @@ pub fn run(a: IdentifyArgs) -> Result<()> {
     write_atomic(&a.out.join("identified.json"), &json)?;
     smcbench_report::rig::write_identify(&a.out, &id)?;
     let toml_path = a.out.join("identified.toml");
-    // identified.toml only from parameters the data determine (or when told to write it
-    // anyway); otherwise the report and identified.json stay for diagnosis, exit 3
-    if !id.undetermined.is_empty() && !a.allow_undetermined {
-        // the set is complete without identified.toml: a scenario left by an earlier run
-        // would read as this run's answer, so it goes too
-        super::finish_output(out)?;
-        if a.json {
-            super::print_json(&id)?;
-        } else {
-            let mut text = render(&id, crate::table::width());
-            text += &format!(
-                "wrote {0}/identified.json, the figures and {0}/report.html (no identified.toml)\n",
+    // identified.toml by the library's one rule (determined, or allowed; a retune only of an
+    // identified residual; a scenario the simulator accepts); otherwise the report and
+    // identified.json stay for diagnosis and the set is complete without identified.toml (a
+    // scenario left by an earlier run would read as this run's answer, so it goes too)
+    let written = match id.written(a.retune_feedforward, a.allow_undetermined) {
+        Ok(w) => w,
+        Err(refusal) => {
+            super::finish_output(out)?;
+            if matches!(refusal, Refusal::Undetermined(_)) {
+                if a.json {
+                    super::print_json(&id)?;
+                } else {
+                    let mut text = render(&id, crate::table::width());
+                    text += &format!(
+                        "wrote {0}/identified.json, the figures and {0}/report.html (no identified.toml)\n",
+                        a.out.display()
+                    );
+                    super::print_out(&text)?;
+                }
+            }
+            let hint = match refusal {
+                Refusal::Undetermined(_) => {
+                    "; identified.toml not written (pass --allow-undetermined to write it anyway)"
+                }
+                Refusal::NothingToCancel { .. } => {
+                    "; identified.toml not written (--retune-feedforward)"
+                }
+                Refusal::Invalid(_) => "; identified.toml not written",
+            };
+            let msg = format!(
+                "identify: {refusal} (see the warnings and {}/report.html){hint}",
                 a.out.display()
             );
-            super::print_out(&text)?;
-        }
-        return Err(CliError::diverged(format!(
-            "identify: not determined by the data: {} (see the warnings and {}/report.html); identified.toml not written (pass --allow-undetermined to write it anyway)",
-            id.undetermined.join(", "),
-            a.out.display()
-        )));
-    }
-    if a.retune_feedforward && id.feedforward.is_none() {
-        super::finish_output(out)?;
-        return Err(CliError::diverged(format!(
-            "identify: --retune-feedforward: the gravity residual {} (see {}/report.html); identified.toml not written",
-            if id.parameters.iter().any(|p| p.name == "gravity_residual" && p.fixed) {
-                "is held (--fix), so the data say nothing about it"
-            } else {
-                "or the gain is not determined by the data, so there is no residual to cancel"
-            },
-            a.out.display()
-        )));
-    }
-    let (ff_note, scenario) = feedforward_toml(&id, a.retune_feedforward);
-    // identified.toml only for a scenario the simulator accepts; otherwise the fit's files
-    // stay for diagnosis and the command fails naming the rejected value
-    let valid = match scenario.validate() {
-        Ok(v) => v,
-        Err(e) => {
-            // the set is complete without identified.toml: an earlier one goes too
-            super::finish_output(out)?;
-            return Err(CliError::fail(format!(
-                "identify: the fitted parameters do not make a valid scenario ({e}); see {}/report.html and identified.json",
-                a.out.display()
-            )));
+            return Err(match refusal {
+                Refusal::Invalid(_) => CliError::fail(msg),
+                _ => CliError::diverged(msg),
+            });
         }
     };
-    let caveat = if id.undetermined.is_empty() {
-        String::new()
-    } else {
-        format!(
-            "# WARNING: not determined by the data (written with --allow-undetermined): {}\n",
-            id.undetermined.join(", ")
-        )
-    };
+    let comments: String = written
+        .comments
+        .iter()
+        .map(|c| format!("# {c}\n"))
+        .collect();
     let toml = format!(
-        "# identified by smcbench {} from {} (mass {} kg given)\n{caveat}{ff_note}{}",
+        "# identified by smcbench {} from {} (mass {} kg given)\n{comments}{}",
         env!("CARGO_PKG_VERSION"),
         a.logs
             .iter()
@@ -258,7 +242,7 @@ pub fn run(a: IdentifyArgs) -> Result<()> {
             .collect::<Vec<_>>()
             .join(", "),
         num(a.mass),
-        valid.to_toml()
+        written.scenario.to_toml()
     );
     write_atomic(&toml_path, toml.as_bytes())?;
     super::finish_output(out)?;

@@ -461,7 +461,11 @@ fn identify_reports_and_retunes_the_cancelling_feedforward() {
     a.push("--retune-feedforward");
     let o = run_in(d, &a);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
-    assert!(stderr(&o).contains("--retune-feedforward: the gravity residual is held"));
+    let e = stderr(&o);
+    assert!(
+        e.contains("the gravity residual is held") && e.contains("--retune-feedforward"),
+        "{e}"
+    );
     assert!(!d.join("held/identified.toml").exists());
 }
 
@@ -654,4 +658,73 @@ fn undetermined_fits_exit_3_and_misfit_logs_are_warned_about() {
         e.contains("smcbench: warning: glitch.csv: |u| is far outside"),
         "{e}"
     );
+}
+
+/// Issue 28: `--delay-search MAX` fits the measurement delay (a quieter sensor than the
+/// paper's, where 0.2 ms shows); it lands in identified.toml, the text names the profile,
+/// and the delay is held (`--fix delay`) or searched, not both.
+#[test]
+fn identify_searches_the_measurement_delay() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let o = run_in(
+        d,
+        &[
+            "run",
+            "--controller",
+            "tsm",
+            "--set",
+            "plant.gain=3.0",
+            "--set",
+            "sensor.delay=2",
+            "--set",
+            "sensor.noise_std=2e-6",
+            "--seed",
+            "5",
+            "--out",
+            "rig",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let quick = [
+        "identify",
+        "rig/trace.csv",
+        "--mass",
+        "0.538",
+        "--fix",
+        "lag,coulomb,viscous,cogging",
+        "--set",
+        "sensor.noise_std=2e-6",
+    ];
+    let mut a = quick.to_vec();
+    a.extend(["--delay-search", "4", "--out", "id"]);
+    let o = run_in(d, &a);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("measurement delay searched: 2 samples has the smallest residual"),
+        "{}",
+        stdout(&o)
+    );
+    let toml = std::fs::read_to_string(d.join("id/identified.toml")).unwrap();
+    let v: toml::Value = toml.parse().unwrap();
+    assert_eq!(v["sensor"]["delay"].as_integer(), Some(2));
+    let id: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("id/identified.json")).unwrap())
+            .unwrap();
+    assert_eq!(id["delay"], 2);
+    assert_eq!(id["delay_search"].as_array().unwrap().len(), 5);
+    for (bad, says) in [
+        (&["--delay-search", "51"][..], "51 is not in 0..=50"),
+        (
+            &["--delay-search", "2", "--fix", "delay"][..],
+            "hold the delay or search it",
+        ),
+    ] {
+        let mut a = quick.to_vec();
+        a.extend(["--out", "id2"]);
+        a.extend(bad);
+        let o = run_in(d, &a);
+        assert_eq!(o.status.code(), Some(2), "{bad:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(says), "{bad:?}: {}", stderr(&o));
+    }
 }
