@@ -35,8 +35,8 @@ def main():
     env.pop("PYTHONPATH", None)
     text = section()
     shell = "\n".join(re.findall(r"```sh\n(.*?)```", text, re.S)).splitlines()
-    installs = [l for l in shell if l.startswith("pip install")]
-    checks = [l for l in shell if l.startswith("python -c")]
+    installs = [line for line in shell if line.startswith("pip install")]
+    checks = [line for line in shell if line.startswith("python -c")]
     blocks = re.findall(r"```python\n(.*?)```", text, re.S)
     if len(installs) != 1 or len(checks) != 1 or len(blocks) < 2:
         sys.exit(f"README's Python section: want one install line, one `python -c` line and "

@@ -2,7 +2,8 @@
 # The Python package's test suite, as CI runs it: a fresh venv; the README's own install line
 # (the wheel built from this checkout, maturin from PyPI as its PEP 517 backend) and then the
 # README's Python blocks, each as a script, with nothing else installed (readme-blocks.py);
-# then the test dependencies from PyPI, the CLI built for the comparisons, and pytest.
+# then the test dependencies from PyPI, the stubs checked against the built module
+# (mypy.stubtest) and ruff, the CLI built for the comparisons, and pytest.
 #
 #   python/run-tests.sh [pytest args…]
 #
@@ -24,7 +25,12 @@ echo "== the README's install line, then its Python blocks as scripts (readme-bl
 timeout 2400 "$python" "$here/readme-blocks.py" "$venv"
 
 echo "== test dependencies"
-timeout 600 "${pip[@]}" install pytest numpy pandas pyarrow scipy tables dask distributed matplotlib
+timeout 600 "${pip[@]}" install pytest numpy pandas pyarrow scipy tables dask distributed matplotlib mypy ruff
+
+echo "== the extension's stubs against the built module (mypy.stubtest), ruff"
+# from the checkout's root: the installed package is checked, not python/smcbench
+(cd "$root" && timeout 300 "$venv/bin/python" -m mypy.stubtest smcbench --mypy-config-file python/pyproject.toml)
+(cd "$root" && timeout 120 "$venv/bin/ruff" check --config python/pyproject.toml python/)
 
 if [ -n "${SMCBENCH_BIN:-}" ]; then
     echo "== the CLI, for the comparisons: $SMCBENCH_BIN (SMCBENCH_BIN)"

@@ -19,7 +19,6 @@ message the CLI prints.
 
 from __future__ import annotations
 
-import json as _json
 import operator as _operator
 import os as _os
 from typing import Any, Callable, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
@@ -131,8 +130,8 @@ def run(
     too; out of range a ValueError); None (default): the scenario's ``seed``.
     ``trace``: keep every sample (``Run.trace``); False is faster and needs no memory.
     """
-    text, columns, seconds = _smcbench.run(scenario, controller, seed, trace)
-    return Run(_json.loads(text), dict(columns) if columns is not None else {}, seconds)
+    metrics, columns, seconds = _smcbench.run(scenario, controller, seed, trace)
+    return Run(metrics, dict(columns) if columns is not None else {}, seconds)
 
 
 def compare(
@@ -152,7 +151,7 @@ def compare(
     (None: all cores). Ctrl-C stops the call within a moment (KeyboardInterrupt), Python
     controllers too.
     """
-    return _json.loads(_smcbench.compare(scenario, controllers, seeds, robustness, threads))
+    return _smcbench.compare(scenario, controllers, seeds, robustness, threads)
 
 
 def param_specs(params: Union[Mapping[str, Any], Iterable[str]]) -> list:
@@ -286,8 +285,8 @@ def _factor(v: Any) -> str:
 def _logs(logs: Union[LogLike, Sequence[LogLike]]) -> list:
     """Each log as the extension takes it: a path, or (origin, {column: array})."""
     one = isinstance(logs, (str, bytes, _os.PathLike, Mapping)) or hasattr(logs, "columns")
-    items = [logs] if one else list(logs)
-    out = []
+    items: List[Any] = [logs] if one else list(logs)  # type: ignore[arg-type]
+    out: List[Any] = []
     for i, log in enumerate(items, 1):
         if isinstance(log, (str, bytes, _os.PathLike)):
             out.append(log)
@@ -320,7 +319,7 @@ class Replay:
         return self.summary.get("findings")
 
     def __repr__(self) -> str:
-        kinds = ", ".join(l["controller"] for l in self.summary["logs"])
+        kinds = ", ".join(log["controller"] for log in self.summary["logs"])
         return f"Replay({len(self.logs)} logs: {kinds})"
 
 

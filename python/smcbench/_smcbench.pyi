@@ -1,15 +1,30 @@
 """Type stubs of the extension module (see ``smcbench`` for the documented API)."""
 import os
 
-from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union, final
 
 import numpy as np
 
+__all__ = [
+    "Controller", "Scenario", "ScenarioError", "TRACE_COLUMNS", "_Identification", "__version__",
+    "chatter", "compare", "controllers", "design", "identify", "metric_info", "param_specs",
+    "replay", "run", "sweep", "sweep_runs",
+]
 __version__: str
 TRACE_COLUMNS: List[str]
 
 _ControllerSpec = Union[str, Callable[[float, float], float], Tuple[str, Callable[[float, float], float]]]
 
+class ScenarioError(ValueError):
+    """A scenario value rejected: ``str()`` is the CLI's message."""
+
+    key: Optional[str]
+    value: Optional[str]
+    allowed: Optional[str]
+    origin: Optional[str]
+    line: Optional[int]
+
+@final
 class Scenario:
     """A scenario in SI units (m, s, V, N, Hz): plant, disturbance, sensor, estimator,
     surface, controller, metric and integrator settings (docs/model.md §11)."""
@@ -53,8 +68,11 @@ class Scenario:
         """Checks every value; raises ValueError with the CLI's message; returns self."""
     def copy(self) -> "Scenario":
         """An independent copy."""
-    def __eq__(self, other: object) -> bool: ...
+    def __copy__(self) -> "Scenario": ...
+    def __deepcopy__(self, _memo: Any) -> "Scenario": ...
+    def __eq__(self, value: object, /) -> bool: ...
 
+@final
 class Controller:
     """A built-in controller with the scenario's velocity estimator, for your own loops."""
 
@@ -63,7 +81,7 @@ class Controller:
     amplitude: float
     """The output bound U [V]."""
 
-    def __init__(self, kind: str = "es-sosmc", scenario: Optional[Scenario] = None) -> None:
+    def __new__(cls, kind: str = "es-sosmc", scenario: Optional[Scenario] = None) -> "Controller":
         """The kind's law with the scenario's controller, surface and estimator sections."""
     def update(self, e: float) -> Dict[str, Any]:
         """One sample of the measured error e = x_meas − x_r [m]: ``u_sm`` [V], ``sigma`` [m],
@@ -74,7 +92,7 @@ class Controller:
     def reset(self) -> None:
         """Back to the state before the first sample."""
 
-_Params = Union[Mapping[str, Any], Sequence[str]]
+_Params = Union[Mapping[str, Any], Iterable[str]]
 _Path = Union[str, bytes, "os.PathLike[str]", "os.PathLike[bytes]"]
 
 def run(
@@ -82,14 +100,14 @@ def run(
     controller: Optional[_ControllerSpec] = None,
     seed: Optional[int] = None,
     trace: bool = True,
-) -> Tuple[str, Optional[Dict[str, "np.ndarray"]], float]: ...
+) -> Tuple[Dict[str, Any], Optional[Dict[str, "np.ndarray"]], float]: ...
 def compare(
     scenario: Scenario,
     controllers: Sequence[_ControllerSpec],
     seeds: Optional[int] = None,
     robustness: bool = True,
     threads: Optional[int] = None,
-) -> str: ...
+) -> Dict[str, Any]: ...
 def sweep(
     scenario: Scenario,
     params: _Params,
@@ -129,6 +147,7 @@ def metric_info() -> List[Tuple[str, str, str]]:
 
 
 
+@final
 class _Identification:
     """The result of ``identify`` (see ``smcbench.identify``)."""
 

@@ -1,14 +1,12 @@
 """Ctrl-C stops a long call: KeyboardInterrupt within a moment, complete rows on disk."""
 
 import csv
-import os
 import signal
 import subprocess
 import sys
 import textwrap
 import time
 
-import pytest
 
 SWEEP = textwrap.dedent(
     """

@@ -120,3 +120,21 @@ def test_paper_example_runs_headless(tmp_path):
         assert "no figure" in p.stdout
         return
     assert out.stat().st_size > 10_000
+
+
+def test_one_version_everywhere(cli):
+    """The package's version (pyproject's is dynamic: maturin takes rust/Cargo.toml's) is the
+    extension's, the workspace's and the CLI's."""
+    import importlib.metadata
+    import re
+
+    root = pathlib.Path(__file__).resolve().parents[2]
+
+    def cargo_version(path):
+        text = (root / path).read_text(encoding="utf-8")
+        return re.search(r'^version = "([^"]+)"', text, re.M).group(1)
+
+    v = smcbench.__version__
+    assert importlib.metadata.version("smcbench") == v
+    assert cargo_version("python/rust/Cargo.toml") == v == cargo_version("Cargo.toml")
+    assert cli("--version").stdout.split() == ["smcbench", v]

@@ -123,7 +123,7 @@ def test_an_undetermined_fit_has_no_scenario_unless_allowed():
     id = smcbench.identify(steady, 0.538, columns=COLUMNS, scale=SCALE, fix=QUICK)
     assert id.summary["undetermined"] == ["gain", "gravity_residual"]
     with pytest.raises(ValueError, match="not determined by the data: gain, gravity_residual.*allow_undetermined=True"):
-        id.scenario
+        _ = id.scenario
     allowed = smcbench.identify(
         steady, 0.538, columns=COLUMNS, scale=SCALE, fix=QUICK, allow_undetermined=True
     )
@@ -134,7 +134,7 @@ def test_an_undetermined_fit_has_no_scenario_unless_allowed():
         fix=QUICK + ("gravity_residual",), retune_feedforward=True,
     )
     with pytest.raises(ValueError, match="the gravity residual is held"):
-        held.scenario
+        _ = held.scenario
 
 
 def test_the_formats_labs_record_read_into_replay(tmp_path):

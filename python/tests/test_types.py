@@ -4,7 +4,6 @@ of value across every function that takes one."""
 
 import json
 import os
-import pathlib
 import signal
 import subprocess
 import sys

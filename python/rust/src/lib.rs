@@ -669,7 +669,7 @@ fn run<'py>(
     controller: Option<&Bound<'py, PyAny>>,
     seed: Option<&Bound<'py, PyAny>>,
     trace: bool,
-) -> PyResult<(String, Option<Bound<'py, PyDict>>, f64)> {
+) -> PyResult<(Bound<'py, PyAny>, Option<Bound<'py, PyDict>>, f64)> {
     let seed = conv::opt_seed(seed, "seed")?;
     let mut vs = scenario.valid()?;
     // the scenario's controller.kind and seed, unless given here
@@ -727,7 +727,7 @@ fn run<'py>(
         }
         Err(p) => resume_unwind(p),
     };
-    let json = serde_json::to_string(&summary).map_err(json_err)?;
+    let json = to_py(py, &summary)?;
     let trace = if trace {
         let d = PyDict::new(py);
         for (name, col) in TRACE_COLUMNS.iter().zip(&obs.cols) {
@@ -746,17 +746,17 @@ fn run<'py>(
 // ---------------------------------------------------------------------------------------
 // compare
 
-/// The paper's benchmark (`compare`): returns the JSON text of `compare --json`.
+/// The paper's benchmark (`compare`): the object of `compare --json`.
 #[pyfunction]
 #[pyo3(signature = (scenario, controllers, seeds=None, robustness=true, threads=None))]
-fn compare(
-    py: Python<'_>,
+fn compare<'py>(
+    py: Python<'py>,
     scenario: &PyScenario,
     controllers: &Bound<'_, PyAny>,
     seeds: Option<&Bound<'_, PyAny>>,
     robustness: bool,
     threads: Option<&Bound<'_, PyAny>>,
-) -> PyResult<String> {
+) -> PyResult<Bound<'py, PyAny>> {
     let controllers = conv::seq_of(controllers, "controllers")?;
     let seeds = match seeds {
         Some(s) => conv::count_of(s, "seeds", 0, u64::MAX)?,
@@ -791,7 +791,7 @@ fn compare(
         return Err(e);
     }
     match out {
-        Ok(r) => serde_json::to_string(&r.map_err(analysis_err)?.summary).map_err(json_err),
+        Ok(r) => to_py(py, &r.map_err(analysis_err)?.summary),
         Err(()) => Err(PyRuntimeError::new_err("compare: interrupted")),
     }
 }
