@@ -270,6 +270,13 @@ def _operator_index(v: Any, what: str) -> int:
         raise TypeError(f"{what}: an integer, not {type(v).__name__}") from None
 
 
+def _period_search(v: Any) -> Tuple[float, float, int]:
+    """``cogging_period_search`` as the extension takes it: (MIN, MAX, N)."""
+    if isinstance(v, (str, bytes)) or not isinstance(v, Sequence) or len(v) != 3:
+        raise TypeError("cogging_period_search: a (MIN, MAX, N) tuple, periods in m")
+    return (float(v[0]), float(v[1]), _operator_index(v[2], "cogging_period_search's N"))
+
+
 def _column_name(v: Any) -> str:
     if not isinstance(v, str):
         raise TypeError(f"columns: a column name is a str, not {type(v).__name__}")
@@ -362,13 +369,18 @@ def identify(
     allow_undetermined: bool = False,
     retune_feedforward: bool = False,
     delay_search: Optional[int] = None,
+    refine_window: float = 1.0,
+    cogging_period_search: Optional[Tuple[float, float, int]] = None,
 ) -> Any:
     """``smcbench identify``: the voice-coil parameters the logs determine, with the mass
     ``mass`` [kg] given, the fit starting from ``scenario`` (default: the paper's).
-    ``window`` [s] the multiple-shooting windows, ``fix`` parameters held (gain, lag,
+    ``window`` [s] the multiple-shooting windows of the first pass, ``refine_window`` [s]
+    those of the second (``--refine-window``; 0: none), ``fix`` parameters held (gain, lag,
     gravity_residual, coulomb, viscous, cogging); ``delay_search``: search the measurement
     delay over 0 ..= that many samples (``--delay-search``; else the scenario's
-    ``sensor.delay`` is held); the logs as for ``replay``.
+    ``sensor.delay`` is held); ``cogging_period_search=(MIN, MAX, N)``: fit at N periods
+    [m] from MIN to MAX and keep the smallest residual (``--cogging-period-search``); the
+    logs as for ``replay``.
 
     Returns an object with ``summary`` (the object of ``identify --json``: estimates,
     standard errors, 99 % intervals, determined or not and why, ``feedforward``), ``fits``
@@ -391,6 +403,8 @@ def identify(
         bool(allow_undetermined),
         bool(retune_feedforward),
         None if delay_search is None else _operator_index(delay_search, "delay_search"),
+        float(refine_window),
+        None if cogging_period_search is None else _period_search(cogging_period_search),
     )
 
 

@@ -186,4 +186,6 @@ def identify(
     allow_undetermined: bool = False,
     retune_feedforward: bool = False,
     delay_search: Optional[int] = None,
+    refine_window: float = 1.0,
+    cogging_period_search: Optional[Tuple[float, float, int]] = None,
 ) -> _Identification: ...

@@ -118,6 +118,37 @@ def test_identify_equals_the_cli_and_its_scenario_follows_the_cli_rule(cli_json,
     assert len(fit["measured"]) == 3000 and np.std(fit["residual"]) < 1e-4
 
 
+def test_the_second_pass_is_the_cli_refine_window():
+    # refine_window as --refine-window: 0 is the first pass alone (0.1-s windows), the
+    # default 1 s a second pass (the 0.3-s log is one window); shorter than window refused
+    df = frames()[0].iloc[:3000]
+    first = smcbench.identify(df, 0.538, refine_window=0, columns=COLUMNS, scale=SCALE).summary
+    second = smcbench.identify(df, 0.538, columns=COLUMNS, scale=SCALE).summary
+    assert (first["window"], first["windows"]) == (0.1, 3)
+    assert (second["window"], second["windows"]) == (1.0, 1)
+    lag = [s["parameters"][1]["std_error"] for s in (first, second)]
+    assert lag[1] < lag[0]
+    # with the lag and the friction held at the paper's values (the rig has others) the
+    # model drifts off the log over a long window: the second pass is dropped, and says so
+    kw = dict(columns=COLUMNS, scale=SCALE, fix=QUICK)
+    held = smcbench.identify(df, 0.538, **kw).summary
+    assert held["window"] == 0.1
+    assert any(w.startswith("the second pass over 1 s windows fits worse") for w in held["warnings"])
+    # the cogging period searched as --cogging-period-search MIN:MAX:N: one fit per period,
+    # the smallest residual kept
+    searched = smcbench.identify(df, 0.538, cogging_period_search=(0.008, 0.012, 3), **kw).summary
+    assert [p for p, _ in searched["cogging_period_search"]] == pytest.approx([0.008, 0.01, 0.012], rel=1e-12)
+    best = min(searched["cogging_period_search"], key=lambda c: c[1])
+    assert searched["cogging_period"] == best[0]
+    for bad in [(0.012, 0.008, 3), (0.008, 0.012, 1)]:
+        with pytest.raises(ValueError, match=r"cogging_period_search = .*expected \(MIN, MAX, N\)"):
+            smcbench.identify(df, 0.538, cogging_period_search=bad, **kw)
+    with pytest.raises(TypeError, match="cogging_period_search: a \\(MIN, MAX, N\\) tuple"):
+        smcbench.identify(df, 0.538, cogging_period_search="0.008:0.012:3", **kw)
+    with pytest.raises(ValueError, match=r"refine_window = 0.05 is out of range: allowed 0 \(no second pass\) or >= window \(0.1 s\)"):
+        smcbench.identify(df, 0.538, refine_window=0.05, **kw)
+
+
 def test_an_undetermined_fit_has_no_scenario_unless_allowed():
     steady = frames()[0].iloc[6000:]
     id = smcbench.identify(steady, 0.538, columns=COLUMNS, scale=SCALE, fix=QUICK)

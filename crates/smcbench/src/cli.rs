@@ -334,9 +334,14 @@ pub struct IdentifyArgs {
     /// The mover mass m \[kg\] (input-to-position data fix K/m, not m).
     #[arg(long)]
     pub mass: f64,
-    /// Length of the multiple-shooting windows \[s\].
+    /// Length of the multiple-shooting windows of the first pass \[s\].
     #[arg(long, default_value_t = 0.1)]
     pub window: f64,
+    /// Length of the second pass's windows \[s\], fitted from the first pass's values: fewer
+    /// window states, so the lag is pinned (0: no second pass; otherwise at least
+    /// --window). A second pass that fits worse than the first is dropped, with a warning.
+    #[arg(long, default_value_t = 1.0, value_name = "S")]
+    pub refine_window: f64,
     /// Parameters held at the scenario's value, comma-separated (gain, lag,
     /// gravity_residual, coulomb, viscous, cogging; delay, held unless --delay-search).
     #[arg(long, value_delimiter = ',')]

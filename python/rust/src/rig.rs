@@ -251,7 +251,7 @@ impl PyIdentification {
 
 /// `smcbench identify`; Ctrl-C stops it between optimizer stages.
 #[pyfunction]
-#[pyo3(signature = (logs, mass, scenario=None, window=0.1, fix=None, columns=None, scale=None, log_format=None, allow_undetermined=false, retune_feedforward=false, delay_search=None))]
+#[pyo3(signature = (logs, mass, scenario=None, window=0.1, fix=None, columns=None, scale=None, log_format=None, allow_undetermined=false, retune_feedforward=false, delay_search=None, refine_window=1.0, cogging_period_search=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn identify<'py>(
     py: Python<'py>,
@@ -266,6 +266,8 @@ pub fn identify<'py>(
     allow_undetermined: bool,
     retune_feedforward: bool,
     delay_search: Option<u32>,
+    refine_window: f64,
+    cogging_period_search: Option<(f64, f64, usize)>,
 ) -> PyResult<PyIdentification> {
     let format = format_of(columns, scale, log_format)?;
     let logs = logs_of(py, logs, &format)?;
@@ -283,8 +285,17 @@ pub fn identify<'py>(
     let opts = IdentifyOptions {
         mass,
         window,
+        refine_window,
         fixed,
-        cogging_periods: Vec::new(),
+        cogging_periods: match cogging_period_search {
+            None => Vec::new(),
+            Some((lo, hi, n)) => smcbench_analysis::rig::identify::period_grid(lo, hi, n)
+                .ok_or_else(|| {
+                    PyValueError::new_err(format!(
+                        "cogging_period_search = ({lo}, {hi}, {n}): expected (MIN, MAX, N) with 0 < MIN < MAX [m] and 2 <= N <= 100"
+                    ))
+                })?,
+        },
         delays: delay_search.map_or_else(Vec::new, |max| (0..=max).collect()),
     };
     let cancel = AtomicBool::new(false);

@@ -26,6 +26,17 @@
 //! with pivoted QR), first over the nuisance parameters alone, then over everything; the
 //! Jacobian is by central differences.
 //!
+//! Then a second pass over longer windows ([`IdentifyOptions::refine_window`], 1 s): it
+//! starts from the first pass's values, its windows' initial states taken from the first
+//! pass's trajectory. Every window state is a fitted value that absorbs part of what the
+//! parameters do to the trajectory, the lag most (its effect on a window is much like a
+//! change of the window's initial velocity), so fewer windows pin μ: on 1-s logs its
+//! standard error falls about 2.5× from 0.1-s windows to 1-s ones. Short windows first,
+//! because a long window alone can lead the optimizer into a local minimum (on plants of the
+//! identification study, a fit with 1-s windows from the paper's values ended at a lag 3.4×
+//! the truth in one of 16 fits; from the first pass's values, in none). A second pass that
+//! fits worse than the first by more than [`REFINE_MARGIN`] is dropped, with a warning.
+//!
 //! ## Uncertainty
 //! cov = σ̂²·(JᵀJ)⁻¹ with σ̂² = SSR/(N − p) at the optimum (pseudo-inverse by SVD); the 99 %
 //! interval is value ± 2.576·SE (for μ, fitted as ln μ, the interval of ln μ mapped back).
@@ -91,6 +102,12 @@ pub const MIN_WINDOW_SAMPLES: usize = 50;
 /// least-squares cost growing with the square of the fitted values).
 pub const MAX_WINDOWS: usize = 100;
 
+/// How much larger the second pass's residual RMS may be than the first pass's before the
+/// second pass is dropped (1 %: fewer window states cost a residual RMS of about
+/// (windows removed · 2) / (2 · samples), far below; a long window that drifts off the data
+/// costs much more).
+pub const REFINE_MARGIN: f64 = 0.01;
+
 /// The two-sided 99 % normal quantile.
 pub const Z99: f64 = 2.575_829_303_548_901;
 
@@ -141,8 +158,16 @@ const RESIDUAL_SCALE: f64 = 1e6;
 pub struct IdentifyOptions {
     /// The mover mass m \[kg\].
     pub mass: f64,
-    /// Length of the multiple-shooting windows \[s\]. Default 0.1.
+    /// Length of the multiple-shooting windows of the first pass \[s\]. Default 0.1.
     pub window: f64,
+    /// Length of the windows of the second pass \[s\], which starts from the first pass's
+    /// values (0: no second pass; otherwise at least `window`). Default 1.0: the windows'
+    /// initial states are fitted values that absorb part of what the lag does to the
+    /// trajectory, so fewer, longer windows pin μ (about 2.5× smaller standard error than
+    /// 0.1-s windows on 1-s logs), while the short first pass keeps the optimizer out of the
+    /// local minima a long window alone can fall into. A second pass that fits worse than the
+    /// first by more than [`REFINE_MARGIN`] is dropped with a warning.
+    pub refine_window: f64,
     /// Parameters held at the scenario's values (names of [`PARAMETERS`]).
     pub fixed: Vec<String>,
     /// Search the cogging period over these values \[m\] (one full fit each, the smallest
@@ -159,6 +184,7 @@ impl IdentifyOptions {
         Self {
             mass,
             window: 0.1,
+            refine_window: 1.0,
             fixed: Vec::new(),
             cogging_periods: Vec::new(),
             delays: Vec::new(),
@@ -388,8 +414,13 @@ pub struct Identification {
     pub noise_floor: f64,
     /// Residuals N.
     pub samples: usize,
-    /// Windows.
+    /// Windows of the final fit.
     pub windows: usize,
+    /// The windows' length \[s\] of the final fit: the second pass's
+    /// ([`IdentifyOptions::refine_window`]), or the first pass's when there is no second
+    /// pass or it was dropped (a warning says why); a log shorter than it is one window, and
+    /// the last window of a log takes in a tail shorter than half a window.
+    pub window: f64,
     /// Fitted values p (physical + 2 per window).
     pub fitted_values: usize,
     /// Residual evaluations of the optimizer.
@@ -510,6 +541,41 @@ impl Problem<'_> {
         for &u in &l.u {
             out.push(v);
             v = a * v + (1.0 - a) * p[0] * u;
+        }
+        out
+    }
+
+    /// The simulated position and velocity (fit units) at the first sample of each of
+    /// `windows` (windows of the same logs), from the window of `self` that holds it: the
+    /// initial states of a second pass.
+    fn states_at(&self, theta: &DVector<f64>, windows: &[Window]) -> Vec<f64> {
+        let (p, nu) = self.split(theta);
+        let mut out = Vec::with_capacity(2 * windows.len());
+        for lw in windows {
+            let l = &self.logs[lw.log];
+            let held = self
+                .windows
+                .iter()
+                .position(|w| w.log == lw.log && w.k0 <= lw.k0 && lw.k0 < w.k1);
+            let Some(w) = held else {
+                // not reached: the windows of a log cover it; the data's own guess then
+                let (x0, v0) = initial_guess(&l.x[lw.k0..lw.k1], 1.0 / l.plant_base.sensor.rate);
+                out.extend([x0, v0]);
+                continue;
+            };
+            let win = self.windows[w];
+            let s = self.scenario(&p, l.plant_base.sensor.rate);
+            let plant = Plant::new(&s);
+            let force = self.coil_force(&p, win.log, &s);
+            let mut st = State {
+                x: nu[2 * w] * NUISANCE_SCALE[0],
+                xdot: nu[2 * w + 1] * NUISANCE_SCALE[1],
+                v: force[win.k0],
+            };
+            for k in win.k0..lw.k0 {
+                plant.step(&mut st, l.u[k], 0.0);
+            }
+            out.extend([st.x / NUISANCE_SCALE[0], st.xdot / NUISANCE_SCALE[1]]);
         }
         out
     }
@@ -704,7 +770,8 @@ pub fn identify_with_progress(
 ) -> Result<Identification> {
     let free = free_parameters(opts)?;
     let candidates = (opts.cogging_periods.len().max(1) * opts.delays.len().max(1)) as u64;
-    let total = candidates * (1 + stage_sets(&free).len() as u64);
+    // per candidate: the window states, the stages, the second pass
+    let total = candidates * (2 + stage_sets(&free).len() as u64);
     let done = std::sync::atomic::AtomicU64::new(0);
     let tick = || {
         let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
@@ -795,6 +862,37 @@ fn identify_periods(
     let mut id = best.ok_or_else(|| Error::input("no cogging period to search"))?;
     id.cogging_period_search = scan;
     Ok(id)
+}
+
+/// The candidates of a cogging-period search over `min ..= max` \[m\]: `n` equally spaced
+/// periods (the CLI's `--cogging-period-search MIN:MAX:N`, Python's
+/// `cogging_period_search=(MIN, MAX, N)`); None unless 0 < min < max < ∞ and 2 ≤ n ≤ 100.
+pub fn period_grid(min: f64, max: f64, n: usize) -> Option<Vec<f64>> {
+    if !(min > 0.0 && max > min && max.is_finite() && (2..=100).contains(&n)) {
+        return None;
+    }
+    Some(
+        (0..n)
+            .map(|i| min + (max - min) * i as f64 / (n - 1) as f64)
+            .collect(),
+    )
+}
+
+/// `refine_window` is 0 (no second pass) or at least `window`.
+fn check_refine(opts: &IdentifyOptions) -> Result<()> {
+    let r = opts.refine_window;
+    if r == 0.0 || (r.is_finite() && r >= opts.window) {
+        return Ok(());
+    }
+    Err(crate::AnalysisError::new(
+        "refine_window",
+        r,
+        format!(
+            "0 (no second pass) or >= window ({} s)",
+            crate::fmt::compact(opts.window)
+        ),
+    )
+    .into())
 }
 
 /// The indices of the fitted parameters (all but the held ones), after checking the names.
@@ -906,6 +1004,7 @@ fn identify_at(
     tick: &dyn Fn(),
 ) -> Result<Identification> {
     crate::check("mass", opts.mass, "> 0 kg", opts.mass > 0.0)?;
+    check_refine(opts)?;
     let free = free_parameters(opts)?;
     let windows = make_windows(logs, opts.window)?;
     if s.sensor.delay > 0 {
@@ -997,6 +1096,57 @@ fn identify_at(
         problem = done;
         report = r;
     }
+    // the second pass: longer windows from the first pass's values and trajectory
+    let mut window = opts.window;
+    let mut refine_warning = None;
+    if opts.refine_window > opts.window {
+        let long = make_windows(logs, opts.refine_window)?;
+        if long.len() < problem.windows.len() {
+            let nu_long = problem.states_at(&problem.theta, &long);
+            let mut theta0: Vec<f64> = free.iter().map(|&j| to_fit(j, base2[j])).collect();
+            theta0.extend(&nu_long);
+            let second = Problem {
+                logs: problem.logs,
+                windows: long,
+                base: base2,
+                free: free.clone(),
+                nuisance_free: true,
+                theta: DVector::from_vec(theta0),
+                nuisance: nu_long,
+                physical_free: true,
+                m,
+                template: problem.template,
+                mass: problem.mass,
+            };
+            let (done, r) = LevenbergMarquardt::new().minimize(second);
+            evaluations += r.number_of_evaluations;
+            let rms = |p: &Problem<'_>| p.all_residuals(&p.theta).norm() / (m as f64).sqrt();
+            let (first, refined) = (rms(&problem), rms(&done));
+            if r.termination.was_usage_issue() || !refined.is_finite() {
+                refine_warning = Some(format!(
+                    "the second pass over {} s windows stopped ({}): the {} s windows' fit is kept",
+                    crate::fmt::compact(opts.refine_window),
+                    termination_words(&r.termination),
+                    crate::fmt::compact(opts.window)
+                ));
+            } else if refined > (1.0 + REFINE_MARGIN) * first {
+                refine_warning = Some(format!(
+                    "the second pass over {} s windows fits worse than the first (residual RMS {} m against {} m, more than {} % above): the {} s windows' fit is kept (the model drifts off the data over long windows: a model that misses something, or use --refine-window 0 or a shorter one)",
+                    crate::fmt::compact(opts.refine_window),
+                    crate::fmt::compact(refined / RESIDUAL_SCALE),
+                    crate::fmt::compact(first / RESIDUAL_SCALE),
+                    crate::fmt::compact(100.0 * REFINE_MARGIN),
+                    crate::fmt::compact(opts.window)
+                ));
+            } else {
+                window = opts.refine_window;
+                problem = done;
+                report = r;
+            }
+        }
+    }
+    tick();
+    let windows = problem.windows.clone();
     let theta = problem.theta.clone();
     let res = problem.all_residuals(&theta);
     if !res.iter().all(|v| v.is_finite()) {
@@ -1050,7 +1200,7 @@ fn identify_at(
         transient,
     });
     let mut parameters = Vec::new();
-    let mut warnings = Vec::new();
+    let mut warnings: Vec<String> = refine_warning.into_iter().collect();
     let mut undetermined = Vec::new();
     if !transient {
         warnings.push(format!(
@@ -1158,6 +1308,7 @@ fn identify_at(
         noise_floor,
         samples: m,
         windows: windows.len(),
+        window,
         fitted_values: n,
         evaluations,
         termination: termination_words(&report.termination),

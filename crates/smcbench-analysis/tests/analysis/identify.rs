@@ -217,7 +217,8 @@ fn tiny_or_too_many_windows_are_refused_before_fitting() {
     let o = quick(0.538);
     smcbench_analysis::rig::identify_with_progress(&logs[..1], &s, &o, Some(&f)).unwrap();
     let seen = seen.into_inner().unwrap();
-    assert_eq!(seen, vec![(1, 2), (2, 2)]);
+    // the window states, the one stage of quick(), the second pass
+    assert_eq!(seen, vec![(1, 3), (2, 3), (3, 3)]);
 }
 
 /// The README's example logs (testdata/rig, a rig's units), alone and as a pair: the truth
@@ -244,12 +245,13 @@ fn example_rig_logs(files: &[&str]) {
         } else {
             p.value - truth
         };
-        // the lag is the least determined parameter (a standard error near 15 % on these
-        // logs): one TSM log within its single-log spread (see the single-log study); the
-        // pair (two noise realizations, seeds 42 and 43) within 30 % and its 99 % interval
+        // the lag is the least determined parameter (standard errors 8.7 % from the TSM
+        // log, 3.7 % from the pair on these logs): one TSM log within its single-log spread
+        // (see the single-log study); the pair (two noise realizations, seeds 42 and 43)
+        // within the issue's 5 % and its 99 % interval
         let tol = match (name, logs.len()) {
-            ("lag", 1) => 0.5,
-            ("lag", _) => 0.3,
+            ("lag", 1) => 0.2,
+            ("lag", _) => 0.05,
             _ => tol,
         };
         let [lo, hi] = p.ci99.unwrap();
@@ -339,4 +341,62 @@ fn a_measurement_delay_is_found_by_the_search() {
     o.fixed.push("delay".into());
     let e = identify(&[log], &start, &o).unwrap_err().to_string();
     assert!(e.contains("hold the delay or search it, not both"), "{e}");
+}
+
+/// Issue 28, the lag: the second pass over 1-s windows (the default) pins μ. On one plant
+/// and log pair, against the first pass alone (`refine_window = 0`): the lag's standard
+/// error at least 2× smaller, the truth inside both intervals, the fit on 1-s windows
+/// (one per log) and its residual the sensor noise.
+#[test]
+fn the_second_pass_over_long_windows_pins_the_lag() {
+    let s = truth();
+    let logs: Vec<Log> = [(ControllerKind::Tsm, 5), (ControllerKind::EsSosmc, 1005)]
+        .iter()
+        .map(|&(k, seed)| log_of(&s, k, seed).0)
+        .collect();
+    let start = Scenario::paper_default();
+    let mut first = IdentifyOptions::new(0.538);
+    first.refine_window = 0.0;
+    let a = identify(&logs, &start, &first).unwrap();
+    let b = identify(&logs, &start, &IdentifyOptions::new(0.538)).unwrap();
+    assert_eq!((a.window, a.windows), (0.1, 20));
+    assert_eq!((b.window, b.windows), (1.0, 2));
+    let lag = |id: &smcbench_analysis::rig::Identification| id.parameters[1].clone();
+    let (la, lb) = (lag(&a), lag(&b));
+    let (sa, sb) = (la.std_error.unwrap(), lb.std_error.unwrap());
+    assert!(sa > 2.0 * sb, "lag SE {sa} (first pass) vs {sb} (second)");
+    for l in [&la, &lb] {
+        let [lo, hi] = l.ci99.unwrap();
+        assert!(lo <= s.plant.lag && s.plant.lag <= hi, "{l:?}");
+    }
+    assert!(b.residual_rms <= 1.01 * b.noise_floor, "{}", b.residual_rms);
+    assert!(b.warnings.is_empty(), "{:?}", b.warnings);
+    // a second pass no longer than the first is refused, naming the option and the bound
+    let mut o = IdentifyOptions::new(0.538);
+    o.refine_window = 0.05;
+    let e = identify(&logs, &start, &o).unwrap_err().to_string();
+    assert!(
+        e.contains("refine_window = 0.05") && e.contains("0 (no second pass) or >= window (0.1 s)"),
+        "{e}"
+    );
+}
+
+/// A force the model does not have (a band-limited random force of 0.3 N): over 1-s windows
+/// the model drifts off the data, the second pass fits worse than the first, and it is
+/// dropped with a warning that says so; the fit stays on the first pass's windows.
+#[test]
+fn a_second_pass_that_fits_worse_is_dropped_with_a_warning() {
+    let mut s = truth();
+    s.disturbance.random = 0.3;
+    s.disturbance.random_bandwidth = 20.0;
+    let (log, _) = log_of(&s, ControllerKind::Tsm, 7);
+    let id = identify(&[log], &Scenario::paper_default(), &quick(0.538)).unwrap();
+    assert_eq!(id.window, 0.1, "{:?}", id.warnings);
+    assert!(
+        id.warnings.iter().any(|w| w
+            .starts_with("the second pass over 1 s windows fits worse than the first")
+            && w.contains("the 0.1 s windows' fit is kept")),
+        "{:?}",
+        id.warnings
+    );
 }

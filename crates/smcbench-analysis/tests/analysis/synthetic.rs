@@ -3,6 +3,9 @@
 //! (`tests/analysis/identify.rs`) and the identification study
 //! (`examples/identify_study.rs`, which includes this file by path).
 
+// each of the two uses part of it
+#![allow(dead_code)]
+
 use smcbench_analysis::rig::{ControlSignal, Log, LogFormat};
 use smcbench_sim::{ControllerKind, Engine, Sample, Scenario};
 
@@ -45,4 +48,40 @@ pub fn tolerances(s: &Scenario) -> [(&'static str, f64, f64, bool); 5] {
         ("coulomb", s.disturbance.coulomb, 0.20, true),
         ("viscous", s.disturbance.viscous, 0.30, true),
     ]
+}
+
+/// The truth ranges of the spread study (issue 28): μ ∈ [0.5, 4] ms, K ∈ [2, 5] N/V,
+/// F_c ∈ [0, 0.6] N, b ∈ [0, 3] N s/m, and a gravity residual r = K·u_gr − G ∈ [−0.3, 0.3] N
+/// (a rig's feed-forward tuned near its plant; a residual beyond K·U would pull the mover
+/// off its setpoint). `n` truths by a Latin hypercube: each range cut into n equal strata,
+/// one truth per stratum at its middle, the strata of the parameters paired by fixed
+/// permutations (a multiplicative walk modulo n, one multiplier per parameter, coprime to n).
+pub fn spread(n: usize) -> Vec<Scenario> {
+    let ranges = [
+        (2.0, 5.0),
+        (0.5e-3, 4.0e-3),
+        (0.0, 0.6),
+        (0.0, 3.0),
+        (-0.3, 0.3),
+    ];
+    let steps = [1usize, 3, 7, 9, 13];
+    (0..n)
+        .map(|i| {
+            let v: Vec<f64> = ranges
+                .iter()
+                .zip(steps)
+                .map(|(&(lo, hi), m)| {
+                    let stratum = (i * m + m / 2) % n;
+                    lo + (hi - lo) * (stratum as f64 + 0.5) / n as f64
+                })
+                .collect();
+            let mut s = Scenario::paper_default();
+            s.plant.gain = v[0];
+            s.plant.lag = v[1];
+            s.disturbance.coulomb = v[2];
+            s.disturbance.viscous = v[3];
+            s.plant.gravity = v[0] * s.plant.gravity_compensation - v[4];
+            s
+        })
+        .collect()
 }

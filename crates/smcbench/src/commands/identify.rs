@@ -12,12 +12,13 @@ use crate::table::{fill, words, Table};
 /// The terminal report, `width` columns wide.
 pub fn render(id: &Identification, width: usize) -> String {
     let mut out = format!(
-        "smcbench {} identify: {} log{}, {} samples in {} windows, mass {} kg (given)\n\n",
+        "smcbench {} identify: {} log{}, {} samples in {} windows of {} s, mass {} kg (given)\n\n",
         env!("CARGO_PKG_VERSION"),
         id.fits.len(),
         if id.fits.len() == 1 { "" } else { "s" },
         id.samples,
         id.windows,
+        num(id.window),
         num(id.mass)
     );
     let mut t = Table::new(
@@ -131,12 +132,7 @@ fn period_grid(spec: &str) -> Result<Vec<f64>> {
         hi.parse().map_err(|_| bad())?,
     );
     let n: usize = n.parse().map_err(|_| bad())?;
-    if !(lo > 0.0 && hi > lo && hi.is_finite() && (2..=100).contains(&n)) {
-        return Err(bad());
-    }
-    Ok((0..n)
-        .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
-        .collect())
+    smcbench_analysis::rig::identify::period_grid(lo, hi, n).ok_or_else(bad)
 }
 
 /// The files `identify` writes (a figure per log).
@@ -168,6 +164,7 @@ pub fn run(a: IdentifyArgs) -> Result<()> {
     let opts = IdentifyOptions {
         mass: a.mass,
         window: a.window,
+        refine_window: a.refine_window,
         fixed: a.fix.clone(),
         cogging_periods: match &a.cogging_period_search {
             Some(spec) => period_grid(spec)?,
