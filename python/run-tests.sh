@@ -27,9 +27,10 @@ timeout 2400 "$python" "$here/readme-blocks.py" "$venv"
 echo "== test dependencies"
 timeout 600 "${pip[@]}" install pytest numpy pandas pyarrow scipy tables dask distributed matplotlib mypy ruff
 
-echo "== the extension's stubs against the built module (mypy.stubtest), ruff"
+echo "== the extension's stubs against the built module (mypy.stubtest), mypy, ruff"
 # from the checkout's root: the installed package is checked, not python/smcbench
 (cd "$root" && timeout 300 "$venv/bin/python" -m mypy.stubtest smcbench --mypy-config-file python/pyproject.toml)
+(cd "$here" && timeout 300 "$venv/bin/python" -m mypy smcbench --config-file pyproject.toml)
 (cd "$root" && timeout 120 "$venv/bin/ruff" check --config python/pyproject.toml python/)
 
 if [ -n "${SMCBENCH_BIN:-}" ]; then

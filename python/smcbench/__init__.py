@@ -21,11 +21,12 @@ from __future__ import annotations
 
 import operator as _operator
 import os as _os
-from typing import Any, Callable, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union, cast
 
 import numpy as _np
 
 from . import _smcbench
+from .summaries import CompareSummary, IdentifySummary, RunSummary
 from ._smcbench import (
     Controller,
     Scenario,
@@ -58,6 +59,9 @@ __all__ = [
     "controllers",
     "metric_info",
     "TRACE_COLUMNS",
+    "RunSummary",
+    "CompareSummary",
+    "IdentifySummary",
 ]
 
 ControllerSpec = Union[str, Callable[[float, float], float], Tuple[str, Callable[[float, float], float]]]
@@ -82,7 +86,7 @@ class Run:
 
     __slots__ = ("metrics", "trace", "seconds")
 
-    def __init__(self, metrics: Dict[str, Any], trace: Dict[str, _np.ndarray], seconds: float = 0.0):
+    def __init__(self, metrics: RunSummary, trace: Dict[str, _np.ndarray], seconds: float = 0.0):
         self.metrics = metrics
         self.trace = trace
         self.seconds = seconds
@@ -131,7 +135,7 @@ def run(
     ``trace``: keep every sample (``Run.trace``); False is faster and needs no memory.
     """
     metrics, columns, seconds = _smcbench.run(scenario, controller, seed, trace)
-    return Run(metrics, dict(columns) if columns is not None else {}, seconds)
+    return Run(cast(RunSummary, metrics), dict(columns) if columns is not None else {}, seconds)
 
 
 def compare(
@@ -140,7 +144,7 @@ def compare(
     seeds: int = 1,
     robustness: bool = True,
     threads: Optional[int] = None,
-) -> Dict[str, Any]:
+) -> CompareSummary:
     """The paper's benchmark: every controller on seeds s, s+1, …, s+seeds−1 from the
     scenario's seed, statistics over the seeds, the five findings and (``robustness``) the
     findings under the scenario variants. Returns the object of ``smcbench compare --json``.
@@ -151,7 +155,7 @@ def compare(
     (None: all cores). Ctrl-C stops the call within a moment (KeyboardInterrupt), Python
     controllers too.
     """
-    return _smcbench.compare(scenario, controllers, seeds, robustness, threads)
+    return cast(CompareSummary, _smcbench.compare(scenario, controllers, seeds, robustness, threads))
 
 
 def param_specs(params: Union[Mapping[str, Any], Iterable[str]]) -> list:

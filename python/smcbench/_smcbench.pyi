@@ -5,6 +5,8 @@ from typing import Any, Callable, Dict, Iterable, List, Mapping, Optional, Seque
 
 import numpy as np
 
+from .summaries import IdentifySummary
+
 __all__ = [
     "Controller", "Scenario", "ScenarioError", "TRACE_COLUMNS", "_Identification", "__version__",
     "chatter", "compare", "controllers", "design", "identify", "metric_info", "param_specs",
@@ -152,7 +154,7 @@ class _Identification:
     """The result of ``identify`` (see ``smcbench.identify``)."""
 
     @property
-    def summary(self) -> Dict[str, Any]:
+    def summary(self) -> IdentifySummary:
         """The object of ``identify --json``."""
     @property
     def fits(self) -> List[Dict[str, Any]]:

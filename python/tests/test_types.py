@@ -350,3 +350,78 @@ def test_dask_sweep_with_more_shards_than_runs_uses_one_task_per_run():
     assert dt < 10.0, dt
     for k in local:
         assert np.array_equal(local[k], remote[k], equal_nan=local[k].dtype.kind == "f"), k
+
+
+def _conforms(value, hint, path):
+    """Whether ``value`` has the shape of the type ``hint`` (TypedDicts key by key, exactly)."""
+    import typing
+
+    if hint is typing.Any:
+        return
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if origin is typing.Union:
+        if value is None:
+            assert type(None) in args, f"{path}: None where {hint} is required"
+            return
+        errors = []
+        for inner in [a for a in args if a is not type(None)]:
+            try:
+                return _conforms(value, inner, path)
+            except AssertionError as e:
+                errors.append(str(e))
+        raise AssertionError(f"{path}: {value!r} is none of {hint}: {errors}")
+    if hasattr(hint, "__required_keys__"):
+        assert isinstance(value, dict), f"{path}: {type(value).__name__}, not a dict"
+        hints = typing.get_type_hints(hint)
+        missing = hint.__required_keys__ - value.keys()
+        extra = value.keys() - hints.keys()
+        assert not missing and not extra, f"{path}: missing {sorted(missing)}, not declared {sorted(extra)}"
+        for k, v in value.items():
+            _conforms(v, hints[k], f"{path}.{k}")
+        return
+    if origin in (list, dict):
+        assert isinstance(value, origin), f"{path}: {type(value).__name__}, not {origin.__name__}"
+        if origin is list:
+            for i, v in enumerate(value):
+                _conforms(v, args[0], f"{path}[{i}]")
+        else:
+            for k, v in value.items():
+                _conforms(k, args[0], f"{path} key")
+                _conforms(v, args[1], f"{path}[{k!r}]")
+        return
+    if hint is float:
+        assert isinstance(value, float), f"{path}: {value!r} is not a float"
+    elif hint is int:
+        assert isinstance(value, int) and not isinstance(value, bool), f"{path}: {value!r} is not an int"
+    else:
+        assert isinstance(value, hint), f"{path}: {value!r} is not a {hint.__name__}"
+
+
+def test_the_summary_typeddicts_are_what_the_functions_return():
+    # every key declared and no other, every value of its declared type: on a settled run,
+    # a diverged one (its optional keys), the benchmark, and an identification with searches
+    from smcbench.summaries import CompareSummary, IdentifySummary, RunSummary
+    import pandas as pd
+    import pathlib
+
+    s = smcbench.Scenario()
+    _conforms(smcbench.run(s).metrics, RunSummary, "run")
+    bad = s.replace({"disturbance.viscous": 1e308})
+    diverged = smcbench.run(bad).metrics
+    assert "diverged_at" in diverged, sorted(diverged)
+    _conforms(diverged, RunSummary, "diverged run")
+    _conforms(smcbench.compare(s, seeds=2, robustness=True), CompareSummary, "compare")
+    rig = pathlib.Path(__file__).resolve().parents[2] / "testdata" / "rig"
+    log = pd.read_csv(rig / "rig-tsm.csv").iloc[:3000]
+    fmt = dict(columns={"t": "time_ms", "x": "pos_mm", "u": "u_V"}, scale={"t": 1e-3, "x": 1e-3})
+    id = smcbench.identify(
+        log, 0.538, fix=("lag", "coulomb", "viscous"), delay_search=1,
+        cogging_period_search=(0.009, 0.011, 2), **fmt,
+    )
+    _conforms(id.summary, IdentifySummary, "identify")
+    # and a TypedDict that declares a key the summary lacks fails the check
+    class Wrong(RunSummary):
+        not_a_metric: float
+
+    with pytest.raises(AssertionError, match=r"missing \['not_a_metric'\]"):
+        _conforms(smcbench.run(s).metrics, Wrong, "run")

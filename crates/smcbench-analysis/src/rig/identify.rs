@@ -33,8 +33,9 @@
 //! change of the window's initial velocity), so fewer windows pin μ: on 1-s logs its
 //! standard error falls about 2.5× from 0.1-s windows to 1-s ones. Short windows first,
 //! because a long window alone can lead the optimizer into a local minimum (on plants of the
-//! identification study, a fit with 1-s windows from the paper's values ended at a lag 3.4×
-//! the truth in one of 16 fits; from the first pass's values, in none). A second pass that
+//! identification study, fits with 1-s windows from the paper's values went wrong in 2 of
+//! 16, one of them at 4.4× the true lag with a small standard error; from the first pass's
+//! values, none did). A second pass that
 //! fits worse than the first by more than [`REFINE_MARGIN`] is dropped, with a warning.
 //!
 //! ## Uncertainty
