@@ -429,7 +429,7 @@ mod tests {
     fn chatter_numbers_are_finite_or_refused_at_extreme_inputs() {
         for &lag in &[5e-324, 1e-300, 1e-13, 1e-12, 0.0012, 1e3, 1.01e3, 1e300] {
             for &(b1, b2) in &[(0.85, 0.1), (0.5, -0.5 + 1e-12), (0.9999999999999999, 0.0)] {
-                match chatter(b1, b2, lag, 3.28 / 0.538, 0.8, false) {
+                match chatter(b1, b2, lag, smcbench_core::paper::CHATTER_GAIN, 0.8, false) {
                     Ok(c) => {
                         let h = c.hb;
                         for v in [h.omega, h.freq_hz, h.amplitude_paper, h.amplitude] {

@@ -283,7 +283,7 @@ mod tests {
         // and underestimates A by 4.8–16 % (paper's pair: 2.2 % and 4.8 %). Tested: the sign
         // of both errors, the paper's pair at 4 % / 8 %, every pair at 12 % / 20 %.
         for &(b1, b2, mu, g, u) in &[
-            (0.85, 0.1, 0.0012, 3.28 / 0.538, 0.8),
+            (0.85, 0.1, 0.0012, smcbench_core::paper::CHATTER_GAIN, 0.8),
             (0.7, 0.3, 0.002, 1.0, 1.0),
             (0.6, 0.5, 0.0012, 6.0, 0.5),
             (0.9, 0.5, 0.001, 1.0, 1.0),

@@ -51,6 +51,7 @@ pub mod detector;
 pub mod error;
 pub mod estimator;
 pub mod math;
+pub mod paper;
 pub mod real;
 pub mod surface;
 

@@ -788,8 +788,10 @@ fn build_f32(p: &SmcParams) -> Result<Loop32, i32> {
 /// K = 3.28 N/V, μ = 1.2 ms, D = 1 N, a 15 mm step) for the terminal surface and for the
 /// peers' gain rules.
 pub fn paper_params() -> SmcParams {
-    let (mass, gain, lag, bound, step) = (0.538, 3.28, 0.0012, 1.0, 0.015);
-    let (alpha, linear_slope) = (1.2, 0.01);
+    use smcbench_core::paper;
+    let (mass, gain, lag) = (paper::MASS, paper::GAIN, paper::LAG);
+    let (bound, step) = (paper::DISTURBANCE_BOUND, paper::STEP);
+    let (alpha, linear_slope) = (paper::ALPHA, paper::LINEAR_SLOPE);
     let es = EsSosmcParams::default();
     let sos = SosmcParams::default();
     let est = EstimatorParams::default();

@@ -79,7 +79,15 @@ fn paper_core_loop() -> ControlLoop<AnyController<f64>, f64> {
             },
             ..EsSosmcParams::default()
         },
-        Surface::terminal(1.2, 0.538, 3.28, 0.8).unwrap(),
+        // the paper's rig from its one source (checked against scenarios/default.toml in
+        // smcbench-sim), not a copy of its literals
+        Surface::terminal(
+            smcbench_core::paper::ALPHA,
+            smcbench_core::paper::MASS,
+            smcbench_core::paper::GAIN,
+            EsSosmcParams::default().amplitude,
+        )
+        .unwrap(),
     )
     .unwrap();
     ControlLoop::new(EstimatorParams::default(), AnyController::EsSosmc(law)).unwrap()

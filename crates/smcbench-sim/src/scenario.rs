@@ -1586,6 +1586,35 @@ mod tests {
         assert!((s.ratio() - 1.0 / 2.624).abs() < 1e-15);
     }
 
+    /// The core's `paper` constants (the C ABI's paper parameters, the chatter gain) are the
+    /// embedded default scenario's values, and the laws' defaults are its controller's.
+    #[test]
+    fn the_paper_constants_are_the_default_scenario() {
+        use smcbench_core::paper;
+        let s = Scenario::paper_default();
+        assert_eq!(s.plant.mass, paper::MASS);
+        assert_eq!(s.plant.gain, paper::GAIN);
+        assert_eq!(s.plant.lag, paper::LAG);
+        assert_eq!(s.plant.gravity, paper::GRAVITY);
+        assert_eq!(s.plant.gravity_compensation, paper::GRAVITY_COMPENSATION);
+        assert_eq!(s.disturbance.bound, paper::DISTURBANCE_BOUND);
+        assert_eq!(s.reference - s.plant.x0, paper::STEP);
+        assert_eq!(s.surface.alpha, paper::ALPHA);
+        assert_eq!(s.surface.slope, paper::LINEAR_SLOPE);
+        assert_eq!(s.sensor.rate, paper::RATE);
+        assert_eq!(s.sensor.noise_std, paper::NOISE_STD);
+        assert_eq!(paper::CHATTER_GAIN, s.plant.gain / s.plant.mass);
+        let es = smcbench_core::EsSosmcParams::default();
+        assert_eq!(
+            (
+                s.controller.amplitude,
+                s.controller.beta1,
+                s.controller.beta2
+            ),
+            (es.amplitude, es.beta1, es.beta2)
+        );
+    }
+
     #[test]
     fn serialized_scenario_loads_back_identical() {
         let s = Scenario::paper_default();

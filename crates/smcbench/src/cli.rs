@@ -215,7 +215,7 @@ pub struct ChatterArgs {
     #[arg(long, allow_hyphen_values = true)]
     pub lag: f64,
     /// Plant gain g \[(m/s²)/V\] of σ̈ = g·v (default K/m of the voice coil, 3.28/0.538).
-    #[arg(long, allow_hyphen_values = true, default_value_t = 3.28 / 0.538)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = smcbench_core::paper::CHATTER_GAIN)]
     pub gain: f64,
     /// Relay amplitude U \[V\] (default 0.8).
     #[arg(long, allow_hyphen_values = true, default_value_t = 0.8)]

@@ -1017,7 +1017,7 @@ fn chatter<'py>(
     amplitude: f64,
     simulate: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let gain = gain.unwrap_or(3.28 / 0.538);
+    let gain = gain.unwrap_or(smcbench_core::paper::CHATTER_GAIN);
     let out = py
         .allow_threads(|| lib_chatter(beta1, beta2, lag, gain, amplitude, simulate))
         .map_err(analysis_err)?;
