@@ -63,6 +63,53 @@ pub fn fft_forward(buf: &mut [(f64, f64)]) {
     });
 }
 
+/// Welch amplitude spectral density of `x` at `rate`: (Hz, unit/√Hz), Hann segments of
+/// `seg` samples (a power of two; shorter for short signals) with half overlap, each
+/// segment's mean removed. Empty for signals shorter than 8 samples. (The spectrum of
+/// `identify`'s residuals: flat at the noise level when only noise is left.)
+pub fn welch(x: &[f64], rate: f64, seg: usize) -> Vec<(f64, f64)> {
+    // a power of two (the FFT's length), at most the signal's
+    let mut seg = seg.min(x.len()).max(1);
+    if !seg.is_power_of_two() {
+        seg = seg.next_power_of_two() / 2;
+    }
+    if seg < 8 {
+        return Vec::new();
+    }
+    let w: Vec<f64> = (0..seg)
+        .map(|k| 0.5 - 0.5 * libm::cos(2.0 * std::f64::consts::PI * k as f64 / seg as f64))
+        .collect();
+    let wss: f64 = w.iter().map(|v| v * v).sum();
+    let bins = seg / 2 + 1;
+    let mut psd = vec![0.0; bins];
+    let mut buf = vec![(0.0, 0.0); seg];
+    let mut count = 0;
+    let mut start = 0;
+    while start + seg <= x.len() {
+        let s = &x[start..start + seg];
+        let mean = s.iter().sum::<f64>() / seg as f64;
+        for ((b, v), wk) in buf.iter_mut().zip(s).zip(&w) {
+            *b = ((v - mean) * wk, 0.0);
+        }
+        fft_forward(&mut buf);
+        for (p, (re, im)) in psd.iter_mut().zip(&buf) {
+            *p += (re * re + im * im) / (rate * wss);
+        }
+        count += 1;
+        start += seg / 2;
+    }
+    psd.iter()
+        .enumerate()
+        .map(|(b, p)| {
+            let one_sided = if b == 0 || b == bins - 1 { 1.0 } else { 2.0 };
+            (
+                b as f64 * rate / seg as f64,
+                (one_sided * p / count as f64).sqrt(),
+            )
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -110,5 +157,39 @@ mod tests {
         fft_forward(&mut y);
         assert!((y[5].0 - 128.0).abs() < 1e-9 && (y[251].0 - 128.0).abs() < 1e-9);
         assert!(y[6].0.abs() < 1e-9 && y[0].0.abs() < 1e-9);
+    }
+
+    /// Welch's spectrum: white noise of standard deviation σ at rate f_s is flat at
+    /// σ·√(2/f_s) (one-sided amplitude density), and a sine stands out at its frequency.
+    #[test]
+    fn welch_is_flat_on_white_noise_and_peaks_at_a_sine() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, StandardNormal};
+        let (rate, sigma) = (10_000.0, 2.0);
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+        let x: Vec<f64> = (0..1 << 16)
+            .map(|_| {
+                let z: f64 = StandardNormal.sample(&mut rng);
+                sigma * z
+            })
+            .collect();
+        let s = welch(&x, rate, 1024);
+        assert_eq!(s.len(), 513);
+        assert_eq!((s[0].0, s[512].0), (0.0, rate / 2.0));
+        let inner: Vec<f64> = s[4..509].iter().map(|p| p.1).collect();
+        let mean = inner.iter().sum::<f64>() / inner.len() as f64;
+        let flat = sigma * (2.0 / rate).sqrt();
+        assert!((mean / flat - 1.0).abs() < 0.03, "{mean} vs {flat}");
+        let f0 = 1250.0; // bin 128 of 1024 at 10 kHz
+        let y: Vec<f64> = (0..8192)
+            .map(|k| (2.0 * std::f64::consts::PI * f0 * k as f64 / rate).sin())
+            .collect();
+        let s = welch(&y, rate, 1024);
+        let peak = s
+            .iter()
+            .copied()
+            .fold((0.0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+        assert_eq!(peak.0, f0);
+        assert!(welch(&y[..7], rate, 1024).is_empty());
     }
 }

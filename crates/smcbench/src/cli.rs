@@ -34,6 +34,27 @@ impl ValueEnum for ControllerArg {
     }
 }
 
+/// The candidates of `--cogging-period-search MIN:MAX:N`, parsed where the flag is read.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PeriodSearch(pub Vec<f64>);
+
+fn parse_period_search(spec: &str) -> Result<PeriodSearch, String> {
+    let bad = || {
+        format!(
+            "--cogging-period-search {spec}: expected MIN:MAX:N with 0 < MIN < MAX [m] and 2 <= N <= 100"
+        )
+    };
+    let [lo, hi, n] = spec.split(':').collect::<Vec<_>>()[..] else {
+        return Err(bad());
+    };
+    let lo: f64 = lo.parse().map_err(|_| bad())?;
+    let hi: f64 = hi.parse().map_err(|_| bad())?;
+    let n: usize = n.parse().map_err(|_| bad())?;
+    smcbench_analysis::rig::identify::period_grid(lo, hi, n)
+        .map(PeriodSearch)
+        .ok_or_else(bad)
+}
+
 fn parse_shard(s: &str) -> Result<Shard, String> {
     s.parse::<Shard>().map_err(|e| e.to_string())
 }
@@ -348,8 +369,8 @@ pub struct IdentifyArgs {
     pub fix: Vec<String>,
     /// Search the cogging period \[m\] instead of taking the scenario's: `MIN:MAX:N` (N equally
     /// spaced candidates, one fit each; the smallest residual wins).
-    #[arg(long, value_name = "MIN:MAX:N")]
-    pub cogging_period_search: Option<String>,
+    #[arg(long, value_name = "MIN:MAX:N", value_parser = parse_period_search)]
+    pub cogging_period_search: Option<PeriodSearch>,
     /// Search the measurement delay over 0 ..= MAX samples instead of taking the scenario's
     /// sensor.delay (one fit each, the smallest residual wins; `--fix delay` holds it).
     #[arg(long, value_name = "MAX", value_parser = clap::value_parser!(u32).range(0..=50))]
@@ -393,5 +414,44 @@ mod tests {
             .collect();
         let kinds: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
         assert_eq!(names, kinds);
+    }
+
+    /// `--cogging-period-search` is parsed where clap reads it: into the library's grid,
+    /// or a clap error quoting the flag and the accepted form (in-process, no binary).
+    #[test]
+    fn the_cogging_period_search_is_parsed_at_the_flag() {
+        let parse = |spec: &str| {
+            Cli::try_parse_from([
+                "smcbench",
+                "identify",
+                "log.csv",
+                "--mass",
+                "0.5",
+                "--cogging-period-search",
+                spec,
+            ])
+        };
+        let Command::Identify(a) = parse("0.008:0.012:3").unwrap().command else {
+            panic!("not identify");
+        };
+        let grid = a.cogging_period_search.unwrap().0;
+        assert_eq!(grid.len(), 3);
+        assert_eq!((grid[0], grid[2]), (0.008, 0.012));
+        for bad in [
+            "0.01:0.005:3",
+            "0.01:0.02:1",
+            "0.01:0.02",
+            "a:b:c",
+            "0:0.01:3",
+        ] {
+            let e = parse(bad).unwrap_err();
+            assert_eq!(e.kind(), clap::error::ErrorKind::ValueValidation, "{bad}");
+            assert!(
+                e.to_string().contains(&format!(
+                    "--cogging-period-search {bad}: expected MIN:MAX:N with 0 < MIN < MAX [m] and 2 <= N <= 100"
+                )),
+                "{e}"
+            );
+        }
     }
 }

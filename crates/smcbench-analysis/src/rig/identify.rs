@@ -76,6 +76,8 @@ use smcbench_sim::Scenario;
 
 use super::log::Log;
 use crate::error::{Error, Result};
+/// The Welch spectrum of the residuals (it lives with the FFT, in `smcbench_sim::fft`).
+pub use smcbench_sim::fft::welch;
 
 /// The relative standard error above which a parameter counts as not determined (50 %).
 pub const UNDETERMINED_RSE: f64 = 0.5;
@@ -1485,51 +1487,6 @@ fn judge(ev: &Evidence<'_>) -> Vec<Vec<String>> {
         }
     }
     why
-}
-
-/// Welch amplitude spectral density of `x` at `rate`: (Hz, unit/√Hz), Hann segments of
-/// `seg` samples (a power of two; shorter for short signals) with half overlap.
-pub fn welch(x: &[f64], rate: f64, seg: usize) -> Vec<(f64, f64)> {
-    // a power of two (the FFT's length), at most the signal's
-    let mut seg = seg.min(x.len()).max(1);
-    if !seg.is_power_of_two() {
-        seg = seg.next_power_of_two() / 2;
-    }
-    if seg < 8 {
-        return Vec::new();
-    }
-    let w: Vec<f64> = (0..seg)
-        .map(|k| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * k as f64 / seg as f64).cos())
-        .collect();
-    let wss: f64 = w.iter().map(|v| v * v).sum();
-    let bins = seg / 2 + 1;
-    let mut psd = vec![0.0; bins];
-    let mut buf = vec![(0.0, 0.0); seg];
-    let mut count = 0;
-    let mut start = 0;
-    while start + seg <= x.len() {
-        let s = &x[start..start + seg];
-        let mean = s.iter().sum::<f64>() / seg as f64;
-        for ((b, v), wk) in buf.iter_mut().zip(s).zip(&w) {
-            *b = ((v - mean) * wk, 0.0);
-        }
-        smcbench_sim::fft::fft_forward(&mut buf);
-        for (p, (re, im)) in psd.iter_mut().zip(&buf) {
-            *p += (re * re + im * im) / (rate * wss);
-        }
-        count += 1;
-        start += seg / 2;
-    }
-    psd.iter()
-        .enumerate()
-        .map(|(b, p)| {
-            let one_sided = if b == 0 || b == bins - 1 { 1.0 } else { 2.0 };
-            (
-                b as f64 * rate / seg as f64,
-                (one_sided * p / count as f64).sqrt(),
-            )
-        })
-        .collect()
 }
 
 #[cfg(test)]

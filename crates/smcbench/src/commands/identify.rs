@@ -116,25 +116,6 @@ fn feedforward_line(id: &Identification) -> Option<String> {
     ))
 }
 
-/// `MIN:MAX:N` as N equally spaced values.
-fn period_grid(spec: &str) -> Result<Vec<f64>> {
-    let bad = || {
-        CliError::bad(format!(
-            "--cogging-period-search {spec}: expected MIN:MAX:N with 0 < MIN < MAX [m] and 2 <= N <= 100"
-        ))
-    };
-    let parts: Vec<&str> = spec.split(':').collect();
-    let [lo, hi, n] = parts.as_slice() else {
-        return Err(bad());
-    };
-    let (lo, hi): (f64, f64) = (
-        lo.parse().map_err(|_| bad())?,
-        hi.parse().map_err(|_| bad())?,
-    );
-    let n: usize = n.parse().map_err(|_| bad())?;
-    smcbench_analysis::rig::identify::period_grid(lo, hi, n).ok_or_else(bad)
-}
-
 /// The files `identify` writes (a figure per log).
 pub const FILES: &[&str] = &[
     "identified.json",
@@ -166,10 +147,10 @@ pub fn run(a: IdentifyArgs) -> Result<()> {
         window: a.window,
         refine_window: a.refine_window,
         fixed: a.fix.clone(),
-        cogging_periods: match &a.cogging_period_search {
-            Some(spec) => period_grid(spec)?,
-            None => Vec::new(),
-        },
+        cogging_periods: a
+            .cogging_period_search
+            .as_ref()
+            .map_or_else(Vec::new, |p| p.0.clone()),
         delays: a
             .delay_search
             .map_or_else(Vec::new, |max| (0..=max).collect()),
