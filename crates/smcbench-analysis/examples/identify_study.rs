@@ -9,6 +9,7 @@
 //! ```
 
 use rayon::prelude::*;
+use smcbench_analysis::rig::identify::PARAMETERS;
 use smcbench_analysis::rig::{identify, IdentifyOptions, Log};
 use smcbench_sim::{ControllerKind, Engine, Sample, Scenario};
 
@@ -21,14 +22,10 @@ use synthetic::{log_of, spread, truth};
 const CASES: usize = 20;
 
 /// The parameters, as `identify` names them.
-const NAMES: [&str; 6] = [
-    "gain",
-    "lag",
-    "gravity_residual",
-    "coulomb",
-    "viscous",
-    "cogging",
-];
+const NAMES: [&str; 6] = {
+    let p = PARAMETERS;
+    [p[0].0, p[1].0, p[2].0, p[3].0, p[4].0, p[5].0]
+};
 
 /// Per parameter: the target (the issue's: K 1 %, μ 5 %, F_c 3 %, b 5 %; r and F_cog beside
 /// them), which at least 90 % of the plants must meet, the bound every plant must meet, and
@@ -60,16 +57,9 @@ fn error(i: usize, value: f64, truth: f64) -> f64 {
     }
 }
 
-/// The six true values of `s` in the order of [`NAMES`].
+/// The six true values of `s` in the order of [`NAMES`] (identify's own order).
 fn truths(s: &Scenario) -> [f64; 6] {
-    [
-        s.plant.gain,
-        s.plant.lag,
-        s.plant.gain * s.plant.gravity_compensation - s.plant.gravity,
-        s.disturbance.coulomb,
-        s.disturbance.viscous,
-        s.disturbance.cogging,
-    ]
+    smcbench_analysis::rig::identify::scenario_parameters(s)
 }
 
 fn main() {

@@ -791,16 +791,32 @@ pub fn identify_with_progress(
     } else {
         opts.delays.clone()
     };
-    let mut best: Option<Identification> = None;
-    let mut scan = Vec::new();
-    for &d in &delays {
+    let (mut id, scan) = best_of(&delays, |d| {
         let shifted = delayed(logs, d)?;
         let mut sd = s.clone();
         sd.sensor.delay = 0;
         let mut id = identify_periods(&shifted, &sd, opts, &tick)?;
         id.delay = d;
         id.scenario.sensor.delay = d;
-        scan.push((d, id.residual_rms));
+        Ok(id)
+    })?;
+    if !opts.delays.is_empty() {
+        id.delay_search = scan;
+    }
+    Ok(id)
+}
+
+/// The fit of the smallest residual RMS over `candidates` (the first of equals), and the
+/// profile: (candidate, residual RMS) per candidate, in order.
+fn best_of<T: Copy>(
+    candidates: &[T],
+    mut fit: impl FnMut(T) -> Result<Identification>,
+) -> Result<(Identification, Vec<(T, f64)>)> {
+    let mut best: Option<Identification> = None;
+    let mut scan = Vec::with_capacity(candidates.len());
+    for &c in candidates {
+        let id = fit(c)?;
+        scan.push((c, id.residual_rms));
         if best
             .as_ref()
             .is_none_or(|b| id.residual_rms < b.residual_rms)
@@ -808,11 +824,8 @@ pub fn identify_with_progress(
             best = Some(id);
         }
     }
-    let mut id = best.ok_or_else(|| Error::input("no delay to search"))?;
-    if !opts.delays.is_empty() {
-        id.delay_search = scan;
-    }
-    Ok(id)
+    let best = best.ok_or_else(|| Error::input("identify: no candidate to search"))?;
+    Ok((best, scan))
 }
 
 /// The logs as an undelayed sensor would have recorded them with a delay of `d` samples:
@@ -847,22 +860,12 @@ fn identify_periods(
     if opts.cogging_periods.is_empty() {
         return identify_at(logs, s, opts, tick);
     }
-    let mut best: Option<Identification> = None;
-    let mut scan = Vec::new();
-    for &p in &opts.cogging_periods {
+    let (mut id, scan) = best_of(&opts.cogging_periods, |p| {
         crate::check("cogging period", p, "> 0 m", p > 0.0)?;
         let mut sp = s.clone();
         sp.disturbance.cogging_period = p;
-        let id = identify_at(logs, &sp, opts, tick)?;
-        scan.push((p, id.residual_rms));
-        if best
-            .as_ref()
-            .is_none_or(|b| id.residual_rms < b.residual_rms)
-        {
-            best = Some(id);
-        }
-    }
-    let mut id = best.ok_or_else(|| Error::input("no cogging period to search"))?;
+        identify_at(logs, &sp, opts, tick)
+    })?;
     id.cogging_period_search = scan;
     Ok(id)
 }

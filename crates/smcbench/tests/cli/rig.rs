@@ -290,20 +290,17 @@ fn every_malformed_log_is_a_one_line_exit_2() {
 /// A rig with another gain and gravity residual than the default scenario: a TSM run's
 /// trace in `d/rig/trace.csv`.
 fn rig_trace(d: &std::path::Path) {
-    let o = run_in(
-        d,
-        &[
-            "run",
-            "--controller",
-            "tsm",
-            "--set",
-            "plant.gain=3.0",
-            "--seed",
-            "5",
-            "--out",
-            "rig",
-        ],
-    );
+    rig_trace_with(d, &[]);
+}
+
+/// [`rig_trace`] with more `--set KEY=VALUE` overrides.
+fn rig_trace_with(d: &std::path::Path, sets: &[&str]) {
+    let mut a = vec!["run", "--controller", "tsm", "--set", "plant.gain=3.0"];
+    for s in sets {
+        a.extend(["--set", s]);
+    }
+    a.extend(["--seed", "5", "--out", "rig"]);
+    let o = run_in(d, &a);
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
@@ -667,25 +664,7 @@ fn undetermined_fits_exit_3_and_misfit_logs_are_warned_about() {
 fn identify_searches_the_measurement_delay() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let o = run_in(
-        d,
-        &[
-            "run",
-            "--controller",
-            "tsm",
-            "--set",
-            "plant.gain=3.0",
-            "--set",
-            "sensor.delay=2",
-            "--set",
-            "sensor.noise_std=2e-6",
-            "--seed",
-            "5",
-            "--out",
-            "rig",
-        ],
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
+    rig_trace_with(d, &["sensor.delay=2", "sensor.noise_std=2e-6"]);
     let quick = [
         "identify",
         "rig/trace.csv",
