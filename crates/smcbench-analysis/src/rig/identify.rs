@@ -30,13 +30,12 @@
 //! starts from the first pass's values, its windows' initial states taken from the first
 //! pass's trajectory. Every window state is a fitted value that absorbs part of what the
 //! parameters do to the trajectory, the lag most (its effect on a window is much like a
-//! change of the window's initial velocity), so fewer windows pin μ: on 1-s logs its
-//! standard error falls about 2.5× from 0.1-s windows to 1-s ones. Short windows first,
-//! because a long window alone can lead the optimizer into a local minimum (on plants of the
-//! identification study, fits with 1-s windows from the paper's values went wrong in 2 of
-//! 16, one of them at 4.4× the true lag with a small standard error; from the first pass's
-//! values, none did). A second pass that
-//! fits worse than the first by more than [`REFINE_MARGIN`] is dropped, with a warning.
+//! change of the window's initial velocity), so fewer windows pin μ: its standard error
+//! on the README's example rig pair (two 1-s logs) is 2.2e-4 s from the 0.1-s windows alone
+//! (`--refine-window 0`) and 7.6e-5 s after the second pass. Short windows first, because a
+//! long window alone, started from values far from the plant's, can lead the optimizer into
+//! a local minimum (a lag several times the truth, with a small standard error). A second
+//! pass that fits worse than the first by more than [`REFINE_MARGIN`] is dropped, with a warning.
 //!
 //! ## Uncertainty
 //! cov = σ̂²·(JᵀJ)⁻¹ with σ̂² = SSR/(N − p) at the optimum (pseudo-inverse by SVD); the 99 %
