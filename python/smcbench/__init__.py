@@ -250,19 +250,18 @@ def sweep(
 LogLike = Union[str, bytes, "_os.PathLike[str]", Mapping[str, Any], Any]
 
 
-def _flags(what: str, mapping: Optional[Mapping[str, Any]], value: Callable[[Any], str]) -> Optional[str]:
-    """A ``columns=``/``scale=`` mapping as the CLI's flag text (``t=time_ms,x=pos_mm``)."""
+def _pairs(what: str, mapping: Optional[Mapping[str, Any]], value: Callable[[Any], Any]) -> Optional[List[Tuple[str, Any]]]:
+    """A ``columns=``/``scale=`` mapping as (signal, value) pairs, in its order."""
     if mapping is None:
         return None
     if isinstance(mapping, (str, bytes)) or not isinstance(mapping, Mapping):
         raise TypeError(f"{what}: a mapping like {{'t': …, 'x': …}}, not {type(mapping).__name__}")
-    parts = []
+    pairs = []
     for k, v in mapping.items():
-        text = value(v)
-        if not isinstance(k, str) or any(c in k + text for c in ",="):
-            raise ValueError(f"{what}: {k!r}: {text!r}: keys and names without ',' or '='")
-        parts.append(f"{k}={text}")
-    return ",".join(parts)
+        if not isinstance(k, str):
+            raise TypeError(f"{what}: a key is a signal name (t, x, u, u_sm) as a str, not {type(k).__name__}")
+        pairs.append((k, value(v)))
+    return pairs
 
 
 def _operator_index(v: Any, what: str) -> int:
@@ -287,10 +286,10 @@ def _column_name(v: Any) -> str:
     return v
 
 
-def _factor(v: Any) -> str:
+def _factor(v: Any) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float, _np.integer, _np.floating)):
         raise TypeError(f"scale: a factor is a number, not {type(v).__name__}")
-    return repr(float(v))
+    return float(v)
 
 
 def _logs(logs: Union[LogLike, Sequence[LogLike]]) -> list:
@@ -354,8 +353,8 @@ def replay(
         _logs(logs),
         scenario,
         list(controllers) if controllers is not None else None,
-        _flags("columns", columns, _column_name),
-        _flags("scale", scale, _factor),
+        _pairs("columns", columns, _column_name),
+        _pairs("scale", scale, _factor),
         log_format,
     )
     return Replay(out["summary"], out["logs"])
@@ -401,8 +400,8 @@ def identify(
         scenario,
         float(window),
         list(fix),
-        _flags("columns", columns, _column_name),
-        _flags("scale", scale, _factor),
+        _pairs("columns", columns, _column_name),
+        _pairs("scale", scale, _factor),
         log_format,
         bool(allow_undetermined),
         bool(retune_feedforward),

@@ -172,8 +172,8 @@ def replay(
     logs: Sequence[_RawLog],
     scenario: Optional[Scenario] = None,
     controllers: Optional[Sequence[str]] = None,
-    columns: Optional[str] = None,
-    scale: Optional[str] = None,
+    columns: Optional[List[Tuple[str, str]]] = None,
+    scale: Optional[List[Tuple[str, float]]] = None,
     log_format: Union[None, str, "os.PathLike[str]"] = None,
 ) -> Dict[str, Any]: ...
 def identify(
@@ -182,8 +182,8 @@ def identify(
     scenario: Optional[Scenario] = None,
     window: float = 0.1,
     fix: Optional[Sequence[str]] = None,
-    columns: Optional[str] = None,
-    scale: Optional[str] = None,
+    columns: Optional[List[Tuple[str, str]]] = None,
+    scale: Optional[List[Tuple[str, float]]] = None,
     log_format: Union[None, str, "os.PathLike[str]"] = None,
     allow_undetermined: bool = False,
     retune_feedforward: bool = False,

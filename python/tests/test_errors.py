@@ -60,16 +60,28 @@ def test_missing_scenario_file_is_an_os_error_with_the_cli_message(cli_error, tm
     assert message(e) == cli_error("run", "--scenario", p)
 
 
-def test_bad_sweep_param_has_the_cli_message(cli_error, tmp_path):
+def test_bad_sweep_param_has_the_cli_reason(cli_error, tmp_path):
+    # the CLI refuses the spec at the flag (clap names flag and value), Python names the spec
+    # as the grid's origin: the reason is one text
+    reason = "n = 0 is out of range: allowed 1 ..= 1000000"
     with pytest.raises(ValueError) as e:
         smcbench.sweep(smcbench.Scenario.default(), ["controller.beta1=0.5:0.9:0"])
-    assert message(e) == cli_error("sweep", "--param", "controller.beta1=0.5:0.9:0", "--out", tmp_path)
+    assert message(e) == f"--param controller.beta1=0.5:0.9:0: {reason}"
+    cli = cli_error("sweep", "--param", "controller.beta1=0.5:0.9:0", "--out", tmp_path)
+    assert cli == f"invalid value 'controller.beta1=0.5:0.9:0' for '--param <KEY=SPEC>': {reason}"
 
 
-def test_sweep_over_the_seed_has_the_cli_message(cli_error, tmp_path):
+def test_sweep_over_the_seed_is_one_message_spelled_by_each_skin(cli_error, tmp_path):
     with pytest.raises(ValueError) as e:
         smcbench.sweep(smcbench.Scenario.default(), {"seed": [1, 2]})
-    assert message(e) == cli_error("sweep", "--param", "seed=1,2", "--out", tmp_path)
+    # Python's keywords, the CLI's flags, the same message
+    assert message(e) == (
+        "params = seed=1,2: the seed is not a grid key; "
+        "use seeds = N (seeds seed, seed+1, ...) and the scenario's seed"
+    )
+    assert cli_error("sweep", "--param", "seed=1,2", "--out", tmp_path) == (
+        "--param seed=1,2: the seed is not a grid key; use --seeds N (seeds seed, seed+1, ...) and --seed"
+    )
 
 
 def test_compare_zero_seeds_has_the_cli_message(cli_error, tmp_path):

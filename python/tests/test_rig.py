@@ -111,7 +111,7 @@ def test_identify_equals_the_cli_and_its_scenario_follows_the_cli_rule(cli_json,
     # kept as the rig had it, the cancelling value named in the comment
     kept = smcbench.identify(df, 0.538, **kw)
     assert kept.scenario.get("plant.gravity_compensation") == 1.61
-    assert "cancels it" in kept.comments[0] and "--retune-feedforward" in kept.comments[0]
+    assert "cancels it" in kept.comments[0] and "asked to retune the feed-forward" in kept.comments[0]
     # the fits as arrays: residual = measured - fitted, in m
     fit = kept.fits[0]
     assert np.array_equal(fit["residual"], fit["measured"] - fit["fitted"])

@@ -130,7 +130,7 @@ def test_sweep_bool_values_come_back_as_bools():
 
 
 def test_sweep_wrong_type_value_is_refused_naming_the_key():
-    with pytest.raises(ValueError, match=r"--param name.*name = 1 is refused"):
+    with pytest.raises(ValueError, match=r"params = name=1: name = 1 is refused"):
         smcbench.sweep(short(), {"name": [1]}, seeds=1)
 
 

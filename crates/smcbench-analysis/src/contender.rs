@@ -3,6 +3,7 @@
 use std::fmt;
 use std::sync::Arc;
 
+use crate::arg::Arg;
 use smcbench_core::AnyController;
 use smcbench_sim::{
     ControllerKind, DynController, Engine, Metrics, Observer, RunSummary, ScenarioError,
@@ -97,17 +98,17 @@ impl Contender {
 /// Checks a list of contenders: at least one, names unique, custom names not built-in ones.
 pub fn check_contenders(list: &[Contender]) -> crate::Result<()> {
     if list.is_empty() {
-        return Err(crate::Error::Argument {
-            name: "controllers",
-            message: "name at least one controller".into(),
-        });
+        return Err(crate::Error::argument(crate::message![
+            Arg::Controllers,
+            ": name at least one controller"
+        ]));
     }
     for (i, c) in list.iter().enumerate() {
         if list[..i].iter().any(|d| d.name() == c.name()) {
-            return Err(crate::Error::Argument {
-                name: "controllers",
-                message: format!("{} is listed twice", c.name()),
-            });
+            return Err(crate::Error::argument(crate::message![
+                Arg::Controllers,
+                format!(": {} is listed twice", c.name())
+            ]));
         }
         if let Contender::Custom(cc) = c {
             if ControllerKind::parse(cc.name()).is_some() || cc.name().trim().is_empty() {

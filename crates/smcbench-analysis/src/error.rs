@@ -7,6 +7,7 @@ use std::path::Path;
 use smcbench_sim::scenario::Esc;
 use smcbench_sim::ScenarioError;
 
+use crate::arg::Message;
 use crate::AnalysisError;
 
 /// Why an orchestration call failed.
@@ -18,15 +19,11 @@ pub enum Error {
     /// A design input out of range.
     #[error("{0}")]
     Analysis(#[from] AnalysisError),
-    /// A bad argument that is not a number out of range (an empty or repeated list), named
-    /// as the library's argument; the CLI names its flag instead.
-    #[error("{name}: {}", Esc(message))]
-    Argument {
-        /// The argument's name (`controllers`).
-        name: &'static str,
-        /// What is wrong with it.
-        message: String,
-    },
+    /// A bad argument (an empty or repeated list, a value a call cannot use), in a message
+    /// that names the library's arguments; each skin renders it with its own spelling of them
+    /// (the CLI's flags, Python's keywords: [`Message::render`]).
+    #[error("{0}")]
+    Argument(Message),
     /// Any other bad input (an option, a grid, a file's content), with its message.
     #[error("{}", Esc(.0))]
     Input(String),
@@ -49,6 +46,11 @@ impl Error {
         Self::Input(message.into())
     }
 
+    /// A bad argument, in a message that names it ([`crate::message!`]).
+    pub fn argument(message: Message) -> Self {
+        Self::Argument(message)
+    }
+
     /// An I/O failure on `path`.
     pub fn io(path: &Path, e: impl std::fmt::Display) -> Self {
         Self::Io {
@@ -61,7 +63,7 @@ impl Error {
     pub fn is_bad_input(&self) -> bool {
         matches!(
             self,
-            Self::Scenario(_) | Self::Analysis(_) | Self::Argument { .. } | Self::Input(_)
+            Self::Scenario(_) | Self::Analysis(_) | Self::Argument(_) | Self::Input(_)
         )
     }
 }

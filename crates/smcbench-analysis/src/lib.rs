@@ -5,6 +5,7 @@
 //! nothing prints. Formulas marked "derived bound" are this project's derivations
 //! (`docs/theory.md`), not numbers published in the paper.
 
+pub mod arg;
 pub mod bench;
 pub mod compare;
 pub mod contender;

@@ -20,6 +20,7 @@ use std::fs::{self, File};
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
+use crate::arg::Arg;
 use crate::error::{Error, Result};
 
 /// A file being written; it appears under its name only on [`AtomicFile::commit`], and the
@@ -227,15 +228,18 @@ pub fn lock_dir(dir: &Path) -> Result<DirLock> {
             let mut who = String::new();
             let _ = io::Read::read_to_string(&mut file, &mut who);
             let who = who.trim();
-            return Err(Error::input(format!(
-                "{}: in use by another smcbench ({}); wait for it to finish or choose another --out",
-                dir.display(),
-                if who.is_empty() {
-                    "holder not yet known"
-                } else {
-                    who
-                }
-            )));
+            return Err(Error::argument(crate::message![
+                format!(
+                    "{}: in use by another smcbench ({}); wait for it to finish or choose another ",
+                    dir.display(),
+                    if who.is_empty() {
+                        "holder not yet known"
+                    } else {
+                        who
+                    }
+                ),
+                Arg::Out
+            ]));
         }
         Err(fs::TryLockError::Error(e)) => {
             return Err(Error::io(&path, format!("cannot lock: {e}")))
@@ -435,11 +439,15 @@ pub fn claim_file(target: &Path, inputs: &[&Path]) -> Result<()> {
         .into_iter()
         .find(|(i, _)| Some(i) == id.as_ref())
     {
-        return Err(Error::input(format!(
-            "{}: is the input {}; writing there would replace it (choose another --out)",
-            target.display(),
-            input.display()
-        )));
+        return Err(Error::argument(crate::message![
+            format!(
+                "{}: is the input {}; writing there would replace it (choose another ",
+                target.display(),
+                input.display()
+            ),
+            Arg::Out,
+            ")"
+        ]));
     }
     let dir = target
         .parent()
@@ -514,22 +522,30 @@ impl OutputDir {
         let dir = &self.dir;
         if let Ok(md) = fs::metadata(dir) {
             if !md.is_dir() {
-                return Err(Error::input(format!(
-                    "{}: is {}, not a directory (choose another --out)",
-                    dir.display(),
-                    kind(&md.file_type())
-                )));
+                return Err(Error::argument(crate::message![
+                    format!(
+                        "{}: is {}, not a directory (choose another ",
+                        dir.display(),
+                        kind(&md.file_type())
+                    ),
+                    Arg::Out,
+                    ")"
+                ]));
             }
         }
         let inputs: Vec<&Path> = self.inputs.iter().map(PathBuf::as_path).collect();
         let ids = identities(&inputs);
         let dir_id = FileId::of(dir);
         if let Some((_, input)) = ids.iter().find(|(i, _)| Some(i) == dir_id.as_ref()) {
-            return Err(Error::input(format!(
-                "{}: is the input {}; the output would replace it (choose another --out)",
-                dir.display(),
-                input.display()
-            )));
+            return Err(Error::argument(crate::message![
+                format!(
+                    "{}: is the input {}; the output would replace it (choose another ",
+                    dir.display(),
+                    input.display()
+                ),
+                Arg::Out,
+                ")"
+            ]));
         }
         // the owned files there now, checked against the inputs before anything is created
         // (a set another process completes meanwhile only replaces files: they no longer
@@ -550,11 +566,15 @@ impl OutputDir {
                 continue;
             };
             if let Some((_, input)) = ids.iter().find(|(i, _)| *i == id) {
-                return Err(Error::input(format!(
-                    "{}: is the input {}; the output would replace it (choose another --out)",
-                    p.display(),
-                    input.display()
-                )));
+                return Err(Error::argument(crate::message![
+                    format!(
+                        "{}: is the input {}; the output would replace it (choose another ",
+                        p.display(),
+                        input.display()
+                    ),
+                    Arg::Out,
+                    ")"
+                ]));
             }
             earlier.push((name, id));
         }
@@ -614,10 +634,13 @@ fn lock_directory(dir: &Path) -> Result<Option<File>> {
         let f = File::open(dir).map_err(|e| Error::io(dir, e))?;
         match f.try_lock() {
             Ok(()) => Ok(Some(f)),
-            Err(fs::TryLockError::WouldBlock) => Err(Error::input(format!(
-                "{}: in use by another smcbench; wait for it to finish or choose another --out",
-                dir.display()
-            ))),
+            Err(fs::TryLockError::WouldBlock) => Err(Error::argument(crate::message![
+                format!(
+                    "{}: in use by another smcbench; wait for it to finish or choose another ",
+                    dir.display()
+                ),
+                Arg::Out
+            ])),
             Err(fs::TryLockError::Error(e)) => Err(Error::io(dir, format!("cannot lock: {e}"))),
         }
     }

@@ -357,7 +357,7 @@ pub fn html(summary: &CompareSummary, figures: &[(&str, &str)]) -> String {
         h,
         "<section><h2>Scenario</h2><p class=\"muted\">Every parameter of the run (SI units); \
          <a id=\"download-scenario\" download=\"{}.toml\" href=\"data:application/toml;charset=utf-8,{}\">download the scenario</a> \
-         (TOML, with its unit comments) and <code>smcbench compare --scenario FILE</code> reproduces it.</p>\
+         (TOML, with its unit comments) reruns it: <code>smcbench compare --scenario FILE</code>, or in Python <code>smcbench.compare(smcbench.Scenario.from_toml(FILE), …)</code>.</p>\
          <table id=\"scenario\"><thead><tr><th>key</th><th>value</th><th>unit</th></tr></thead><tbody>",
         esc(&s.name.replace(|c: char| !c.is_ascii_alphanumeric() && c != '-' && c != '_', "_")),
         percent_encode(&s.to_annotated_toml())

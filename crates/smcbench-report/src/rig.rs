@@ -480,7 +480,7 @@ pub fn write_identify(dir: &Path, id: &Identification) -> Result<()> {
     if !id.undetermined.is_empty() {
         let _ = write!(
             t,
-            "<p id=\"undetermined\"><strong>Not determined by the data: {}.</strong> identify writes identified.toml only when every fitted parameter is determined (or with --allow-undetermined, which names them in the file).</p>",
+            "<p id=\"undetermined\"><strong>Not determined by the data: {}.</strong> identify writes identified.toml only when every fitted parameter is determined (or when asked to write it anyway, and then it names them in the file).</p>",
             esc(&id.undetermined.join(", "))
         );
     }

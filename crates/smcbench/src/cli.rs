@@ -4,7 +4,8 @@ use std::path::PathBuf;
 
 use clap::builder::PossibleValue;
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use smcbench_analysis::sweep::Shard;
+use smcbench_analysis::rig::identify::Held;
+use smcbench_analysis::sweep::{Param, Shard};
 use smcbench_sim::ControllerKind;
 
 /// A built-in controller as a flag value (`--controller`, `--controllers`): the names and
@@ -56,7 +57,39 @@ fn parse_period_search(spec: &str) -> Result<PeriodSearch, String> {
 }
 
 fn parse_shard(s: &str) -> Result<Shard, String> {
-    s.parse::<Shard>().map_err(|e| e.to_string())
+    s.parse::<Shard>()
+        .map_err(|e| crate::error::CliError::from(e).to_string())
+}
+
+/// A `--param` spec as the library's grid axis (clap names the flag and the value: the
+/// message is the reason alone).
+fn parse_param(s: &str) -> Result<Param, String> {
+    Param::parse(s).map_err(|e| match e {
+        smcbench_sim::ScenarioError::Parse { message, .. } => message,
+        smcbench_sim::ScenarioError::Invalid {
+            key,
+            value,
+            allowed,
+            ..
+        } => format!("{key} = {value} is out of range: allowed {allowed}"),
+        other => other.to_string(),
+    })
+}
+
+/// `--columns`, parsed: (signal, column name) pairs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Columns(pub Vec<(String, String)>);
+
+/// `--scale`, parsed: (signal, factor) pairs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scales(pub Vec<(String, f64)>);
+
+fn parse_columns(s: &str) -> Result<Columns, String> {
+    smcbench_analysis::rig::parse_columns(s).map(Columns)
+}
+
+fn parse_scales(s: &str) -> Result<Scales, String> {
+    smcbench_analysis::rig::parse_scales(s).map(Scales)
 }
 
 /// Design, simulate and benchmark second-order sliding-mode controllers.
@@ -258,8 +291,8 @@ pub struct SweepArgs {
     /// A swept key: `key=start:stop:n` or `key=v1,v2,…` (repeatable; the first varies
     /// slowest). Required unless --scenario is a sweep's manifest.json, whose grid is then
     /// rerun (given --param replace the recorded grid).
-    #[arg(long = "param", value_name = "KEY=SPEC")]
-    pub params: Vec<String>,
+    #[arg(long = "param", value_name = "KEY=SPEC", value_parser = parse_param)]
+    pub params: Vec<Param>,
     /// Seeds per cell: seed, seed+1, … [default: 1, or the count a manifest.json given as
     /// --scenario records]
     #[arg(long)]
@@ -305,11 +338,11 @@ pub struct BenchArgs {
 pub struct LogArgs {
     /// Which column holds which signal: `t=NAME,x=NAME,u=NAME` (u = u_sm + u_gr) or
     /// `u_sm=NAME`, any subset (default: trace.csv's t, x_meas, u_sm).
-    #[arg(long, value_name = "MAP")]
-    pub columns: Option<String>,
+    #[arg(long, value_name = "MAP", value_parser = parse_columns)]
+    pub columns: Option<Columns>,
     /// Unit scales to SI (value × factor): `x=1e-3` for millimetres, `t=`, `u=` likewise.
-    #[arg(long, value_name = "MAP")]
-    pub scale: Option<String>,
+    #[arg(long, value_name = "MAP", value_parser = parse_scales)]
+    pub scale: Option<Scales>,
     /// A TOML file with a `[log]` table (`columns = {...}`, `scale = {...}`) instead of the
     /// two flags.
     #[arg(long, value_name = "FILE", conflicts_with_all = ["columns", "scale"])]
@@ -365,8 +398,8 @@ pub struct IdentifyArgs {
     pub refine_window: f64,
     /// Parameters held at the scenario's value, comma-separated (gain, lag,
     /// gravity_residual, coulomb, viscous, cogging; delay, held unless --delay-search).
-    #[arg(long, value_delimiter = ',')]
-    pub fix: Vec<String>,
+    #[arg(long, value_delimiter = ',', value_name = "NAME")]
+    pub fix: Vec<Held>,
     /// Search the cogging period \[m\] instead of taking the scenario's: `MIN:MAX:N` (N equally
     /// spaced candidates, one fit each; the smallest residual wins).
     #[arg(long, value_name = "MIN:MAX:N", value_parser = parse_period_search)]
@@ -418,6 +451,100 @@ mod tests {
 
     /// `--cogging-period-search` is parsed where clap reads it: into the library's grid,
     /// or a clap error quoting the flag and the accepted form (in-process, no binary).
+    #[test]
+    fn params_columns_and_scales_are_parsed_at_the_flag_into_library_types() {
+        let cli = Cli::try_parse_from([
+            "smcbench",
+            "sweep",
+            "--out",
+            "x",
+            "--param",
+            "controller.beta1=0.5:0.9:3",
+            "--param",
+            "controller.kind=tsm,es-sosmc",
+        ])
+        .unwrap();
+        let Command::Sweep(a) = cli.command else {
+            panic!("not sweep");
+        };
+        assert_eq!(a.params.len(), 2);
+        assert_eq!(
+            (a.params[0].key.as_str(), a.params[0].values.len()),
+            ("controller.beta1", 3)
+        );
+        assert_eq!(a.params[1].text(1), "es-sosmc");
+        let cli = Cli::try_parse_from([
+            "smcbench",
+            "replay",
+            "log.csv",
+            "--columns",
+            "t=time_ms,x=pos_mm",
+            "--scale",
+            "t=1e-3,x=0.001",
+        ])
+        .unwrap();
+        let Command::Replay(a) = cli.command else {
+            panic!("not replay");
+        };
+        let pairs = |v: &[(&str, &str)]| -> Vec<(String, String)> {
+            v.iter()
+                .map(|(k, v)| (k.to_string(), v.to_string()))
+                .collect()
+        };
+        assert_eq!(
+            a.format.columns,
+            Some(Columns(pairs(&[("t", "time_ms"), ("x", "pos_mm")])))
+        );
+        assert_eq!(
+            a.format.scale,
+            Some(Scales(vec![("t".into(), 1e-3), ("x".into(), 1e-3)]))
+        );
+        // refused at the flag, with clap naming flag and value and the library the reason
+        for (args, why) in [
+            (
+                &["sweep", "--out", "x", "--param", "="][..],
+                "the key is empty",
+            ),
+            (
+                &["sweep", "--out", "x", "--param", "controller.beta1=0:1:0"],
+                "n = 0",
+            ),
+            (
+                &[
+                    "sweep",
+                    "--out",
+                    "x",
+                    "--param",
+                    "controller.beta1=1e-400,0.5",
+                ],
+                "controller.beta1 = 1e-400 is out of range: allowed 0 or a magnitude",
+            ),
+            (
+                &["replay", "l.csv", "--columns", "t"],
+                "'t' is not KEY=VALUE",
+            ),
+            (
+                &["replay", "l.csv", "--columns", "t=a,t=b"],
+                "t given twice",
+            ),
+            (
+                &["replay", "l.csv", "--scale", "x=mm"],
+                "x=mm: not a number",
+            ),
+        ] {
+            let e = Cli::try_parse_from(std::iter::once("smcbench").chain(args.iter().copied()))
+                .unwrap_err();
+            assert_eq!(
+                e.kind(),
+                clap::error::ErrorKind::ValueValidation,
+                "{args:?}"
+            );
+            let text = e.to_string();
+            assert!(text.contains(why), "{args:?}: {text}");
+            assert!(!text.contains("--set"), "{args:?}: {text}");
+        }
+    }
+
     #[test]
     fn the_cogging_period_search_is_parsed_at_the_flag() {
         let parse = |spec: &str| {

@@ -3,6 +3,7 @@
 
 use std::fmt;
 
+use smcbench_analysis::arg::{Arg, Message};
 use smcbench_sim::ScenarioError;
 
 /// An error that ends a command.
@@ -68,24 +69,33 @@ impl From<ScenarioError> for CliError {
 /// library names the input (`jhat_max`), the CLI composes the flag.
 pub fn flag_error(e: &smcbench_analysis::AnalysisError) -> String {
     format!(
-        "--{} = {} is out of range: allowed {}",
-        e.name.replace('_', "-"),
+        "{} = {} is out of range: allowed {}",
+        flag(e.name),
         smcbench_analysis::fmt::compact(e.value),
         e.allowed
     )
+}
+
+/// The flag of the library argument `name` (`refine_window` → `--refine-window`): clap's
+/// spelling of a field name, which a test holds for every [`Arg`].
+pub fn flag(name: &str) -> String {
+    format!("--{}", name.replace('_', "-"))
+}
+
+/// A library message with each argument spelled as its flag: `--window 0.01 s …`,
+/// `… use --window >= 0.05 s`.
+pub fn flag_text(m: &Message) -> String {
+    m.render(|a: Arg, v| match v {
+        Some(v) => format!("{} {v}", flag(a.name())),
+        None => flag(a.name()),
+    })
 }
 
 impl From<smcbench_analysis::Error> for CliError {
     fn from(e: smcbench_analysis::Error) -> Self {
         match &e {
             smcbench_analysis::Error::Analysis(a) => return Self::bad(flag_error(a)),
-            smcbench_analysis::Error::Argument { name, message } => {
-                return Self::bad(format!(
-                    "--{}: {}",
-                    name.replace('_', "-"),
-                    smcbench_analysis::fmt::Esc(message)
-                ));
-            }
+            smcbench_analysis::Error::Argument(m) => return Self::bad(flag_text(m)),
             _ => {}
         }
         if e.is_bad_input() {
@@ -124,5 +134,53 @@ mod tests {
         assert!(design
             .get_arguments()
             .any(|a| a.get_long() == Some("jhat-max")));
+    }
+
+    /// Every long flag of every subcommand.
+    fn longs() -> Vec<String> {
+        use clap::CommandFactory;
+        let cmd = crate::cli::Cli::command();
+        let mut out = Vec::new();
+        for sub in cmd.get_subcommands() {
+            out.extend(
+                sub.get_arguments()
+                    .filter_map(|a| a.get_long())
+                    .map(|l| format!("--{l}")),
+            );
+        }
+        out
+    }
+
+    #[test]
+    fn every_library_argument_is_a_flag_the_cli_has() {
+        let longs = longs();
+        for a in Arg::ALL {
+            assert!(
+                longs.contains(&flag(a.name())),
+                "{a:?}: no {} flag",
+                flag(a.name())
+            );
+        }
+    }
+
+    #[test]
+    fn a_library_argument_error_is_spelled_with_flags() {
+        let m = smcbench_analysis::message![
+            (Arg::RefineWindow, "0.01 s"),
+            " is too short; use ",
+            Arg::RefineWindow,
+            " >= 0.1 s"
+        ];
+        // the library names its argument, never a flag
+        let lib = smcbench_analysis::Error::argument(m.clone()).to_string();
+        assert_eq!(
+            lib,
+            "refine_window = 0.01 s is too short; use refine_window >= 0.1 s"
+        );
+        let cli = CliError::from(smcbench_analysis::Error::argument(m)).to_string();
+        assert_eq!(
+            cli,
+            "--refine-window 0.01 s is too short; use --refine-window >= 0.1 s"
+        );
     }
 }

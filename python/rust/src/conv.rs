@@ -193,10 +193,6 @@ pub fn opt_path(v: Option<&Bound<'_, PyAny>>, what: &str) -> PyResult<Option<Pat
     }
 }
 
-fn shard_err(e: smcbench_analysis::Error) -> PyErr {
-    PyValueError::new_err(e.to_string())
-}
-
 /// A shard: the CLI's `"I/N"` or a pair `(I, N)` of integers, 1 ≤ I ≤ N.
 pub fn shard_of(v: &Bound<'_, PyAny>) -> PyResult<Shard> {
     if let Ok(s) = v.extract::<String>() {
@@ -208,7 +204,7 @@ pub fn shard_of(v: &Bound<'_, PyAny>) -> PyResult<Shard> {
         let (i, n) = s.split_once('/').ok_or_else(bad)?;
         let i: u64 = i.trim().parse().map_err(|_| bad())?;
         let n: u64 = n.trim().parse().map_err(|_| bad())?;
-        return Shard::new(i, n).map_err(shard_err);
+        return Shard::new(i, n).map_err(crate::analysis_err);
     }
     let items = seq_of(v, "shard")?;
     if items.len() != 2 {
@@ -219,7 +215,7 @@ pub fn shard_of(v: &Bound<'_, PyAny>) -> PyResult<Shard> {
     }
     let i = count_of(&items[0], "shard index I", 1, u64::MAX)?;
     let n = count_of(&items[1], "shard count N", 1, u64::MAX)?;
-    Shard::new(i, n).map_err(shard_err)
+    Shard::new(i, n).map_err(crate::analysis_err)
 }
 
 // ---------------------------------------------------------------------------------------

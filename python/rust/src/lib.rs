@@ -14,6 +14,7 @@ use pyo3::exceptions::{PyOSError, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyByteArray, PyBytes, PyDict, PyList};
 
+use smcbench_analysis::arg::{Arg, Message};
 use smcbench_analysis::compare::{compare as lib_compare, CompareOptions};
 use smcbench_analysis::contender::check_contenders;
 use smcbench_analysis::evaluate::{chatter as lib_chatter, design as lib_design, DesignRequest};
@@ -84,9 +85,41 @@ fn scenario_err(e: ScenarioError) -> PyErr {
     err
 }
 
+/// The Python keyword of a library argument: the keyword of the function that takes it,
+/// or, where Python has none, what does its job (a sweep into an existing `out` resumes it).
+fn keyword(a: Arg) -> &'static str {
+    match a {
+        Arg::Param => "params",
+        Arg::Resume => "resuming out",
+        Arg::Seed => "the scenario's seed",
+        Arg::Controllers
+        | Arg::Out
+        | Arg::Shard
+        | Arg::Seeds
+        | Arg::Columns
+        | Arg::Scale
+        | Arg::Fix
+        | Arg::Window
+        | Arg::RefineWindow
+        | Arg::DelaySearch
+        | Arg::CoggingPeriodSearch
+        | Arg::AllowUndetermined
+        | Arg::RetuneFeedforward => a.name(),
+    }
+}
+
+/// A library message with each argument spelled as Python's keyword (`window = 0.01 s …`).
+fn keyword_text(m: &Message) -> String {
+    m.render(|a, v| match v {
+        Some(v) => format!("{} = {v}", keyword(a)),
+        None => keyword(a).to_string(),
+    })
+}
+
 fn analysis_err(e: smcbench_analysis::Error) -> PyErr {
     match e {
         smcbench_analysis::Error::Scenario(s) => scenario_err(s),
+        smcbench_analysis::Error::Argument(m) => PyValueError::new_err(keyword_text(&m)),
         e if e.is_bad_input() => PyValueError::new_err(e.to_string()),
         smcbench_analysis::Error::Io { .. } => PyOSError::new_err(e.to_string()),
         e => PyRuntimeError::new_err(e.to_string()),

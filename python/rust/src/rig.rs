@@ -10,6 +10,8 @@ use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyList, PyTuple};
 
+use smcbench_analysis::arg::Arg;
+use smcbench_analysis::rig::identify::Held;
 use smcbench_analysis::rig::{
     identify_with_progress, replay as lib_replay, Identification, IdentifyOptions, Log, LogFormat,
 };
@@ -18,12 +20,12 @@ use smcbench_sim::ControllerKind;
 
 use crate::{analysis_err, conv, f64_array, interruptible, to_py, Cancelled, PyScenario};
 
-/// The log format of the keyword arguments: `columns` and `scale` as the CLI's flags
-/// (`"t=time_ms,x=pos_mm,u=u_V"`, `"t=0.001,x=0.001"`, composed by the Python wrapper), or
-/// a `[log]` TOML file; the trace.csv columns when none is given.
+/// The log format of the keyword arguments: `columns` and `scale` as (signal, column name)
+/// and (signal, factor) pairs (the Python wrapper's items of its mappings), or a `[log]` TOML
+/// file; the trace.csv columns when none is given.
 fn format_of(
-    columns: Option<&str>,
-    scale: Option<&str>,
+    columns: Option<Vec<(String, String)>>,
+    scale: Option<Vec<(String, f64)>>,
     log_format: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<LogFormat> {
     match log_format {
@@ -35,7 +37,8 @@ fn format_of(
             }
             LogFormat::load(&conv::path_of(p, "log_format")?).map_err(analysis_err)
         }
-        None => LogFormat::from_flags(columns, scale).map_err(analysis_err),
+        None => LogFormat::from_pairs(&columns.unwrap_or_default(), &scale.unwrap_or_default())
+            .map_err(analysis_err),
     }
 }
 
@@ -118,8 +121,8 @@ pub fn replay<'py>(
     logs: &Bound<'py, PyAny>,
     scenario: Option<&PyScenario>,
     controllers: Option<&Bound<'py, PyAny>>,
-    columns: Option<&str>,
-    scale: Option<&str>,
+    columns: Option<Vec<(String, String)>>,
+    scale: Option<Vec<(String, f64)>>,
     log_format: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let format = format_of(columns, scale, log_format)?;
@@ -260,8 +263,8 @@ pub fn identify<'py>(
     scenario: Option<&PyScenario>,
     window: f64,
     fix: Option<&Bound<'py, PyAny>>,
-    columns: Option<&str>,
-    scale: Option<&str>,
+    columns: Option<Vec<(String, String)>>,
+    scale: Option<Vec<(String, f64)>>,
     log_format: Option<&Bound<'py, PyAny>>,
     allow_undetermined: bool,
     retune_feedforward: bool,
@@ -275,11 +278,18 @@ pub fn identify<'py>(
         Some(s) => s.valid()?,
         None => smcbench_sim::ValidScenario::paper_default(),
     };
-    let fixed: Vec<String> = match fix {
+    let fixed: Vec<Held> = match fix {
         None => Vec::new(),
         Some(f) => conv::seq_of(f, "fix")?
             .iter()
-            .map(|v| v.extract::<String>())
+            .map(|v| {
+                let name = v.extract::<String>()?;
+                name.parse::<Held>().map_err(|why| {
+                    analysis_err(smcbench_analysis::Error::argument(
+                        smcbench_analysis::message![(Arg::Fix, &name), format!(": {why}")],
+                    ))
+                })
+            })
             .collect::<PyResult<_>>()?,
     };
     let opts = IdentifyOptions {

@@ -144,7 +144,7 @@ pub fn check_log(log: &Log, s: &Scenario, levels_apply: bool) -> Vec<Warning> {
         out.push(warn(
             WarningKind::NoOnLevel,
             format!(
-                "the control never reaches U/2 = {} V (max |u_sm| = {} V): the log has no on level, so it counts as es-sosmc by the zero-level rule; is the control column ({}) the right one, with the right --scale?",
+                "the control never reaches U/2 = {} V (max |u_sm| = {} V): the log has no on level, so it counts as es-sosmc by the zero-level rule; is the control column ({}) the right one, at the right scale?",
                 c(0.5 * amp),
                 c(u_sm.iter().fold(0.0f64, |m, u| m.max(u.abs()))),
                 log.format.control.1
@@ -157,7 +157,7 @@ pub fn check_log(log: &Log, s: &Scenario, levels_apply: bool) -> Vec<Warning> {
             out.push(warn(
                 WarningKind::Levels,
                 format!(
-                    "the control levels fit neither {{±U}} nor {{−U, 0, U}} with U = {} V: on level (median |u_sm|) {} V, {:.1} % of the samples at 0, {:.1} % at ±U, {:.1} % elsewhere (allowed {:.0} %, each level ± {:.0} % of U); check the control column ({}), its --scale, u vs u_sm and the scenario's controller.amplitude and plant.gravity_compensation",
+                    "the control levels fit neither {{±U}} nor {{−U, 0, U}} with U = {} V: on level (median |u_sm|) {} V, {:.1} % of the samples at 0, {:.1} % at ±U, {:.1} % elsewhere (allowed {:.0} %, each level ± {:.0} % of U); check the control column ({}), its scale, u vs u_sm and the scenario's controller.amplitude and plant.gravity_compensation",
                     c(amp),
                     c(on),
                     100.0 * lv.at_zero_share,
@@ -181,7 +181,7 @@ pub fn check_log(log: &Log, s: &Scenario, levels_apply: bool) -> Vec<Warning> {
         out.push(warn(
             WarningKind::PositionScale,
             format!(
-                "the position never comes near the reference's scale: its largest distance from x0 = {} m is {} m, {}× the step |x_r − x0| = {} m (allowed 1/{} to {}×); check the position column ({}) and its --scale (x=1e-3 for mm)",
+                "the position never comes near the reference's scale: its largest distance from x0 = {} m is {} m, {}× the step |x_r − x0| = {} m (allowed 1/{} to {}×); check the position column ({}) and its scale (a factor of 1e-3 for mm)",
                 c(s.plant.x0),
                 c(excursion),
                 c(excursion / step),
@@ -200,7 +200,7 @@ pub fn check_log(log: &Log, s: &Scenario, levels_apply: bool) -> Vec<Warning> {
         out.push(warn(
             WarningKind::InputRange,
             format!(
-                "|u| is far outside U + |u_gr| = {} V: {} sample{} above {} V, max {} V, the first at t = {} s (sample {}); a glitch, swapped columns or a missing --scale?",
+                "|u| is far outside U + |u_gr| = {} V: {} sample{} above {} V, max {} V, the first at t = {} s (sample {}); a glitch, swapped columns or a missing scale factor?",
                 c(amp + u_gr.abs()),
                 beyond.len(),
                 if beyond.len() == 1 { "" } else { "s" },

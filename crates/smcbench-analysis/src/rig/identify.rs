@@ -74,6 +74,7 @@ use smcbench_sim::plant::{Plant, State};
 use smcbench_sim::Scenario;
 
 use super::log::Log;
+use crate::arg::Arg;
 use crate::error::{Error, Result};
 /// The Welch spectrum of the residuals (it lives with the FFT, in `smcbench_sim::fft`).
 pub use smcbench_sim::fft::welch;
@@ -113,43 +114,157 @@ pub const REFINE_MARGIN: f64 = 0.01;
 /// The two-sided 99 % normal quantile.
 pub const Z99: f64 = 2.575_829_303_548_901;
 
-/// The identifiable parameters: name (for `--fix` and the table), unit, meaning.
-pub const PARAMETERS: [(&str, &str, &str); 6] = [
-    ("gain", "N/V", "input gain K"),
-    ("lag", "s", "coil time constant mu"),
-    (
-        "gravity_residual",
-        "N",
-        "K u_gr - G, the net force at u_sm = 0",
-    ),
-    ("coulomb", "N", "Coulomb friction F_c"),
-    ("viscous", "N s/m", "viscous friction b"),
-    ("cogging", "N", "cogging amplitude F_cog (period held)"),
-];
+/// An identifiable parameter of the voice-coil model, in the order of every per-parameter
+/// table here ([`PARAMETERS`], [`scenario_parameters`], [`Identification::parameters`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Parameter {
+    /// The input gain K \[N/V\].
+    Gain,
+    /// The coil time constant μ \[s\].
+    Lag,
+    /// K·u_gr − G, the net force at u_sm = 0 \[N\].
+    GravityResidual,
+    /// The Coulomb friction F_c \[N\].
+    Coulomb,
+    /// The viscous friction b \[N s/m\].
+    Viscous,
+    /// The cogging amplitude F_cog \[N\] (its period is held or searched).
+    Cogging,
+}
 
-/// Internal scale of each parameter (the fit works in these units; μ enters as
-/// ln(μ/1 ms), so it stays positive, see [`to_fit`]).
-const SCALE: [f64; 6] = [1.0, 1e-3, 1.0, 1.0, 1.0, 1.0];
+use Parameter::{Cogging, Coulomb, Gain, GravityResidual, Lag, Viscous};
+
+impl Parameter {
+    /// Every parameter, in table order.
+    pub const ALL: [Parameter; 6] = [Gain, Lag, GravityResidual, Coulomb, Viscous, Cogging];
+
+    /// Its place in the per-parameter tables.
+    pub const fn index(self) -> usize {
+        self as usize
+    }
+
+    /// Its name (as `fix` takes it and the tables print it).
+    pub const fn name(self) -> &'static str {
+        match self {
+            Gain => "gain",
+            Lag => "lag",
+            GravityResidual => "gravity_residual",
+            Coulomb => "coulomb",
+            Viscous => "viscous",
+            Cogging => "cogging",
+        }
+    }
+
+    /// Its unit.
+    pub const fn unit(self) -> &'static str {
+        match self {
+            Gain => "N/V",
+            Lag => "s",
+            GravityResidual | Coulomb | Cogging => "N",
+            Viscous => "N s/m",
+        }
+    }
+
+    /// What it is, in a few words.
+    pub const fn meaning(self) -> &'static str {
+        match self {
+            Gain => "input gain K",
+            Lag => "coil time constant mu",
+            GravityResidual => "K u_gr - G, the net force at u_sm = 0",
+            Coulomb => "Coulomb friction F_c",
+            Viscous => "viscous friction b",
+            Cogging => "cogging amplitude F_cog (period held)",
+        }
+    }
+
+    /// The parameter named `name`.
+    pub fn parse(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|p| p.name() == name)
+    }
+
+    /// Internal scale (the fit works in these units; μ enters as ln(μ/1 ms), so it stays
+    /// positive, see [`to_fit`]).
+    const fn scale(self) -> f64 {
+        match self {
+            Lag => 1e-3,
+            Gain | GravityResidual | Coulomb | Viscous | Cogging => 1.0,
+        }
+    }
+
+    /// Typical magnitude (in fit units) for the finite-difference steps.
+    const fn typical(self) -> f64 {
+        match self {
+            Gain | Lag => 1.0,
+            GravityResidual | Coulomb | Viscous | Cogging => 0.1,
+        }
+    }
+}
+
+/// The identifiable parameters: name (for `fix` and the table), unit, meaning, in the order
+/// of [`Parameter::ALL`] (from which it is built).
+pub const PARAMETERS: [(&str, &str, &str); 6] = {
+    let mut t = [("", "", ""); 6];
+    let mut i = 0;
+    while i < 6 {
+        let p = Parameter::ALL[i];
+        t[i] = (p.name(), p.unit(), p.meaning());
+        i += 1;
+    }
+    t
+};
+
+/// What an identification holds at the scenario's value (`fix`): a parameter, or the
+/// measurement delay (held unless searched).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Held {
+    /// A model parameter.
+    Parameter(Parameter),
+    /// The measurement delay, `sensor.delay`.
+    Delay,
+}
+
+impl std::fmt::Display for Held {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Held::Parameter(p) => p.name(),
+            Held::Delay => "delay",
+        })
+    }
+}
+
+impl std::str::FromStr for Held {
+    type Err = String;
+    /// A parameter's name or `delay`; else why not.
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        if s == "delay" {
+            return Ok(Held::Delay);
+        }
+        Parameter::parse(s).map(Held::Parameter).ok_or_else(|| {
+            let names: Vec<&str> = Parameter::ALL.iter().map(|p| p.name()).collect();
+            format!("not a parameter (allowed: {}, delay)", names.join(", "))
+        })
+    }
+}
 
 /// Parameter j in fit units: value/scale, and ln(μ/1 ms) for the lag.
 fn to_fit(j: usize, v: f64) -> f64 {
-    if j == 1 {
-        (v / SCALE[1]).ln()
+    let p = Parameter::ALL[j];
+    if p == Lag {
+        (v / p.scale()).ln()
     } else {
-        v / SCALE[j]
+        v / p.scale()
     }
 }
 
 /// The inverse of [`to_fit`].
 fn from_fit(j: usize, t: f64) -> f64 {
-    if j == 1 {
-        SCALE[1] * t.exp()
+    let p = Parameter::ALL[j];
+    if p == Lag {
+        p.scale() * t.exp()
     } else {
-        t * SCALE[j]
+        t * p.scale()
     }
 }
-/// Typical magnitude (in fit units) for the finite-difference steps.
-const TYPICAL: [f64; 6] = [1.0, 1.0, 0.1, 0.1, 0.1, 0.1];
 /// Nuisance units: mm and mm/s.
 const NUISANCE_SCALE: [f64; 2] = [1e-3, 1e-3];
 /// Residual unit: µm.
@@ -170,8 +285,9 @@ pub struct IdentifyOptions {
     /// local minima a long window alone can fall into. A second pass that fits worse than the
     /// first by more than [`REFINE_MARGIN`] is dropped with a warning.
     pub refine_window: f64,
-    /// Parameters held at the scenario's values (names of [`PARAMETERS`]).
-    pub fixed: Vec<String>,
+    /// What is held at the scenario's values: parameters, and the delay (held unless
+    /// searched; holding it and searching it is refused).
+    pub fixed: Vec<Held>,
     /// Search the cogging period over these values \[m\] (one full fit each, the smallest
     /// residual wins); empty: the scenario's period is given.
     pub cogging_periods: Vec<f64>,
@@ -331,7 +447,7 @@ impl Identification {
         let mut comments = Vec::new();
         if !self.undetermined.is_empty() {
             comments.push(format!(
-                "WARNING: not determined by the data (written with --allow-undetermined): {}",
+                "WARNING: not determined by the data (written anyway, as asked): {}",
                 self.undetermined.join(", ")
             ));
         }
@@ -348,14 +464,14 @@ impl Identification {
             (Some(f), true) => {
                 s.plant.gravity_compensation = f.cancelling;
                 comments.push(format!(
-                    "plant.gravity_compensation retuned by --retune-feedforward from {} V to G/K = {} V: it cancels the identified gravity residual {} N",
+                    "plant.gravity_compensation retuned, as asked, from {} V to G/K = {} V: it cancels the identified gravity residual {} N",
                     crate::fmt::num(f.current),
                     crate::fmt::num(f.cancelling),
                     crate::fmt::num(f.residual)
                 ));
             }
             (Some(f), false) => comments.push(format!(
-                "the identified gravity residual K·u_gr − G = {} N is left as the rig had it (u_gr = {} V); plant.gravity_compensation = {} (G/K) cancels it: smcbench identify --retune-feedforward writes that",
+                "the identified gravity residual K·u_gr − G = {} N is left as the rig had it (u_gr = {} V); plant.gravity_compensation = {} (G/K) cancels it: identify writes that when asked to retune the feed-forward",
                 crate::fmt::num(f.residual),
                 crate::fmt::num(f.current),
                 crate::fmt::num(f.cancelling)
@@ -537,12 +653,13 @@ impl Problem<'_> {
     fn coil_force(&self, p: &[f64; 6], li: usize, s: &Scenario) -> Vec<f64> {
         let l = &self.logs[li];
         let ts = 1.0 / s.sensor.rate;
-        let a = if p[1] > 0.0 { (-ts / p[1]).exp() } else { 0.0 };
+        let (gain, lag) = (p[Gain.index()], p[Lag.index()]);
+        let a = if lag > 0.0 { (-ts / lag).exp() } else { 0.0 };
         let mut v = s.plant.gravity;
         let mut out = Vec::with_capacity(l.u.len());
         for &u in &l.u {
             out.push(v);
-            v = a * v + (1.0 - a) * p[0] * u;
+            v = a * v + (1.0 - a) * gain * u;
         }
         out
     }
@@ -612,12 +729,12 @@ fn params_to_scenario(template: &Scenario, mass: f64, p: &[f64; 6], rate: f64) -
     let mut s = template.clone();
     s.sensor.rate = rate;
     s.plant.mass = mass;
-    s.plant.gain = p[0];
-    s.plant.lag = p[1].max(1e-7);
-    s.plant.gravity = p[0] * s.plant.gravity_compensation - p[2];
-    s.disturbance.coulomb = p[3];
-    s.disturbance.viscous = p[4];
-    s.disturbance.cogging = p[5];
+    s.plant.gain = p[Gain.index()];
+    s.plant.lag = p[Lag.index()].max(1e-7);
+    s.plant.gravity = p[Gain.index()] * s.plant.gravity_compensation - p[GravityResidual.index()];
+    s.disturbance.coulomb = p[Coulomb.index()];
+    s.disturbance.viscous = p[Viscous.index()];
+    s.disturbance.cogging = p[Cogging.index()];
     s
 }
 
@@ -662,7 +779,7 @@ impl Problem<'_> {
             .into_par_iter()
             .map(|c| {
                 let pj = self.free[c];
-                let h = 1e-5 * theta[c].abs().max(TYPICAL[pj]);
+                let h = 1e-5 * theta[c].abs().max(Parameter::ALL[pj].typical());
                 let mut a = theta.clone();
                 let mut b = theta.clone();
                 a[c] += h;
@@ -746,14 +863,14 @@ fn initial_guess(x: &[f64], ts: f64) -> (f64, f64) {
 
 /// The parameter values of a scenario, in the order of [`PARAMETERS`].
 pub fn scenario_parameters(s: &Scenario) -> [f64; 6] {
-    [
-        s.plant.gain,
-        s.plant.lag,
-        s.plant.gain * s.plant.gravity_compensation - s.plant.gravity,
-        s.disturbance.coulomb,
-        s.disturbance.viscous,
-        s.disturbance.cogging,
-    ]
+    Parameter::ALL.map(|p| match p {
+        Gain => s.plant.gain,
+        Lag => s.plant.lag,
+        GravityResidual => s.plant.gain * s.plant.gravity_compensation - s.plant.gravity,
+        Coulomb => s.disturbance.coulomb,
+        Viscous => s.disturbance.viscous,
+        Cogging => s.disturbance.cogging,
+    })
 }
 
 /// Identifies the plant from `logs`, starting from scenario `s` (its values are the initial
@@ -902,29 +1019,19 @@ fn check_refine(opts: &IdentifyOptions) -> Result<()> {
 
 /// The indices of the fitted parameters (all but the held ones), after checking the names.
 fn free_parameters(opts: &IdentifyOptions) -> Result<Vec<usize>> {
-    for f in &opts.fixed {
-        // the delay is held unless searched: `delay` says so
-        if f == "delay" {
-            if !opts.delays.is_empty() {
-                return Err(Error::input(
-                    "--fix delay with a delay search: hold the delay or search it, not both",
-                ));
-            }
-            continue;
-        }
-        if !PARAMETERS.iter().any(|p| p.0 == f) {
-            return Err(Error::input(format!(
-                "--fix {f}: not a parameter (allowed: {}, delay)",
-                PARAMETERS
-                    .iter()
-                    .map(|p| p.0)
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )));
-        }
+    // the delay is held unless searched: `delay` says so
+    if opts.fixed.contains(&Held::Delay) && !opts.delays.is_empty() {
+        return Err(Error::argument(crate::message![
+            (Arg::Fix, "delay"),
+            " with ",
+            Arg::DelaySearch,
+            ": hold the delay or search it, not both",
+        ]));
     }
-    Ok((0..6)
-        .filter(|&j| !opts.fixed.iter().any(|f| f == PARAMETERS[j].0))
+    Ok(Parameter::ALL
+        .into_iter()
+        .filter(|&p| !opts.fixed.contains(&Held::Parameter(p)))
+        .map(Parameter::index)
         .collect())
 }
 
@@ -933,8 +1040,14 @@ fn free_parameters(opts: &IdentifyOptions) -> Result<Vec<usize>> {
 /// stage with the free ones among them).
 fn stage_sets(free: &[usize]) -> Vec<Vec<usize>> {
     let mut stages: Vec<Vec<usize>> = Vec::new();
-    for set in [&[0usize, 2][..], &[0, 2, 3, 4, 5], &[0, 1, 2, 3, 4, 5]] {
-        let st: Vec<usize> = free.iter().copied().filter(|j| set.contains(j)).collect();
+    let gain_and_residual = [Gain, GravityResidual];
+    let all_but_the_lag = [Gain, GravityResidual, Coulomb, Viscous, Cogging];
+    for set in [&gain_and_residual[..], &all_but_the_lag, &Parameter::ALL] {
+        let st: Vec<usize> = free
+            .iter()
+            .copied()
+            .filter(|&j| set.contains(&Parameter::ALL[j]))
+            .collect();
         if !st.is_empty() && stages.last() != Some(&st) {
             stages.push(st);
         }
@@ -945,20 +1058,23 @@ fn stage_sets(free: &[usize]) -> Vec<Vec<usize>> {
 /// The multiple-shooting windows of `logs` for a window of `window` seconds, refused when a
 /// window would hold fewer than [`MIN_WINDOW_SAMPLES`] samples or the logs more than
 /// [`MAX_WINDOWS`] windows.
-fn make_windows(logs: &[Log], window: f64) -> Result<Vec<Window>> {
-    crate::check("window", window, "> 0 s", window > 0.0)?;
+fn make_windows(logs: &[Log], window: f64, arg: Arg) -> Result<Vec<Window>> {
+    crate::check(arg.name(), window, "> 0 s", window > 0.0)?;
     let c = crate::fmt::compact;
     for l in logs {
         let w = (window * l.rate).round();
         if w < MIN_WINDOW_SAMPLES as f64 {
-            return Err(Error::input(format!(
-                "--window {} s is {} samples at the {} Hz of {}: a window needs at least {MIN_WINDOW_SAMPLES} samples (--window >= {} s at this rate)",
-                c(window),
-                c(w),
-                c(l.rate),
-                l.origin,
-                c(MIN_WINDOW_SAMPLES as f64 / l.rate)
-            )));
+            return Err(Error::argument(crate::message![
+                (arg, format!("{} s", c(window))),
+                format!(
+                    " is {} samples at the {} Hz of {}: a window needs at least {MIN_WINDOW_SAMPLES} samples (",
+                    c(w),
+                    c(l.rate),
+                    l.origin,
+                ),
+                arg,
+                format!(" >= {} s at this rate)", c(MIN_WINDOW_SAMPLES as f64 / l.rate)),
+            ]));
         }
         if l.len() < MIN_WINDOW_SAMPLES {
             return Err(Error::input(format!(
@@ -989,12 +1105,15 @@ fn make_windows(logs: &[Log], window: f64) -> Result<Vec<Window>> {
             k0 = k1;
             if windows.len() > MAX_WINDOWS {
                 let total: f64 = logs.iter().map(|l| l.duration()).sum();
-                return Err(Error::input(format!(
-                    "--window {} s cuts the logs ({} s in all) into more than {MAX_WINDOWS} windows, the most identify fits (each adds two fitted values); use --window >= {} s",
-                    c(window),
-                    c(total),
-                    c(total / MAX_WINDOWS as f64)
-                )));
+                return Err(Error::argument(crate::message![
+                    (arg, format!("{} s", c(window))),
+                    format!(
+                        " cuts the logs ({} s in all) into more than {MAX_WINDOWS} windows, the most identify fits (each adds two fitted values); use ",
+                        c(total),
+                    ),
+                    arg,
+                    format!(" >= {} s", c(total / MAX_WINDOWS as f64)),
+                ]));
             }
         }
     }
@@ -1011,7 +1130,7 @@ fn identify_at(
     crate::check("mass", opts.mass, "> 0 kg", opts.mass > 0.0)?;
     check_refine(opts)?;
     let free = free_parameters(opts)?;
-    let windows = make_windows(logs, opts.window)?;
+    let windows = make_windows(logs, opts.window, Arg::Window)?;
     if s.sensor.delay > 0 {
         return Err(Error::input(format!(
             "identify: sensor.delay = {} samples: the fit assumes an undelayed position; shift the log's position column by the delay and set sensor.delay = 0",
@@ -1105,7 +1224,7 @@ fn identify_at(
     let mut window = opts.window;
     let mut refine_warning = None;
     if opts.refine_window > opts.window {
-        let long = make_windows(logs, opts.refine_window)?;
+        let long = make_windows(logs, opts.refine_window, Arg::RefineWindow)?;
         if long.len() < problem.windows.len() {
             let nu_long = problem.states_at(&problem.theta, &long);
             let mut theta0: Vec<f64> = free.iter().map(|&j| to_fit(j, base2[j])).collect();
@@ -1136,7 +1255,7 @@ fn identify_at(
                 ));
             } else if refined > (1.0 + REFINE_MARGIN) * first {
                 refine_warning = Some(format!(
-                    "the second pass over {} s windows fits worse than the first (residual RMS {} m against {} m, more than {} % above): the {} s windows' fit is kept (the model drifts off the data over long windows: a model that misses something, or use --refine-window 0 or a shorter one)",
+                    "the second pass over {} s windows fits worse than the first (residual RMS {} m against {} m, more than {} % above): the {} s windows' fit is kept (the model drifts off the data over long windows: a model that misses something; a shorter second-pass window, or no second pass, keeps it closer)",
                     crate::fmt::compact(opts.refine_window),
                     crate::fmt::compact(refined / RESIDUAL_SCALE),
                     crate::fmt::compact(first / RESIDUAL_SCALE),
@@ -1177,10 +1296,10 @@ fn identify_at(
     let se: Vec<f64> = (0..np)
         .map(|c| {
             let j = free[c];
-            if j == 1 {
-                p[1] * se_fit[c]
+            if j == Lag.index() {
+                p[j] * se_fit[c]
             } else {
-                se_fit[c] * SCALE[j]
+                se_fit[c] * Parameter::ALL[j].scale()
             }
         })
         .collect();
@@ -1250,7 +1369,7 @@ fn identify_at(
             fixed: false,
             std_error: e.is_finite().then_some(e),
             // the lag's interval in ln μ, where the fit is (always positive)
-            ci99: e.is_finite().then_some(if j == 1 {
+            ci99: e.is_finite().then_some(if j == Lag.index() {
                 [v * (-Z99 * se_fit[c]).exp(), v * (Z99 * se_fit[c]).exp()]
             } else {
                 [v - Z99 * e, v + Z99 * e]
@@ -1271,7 +1390,7 @@ fn identify_at(
     let residual_rms = (ssr / m as f64).sqrt() / RESIDUAL_SCALE;
     if residual_rms > (1.0 + NOISE_FLOOR_MARGIN) * noise_floor {
         warnings.push(format!(
-            "the residual RMS {} m exceeds the logs' noise floor {} m by {:.0} %: the fit leaves more than sensor noise (a model that misses something, or a local minimum: try --fix or a starting scenario closer to the rig)",
+            "the residual RMS {} m exceeds the logs' noise floor {} m by {:.0} %: the fit leaves more than sensor noise (a model that misses something, or a local minimum: hold a parameter at a known value, or start from a scenario closer to the rig)",
             crate::fmt::compact(residual_rms),
             crate::fmt::compact(noise_floor),
             100.0 * (residual_rms / noise_floor - 1.0)

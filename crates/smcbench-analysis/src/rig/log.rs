@@ -20,6 +20,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use crate::arg::Arg;
 use crate::error::{Error, Result};
 
 /// The largest relative deviation of one sample interval from 1/f_s (1 %).
@@ -93,29 +94,67 @@ struct LogFile {
     log: LogTable,
 }
 
+/// Where a log format's pairs came from: an argument (`--columns`, `columns=`), or a `[log]`
+/// table of a file (named with its table).
+#[derive(Clone, Copy)]
+enum Origin<'a> {
+    Arg(Arg),
+    File(&'a str),
+}
+
+impl Origin<'_> {
+    fn bad(self, what: String) -> Error {
+        match self {
+            Origin::Arg(a) => Error::argument(crate::message![a, format!(": {what}")]),
+            Origin::File(f) => Error::input(format!("{f}: {what}")),
+        }
+    }
+}
+
+/// The pairs `t=NAME,x=NAME,u=NAME` (or `u_sm=NAME`) of the columns argument, any subset;
+/// the reason when the text is not that.
+pub fn parse_columns(text: &str) -> std::result::Result<Vec<(String, String)>, String> {
+    split_pairs(text, "t=NAME,x=NAME,u=NAME (or u_sm=NAME)")
+}
+
+/// The pairs `t=FACTOR,x=FACTOR,u=FACTOR` of the scale argument, any subset; the reason when
+/// the text is not that.
+pub fn parse_scales(text: &str) -> std::result::Result<Vec<(String, f64)>, String> {
+    split_pairs(text, "t=FACTOR,x=FACTOR,u=FACTOR")?
+        .into_iter()
+        .map(|(k, v)| match v.trim().parse::<f64>() {
+            Ok(x) => Ok((k, x)),
+            Err(_) => Err(format!("{k}={v}: not a number (expected e.g. x=1e-3)")),
+        })
+        .collect()
+}
+
 impl LogFormat {
-    /// From the flags: `columns` as `t=NAME,x=NAME,u=NAME` (or `u_sm=NAME`), any subset;
-    /// `scale` as `t=F,x=F,u=F`, any subset. Absent keys keep the default.
-    pub fn from_flags(columns: Option<&str>, scale: Option<&str>) -> Result<Self> {
+    /// From the columns and scale arguments as pairs (signal, column name) and (signal,
+    /// factor), any subset each; absent signals keep the default.
+    pub fn from_pairs(columns: &[(String, String)], scales: &[(String, f64)]) -> Result<Self> {
         let mut f = Self::default();
-        if let Some(c) = columns {
-            let pairs = split_pairs(c, "--columns", "t=NAME,x=NAME,u=NAME (or u_sm=NAME)")?;
-            f.set_columns(&pairs, "--columns")?;
-        }
-        if let Some(s) = scale {
-            let pairs = split_pairs(s, "--scale", "t=FACTOR,x=FACTOR,u=FACTOR")?;
-            let mut parsed = Vec::new();
-            for (k, v) in pairs {
-                let x: f64 = v.trim().parse().map_err(|_| {
-                    Error::input(format!(
-                        "--scale {k}={v}: not a number (expected e.g. x=1e-3)"
-                    ))
-                })?;
-                parsed.push((k, x));
-            }
-            f.set_scales(&parsed, "--scale")?;
-        }
+        f.set_columns(columns, Origin::Arg(Arg::Columns))?;
+        f.set_scales(scales, Origin::Arg(Arg::Scale))?;
         Ok(f)
+    }
+
+    /// From the arguments' text: `columns` as `t=NAME,x=NAME,u=NAME` (or `u_sm=NAME`),
+    /// `scale` as `t=F,x=F,u=F` ([`parse_columns`], [`parse_scales`]), then
+    /// [`LogFormat::from_pairs`].
+    pub fn from_flags(columns: Option<&str>, scale: Option<&str>) -> Result<Self> {
+        let bad = |a: Arg, text: &str, why: String| {
+            Error::argument(crate::message![(a, text), format!(": {why}")])
+        };
+        let columns = match columns {
+            Some(c) => parse_columns(c).map_err(|why| bad(Arg::Columns, c, why))?,
+            None => Vec::new(),
+        };
+        let scales = match scale {
+            Some(s) => parse_scales(s).map_err(|why| bad(Arg::Scale, s, why))?,
+            None => Vec::new(),
+        };
+        Self::from_pairs(&columns, &scales)
     }
 
     /// From a TOML file's `[log]` table: `columns = { t = "time", x = "pos_mm", u = "u_V" }`
@@ -125,9 +164,9 @@ impl LogFormat {
             .map_err(|e| Error::input(format!("{origin}: {}", one_line(&e.to_string()))))?;
         let mut f = Self::default();
         let cols: Vec<(String, String)> = file.log.columns.into_iter().collect();
-        f.set_columns(&cols, &format!("{origin} [log] columns"))?;
+        f.set_columns(&cols, Origin::File(&format!("{origin} [log] columns")))?;
         let scales: Vec<(String, f64)> = file.log.scale.into_iter().collect();
-        f.set_scales(&scales, &format!("{origin} [log] scale"))?;
+        f.set_scales(&scales, Origin::File(&format!("{origin} [log] scale")))?;
         Ok(f)
     }
 
@@ -137,11 +176,11 @@ impl LogFormat {
         Self::from_toml(&text, &path.display().to_string())
     }
 
-    fn set_columns(&mut self, pairs: &[(String, String)], origin: &str) -> Result<()> {
+    fn set_columns(&mut self, pairs: &[(String, String)], origin: Origin<'_>) -> Result<()> {
         let mut control: Option<(ControlSignal, String)> = None;
         for (k, v) in pairs {
             if v.trim().is_empty() {
-                return Err(Error::input(format!("{origin}: {k}= has no column name")));
+                return Err(origin.bad(format!("{k}= has no column name")));
             }
             let name = v.trim().to_string();
             match k.as_str() {
@@ -154,17 +193,17 @@ impl LogFormat {
                         ControlSignal::USm
                     };
                     if let Some((prev, _)) = &control {
-                        return Err(Error::input(format!(
-                            "{origin}: both {}= and {k}= given; map one control column (u_sm, or u = u_sm + u_gr)",
+                        return Err(origin.bad(format!(
+                            "both {}= and {k}= given; map one control column (u_sm, or u = u_sm + u_gr)",
                             prev.key()
                         )));
                     }
                     control = Some((sig, name));
                 }
                 other => {
-                    return Err(Error::input(format!(
-                        "{origin}: unknown signal '{other}' (allowed: t, x, u, u_sm)"
-                    )))
+                    return Err(
+                        origin.bad(format!("unknown signal '{other}' (allowed: t, x, u, u_sm)"))
+                    )
                 }
             }
         }
@@ -174,11 +213,11 @@ impl LogFormat {
         Ok(())
     }
 
-    fn set_scales(&mut self, pairs: &[(String, f64)], origin: &str) -> Result<()> {
+    fn set_scales(&mut self, pairs: &[(String, f64)], origin: Origin<'_>) -> Result<()> {
         for (k, v) in pairs {
             if !v.is_finite() || *v == 0.0 {
-                return Err(Error::input(format!(
-                    "{origin}: {k} = {v} is out of range: allowed a finite, non-zero factor"
+                return Err(origin.bad(format!(
+                    "{k} = {v} is out of range: allowed a finite, non-zero factor"
                 )));
             }
             match k.as_str() {
@@ -186,9 +225,7 @@ impl LogFormat {
                 "x" => self.x_scale = *v,
                 "u" | "u_sm" => self.u_scale = *v,
                 other => {
-                    return Err(Error::input(format!(
-                        "{origin}: unknown signal '{other}' (allowed: t, x, u)"
-                    )))
+                    return Err(origin.bad(format!("unknown signal '{other}' (allowed: t, x, u)")))
                 }
             }
         }
@@ -200,17 +237,15 @@ fn one_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
-fn split_pairs(s: &str, flag: &str, expected: &str) -> Result<Vec<(String, String)>> {
+fn split_pairs(s: &str, expected: &str) -> std::result::Result<Vec<(String, String)>, String> {
     let mut out = Vec::new();
     for part in s.split(',') {
         let Some((k, v)) = part.split_once('=') else {
-            return Err(Error::input(format!(
-                "{flag} {s}: '{part}' is not KEY=VALUE (expected {expected})"
-            )));
+            return Err(format!("'{part}' is not KEY=VALUE (expected {expected})"));
         };
         let k = k.trim();
         if out.iter().any(|(q, _): &(String, String)| q == k) {
-            return Err(Error::input(format!("{flag} {s}: {k} given twice")));
+            return Err(format!("{k} given twice"));
         }
         out.push((k.to_string(), v.to_string()));
     }
@@ -283,14 +318,13 @@ impl Log {
         let names: Vec<&str> = header.iter().collect();
         let find = |name: &str, key: &str| -> Result<usize> {
             names.iter().position(|h| *h == name).ok_or_else(|| {
-                bad(
-                    1,
-                    Some(name),
+                Error::argument(crate::message![
                     format!(
-                        "no such column for {key} (the header has: {}); map it with --columns {key}=NAME",
+                        "{origin} line 1 column {name}: no such column for {key} (the header has: {}); map it with ",
                         names.join(", ")
                     ),
-                )
+                    (Arg::Columns, format!("{key}=NAME")),
+                ])
             })
         };
         let (signal, ucol) = &format.control;

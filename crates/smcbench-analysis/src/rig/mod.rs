@@ -12,5 +12,5 @@ pub use identify::{
     identify, identify_with_progress, Estimate, Feedforward, Fit, Identification, IdentifyOptions,
     Refusal, Written,
 };
-pub use log::{ControlSignal, Log, LogFormat};
+pub use log::{parse_columns, parse_scales, ControlSignal, Log, LogFormat};
 pub use replay::{replay, Replay, ReplaySummary, ReplayedLog};

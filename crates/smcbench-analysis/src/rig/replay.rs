@@ -445,7 +445,9 @@ mod tests {
         mm.x.iter_mut().for_each(|x| *x *= 1e3);
         let r = replay(vec![mm], &s, &[]).unwrap();
         assert_eq!(kinds(&r), vec![vec![WarningKind::PositionScale]]);
-        assert!(r.logs[0].summary.warnings[0].message.contains("x=1e-3"));
+        assert!(r.logs[0].summary.warnings[0]
+            .message
+            .contains("a factor of 1e-3 for mm"));
         // swapped: the control (u = u_sm + u_gr, in V) read as the position, the position
         // in mm read as the control
         let mut swapped = log.clone();

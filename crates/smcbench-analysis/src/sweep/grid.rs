@@ -12,6 +12,7 @@ use smcbench_sim::scenario::parse_override;
 use smcbench_sim::{Scenario, ScenarioError, ValidScenario, METRICS};
 
 use super::rows::{admissible_for, check_row, CellFacts};
+use crate::arg::Arg;
 use crate::contender::{Contender, CustomController};
 use crate::error::{Error, Result};
 
@@ -49,6 +50,22 @@ impl Param {
         // parse_override speaks of `--set`: say `--param` and the spec instead
         let reword = |e: ScenarioError| match e {
             ScenarioError::Override { message, .. } => err(message),
+            // a value refused as it is read (an underflow): from this spec, not a `--set`
+            ScenarioError::Invalid {
+                line,
+                key,
+                value,
+                allowed,
+                related,
+                ..
+            } => ScenarioError::Invalid {
+                origin: format!("--param {spec}"),
+                line,
+                key,
+                value,
+                allowed,
+                related,
+            },
             other => other,
         };
         let (key, rhs) = spec
@@ -263,30 +280,42 @@ impl SweepDef {
     /// Checks the grid (see [`SweepDef::new`]).
     pub fn check(&self) -> Result<()> {
         if self.params.is_empty() {
-            return Err(Error::input("--param: give at least one swept key"));
+            return Err(Error::argument(crate::message![
+                Arg::Param,
+                ": give at least one swept key"
+            ]));
         }
         for (i, p) in self.params.iter().enumerate() {
             if p.key == "seed" {
-                return Err(Error::input(format!("--param {}: the seed is not a grid key; use --seeds N (seeds seed, seed+1, ...) and --seed", p.spec)));
+                return Err(Error::argument(crate::message![
+                    (Arg::Param, &p.spec),
+                    ": the seed is not a grid key; use ",
+                    (Arg::Seeds, "N"),
+                    " (seeds seed, seed+1, ...) and ",
+                    Arg::Seed
+                ]));
             }
             if !self.scenario.has_key(&p.path()) {
-                return Err(Error::input(format!(
-                    "--param {}: `{}` is not a scenario key (see `smcbench config`)",
-                    p.spec, p.key
-                )));
+                return Err(Error::argument(crate::message![
+                    (Arg::Param, &p.spec),
+                    format!(
+                        ": `{}` is not a scenario key (the keys are those of the default scenario)",
+                        p.key
+                    ),
+                ]));
             }
             if self.params[..i].iter().any(|q| q.key == p.key) {
-                return Err(Error::input(format!(
-                    "--param {}: `{}` is swept twice; give its values in one --param",
-                    p.spec, p.key
-                )));
+                return Err(Error::argument(crate::message![
+                    (Arg::Param, &p.spec),
+                    format!(": `{}` is swept twice; give its values in one ", p.key),
+                    Arg::Param,
+                ]));
             }
             if p.values.is_empty() || p.values.len() > MAX_VALUES {
-                return Err(Error::input(format!(
-                    "--param {}: {} values, allowed 1 ..= {MAX_VALUES}",
-                    p.spec,
-                    p.values.len()
-                )));
+                return Err(Error::argument(crate::message![
+                    (Arg::Param, &p.spec),
+                    format!(": {} values, allowed 1 ..= {MAX_VALUES}", p.values.len()),
+                ]));
             }
         }
         if self.seeds == 0 || self.seeds > MAX_SEEDS {
@@ -300,7 +329,7 @@ impl SweepDef {
             Some(n) if n <= MAX_ITEMS => {}
             n => {
                 return Err(Error::input(format!(
-                    "the grid has {} runs (cells x --seeds): allowed at most 2^28 = {MAX_ITEMS} \
+                    "the grid has {} runs (cells x seeds): allowed at most 2^28 = {MAX_ITEMS} \
                      (one bit per run is kept in memory); split it into several sweeps",
                     n.map(|n| n.to_string())
                         .unwrap_or_else(|| "more than 2^64".into())
@@ -336,12 +365,10 @@ impl SweepDef {
             let v = &p.values[i];
             if let toml::Value::Float(f) = v {
                 if !f.is_finite() {
-                    return Err(Error::input(format!(
-                        "--param {}: {} = {} is not a finite number",
-                        p.spec,
-                        p.key,
-                        p.text(i)
-                    )));
+                    return Err(Error::argument(crate::message![
+                        (Arg::Param, &p.spec),
+                        format!(": {} = {} is not a finite number", p.key, p.text(i)),
+                    ]));
                 }
             }
             match self
@@ -351,20 +378,16 @@ impl SweepDef {
                 Ok(_) | Err(ScenarioError::Invalid { .. }) => {}
                 Err(ScenarioError::Parse { message, .. })
                 | Err(ScenarioError::Override { message, .. }) => {
-                    return Err(Error::input(format!(
-                        "--param {}: {} = {} is refused: {message}",
-                        p.spec,
-                        p.key,
-                        p.text(i)
-                    )))
+                    return Err(Error::argument(crate::message![
+                        (Arg::Param, &p.spec),
+                        format!(": {} = {} is refused: {message}", p.key, p.text(i)),
+                    ]))
                 }
                 Err(e) => {
-                    return Err(Error::input(format!(
-                        "--param {}: {} = {} is refused: {e}",
-                        p.spec,
-                        p.key,
-                        p.text(i)
-                    )))
+                    return Err(Error::argument(crate::message![
+                        (Arg::Param, &p.spec),
+                        format!(": {} = {} is refused: {e}", p.key, p.text(i)),
+                    ]))
                 }
             }
         }
@@ -507,6 +530,18 @@ mod tests {
             seeds,
         )
         .unwrap()
+    }
+
+    #[test]
+    fn a_value_refused_as_it_is_read_is_located_at_its_param_spec() {
+        let spec = "controller.beta1=1e-400,0.5";
+        match Param::parse(spec) {
+            Err(ScenarioError::Invalid { origin, key, .. }) => {
+                assert_eq!(origin, format!("--param {spec}"));
+                assert_eq!(key, "controller.beta1");
+            }
+            other => panic!("{other:?}"),
+        }
     }
 
     #[test]

@@ -27,6 +27,7 @@ use smcbench_sim::METRICS;
 
 use super::grid::{shard_items, Row, SweepDef};
 use super::rows::{check_row, is_diverged, parse_row, rule, Bad, FactsCache};
+use crate::arg::Arg;
 use crate::contender::CustomController;
 use crate::error::{Error, Result};
 use crate::output::{write_atomic, AtomicFile, OutputDir};
@@ -45,9 +46,10 @@ impl Shard {
     /// Shard `index` of `count`.
     pub fn new(index: u64, count: u64) -> Result<Self> {
         if index == 0 || count == 0 || index > count {
-            return Err(Error::input(format!(
-                "--shard {index}/{count}: expected I/N with 1 <= I <= N"
-            )));
+            return Err(Error::argument(crate::message![
+                (Arg::Shard, format!("{index}/{count}")),
+                ": expected I/N with 1 <= I <= N",
+            ]));
         }
         Ok(Self { index, count })
     }
@@ -79,7 +81,12 @@ impl TryFrom<(u64, u64)> for Shard {
 impl FromStr for Shard {
     type Err = Error;
     fn from_str(s: &str) -> Result<Self> {
-        let bad = || Error::input(format!("--shard {s}: expected I/N with 1 <= I <= N"));
+        let bad = || {
+            Error::argument(crate::message![
+                (Arg::Shard, s),
+                ": expected I/N with 1 <= I <= N"
+            ])
+        };
         let (i, n) = s.split_once('/').ok_or_else(bad)?;
         let (i, n): (u64, u64) = (
             i.trim().parse().map_err(|_| bad())?,
@@ -305,10 +312,13 @@ fn read_rows(
         .map(String::from)
         .collect();
     if got != m.columns {
-        return Err(Error::input(format!(
-            "{}: its columns do not match this sweep's; use another --out",
-            path.display()
-        )));
+        return Err(Error::argument(crate::message![
+            format!(
+                "{}: its columns do not match this sweep's; use another ",
+                path.display()
+            ),
+            Arg::Out,
+        ]));
     }
     let cols = Columns::of(&got);
     let mut facts = FactsCache::default();
@@ -441,16 +451,21 @@ pub fn sweep_output<P: AsRef<Path>>(
 pub fn claim_sweep_dir(dir: &Path, resume: bool, command: &str) -> Result<()> {
     let rpath = dir.join("results.csv");
     if std::fs::symlink_metadata(&rpath).is_ok() && !resume {
-        return Err(Error::input(if command == "sweep" {
-            format!(
-                "{} exists: pass --resume to finish that sweep, or choose another --out",
-                rpath.display()
-            )
+        return Err(Error::argument(if command == "sweep" {
+            crate::message![
+                format!("{} exists: pass ", rpath.display()),
+                Arg::Resume,
+                " to finish that sweep, or choose another ",
+                Arg::Out,
+            ]
         } else {
-            format!(
-                "{} exists: {command} never replaces a sweep; choose another --out",
-                rpath.display()
-            )
+            crate::message![
+                format!(
+                    "{} exists: {command} never replaces a sweep; choose another ",
+                    rpath.display()
+                ),
+                Arg::Out,
+            ]
         }));
     }
     Ok(())
@@ -472,12 +487,16 @@ pub fn run_sweep_in(
     let rpath = dir.join("results.csv");
     claim_sweep_dir(dir, opts.resume, "sweep")?;
     if opts.resume && !mpath.exists() && rpath.exists() {
-        return Err(Error::input(format!(
-            "--resume: {} is missing, so the rows in {} cannot be checked against this sweep; \
-             choose another --out",
-            mpath.display(),
-            rpath.display()
-        )));
+        return Err(Error::argument(crate::message![
+            Arg::Resume,
+            format!(
+                ": {} is missing, so the rows in {} cannot be checked against this sweep; \
+                 choose another ",
+                mpath.display(),
+                rpath.display()
+            ),
+            Arg::Out,
+        ]));
     }
     if opts.resume && mpath.exists() {
         let old: serde_json::Value =
@@ -485,11 +504,14 @@ pub fn run_sweep_in(
                 .map_err(|e| Error::input(format!("{}: {e}", mpath.display())))?;
         let new = serde_json::to_value(&manifest).map_err(|e| Error::Failed(e.to_string()))?;
         if old != new {
-            return Err(Error::input(format!(
-                "--resume: {} describes another sweep ({})",
-                mpath.display(),
-                manifest_differences(&old, &new)
-            )));
+            return Err(Error::argument(crate::message![
+                Arg::Resume,
+                format!(
+                    ": {} describes another sweep ({})",
+                    mpath.display(),
+                    manifest_differences(&old, &new)
+                ),
+            ]));
         }
         out.keep("manifest.json");
     } else {
@@ -683,7 +705,7 @@ pub fn finalize(dir: &Path, m: &Manifest) -> Result<Vec<CellAgg>> {
     let missing = m.item_ids().filter(|&id| !seen.get(id)).count();
     if missing > 0 {
         return Err(Error::Failed(format!(
-            "{}: {missing} of {} runs are missing; run again with --resume",
+            "{}: {missing} of {} runs are missing; resume the sweep to run them",
             rpath.display(),
             m.items
         )));

@@ -2,6 +2,7 @@
 //! example rig logs. The 8-seed identification study runs as an example, in CI:
 //! `cargo run --release -p smcbench-analysis --example identify_study`.
 
+use smcbench_analysis::rig::identify::{Held, Parameter::*};
 use smcbench_analysis::rig::{identify, IdentifyOptions, Log, LogFormat};
 use smcbench_sim::{ControllerKind, Scenario};
 
@@ -17,8 +18,8 @@ fn identify_gain_and_gravity_residual_from_one_log() {
     start.plant.gain = 3.28;
     start.plant.gravity = 5.27 - 0.2;
     let mut o = IdentifyOptions::new(0.538);
-    o.fixed = ["lag", "coulomb", "viscous", "cogging"]
-        .map(String::from)
+    o.fixed = [Lag, Coulomb, Viscous, Cogging]
+        .map(Held::Parameter)
         .to_vec();
     let id = identify(&[log], &start, &o).unwrap();
     let k = &id.parameters[0];
@@ -103,8 +104,8 @@ fn rig_log(file: &str) -> Log {
 /// The gain and the gravity residual free, the rest held: a quick fit.
 fn quick(mass: f64) -> IdentifyOptions {
     let mut o = IdentifyOptions::new(mass);
-    o.fixed = ["lag", "coulomb", "viscous", "cogging"]
-        .map(String::from)
+    o.fixed = [Lag, Coulomb, Viscous, Cogging]
+        .map(Held::Parameter)
         .to_vec();
     o
 }
@@ -181,24 +182,30 @@ fn a_fit_the_residuals_do_not_depend_on_determines_nothing() {
 
 /// Issue 22 class 5: `--window` had no lower bound (1 ms windows ran past 150 s with no
 /// progress). A window needs 50 samples, the logs at most MAX_WINDOWS windows; both are
-/// refused before any fitting, naming the flag, the value and the bound in seconds.
+/// refused before any fitting, naming the argument (in pieces each skin spells: `--window`,
+/// Python's `window`), the value and the bound in seconds.
 #[test]
 fn tiny_or_too_many_windows_are_refused_before_fitting() {
+    use smcbench_analysis::arg::Arg;
     use smcbench_analysis::rig::identify::{MAX_WINDOWS, MIN_WINDOW_SAMPLES};
+    let names_the_window_twice = |e: &smcbench_analysis::Error| match e {
+        smcbench_analysis::Error::Argument(m) => m.args().eq([Arg::Window, Arg::Window]),
+        _ => false,
+    };
     let log = rig_log("rig-tsm.csv");
     let s = Scenario::paper_default();
     for w in [1e-3, 1e-4, 4.9e-3] {
         let mut o = IdentifyOptions::new(0.538);
         o.window = w;
         let t = std::time::Instant::now();
-        let e = identify(std::slice::from_ref(&log), &s, &o)
-            .unwrap_err()
-            .to_string();
+        let err = identify(std::slice::from_ref(&log), &s, &o).unwrap_err();
         assert!(t.elapsed().as_secs_f64() < 1.0);
-        assert!(e.starts_with(&format!("--window {w} s")), "{e}");
+        assert!(names_the_window_twice(&err), "{err:?}");
+        let e = err.to_string();
+        assert!(e.starts_with(&format!("window = {w} s")), "{e}");
         assert!(
             e.contains(&format!("at least {MIN_WINDOW_SAMPLES} samples"))
-                && e.contains("--window >= 0.005 s at this rate"),
+                && e.contains("(window >= 0.005 s at this rate)"),
             "{e}"
         );
     }
@@ -206,9 +213,12 @@ fn tiny_or_too_many_windows_are_refused_before_fitting() {
     let logs = vec![log; 10];
     let mut o = IdentifyOptions::new(0.538);
     o.window = 0.005;
-    let e = identify(&logs, &s, &o).unwrap_err().to_string();
+    let err = identify(&logs, &s, &o).unwrap_err();
+    assert!(names_the_window_twice(&err), "{err:?}");
+    let e = err.to_string();
     assert!(
-        e.contains(&format!("more than {MAX_WINDOWS} windows")) && e.contains("--window >= 0.1 s"),
+        e.contains(&format!("more than {MAX_WINDOWS} windows"))
+            && e.contains("use window >= 0.1 s"),
         "{e}"
     );
     // progress: one report per optimizer stage, the last one at the total
@@ -338,7 +348,7 @@ fn a_measurement_delay_is_found_by_the_search() {
     assert_eq!((held.delay, held.residual_rms), (2, id.residual_rms));
     assert!(held.delay_search.is_empty());
     // holding and searching at once is refused
-    o.fixed.push("delay".into());
+    o.fixed.push(Held::Delay);
     let e = identify(&[log], &start, &o).unwrap_err().to_string();
     assert!(e.contains("hold the delay or search it, not both"), "{e}");
 }

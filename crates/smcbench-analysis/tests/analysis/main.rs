@@ -9,4 +9,5 @@ mod synthetic;
 mod abort;
 mod batched;
 mod identify;
+mod no_flags;
 mod sweep_rows;

@@ -271,9 +271,9 @@ pub fn drive(bar: &ProgressBar) -> impl Fn(smcbench_analysis::Progress) + Sync +
 pub fn log_format(args: &crate::cli::LogArgs) -> Result<smcbench_analysis::rig::LogFormat> {
     Ok(match &args.log_format {
         Some(p) => smcbench_analysis::rig::LogFormat::load(p)?,
-        None => smcbench_analysis::rig::LogFormat::from_flags(
-            args.columns.as_deref(),
-            args.scale.as_deref(),
+        None => smcbench_analysis::rig::LogFormat::from_pairs(
+            args.columns.as_ref().map_or(&[][..], |c| &c.0),
+            args.scale.as_ref().map_or(&[][..], |s| &s.0),
         )?,
     })
 }

@@ -1,9 +1,7 @@
 //! `smcbench sweep` and `smcbench merge`: grids over scenario keys × seeds at scale, through
 //! the library's [`run_sweep_in`] and [`merge_into`]; the heat maps come from `smcbench-report`.
 
-use smcbench_analysis::sweep::{
-    merge_into, run_sweep_in, sweep_output, Param, SweepDef, SweepOptions,
-};
+use smcbench_analysis::sweep::{merge_into, run_sweep_in, sweep_output, SweepDef, SweepOptions};
 
 use crate::cli::{MergeArgs, SweepArgs};
 use crate::error::{CliError, Result};
@@ -27,9 +25,6 @@ pub fn run(a: SweepArgs) -> Result<()> {
         }
     } else {
         a.params
-            .iter()
-            .map(|p| Param::parse(p))
-            .collect::<std::result::Result<Vec<_>, _>>()?
     };
     let seeds = a.seeds.or(recorded.map(|d| d.seeds)).unwrap_or(1);
     let def = SweepDef::new(&inv.scenario, params, seeds)?;

@@ -54,7 +54,7 @@ fn bad_param_values_are_refused_before_running() {
         ("controller.kind=tsm,pid", &["controller.kind", "pid"]),
         ("controller.beta1=0:1", &["controller.beta1", "0:1"]),
         ("controller.beta1=", &["controller.beta1", "no value"]),
-        ("=", &["--param =", "key is empty"]),
+        ("=", &["'=' for '--param <KEY=SPEC>'", "key is empty"]),
         ("controller.beta1=1e400,0.5", &["controller.beta1", "1e400"]),
         ("plant=1", &["plant", "1"]),
         ("sensor.delay=1.5,2", &["sensor.delay", "1.5"]),

@@ -228,13 +228,13 @@ fn every_malformed_log_is_a_one_line_exit_2() {
             "ok.csv",
             format!("{h}0,1,0\n1e-4,1,0\n"),
             &["--columns", "t"],
-            &["--columns t", "not KEY=VALUE"],
+            &["'t' for '--columns <MAP>'", "'t' is not KEY=VALUE"],
         ),
         (
             "ok2.csv",
             format!("{h}0,1,0\n1e-4,1,0\n"),
             &["--scale", "x=abc"],
-            &["--scale x=abc", "not a number"],
+            &["'x=abc' for '--scale <MAP>'", "x=abc: not a number"],
         ),
         (
             "ok3.csv",
@@ -415,10 +415,7 @@ fn identify_reports_and_retunes_the_cancelling_feedforward() {
         "residual left: {}",
         k2 * u_gr2 - g2
     );
-    assert!(
-        text.contains("retuned by --retune-feedforward from 1.610 V"),
-        "{text}"
-    );
+    assert!(text.contains("retuned, as asked, from 1.610 V"), "{text}");
     // the benchmark on the rig as identified: the kept residual leaves ES-SOSMC resting
     // outside the band (finding 1 fails); cancelled, every finding holds
     let holds = |dir: &str| {
@@ -539,7 +536,10 @@ fn bad_identify_input_is_a_one_line_exit_2() {
                 "x",
             ],
         ),
-        &["--fix mass: not a parameter"],
+        &[
+            "'mass' for '--fix <NAME>'",
+            "not a parameter (allowed: gain, lag",
+        ],
     );
 }
 
@@ -606,7 +606,7 @@ fn undetermined_fits_exit_3_and_misfit_logs_are_warned_about() {
     assert!(o.status.success(), "{}", stderr(&o));
     let toml = std::fs::read_to_string(d.join("id/identified.toml")).unwrap();
     assert!(
-        toml.contains("# WARNING: not determined by the data (written with --allow-undetermined): gain, gravity_residual"),
+        toml.contains("# WARNING: not determined by the data (written anyway, as asked): gain, gravity_residual"),
         "{toml}"
     );
     // a window of 1 ms is 10 samples

@@ -9,6 +9,7 @@ use std::path::Path;
 use crate::common::*;
 use smcbench_analysis::compare::{compare, CompareOptions, CompareSummary};
 use smcbench_analysis::invocation::{Artifact, Invocation};
+use smcbench_analysis::rig::identify::{Held, Parameter::*};
 use smcbench_analysis::rig::{identify, IdentifyOptions, Log, LogFormat};
 use smcbench_analysis::sweep::{run_sweep, Param, SweepDef, SweepOptions};
 use smcbench_analysis::{Contender, CustomController};
@@ -156,7 +157,7 @@ fn round_trip(a: Artifact, dir: &Path) {
                 })
                 .collect();
             let opts = IdentifyOptions {
-                fixed: vec!["coulomb".into(), "viscous".into(), "cogging".into()],
+                fixed: [Coulomb, Viscous, Cogging].map(Held::Parameter).to_vec(),
                 ..IdentifyOptions::new(0.538)
             };
             let id = identify(&logs, &Scenario::paper_default(), &opts).unwrap();
