@@ -39,9 +39,11 @@ pub mod scenario;
 pub mod sections;
 pub mod sensor;
 pub mod summary;
+pub mod trace;
 
 pub use controllers::{ControllerKind, LoopParts};
 pub use engine::{integrator_accuracy, DynController, Engine, Observer, RunSummary, Sample};
 pub use metrics::Metrics;
 pub use scenario::{Provenance, Related, Scenario, ScenarioError, ValidScenario, DEFAULT_SCENARIO};
 pub use summary::{steady_start, Exists, Facts, MetricDef, Undefined, METRICS};
+pub use trace::{trace_values, TraceColumn, TRACE_COLUMNS, TRACE_TAIL};

@@ -23,7 +23,8 @@ use smcbench_analysis::{Contender, CustomController, Progress};
 use smcbench_core::Surface;
 use smcbench_core::{AnyController, Branch, ControlLoop, Controller as CoreController, Step};
 use smcbench_sim::{
-    ControllerKind, Engine, Observer, Provenance, Sample, Scenario, ScenarioError, ValidScenario,
+    trace_values, ControllerKind, Engine, Observer, Provenance, Sample, Scenario, ScenarioError,
+    ValidScenario, TRACE_COLUMNS, TRACE_TAIL,
 };
 
 mod conv;
@@ -647,7 +648,7 @@ impl Failure {
 #[derive(Default)]
 struct Columns {
     keep: bool,
-    cols: [Vec<f64>; 11],
+    cols: [Vec<f64>; TRACE_COLUMNS.len()],
     branch: Vec<&'static str>,
     updated: Vec<bool>,
     failed: Option<Arc<AtomicBool>>,
@@ -656,10 +657,6 @@ struct Columns {
     signal: Option<PyErr>,
 }
 
-const TRACE_COLUMNS: [&str; 11] = [
-    "t", "x", "xdot", "force", "x_meas", "w", "sigma", "sigma_m", "u_sm", "u", "energy",
-];
-
 /// Samples between two checks for Ctrl-C (about 6 ms of compute for the built-in laws).
 const WATCH_EVERY: u64 = 1 << 16;
 
@@ -667,10 +664,7 @@ impl Observer for Columns {
     #[inline(always)]
     fn sample(&mut self, s: &Sample) {
         if self.keep {
-            let v = [
-                s.t, s.x, s.xdot, s.force, s.x_meas, s.w, s.sigma, s.sigma_m, s.u_sm, s.u, s.energy,
-            ];
-            for (c, x) in self.cols.iter_mut().zip(v) {
+            for (c, x) in self.cols.iter_mut().zip(trace_values(s)) {
                 c.push(x);
             }
             self.branch.push(s.branch.name());
@@ -763,12 +757,13 @@ fn run<'py>(
     let json = to_py(py, &summary)?;
     let trace = if trace {
         let d = PyDict::new(py);
-        for (name, col) in TRACE_COLUMNS.iter().zip(&obs.cols) {
-            d.set_item(name, f64_array(py, col)?)?;
+        for (c, col) in TRACE_COLUMNS.iter().zip(&obs.cols) {
+            d.set_item(c.name, f64_array(py, col)?)?;
         }
-        d.set_item("branch", str_array(py, &obs.branch)?)?;
-        d.set_item("sigma_m_updated", bool_array(py, &obs.updated)?)?;
-        d.set_item("seed", u64_array(py, &vec![seed; obs.updated.len()])?)?;
+        let [branch, updated, seeds] = TRACE_TAIL;
+        d.set_item(branch, str_array(py, &obs.branch)?)?;
+        d.set_item(updated, bool_array(py, &obs.updated)?)?;
+        d.set_item(seeds, u64_array(py, &vec![seed; obs.updated.len()])?)?;
         Some(d)
     } else {
         None
@@ -1183,7 +1178,8 @@ fn metric_info() -> Vec<(&'static str, &'static str, &'static str)> {
 #[pymodule]
 fn _smcbench(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
-    m.add("TRACE_COLUMNS", TRACE_COLUMNS.to_vec())?;
+    let trace_columns: Vec<&str> = TRACE_COLUMNS.iter().map(|c| c.name).collect();
+    m.add("TRACE_COLUMNS", trace_columns)?;
     m.add_class::<PyScenario>()?;
     m.add("ScenarioError", m.py().get_type::<PyScenarioError>())?;
     m.add_class::<PyCtl>()?;

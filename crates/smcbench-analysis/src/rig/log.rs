@@ -20,6 +20,8 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use smcbench_sim::TRACE_COLUMNS;
+
 use crate::arg::Arg;
 use crate::error::{Error, Result};
 
@@ -64,13 +66,20 @@ pub struct LogFormat {
     pub u_scale: f64,
 }
 
+/// The trace columns a log in trace.csv's own format is read by: time, measured position,
+/// sliding-mode control (indices into [`TRACE_COLUMNS`], checked by a test).
+const TIME: usize = 0;
+const MEASURED: usize = 4;
+const CONTROL: usize = 8;
+
 impl Default for LogFormat {
     /// The columns of `trace.csv`: `t`, `x_meas`, `u_sm`, all in SI units.
     fn default() -> Self {
+        let name = |i: usize| TRACE_COLUMNS[i].name.to_string();
         Self {
-            t: "t".into(),
-            x: "x_meas".into(),
-            control: (ControlSignal::USm, "u_sm".into()),
+            t: name(TIME),
+            x: name(MEASURED),
+            control: (ControlSignal::USm, name(CONTROL)),
             t_scale: 1.0,
             x_scale: 1.0,
             u_scale: 1.0,
@@ -567,6 +576,19 @@ mod tests {
 
     fn read(text: &str, f: &LogFormat) -> Result<Log> {
         Log::from_csv(text.as_bytes(), "log.csv", f)
+    }
+
+    #[test]
+    fn the_default_format_reads_trace_csv_by_the_registrys_columns() {
+        let f = LogFormat::default();
+        assert_eq!(
+            (f.t.as_str(), f.x.as_str(), f.control.1.as_str()),
+            ("t", "x_meas", "u_sm")
+        );
+        assert_eq!(
+            (TRACE_COLUMNS[CONTROL].unit, TRACE_COLUMNS[MEASURED].unit),
+            ("V", "m")
+        );
     }
 
     #[test]
