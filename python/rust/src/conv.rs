@@ -204,7 +204,7 @@ pub fn shard_of(v: &Bound<'_, PyAny>) -> PyResult<Shard> {
         let (i, n) = s.split_once('/').ok_or_else(bad)?;
         let i: u64 = i.trim().parse().map_err(|_| bad())?;
         let n: u64 = n.trim().parse().map_err(|_| bad())?;
-        return Shard::new(i, n).map_err(crate::analysis_err);
+        return Shard::new(i, n).map_err(crate::errors::analysis_err);
     }
     let items = seq_of(v, "shard")?;
     if items.len() != 2 {
@@ -215,7 +215,7 @@ pub fn shard_of(v: &Bound<'_, PyAny>) -> PyResult<Shard> {
     }
     let i = count_of(&items[0], "shard index I", 1, u64::MAX)?;
     let n = count_of(&items[1], "shard count N", 1, u64::MAX)?;
-    Shard::new(i, n).map_err(crate::analysis_err)
+    Shard::new(i, n).map_err(crate::errors::analysis_err)
 }
 
 // ---------------------------------------------------------------------------------------
@@ -326,7 +326,7 @@ pub fn json_of(v: &Bound<'_, PyAny>, origin: &str) -> PyResult<serde_json::Value
                     || PyValueError::new_err(format!("{origin}: {name} = {x}: not a JSON number")),
                 )?))
             }
-            Some(Scalar::Float(x)) => Err(crate::scenario_err(
+            Some(Scalar::Float(x)) => Err(crate::errors::scenario_err(
                 ScenarioError::invalid(name, smcbench_analysis::fmt::compact(x), "a finite number")
                     .located(origin, None),
             )),
@@ -356,7 +356,7 @@ pub fn json_of(v: &Bound<'_, PyAny>, origin: &str) -> PyResult<serde_json::Value
 // sweep parameters
 
 fn param_err(e: ScenarioError) -> PyErr {
-    crate::scenario_err(e)
+    crate::errors::scenario_err(e)
 }
 
 /// One swept key from its Python values: a tuple `(start, stop, n)` is the range

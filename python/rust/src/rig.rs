@@ -18,7 +18,11 @@ use smcbench_analysis::rig::{
 use smcbench_analysis::Progress;
 use smcbench_sim::ControllerKind;
 
-use crate::{analysis_err, conv, f64_array, interruptible, to_py, Cancelled, PyScenario};
+use crate::arrays::{f64_array, to_py};
+use crate::cancel::{interruptible, Cancelled};
+use crate::conv;
+use crate::errors::analysis_err;
+use crate::scenario::PyScenario;
 
 /// The log format of the keyword arguments: `columns` and `scale` as (signal, column name)
 /// and (signal, factor) pairs (the Python wrapper's items of its mappings), or a `[log]` TOML
@@ -149,7 +153,7 @@ pub fn replay<'py>(
                     ControllerKind::parse(&n).map(Some).ok_or_else(|| {
                         PyValueError::new_err(format!(
                             "controllers: no controller {n:?}: allowed {}",
-                            crate::controller_names()
+                            crate::contender::controller_names()
                         ))
                     })
                 })
