@@ -6,7 +6,7 @@
 use std::borrow::Cow;
 
 use crate::escape::visible;
-use crate::text::pen_positions;
+use crate::glyph::pen_positions;
 
 /// A rectangle in pixels: x0 ≤ x < x1, y0 ≤ y < y1.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -23,7 +23,7 @@
 
 /// The methods of a `DrawingBackend` wrapper `Self(B)` that pass straight through to the
 /// wrapped backend: every method but the two about text (`draw_text`,
-/// `estimate_text_size`), which [`text::GlyphText`] and [`escape::VisibleText`] change.
+/// `estimate_text_size`), which [`glyph::GlyphText`] and [`escape::VisibleText`] change.
 macro_rules! delegate_backend {
     () => {
         fn get_size(&self) -> (u32, u32) {
@@ -95,11 +95,11 @@ macro_rules! delegate_backend {
 
 pub mod escape;
 pub mod figures;
+pub mod glyph;
 pub mod html;
 pub mod layout;
 pub mod plot;
 pub mod rig;
-pub mod text;
 
 use std::path::Path;
 
@@ -833,7 +833,7 @@ mod tests {
             assert!(svg.contains("β₁"), "{name}");
             assert!(!svg.contains("beta1") && !svg.contains("J_hat"), "{name}");
             for c in svg.chars().filter(|c| !c.is_ascii()) {
-                assert!(crate::text::has_glyph(c), "{name}: no glyph for {c:?}");
+                assert!(crate::glyph::has_glyph(c), "{name}: no glyph for {c:?}");
             }
         }
     }

@@ -16,7 +16,9 @@ use plotters_backend::{
     BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingBackend, DrawingErrorKind,
 };
 
-use crate::plot::FONT;
+/// The embedded font (DejaVu Sans, `assets/DejaVuSans.ttf`, Bitstream Vera licence): the
+/// glyphs of the PNG figures, and the font the plot module registers as "sans-serif".
+pub(crate) const FONT: &[u8] = include_bytes!("../../../assets/DejaVuSans.ttf");
 
 fn font() -> &'static FontRef<'static> {
     static F: OnceLock<FontRef<'static>> = OnceLock::new();
