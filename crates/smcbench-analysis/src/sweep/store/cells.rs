@@ -1,0 +1,172 @@
+//! `cells.csv`: per-cell counts (runs, errors, settled and, as its last column, diverged) and
+//! the mean, std and 95 % CI of every metric over the cell's completed runs (a diverged run
+//! is left out; only `diverged_at` is averaged over the diverged ones), written atomically
+//! at the end. A cell without a completed run has empty means.
+
+use std::path::Path;
+
+use smcbench_sim::METRICS;
+
+use super::results::{check_item, csv_line, read_rows, Bits};
+use crate::error::{Error, Result};
+use crate::output::write_atomic;
+use crate::stats::Moments;
+use crate::sweep::grid::Row;
+use crate::sweep::rows::{is_diverged, rule};
+use crate::sweep::Manifest;
+
+/// One cell aggregated over its seeds (in seed order).
+#[derive(Clone, Debug)]
+pub struct CellAgg {
+    /// Cell index.
+    pub cell: u64,
+    /// The cell's controller.
+    pub controller: String,
+    /// The cell's (β₁, β₂) is admissible.
+    pub admissible: bool,
+    /// Runs that could not run.
+    pub errors: u64,
+    /// Runs in the cell.
+    pub runs: u64,
+    /// Runs that diverged (their state went non-finite): they are left out of the means.
+    pub diverged: u64,
+    /// Runs that settled (have a settling time).
+    pub settled: u64,
+    /// Per metric (registry order): the moments over the completed runs (neither failed nor
+    /// diverged) where it is defined; `diverged_at`'s over the diverged runs. A cell without
+    /// a completed run has no moments (its means are empty, its map cells grey).
+    pub moments: Vec<Moments>,
+}
+
+impl CellAgg {
+    /// An empty cell.
+    pub fn new(cell: u64, controller: impl Into<String>, admissible: bool) -> Self {
+        Self {
+            cell,
+            controller: controller.into(),
+            admissible,
+            errors: 0,
+            runs: 0,
+            diverged: 0,
+            settled: 0,
+            moments: vec![Moments::default(); METRICS.len()],
+        }
+    }
+
+    /// Adds one run's row: a failed run counts in `errors`, a diverged one in `diverged`
+    /// (only its `diverged_at` enters the moments: numbers of a truncated run are not
+    /// averaged with completed ones), a completed one in every metric it defines.
+    pub fn add(&mut self, row: &Row) {
+        self.runs += 1;
+        if !row.error.is_empty() {
+            self.errors += 1;
+            return;
+        }
+        let diverged = is_diverged(row);
+        self.diverged += diverged as u64;
+        for ((k, mo), v) in METRICS.iter().zip(&mut self.moments).zip(&row.metrics) {
+            if diverged && !rule(k.name).of_diverged {
+                continue;
+            }
+            if let Some(v) = *v {
+                mo.push(v);
+                if k.name == "settling_time" {
+                    self.settled += 1;
+                }
+            }
+        }
+    }
+}
+
+/// The largest number of rows held at once while aggregating (cells are aggregated in
+/// chunks of whole cells, each chunk in seed order, so cells.csv does not depend on the
+/// order in which rows were written, and memory does not grow with the number of runs).
+/// 2¹⁷ rows of about 450 bytes each: ≈ 60 MB at most (2²⁰ held a 10⁶-run sweep whole, at
+/// 390 MB resident), at the price of one read of `results.csv` per chunk.
+pub(super) const AGG_ROWS: u64 = 1 << 17;
+
+/// The largest number of cells returned by [`finalize`] (for figures); `cells.csv` has all.
+pub(super) const CELLS_RETURNED: u64 = 1 << 16;
+
+/// Checks results.csv in `dir` against the manifest (every item exactly once), writes
+/// `cells.csv`, and returns the aggregated cells (the first 65,536; all of them are in
+/// `cells.csv`).
+pub fn finalize(dir: &Path, m: &Manifest) -> Result<Vec<CellAgg>> {
+    let rpath = dir.join("results.csv");
+    let def = &m.sweep;
+    let mut seen = Bits::new(m.items_total);
+    read_rows(&rpath, m, |r, _| check_item(&rpath, m, &mut seen, r), false)?;
+    let missing = m.item_ids().filter(|&id| !seen.get(id)).count();
+    if missing > 0 {
+        return Err(Error::Failed(format!(
+            "{}: {missing} of {} runs are missing; resume the sweep to run them",
+            rpath.display(),
+            m.items
+        )));
+    }
+    let mut header: Vec<String> = vec!["cell".into()];
+    header.extend(def.params.iter().map(|p| p.key.clone()));
+    header.extend(["controller", "admissible", "runs", "errors", "settled"].map(String::from));
+    for k in &METRICS {
+        for s in ["mean", "std", "ci95_lo", "ci95_hi"] {
+            header.push(format!("{}_{s}", k.name));
+        }
+    }
+    // appended, so that the columns before it keep their places
+    header.push("diverged".into());
+    let mut out = csv_line(&header);
+    let chunk = (AGG_ROWS / def.seeds).max(1);
+    let mut kept = Vec::new();
+    let mut c0 = 0;
+    while c0 < m.cells {
+        let c1 = (c0 + chunk).min(m.cells);
+        let mut rows: Vec<(u64, Row)> = Vec::new();
+        read_rows(
+            &rpath,
+            m,
+            |r, _| {
+                let cell = r.id / def.seeds;
+                if cell >= c0 && cell < c1 {
+                    rows.push((r.id, r.row.clone()));
+                }
+                Ok(())
+            },
+            false,
+        )?;
+        rows.sort_by_key(|r| r.0);
+        let mut cells: Vec<CellAgg> = Vec::new();
+        for (id, row) in rows {
+            let cell = id / def.seeds;
+            if cells.last().is_none_or(|c| c.cell != cell) {
+                cells.push(CellAgg::new(cell, row.controller.clone(), row.admissible));
+            }
+            cells.last_mut().expect("pushed above").add(&row);
+        }
+        for c in cells {
+            let idx = def.indices(c.cell);
+            let mut f = vec![c.cell.to_string()];
+            f.extend(def.params.iter().zip(&idx).map(|(p, &i)| p.text(i)));
+            f.push(c.controller.clone());
+            f.push(c.admissible.to_string());
+            f.push(c.runs.to_string());
+            f.push(c.errors.to_string());
+            f.push(c.settled.to_string());
+            for mo in &c.moments {
+                match mo.stats() {
+                    Some(s) => {
+                        f.extend([s.mean, s.std, s.ci95_lo, s.ci95_hi].map(|v| format!("{v}")))
+                    }
+                    None => f.extend(std::iter::repeat_n(String::new(), 4)),
+                }
+            }
+            f.push(c.diverged.to_string());
+            out.extend(csv_line(&f));
+            if c.cell < CELLS_RETURNED {
+                kept.push(c);
+            }
+        }
+        c0 = c1;
+    }
+    write_atomic(&dir.join("cells.csv"), &out)?;
+    Ok(kept)
+}
