@@ -879,6 +879,196 @@ pub unsafe extern "C" fn smc_params_default(p: *mut SmcParams) {
     unsafe { p.write(paper_params()) }
 }
 
+/// The two loops of the C ABI, double and single precision: one body for init, the checked
+/// access to the storage, update and reset ([`init`], [`with_loop`], [`seal`]); the
+/// `extern "C"` functions are one-line shims over them, listed one by one in the header.
+trait CLoop {
+    /// The loop the storage holds.
+    type Loop;
+    /// A storage word (the checksum is one).
+    type Word: Copy + PartialEq;
+    /// The loop's number type.
+    type Float;
+    /// One step as C receives it.
+    type Step;
+    /// The magic word of an initialized loop.
+    const MAGIC: u32;
+    /// The index of the checksum word in the storage.
+    const SEAL: usize;
+    /// The step of an uninitialized or corrupted loop.
+    const INVALID: Self::Step;
+    /// Builds and validates the loop from C parameters.
+    fn build(p: &SmcParams) -> Result<Self::Loop, i32>;
+    /// The checksum of `magic` and of `storage[..SEAL]`.
+    /// # Safety
+    /// `storage` points to the storage words of a caller-owned loop.
+    unsafe fn checksum(magic: u32, storage: *const Self::Word) -> Self::Word;
+    /// The magic word and the storage of `l`, as raw pointers (no reference is made).
+    /// # Safety
+    /// `l` is non-null and points to a caller-owned loop.
+    unsafe fn parts(l: *mut Self) -> (*mut u32, *mut Self::Word);
+    /// One update, as C receives it.
+    fn update(c: &mut Self::Loop, e: Self::Float) -> Self::Step;
+}
+
+/// A core step as the C step of either precision.
+macro_rules! c_step {
+    ($t:ident, $s:expr) => {{
+        let s = $s;
+        $t {
+            u_sm: s.u_sm,
+            sigma: s.sigma,
+            w: s.w,
+            sigma_m: s.sigma_m,
+            branch: s.branch.code(),
+            valid: s.valid as i32,
+            sigma_m_updated: s.sigma_m_updated as i32,
+        }
+    }};
+}
+
+impl CLoop for SmcLoop {
+    type Loop = Loop64;
+    type Word = u64;
+    type Float = f64;
+    type Step = SmcStep;
+    const MAGIC: u32 = MAGIC_F64;
+    const SEAL: usize = SEAL64;
+    const INVALID: SmcStep = INVALID_STEP;
+    #[inline(always)]
+    fn build(p: &SmcParams) -> Result<Loop64, i32> {
+        build(p)
+    }
+    #[inline(always)]
+    unsafe fn checksum(magic: u32, storage: *const u64) -> u64 {
+        // SAFETY: the caller's contract, passed on
+        unsafe { checksum64(magic, storage) }
+    }
+    #[inline(always)]
+    unsafe fn parts(l: *mut Self) -> (*mut u32, *mut u64) {
+        // SAFETY: the caller's contract: raw places of a live SmcLoop
+        unsafe {
+            (
+                core::ptr::addr_of_mut!((*l).magic),
+                core::ptr::addr_of_mut!((*l).storage).cast::<u64>(),
+            )
+        }
+    }
+    #[inline(always)]
+    fn update(c: &mut Loop64, e: f64) -> SmcStep {
+        c_step!(SmcStep, c.update(e))
+    }
+}
+
+impl CLoop for SmcLoopF32 {
+    type Loop = Loop32;
+    type Word = u32;
+    type Float = f32;
+    type Step = SmcStepF32;
+    const MAGIC: u32 = MAGIC_F32;
+    const SEAL: usize = SEAL32;
+    const INVALID: SmcStepF32 = INVALID_STEP_F32;
+    #[inline(always)]
+    fn build(p: &SmcParams) -> Result<Loop32, i32> {
+        build_f32(p)
+    }
+    #[inline(always)]
+    unsafe fn checksum(magic: u32, storage: *const u32) -> u32 {
+        // SAFETY: the caller's contract, passed on
+        unsafe { checksum32(magic, storage) }
+    }
+    #[inline(always)]
+    unsafe fn parts(l: *mut Self) -> (*mut u32, *mut u32) {
+        // SAFETY: the caller's contract: raw places of a live SmcLoopF32
+        unsafe {
+            (
+                core::ptr::addr_of_mut!((*l).magic),
+                core::ptr::addr_of_mut!((*l).storage).cast::<u32>(),
+            )
+        }
+    }
+    #[inline(always)]
+    fn update(c: &mut Loop32, e: f32) -> SmcStepF32 {
+        c_step!(SmcStepF32, c.update(e))
+    }
+}
+
+/// `smc_loop_init` of either precision: builds the loop into the storage and seals it, or
+/// leaves the loop uninitialized and returns the code.
+/// # Safety
+/// `l` and `p` are null or point to a caller-owned loop and parameters.
+#[inline(always)]
+unsafe fn init<L: CLoop>(l: *mut L, p: *const SmcParams) -> c_int {
+    if l.is_null() || p.is_null() {
+        return SMC_ERR_NULL;
+    }
+    // SAFETY: both non-null, caller-owned and properly aligned (the C types).
+    unsafe {
+        let (magic, storage) = L::parts(l);
+        magic.write(0);
+        match L::build(&*p) {
+            Ok(c) => {
+                // the storage is large and aligned enough for the loop (compile-time asserts)
+                storage.cast::<L::Loop>().write(c);
+                magic.write(L::MAGIC);
+                seal(l);
+                SMC_OK
+            }
+            Err(code) => code,
+        }
+    }
+}
+
+/// Writes the checksum of the magic word and the storage into the storage's last word.
+/// # Safety
+/// `l` is a live caller-owned loop; no reference to its storage is alive.
+#[inline(always)]
+unsafe fn seal<L: CLoop>(l: *mut L) {
+    // SAFETY: the caller's contract; raw pointers only
+    unsafe {
+        let (magic, storage) = L::parts(l);
+        let h = L::checksum(magic.read(), storage);
+        storage.add(L::SEAL).write_volatile(h);
+    }
+}
+
+/// `smc_loop_update` of either precision: the step, or the invalid step when `l` is null,
+/// uninitialized or corrupted.
+/// # Safety
+/// `l` is null or points to a caller-owned loop.
+#[inline(always)]
+unsafe fn update<L: CLoop>(l: *mut L, e: L::Float) -> L::Step {
+    // SAFETY: the caller's contract, passed on
+    unsafe { with_loop(l, |c| L::update(c, e)) }.unwrap_or(L::INVALID)
+}
+
+/// Runs `f` on the loop in `l` and reseals it; `None` when `l` is null, uninitialized, or
+/// corrupted (its checksum does not match: it is then uninitialized until the next init).
+/// # Safety
+/// `l` is null or points to a caller-owned loop.
+#[inline(always)]
+unsafe fn with_loop<L: CLoop, R>(l: *mut L, f: impl FnOnce(&mut L::Loop) -> R) -> Option<R> {
+    if l.is_null() {
+        return None;
+    }
+    // SAFETY: non-null caller-owned loop. Its storage holds the loop written by `init` when
+    // the magic word says so and the checksum over the magic word and the storage matches;
+    // the reference to it ends before the storage is sealed again.
+    unsafe {
+        let (magic, storage) = L::parts(l);
+        if magic.read() != L::MAGIC {
+            return None;
+        }
+        if storage.add(L::SEAL).read_volatile() != L::checksum(L::MAGIC, storage) {
+            magic.write(0);
+            return None;
+        }
+        let r = f(&mut *storage.cast::<L::Loop>());
+        seal(l);
+        Some(r)
+    }
+}
+
 /// Validates `p` and initializes `l` with the double-precision loop. Returns `SMC_OK`, or a
 /// negative code (`smc_error_message` names the parameter and its range) and leaves `l`
 /// uninitialized (its updates give invalid steps).
@@ -887,23 +1077,8 @@ pub unsafe extern "C" fn smc_params_default(p: *mut SmcParams) {
 /// `SmcParams`.
 #[no_mangle]
 pub unsafe extern "C" fn smc_loop_init(l: *mut SmcLoop, p: *const SmcParams) -> c_int {
-    if l.is_null() || p.is_null() {
-        return SMC_ERR_NULL;
-    }
-    // SAFETY: both non-null, caller-owned and properly aligned (the C types).
-    let (l, p) = unsafe { (&mut *l, &*p) };
-    l.magic = 0;
-    match build(p) {
-        Ok(c) => {
-            // SAFETY: storage is large and aligned enough for Loop64 (compile-time asserts).
-            unsafe { l.storage.as_mut_ptr().cast::<Loop64>().write(c) };
-            l.magic = MAGIC_F64;
-            // SAFETY: l is a live SmcLoop holding a Loop64
-            unsafe { seal64(l) };
-            SMC_OK
-        }
-        Err(code) => code,
-    }
+    // SAFETY: the caller's contract, passed on
+    unsafe { init(l, p) }
 }
 
 /// The single-precision twin of `smc_loop_init`: the same double-precision parameters,
@@ -914,98 +1089,8 @@ pub unsafe extern "C" fn smc_loop_init(l: *mut SmcLoop, p: *const SmcParams) -> 
 /// `SmcParams`.
 #[no_mangle]
 pub unsafe extern "C" fn smc_loop_init_f32(l: *mut SmcLoopF32, p: *const SmcParams) -> c_int {
-    if l.is_null() || p.is_null() {
-        return SMC_ERR_NULL;
-    }
-    // SAFETY: both non-null, caller-owned and properly aligned.
-    let (l, p) = unsafe { (&mut *l, &*p) };
-    l.magic = 0;
-    match build_f32(p) {
-        Ok(c) => {
-            // SAFETY: storage is large and aligned enough for Loop32 (compile-time asserts).
-            unsafe { l.storage.as_mut_ptr().cast::<Loop32>().write(c) };
-            l.magic = MAGIC_F32;
-            // SAFETY: l is a live SmcLoopF32 holding a Loop32
-            unsafe { seal32(l) };
-            SMC_OK
-        }
-        Err(code) => code,
-    }
-}
-
-/// Writes the checksum of `l`'s magic word and storage into its last storage word.
-/// # Safety
-/// `l` points to a writable `SmcLoop`.
-unsafe fn seal64(l: *mut SmcLoop) {
-    // SAFETY: the caller's contract; raw pointers, no reference to the storage is alive
-    unsafe {
-        let storage = core::ptr::addr_of_mut!((*l).storage).cast::<u64>();
-        let h = checksum64((*l).magic, storage);
-        storage.add(SEAL64).write_volatile(h);
-    }
-}
-
-/// As `seal64`, for the f32 loop.
-/// # Safety
-/// `l` points to a writable `SmcLoopF32`.
-unsafe fn seal32(l: *mut SmcLoopF32) {
-    // SAFETY: as seal64
-    unsafe {
-        let storage = core::ptr::addr_of_mut!((*l).storage).cast::<u32>();
-        let h = checksum32((*l).magic, storage);
-        storage.add(SEAL32).write_volatile(h);
-    }
-}
-
-/// The one way the f64 entry points read the storage: `f` runs on the loop only when `l` is
-/// non-null, initialized (magic word) and intact (checksum), and the storage is sealed again
-/// after it. A loop whose checksum does not match is uninitialized from then on (magic word
-/// cleared) and `f` does not run: corrupted bytes are never read as a loop.
-/// # Safety
-/// `l` is null or points to a writable `SmcLoop`.
-unsafe fn with_loop64<R>(l: *mut SmcLoop, f: impl FnOnce(&mut Loop64) -> R) -> Option<R> {
-    if l.is_null() {
-        return None;
-    }
-    // SAFETY: non-null caller-owned SmcLoop. Its storage holds a Loop64 written by
-    // smc_loop_init when the magic word says so and the checksum over the magic word and the
-    // storage matches; the reference to it ends before the storage is sealed again.
-    unsafe {
-        if (*l).magic != MAGIC_F64 {
-            return None;
-        }
-        let storage = core::ptr::addr_of_mut!((*l).storage).cast::<u64>();
-        if storage.add(SEAL64).read_volatile() != checksum64(MAGIC_F64, storage) {
-            (*l).magic = 0;
-            return None;
-        }
-        let r = f(&mut *storage.cast::<Loop64>());
-        seal64(l);
-        Some(r)
-    }
-}
-
-/// As `with_loop64`, for the f32 loop.
-/// # Safety
-/// `l` is null or points to a writable `SmcLoopF32`.
-unsafe fn with_loop32<R>(l: *mut SmcLoopF32, f: impl FnOnce(&mut Loop32) -> R) -> Option<R> {
-    if l.is_null() {
-        return None;
-    }
-    // SAFETY: as with_loop64, for the f32 loop written by smc_loop_init_f32.
-    unsafe {
-        if (*l).magic != MAGIC_F32 {
-            return None;
-        }
-        let storage = core::ptr::addr_of_mut!((*l).storage).cast::<u32>();
-        if storage.add(SEAL32).read_volatile() != checksum32(MAGIC_F32, storage) {
-            (*l).magic = 0;
-            return None;
-        }
-        let r = f(&mut *storage.cast::<Loop32>());
-        seal32(l);
-        Some(r)
-    }
+    // SAFETY: the caller's contract, passed on
+    unsafe { init(l, p) }
 }
 
 /// One sample of the measured error e = x_meas − x_ref (m). A non-finite e, a null, an
@@ -1016,18 +1101,7 @@ unsafe fn with_loop32<R>(l: *mut SmcLoopF32, f: impl FnOnce(&mut Loop32) -> R) -
 #[no_mangle]
 pub unsafe extern "C" fn smc_loop_update(l: *mut SmcLoop, e: f64) -> SmcStep {
     // SAFETY: the caller's contract, passed on
-    let Some(s) = (unsafe { with_loop64(l, |c| c.update(e)) }) else {
-        return INVALID_STEP;
-    };
-    SmcStep {
-        u_sm: s.u_sm,
-        sigma: s.sigma,
-        w: s.w,
-        sigma_m: s.sigma_m,
-        branch: s.branch.code(),
-        valid: s.valid as i32,
-        sigma_m_updated: s.sigma_m_updated as i32,
-    }
+    unsafe { update(l, e) }
 }
 
 /// The single-precision twin of `smc_loop_update`.
@@ -1036,18 +1110,7 @@ pub unsafe extern "C" fn smc_loop_update(l: *mut SmcLoop, e: f64) -> SmcStep {
 #[no_mangle]
 pub unsafe extern "C" fn smc_loop_update_f32(l: *mut SmcLoopF32, e: f32) -> SmcStepF32 {
     // SAFETY: the caller's contract, passed on
-    let Some(s) = (unsafe { with_loop32(l, |c| c.update(e)) }) else {
-        return INVALID_STEP_F32;
-    };
-    SmcStepF32 {
-        u_sm: s.u_sm,
-        sigma: s.sigma,
-        w: s.w,
-        sigma_m: s.sigma_m,
-        branch: s.branch.code(),
-        valid: s.valid as i32,
-        sigma_m_updated: s.sigma_m_updated as i32,
-    }
+    unsafe { update(l, e) }
 }
 
 /// Back to the state after `smc_loop_init` (estimator and controller). Null, uninitialized
@@ -1057,7 +1120,7 @@ pub unsafe extern "C" fn smc_loop_update_f32(l: *mut SmcLoopF32, e: f32) -> SmcS
 #[no_mangle]
 pub unsafe extern "C" fn smc_loop_reset(l: *mut SmcLoop) {
     // SAFETY: the caller's contract, passed on
-    unsafe { with_loop64(l, |c| c.reset()) };
+    unsafe { with_loop(l, |c| c.reset()) };
 }
 
 /// The single-precision twin of `smc_loop_reset`.
@@ -1066,7 +1129,7 @@ pub unsafe extern "C" fn smc_loop_reset(l: *mut SmcLoop) {
 #[no_mangle]
 pub unsafe extern "C" fn smc_loop_reset_f32(l: *mut SmcLoopF32) {
     // SAFETY: the caller's contract, passed on
-    unsafe { with_loop32(l, |c| c.reset()) };
+    unsafe { with_loop(l, |c| c.reset()) };
 }
 
 /// A static, NUL-terminated message for a return code of `smc_loop_init`: the parameter and
