@@ -20,8 +20,6 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use smcbench_sim::TRACE_COLUMNS;
-
 use crate::arg::Arg;
 use crate::error::{Error, Result};
 
@@ -66,20 +64,14 @@ pub struct LogFormat {
     pub u_scale: f64,
 }
 
-/// The trace columns a log in trace.csv's own format is read by: time, measured position,
-/// sliding-mode control (indices into [`TRACE_COLUMNS`], checked by a test).
-const TIME: usize = 0;
-const MEASURED: usize = 4;
-const CONTROL: usize = 8;
-
 impl Default for LogFormat {
-    /// The columns of `trace.csv`: `t`, `x_meas`, `u_sm`, all in SI units.
+    /// The columns of `trace.csv` (the registry [`smcbench_sim::TRACE_COLUMNS`]'s `t`,
+    /// `x_meas`, `u_sm`, a test holds them to it), all in SI units.
     fn default() -> Self {
-        let name = |i: usize| TRACE_COLUMNS[i].name.to_string();
         Self {
-            t: name(TIME),
-            x: name(MEASURED),
-            control: (ControlSignal::USm, name(CONTROL)),
+            t: "t".into(),
+            x: "x_meas".into(),
+            control: (ControlSignal::USm, "u_sm".into()),
             t_scale: 1.0,
             x_scale: 1.0,
             u_scale: 1.0,
@@ -580,15 +572,14 @@ mod tests {
 
     #[test]
     fn the_default_format_reads_trace_csv_by_the_registrys_columns() {
+        use smcbench_sim::{trace::trace_column, TRACE_COLUMNS};
         let f = LogFormat::default();
-        assert_eq!(
-            (f.t.as_str(), f.x.as_str(), f.control.1.as_str()),
-            ("t", "x_meas", "u_sm")
-        );
-        assert_eq!(
-            (TRACE_COLUMNS[CONTROL].unit, TRACE_COLUMNS[MEASURED].unit),
-            ("V", "m")
-        );
+        let unit = |name: &str| trace_column(name).map(|i| TRACE_COLUMNS[i].unit);
+        // each default is a column of the registry, in the unit the reader takes as SI
+        assert_eq!(unit(&f.t), Some("s"));
+        assert_eq!(unit(&f.x), Some("m"));
+        assert_eq!(unit(&f.control.1), Some("V"));
+        assert_eq!(f.control.0, ControlSignal::USm);
     }
 
     #[test]
