@@ -254,6 +254,36 @@
 // The library's patch version.
 #define SMC_VERSION_PATCH 0
 
+// The protocol's version, the fifth byte of the hello.
+#define SMC_PIL_VERSION 1
+
+// Target → host at boot: `"SMCP"`, version, calibration instructions (u32) and ticks (u32).
+#define SMC_PIL_HELLO 72
+
+// Host → target: the loop's parameters, length (u16) then the `SmcParams` bytes.
+#define SMC_PIL_PARAMS 80
+
+// Target → host: the result (i32) of `smc_loop_init_f32` on the parameters received.
+#define SMC_PIL_READY 82
+
+// Host → target: one sample's measured error (f32).
+#define SMC_PIL_ERROR 69
+
+// Target → host: the step (`SmcStepF32`) and the timer ticks (u32) of the update.
+#define SMC_PIL_STEP 83
+
+// Host → target: the run is over; the target stops.
+#define SMC_PIL_QUIT 81
+
+// The bytes of the hello after its tag.
+#define SMC_PIL_HELLO_BYTES 13
+
+// The bytes of an `SmcParams` on the wire (its C size on every target: checked below).
+#define SMC_PIL_PARAMS_BYTES 208
+
+// The bytes of a step answer after its tag: the `SmcStepF32` and the ticks.
+#define SMC_PIL_STEP_BYTES 32
+
 // Every parameter of the control loop. Fill it with `smc_params_default`, change what you
 // need, pass it to `smc_loop_init` (or `smc_loop_init_f32`). SI units.
 typedef struct SmcParams {

@@ -38,7 +38,8 @@
 #![allow(unsafe_code)]
 
 // on a host the C library links std's panic runtime (never entered: nothing here panics); on
-// a bare-metal target a C firmware gets this halting handler
+// a bare-metal target a C firmware, and a Rust one that links this crate, get this halting
+// handler
 #[cfg(not(target_os = "none"))]
 extern crate std;
 
@@ -49,6 +50,8 @@ fn halt(_: &core::panic::PanicInfo) -> ! {
         core::hint::spin_loop();
     }
 }
+
+pub mod pil;
 
 use core::ffi::{c_char, c_int, CStr};
 use core::mem::{align_of, size_of};
@@ -777,10 +780,88 @@ fn build(p: &SmcParams) -> Result<Loop64, i32> {
     .map_err(code)
 }
 
+/// The single-precision loop `smc_loop_init_f32` builds from `p` (or its error code), for
+/// Rust: the f64 loop, then every parameter rounded to f32 once and validated again.
+pub fn loop_f32(p: &SmcParams) -> Result<ControlLoop<AnyController<f32>, f32>, i32> {
+    build_f32(p)
+}
+
 /// Builds the single-precision loop: the f64 loop, then every parameter rounded to f32 once
 /// and validated again.
 fn build_f32(p: &SmcParams) -> Result<Loop32, i32> {
     build(p)?.cast::<f32>().map_err(|e| code_of(p.kind, &e))
+}
+
+/// The C parameters of a built double-precision loop: the inverse of `smc_loop_init`, so
+/// that a loop built on the host (the simulator's, from a scenario) is rebuilt identically
+/// elsewhere (the firmware of `smcbench pil`, from these parameters over a byte link):
+/// building from `params_of(l)` gives `l` back, field for field (tested for every kind,
+/// surface and detector). The fields the loop does not use keep [`paper_params`]' values.
+pub fn params_of(l: &ControlLoop<AnyController>) -> SmcParams {
+    let mut p = paper_params();
+    let est = l.estimator();
+    (p.rate, p.cutoff) = (est.rate, est.cutoff);
+    let mut surface = |s: Surface| match s {
+        Surface::Terminal { delta } => (p.surface, p.delta) = (SMC_SURFACE_TERMINAL_DELTA, delta),
+        Surface::Position => p.surface = SMC_SURFACE_POSITION,
+        Surface::Linear { slope } => (p.surface, p.slope) = (SMC_SURFACE_LINEAR, slope),
+    };
+    let mut detector = |d: DetectorKind, init_phase: bool| {
+        p.init_phase = init_phase as i32;
+        match d {
+            DetectorKind::Sample => p.detector = SMC_DETECTOR_SAMPLE,
+            DetectorKind::Hysteresis { epsilon } => {
+                (p.detector, p.hysteresis) = (SMC_DETECTOR_HYSTERESIS, epsilon)
+            }
+            DetectorKind::Stall { window, band } => {
+                (p.detector, p.stall_window, p.stall_band) = (SMC_DETECTOR_STALL, window, band)
+            }
+            DetectorKind::Adaptive { gain, window, band } => {
+                (p.detector, p.noise_gain, p.stall_window, p.stall_band) =
+                    (SMC_DETECTOR_ADAPTIVE, gain, window, band)
+            }
+        }
+    };
+    match l.controller() {
+        AnyController::Tsm(c) => {
+            surface(c.surface());
+            (p.kind, p.amplitude) = (SMC_KIND_TSM, c.params().amplitude);
+        }
+        AnyController::Sosmc(c) => {
+            surface(c.surface());
+            let q = c.params();
+            detector(q.detector, q.init_phase);
+            (p.kind, p.amplitude, p.beta, p.gamma) = (SMC_KIND_SOSMC, q.amplitude, q.beta, q.gamma);
+        }
+        AnyController::EsSosmc(c) => {
+            surface(c.surface());
+            let q = c.params();
+            detector(q.detector, q.init_phase);
+            (p.kind, p.amplitude, p.beta1, p.beta2) =
+                (SMC_KIND_ES_SOSMC, q.amplitude, q.beta1, q.beta2);
+        }
+        AnyController::Twisting(c) => {
+            let q = c.params();
+            (p.kind, p.amplitude, p.r1, p.r2) = (SMC_KIND_TWISTING, q.amplitude, q.r1, q.r2);
+        }
+        AnyController::SuperTwisting(c) => {
+            let q = c.params();
+            (p.kind, p.amplitude, p.k1, p.k2, p.peer_slope) =
+                (SMC_KIND_SUPER_TWISTING, q.amplitude, q.k1, q.k2, q.slope);
+            // the law's own rate (the estimator's in every loop the simulator builds)
+            p.rate = q.rate;
+        }
+        AnyController::Smc1(c) => {
+            let q = c.params();
+            (p.kind, p.amplitude, p.peer_slope) = (SMC_KIND_SMC1, q.amplitude, q.slope);
+        }
+        AnyController::Pid(c) => {
+            let q = c.params();
+            (p.kind, p.amplitude, p.kp, p.kd, p.ki) = (SMC_KIND_PD, q.amplitude, q.kp, q.kd, q.ki);
+            p.rate = q.rate;
+        }
+    }
+    p
 }
 
 /// The paper's parameters (Ruderman, IEEE VSS 2024, Sec. IV), as `scenarios/default.toml`:
@@ -1136,7 +1217,12 @@ pub unsafe extern "C" fn smc_loop_reset_f32(l: *mut SmcLoopF32) {
 /// its allowed range for a parameter code. Never null.
 #[no_mangle]
 pub extern "C" fn smc_error_message(code: c_int) -> *const c_char {
-    let s: &CStr = match code {
+    error_message(code).as_ptr()
+}
+
+/// The message of `smc_error_message`, for Rust.
+pub fn error_message(code: c_int) -> &'static CStr {
+    match code {
         SMC_OK => c"ok",
         SMC_ERR_NULL => c"a pointer argument is null",
         SMC_ERR_KIND => c"SmcParams.kind is unknown: allowed SMC_KIND_TSM (0) .. SMC_KIND_PD (6)",
@@ -1152,8 +1238,7 @@ pub extern "C" fn smc_error_message(code: c_int) -> *const c_char {
             Some(p) => p.finite_message,
             None => c"unknown error code",
         },
-    };
-    s.as_ptr()
+    }
 }
 
 /// The library's major version (semantic versioning: a change of the ABI raises it).
@@ -1261,6 +1346,72 @@ mod tests {
             assert!(header.contains(&range), "{range}");
             assert!(header.contains(&finite), "{finite}");
         }
+    }
+
+    /// Every kind × surface × detector × init phase, and each parameter changed on its own
+    /// from the defaults: building from `params_of` of a built loop gives the same loop, in
+    /// both precisions (a parameter the loop reads that `params_of` dropped would come back
+    /// at its default and differ).
+    #[test]
+    fn params_of_a_built_loop_rebuild_it_field_for_field() {
+        let base = paper_params();
+        let mut variants = std::vec::Vec::new();
+        for kind in SMC_KIND_TSM..=SMC_KIND_PD {
+            for surface in SMC_SURFACE_TERMINAL..=SMC_SURFACE_LINEAR {
+                for detector in SMC_DETECTOR_SAMPLE..=SMC_DETECTOR_ADAPTIVE {
+                    for init_phase in [0, 1] {
+                        let p = SmcParams {
+                            kind,
+                            surface,
+                            detector,
+                            init_phase,
+                            ..base
+                        };
+                        // each parameter moved off its default (the others at theirs)
+                        let moved: [fn(&mut SmcParams); 22] = [
+                            |p| p.amplitude *= 1.25,
+                            |p| p.beta1 = 0.7,
+                            |p| p.beta2 = -0.2,
+                            |p| p.beta = 0.5,
+                            |p| p.gamma = 2.0,
+                            |p| p.alpha = 0.9,
+                            |p| p.mass *= 1.5,
+                            |p| p.gain *= 0.75,
+                            |p| p.delta *= 2.0,
+                            |p| p.slope = 0.03,
+                            |p| p.rate = 5e3,
+                            |p| p.cutoff = 300.0,
+                            |p| p.stall_window = 37,
+                            |p| p.hysteresis = 2e-5,
+                            |p| p.stall_band = 1e-3,
+                            |p| p.noise_gain = 4.5,
+                            |p| p.r1 *= 1.5,
+                            |p| p.r2 *= 0.5,
+                            |p| p.k1 *= 1.1,
+                            |p| p.k2 *= 0.9,
+                            |p| p.peer_slope *= 2.0,
+                            |p| (p.kp, p.kd, p.ki) = (p.kp * 1.2, p.kd * 0.8, 3.0),
+                        ];
+                        variants.push(p);
+                        for m in moved {
+                            let mut q = p;
+                            m(&mut q);
+                            variants.push(q);
+                        }
+                    }
+                }
+            }
+        }
+        let mut built = 0;
+        for p in variants {
+            let Ok(l) = build(&p) else { continue };
+            built += 1;
+            let q = params_of(&l);
+            assert_eq!(build(&q), Ok(l), "{p:?}");
+            assert_eq!(build_f32(&q), build_f32(&p), "{p:?}");
+        }
+        // all but the invalid combinations built (e.g. beta2 = -0.2 is valid, r2 > r1 is not)
+        assert!(built > 2500, "{built}");
     }
 
     #[test]

@@ -103,6 +103,28 @@ impl Controller for Box<dyn DynController> {
     }
 }
 
+/// A single-precision control loop outside this process, e.g. a firmware on a board or in an
+/// emulator (`smcbench pil`): see [`Engine::run_remote`].
+pub trait RemoteLoop {
+    /// Why an answer failed (no answer in time, a malformed one, a non-finite output).
+    type Error;
+    /// The step for sample `k`'s measured error `e`.
+    fn update(
+        &mut self,
+        k: u64,
+        e: f32,
+    ) -> Result<smcbench_core::controller::Step<f32>, Self::Error>;
+}
+
+/// A run stopped at sample `k` (the samples before it were observed) by `error`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Stopped<E> {
+    /// The sample whose control step failed.
+    pub k: u64,
+    /// Why.
+    pub error: E,
+}
+
 /// A validated, ready-to-run closed loop: the scenario's plant, sensor and velocity
 /// estimator around a controller, a built-in kind ([`Engine::new`]) or your own
 /// ([`Engine::custom`]).
@@ -192,18 +214,58 @@ impl<C: Controller + Clone> Engine<C> {
     /// metrics then carry [`Metrics::diverged_at`] and the observer has seen every sample
     /// before it.
     pub fn run(&self, seed: u64, observer: &mut impl Observer) -> Metrics {
-        let s = &self.scenario;
-        let n = s.samples();
-        let rate = s.sensor.rate;
-        let ts = 1.0 / rate;
-        let x_r = s.reference;
-        let u_gr = s.plant.gravity_compensation;
         let mut control = self.control.clone();
         control.reset();
         let mut control32 = self.control32;
         if let Some(c) = &mut control32 {
             c.reset();
         }
+        let step = |_, e: f64| {
+            Ok::<_, std::convert::Infallible>(match &mut control32 {
+                // the measured error rounded to f32 once, the outputs widened exactly
+                Some(c) => c.update(e as f32).cast::<f64>(),
+                None => control.update(e),
+            })
+        };
+        match self.closed_loop(seed, observer, step) {
+            Ok(m) => m,
+            Err(stop) => match stop.error {},
+        }
+    }
+
+    /// One run with `seed` whose control loop runs outside this process: `remote` gets each
+    /// sample's measured error rounded to `f32` (as `controller.precision = "f32"` rounds
+    /// it) and answers the single-precision step, which is widened exactly and applied. With
+    /// the scenario's own loop on the other side (a firmware built from
+    /// `smcbench_ffi::params_of` of it), the run equals [`Engine::run`] in `f32`, bit for bit.
+    ///
+    /// A failed answer stops the run at that sample: the observer has seen every sample
+    /// before it, and the error says which.
+    pub fn run_remote<R: RemoteLoop>(
+        &self,
+        seed: u64,
+        observer: &mut impl Observer,
+        remote: &mut R,
+    ) -> Result<Metrics, Stopped<R::Error>> {
+        self.closed_loop(seed, observer, |k, e: f64| {
+            remote.update(k, e as f32).map(|s| s.cast::<f64>())
+        })
+    }
+
+    /// The loop of every run: sensor, `control` (sample index, measured error), ZOH, plant.
+    #[inline(always)]
+    fn closed_loop<E>(
+        &self,
+        seed: u64,
+        observer: &mut impl Observer,
+        mut control: impl FnMut(u64, f64) -> Result<Step, E>,
+    ) -> Result<Metrics, Stopped<E>> {
+        let s = &self.scenario;
+        let n = s.samples();
+        let rate = s.sensor.rate;
+        let ts = 1.0 / rate;
+        let x_r = s.reference;
+        let u_gr = s.plant.gravity_compensation;
         let mut sensor = Sensor::new(s, seed);
         let mut random = RandomForce::new(s, seed);
         let mut state: State = Plant::initial_state(s);
@@ -223,11 +285,7 @@ impl<C: Controller + Clone> Engine<C> {
             }
             let x_meas = sensor.measure(state.x);
             let e = x_meas - x_r;
-            let step = match &mut control32 {
-                // the measured error rounded to f32 once, the outputs widened exactly
-                Some(c) => c.update(e as f32).cast::<f64>(),
-                None => control.update(e),
-            };
+            let step = control(k, e).map_err(|error| Stopped { k, error })?;
             let u = step.u_sm + u_gr;
             acc.push(
                 k,
@@ -257,7 +315,7 @@ impl<C: Controller + Clone> Engine<C> {
             });
             self.plant.step(&mut state, u, random.next_force());
         }
-        acc.finish(rate)
+        Ok(acc.finish(rate))
     }
 
     /// The summary of metrics `m` of a run of this engine with `seed`.

@@ -42,7 +42,9 @@ pub mod summary;
 pub mod trace;
 
 pub use controllers::{ControllerKind, LoopParts};
-pub use engine::{integrator_accuracy, DynController, Engine, Observer, RunSummary, Sample};
+pub use engine::{
+    integrator_accuracy, DynController, Engine, Observer, RemoteLoop, RunSummary, Sample, Stopped,
+};
 pub use metrics::Metrics;
 pub use scenario::{Provenance, Related, Scenario, ScenarioError, ValidScenario, DEFAULT_SCENARIO};
 pub use summary::{steady_start, Exists, Facts, MetricDef, Undefined, METRICS};

@@ -133,6 +133,65 @@ pub enum Command {
     /// The interactive tuner: one self-contained HTML page (the simulator compiled to
     /// WebAssembly, inlined) that reruns the benchmark live as sliders move.
     Tuner(TunerArgs),
+    /// Processor in the loop: the simulated plant closes the loop with a firmware running
+    /// the f32 controller on an emulated Cortex-M4F (QEMU), sample by sample over its UART.
+    Pil(PilArgs),
+}
+
+/// `smcbench pil`.
+#[derive(Debug, Args)]
+pub struct PilArgs {
+    /// The scenario (its loop runs in f32, the firmware's precision, whatever its
+    /// controller.precision says).
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// The firmware: an ELF for QEMU's mps2-an386 that speaks the PIL protocol on UART0
+    /// (examples/firmware: the Rust `pil` bin, or the C firmware of examples/firmware-c).
+    #[arg(long, value_name = "ELF")]
+    pub firmware: PathBuf,
+    /// Controller (overrides the scenario's controller.kind).
+    #[arg(long, value_enum)]
+    pub controller: Option<ControllerArg>,
+    /// Write summary.json and trace.csv (as `run --out`) and pil.json (the target's costs) to
+    /// DIR; a run the firmware stopped keeps its trace so far and pil.json says where.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Print exactly one JSON object on stdout: {"run": the run summary, "pil": the target's}.
+    #[arg(long)]
+    pub json: bool,
+    /// Wall-clock seconds the firmware may take to answer any one frame (under emulation).
+    #[arg(long, value_name = "SECONDS", default_value_t = 5.0, value_parser = parse_deadline)]
+    pub deadline: f64,
+    /// The target's CPU clock for the share of the control period an update takes, at one
+    /// cycle per instruction [MHz].
+    #[arg(long, value_name = "MHZ", default_value_t = 168.0, value_parser = parse_clock)]
+    pub clock_mhz: f64,
+    /// The emulator to run the firmware in.
+    #[arg(long, value_name = "PROGRAM", default_value = "qemu-system-arm")]
+    pub qemu: PathBuf,
+    /// Exit 0 even when the simulation diverges (as `run --allow-diverged`).
+    #[arg(long)]
+    pub allow_diverged: bool,
+}
+
+/// A finite number in [lo, hi] (a flag's value parser).
+fn in_range(s: &str, lo: f64, hi: f64) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("{s:?} is not a number"))?;
+    if !(v.is_finite() && (lo..=hi).contains(&v)) {
+        return Err(format!("{s} is out of range: allowed [{lo}, {hi}]"));
+    }
+    Ok(v)
+}
+
+fn parse_deadline(s: &str) -> Result<f64, String> {
+    in_range(s, 0.01, 3600.0)
+}
+
+fn parse_clock(s: &str) -> Result<f64, String> {
+    in_range(s, 1.0, 10_000.0)
 }
 
 /// `smcbench tuner`.

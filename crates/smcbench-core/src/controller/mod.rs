@@ -60,6 +60,23 @@ impl Branch {
         }
     }
 
+    /// Every branch, in code order.
+    pub const ALL: [Branch; 7] = [
+        Self::On,
+        Self::Modulated,
+        Self::Off,
+        Self::Init,
+        Self::Invalid,
+        Self::Continuous,
+        Self::Saturated,
+    ];
+
+    /// The branch of a [`Branch::code`] (from a firmware's answer or a log); `None` for a
+    /// number that is no branch's code.
+    pub fn from_code(code: i32) -> Option<Self> {
+        Self::ALL.into_iter().find(|b| b.code() == code)
+    }
+
     /// A short lower-case name, for traces and reports.
     pub fn name(self) -> &'static str {
         match self {
@@ -467,6 +484,17 @@ mod tests {
                 prop_assert_eq!(x.sigma_m, y.sigma_m);
                 prop_assert_eq!(x.sigma_m_updated, y.sigma_m_updated);
             }
+        }
+    }
+
+    #[test]
+    fn every_branch_code_is_distinct_and_decodes_back() {
+        for (i, b) in Branch::ALL.into_iter().enumerate() {
+            assert_eq!(b.code(), i as i32);
+            assert_eq!(Branch::from_code(b.code()), Some(b));
+        }
+        for bad in [-1, 7, i32::MIN, i32::MAX] {
+            assert_eq!(Branch::from_code(bad), None);
         }
     }
 

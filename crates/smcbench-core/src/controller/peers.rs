@@ -102,6 +102,11 @@ impl<F: Real> Twisting<F> {
         Ok(Self { p })
     }
 
+    /// The parameters the controller was built from.
+    pub fn params(&self) -> TwistingParams<F> {
+        self.p
+    }
+
     /// The same controller in another float type (parameters rounded and validated).
     pub fn cast<G: Real>(&self) -> Result<Twisting<G>, ParamError> {
         Twisting::new(TwistingParams {
@@ -199,6 +204,11 @@ impl<F: Real> SuperTwisting<F> {
         })
     }
 
+    /// The parameters the controller was built from.
+    pub fn params(&self) -> SuperTwistingParams<F> {
+        self.p
+    }
+
     /// The same controller, fresh, in another float type (parameters rounded and validated).
     pub fn cast<G: Real>(&self) -> Result<SuperTwisting<G>, ParamError> {
         SuperTwisting::new(SuperTwistingParams {
@@ -270,6 +280,18 @@ impl<F: Real> Smc1<F> {
             u: check_amplitude(p.amplitude)?,
             surface: Surface::linear(p.slope)?,
         })
+    }
+
+    /// The parameters the controller was built from.
+    pub fn params(&self) -> Smc1Params<F> {
+        Smc1Params {
+            amplitude: self.u,
+            slope: match self.surface {
+                Surface::Linear { slope } => slope,
+                // `new` builds the linear surface only
+                Surface::Terminal { .. } | Surface::Position => F::ZERO,
+            },
+        }
     }
 
     /// The same controller in another float type (parameters rounded and validated).
@@ -364,6 +386,11 @@ impl<F: Real> Pid<F> {
             ts: F::ONE / rate,
             integral: F::ZERO,
         })
+    }
+
+    /// The parameters the controller was built from.
+    pub fn params(&self) -> PidParams<F> {
+        self.p
     }
 
     /// The same controller, fresh, in another float type (parameters rounded and validated).

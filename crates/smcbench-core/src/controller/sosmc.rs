@@ -89,6 +89,11 @@ impl<F: Real> Sosmc<F> {
         }
     }
 
+    /// The surface.
+    pub fn surface(&self) -> Surface<F> {
+        self.surface
+    }
+
     /// The same controller, fresh, in another float type (parameters rounded and validated).
     pub fn cast<G: Real>(&self) -> Result<Sosmc<G>, ParamError> {
         Sosmc::new(self.params().cast(), self.surface.cast().validate()?)

@@ -38,6 +38,16 @@ impl<F: Real> Tsm<F> {
         })
     }
 
+    /// The parameters the controller was built from.
+    pub fn params(&self) -> TsmParams<F> {
+        TsmParams { amplitude: self.u }
+    }
+
+    /// The surface.
+    pub fn surface(&self) -> Surface<F> {
+        self.surface
+    }
+
     /// The same controller in another float type (parameters rounded and validated).
     pub fn cast<G: Real>(&self) -> Result<Tsm<G>, ParamError> {
         Tsm::new(

@@ -6,6 +6,7 @@ mod compare;
 mod config;
 mod design;
 mod identify;
+mod pil;
 mod replay;
 pub(crate) mod run;
 mod sweep;
@@ -37,6 +38,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Replay(a) => replay::run(a),
         Command::Identify(a) => identify::run(a),
         Command::Tuner(a) => tuner::run(a),
+        Command::Pil(a) => pil::run(a),
     }
 }
 

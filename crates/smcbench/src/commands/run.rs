@@ -89,7 +89,7 @@ pub const FILES: &[&str] = &["summary.json", "trace.csv"];
 /// A compare summary or a sweep manifest records more than one run: `run` would rerun one
 /// of them under another name, so without `--controller` it refuses, naming the command that
 /// reruns what the file records.
-fn refuse_a_multi_run_artifact(
+pub(crate) fn refuse_a_multi_run_artifact(
     inv: &smcbench_analysis::invocation::Invocation,
     path: Option<&std::path::Path>,
 ) -> Result<()> {
