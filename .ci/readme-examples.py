@@ -57,6 +57,10 @@ scratch = tempfile.mkdtemp(prefix="readme-examples-")
 # files the README's commands refer to
 for name in ("scenarios", "testdata"):
     os.symlink(os.path.join(root, name), os.path.join(scratch, name))
+# the firmware builds (`smcbench pil --firmware target/firmware/…`: examples/firmware/pil.sh
+# built them before this step)
+os.mkdir(os.path.join(scratch, "target"))
+os.symlink(os.path.join(root, "target", "firmware"), os.path.join(scratch, "target", "firmware"))
 with open(os.path.join(scratch, "beta2.toml"), "w") as f:
     f.write("[controller]\nbeta2 = 0.2\n[sensor]\nnoise_std = 1e-5\n")
 
@@ -73,7 +77,7 @@ for cmd in todo:
 print(f"readme-examples: {len(todo) - failed} passed, {failed} failed")
 # every output of the README's commands is under the one ignored folder smcbench-out/ (a
 # user's checkout stays clean): nothing else may appear beside what was put there above
-stray = sorted(set(os.listdir(scratch)) - {"scenarios", "testdata", "beta2.toml", "smcbench-out"})
+stray = sorted(set(os.listdir(scratch)) - {"scenarios", "testdata", "target", "beta2.toml", "smcbench-out"})
 if stray:
     print(f"readme-examples: outputs outside smcbench-out/: {', '.join(stray)}")
     failed += 1

@@ -4,8 +4,10 @@
 # controller.precision=f32` on the same scenario and seed bit for bit (summary.json and
 # trace.csv); then the stop paths with a firmware that fails on purpose at sample 100.
 #   examples/firmware/pil.sh [SMCBENCH] [FIRMWARE]
-# SMCBENCH: the CLI (default target/debug/smcbench); FIRMWARE: the PIL ELF to check (default
-# the Rust one, built here); the C firmware's is checked with examples/firmware-c/run.sh.
+# SMCBENCH: the CLI (default target/debug/smcbench). FIRMWARE: another PIL ELF to check (the
+# C firmware's, from examples/firmware-c/run.sh): then the three cases that cover both
+# benchmark controllers and two detectors, and not the stop paths (the host's, tested here
+# with the Rust firmware).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
@@ -16,11 +18,16 @@ trap 'rm -rf "$work"' EXIT
 
 (cd "$here" && CARGO_TARGET_DIR="$fw_target" timeout 900 cargo build --release --bin pil --bin pil-faulty)
 elf="$(realpath "${2:-$fw_target/thumbv7em-none-eabihf/release/pil}")"
+only=""
+[ -z "${2:-}" ] || only="es-sosmc-stall es-sosmc-sample tsm"
 faulty="$fw_target/thumbv7em-none-eabihf/release/pil-faulty"
 
 echo "== PIL runs equal the f32 simulation bit for bit ($(basename "$elf"))"
 n=0
 while read -r name args; do
+    if [ -n "$only" ] && ! grep -qw -- "$name" <<< "$only"; then
+        continue
+    fi
     # shellcheck disable=SC2086 # the case's flags, word-split on purpose
     timeout 300 "$smcbench" pil --firmware "$elf" $args --out "$work/pil-$name" > "$work/pil-$name.txt"
     # shellcheck disable=SC2086
@@ -45,6 +52,7 @@ CASES
 echo "ok: $n PIL runs == run --set controller.precision=f32, summary.json and trace.csv byte for byte"
 echo
 sed -n '/^target:/,$p' "$work/pil-es-sosmc-stall.txt"
+[ -z "$only" ] || exit 0
 
 echo
 echo "== stop paths: a firmware that fails at sample 100 (src/bin/pil-faulty.rs)"
