@@ -26,7 +26,7 @@ for block in re.findall(r"```sh\n(.*?)```", text, re.S):
         if "# not in CI" in line:
             continue  # a long measurement the README reports (e.g. the 10⁶-run sweep)
         line = line.split(" #", 1)[0].strip() if " #" in line else line.strip()
-        if line.startswith("smcbench "):
+        if line.startswith(("smcbench ", "smcbench-rt ")):
             commands.append(line)
 # inline code in prose
 for m in re.findall(r"`(smcbench [^`]+)`", text):
@@ -65,8 +65,17 @@ with open(os.path.join(scratch, "beta2.toml"), "w") as f:
     f.write("[controller]\nbeta2 = 0.2\n[sensor]\nnoise_std = 1e-5\n")
 
 failed = 0
+background = []
 for cmd in todo:
     start = time.time()
+    if cmd.endswith(" &"):
+        # a server the next commands talk to (the twin): started, given a moment to listen,
+        # and joined at the end
+        background.append((cmd, subprocess.Popen(shlex.split(cmd[:-2]), cwd=scratch, env=env,
+                                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE)))
+        time.sleep(1.0)
+        print(f"{'started':>16}  {0.0:6.1f} s  {cmd}")
+        continue
     p = subprocess.run(shlex.split(cmd), cwd=scratch, env=env, capture_output=True, timeout=600)
     took = time.time() - start
     status = "ok" if p.returncode == 0 else f"FAILED (exit {p.returncode})"
@@ -74,6 +83,17 @@ for cmd in todo:
     if p.returncode != 0:
         failed += 1
         sys.stderr.write(p.stderr.decode(errors="replace")[-2000:])
+for cmd, p in background:
+    try:
+        out, err = p.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        out, err = p.communicate()
+    status = "ok" if p.returncode == 0 else f"FAILED (exit {p.returncode})"
+    print(f"{status:>16}  {'(bg)':>6}    {cmd}")
+    if p.returncode != 0:
+        failed += 1
+        sys.stderr.write(err.decode(errors="replace")[-2000:])
 print(f"readme-examples: {len(todo) - failed} passed, {failed} failed")
 # every output of the README's commands is under the one ignored folder smcbench-out/ (a
 # user's checkout stays clean): nothing else may appear beside what was put there above

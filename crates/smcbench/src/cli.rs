@@ -136,6 +136,31 @@ pub enum Command {
     /// Processor in the loop: the simulated plant closes the loop with a firmware running
     /// the f32 controller on an emulated Cortex-M4F (QEMU), sample by sample over its UART.
     Pil(PilArgs),
+    /// The digital twin: the scenario's simulated plant, sensor and noise on a Unix socket,
+    /// stepped by a real-time runner's reads and writes (smcbench-rt --twin), for one run.
+    Twin(TwinArgs),
+}
+
+/// `smcbench twin`.
+#[derive(Debug, Args)]
+pub struct TwinArgs {
+    /// The scenario (plant, sensor, noise, seed).
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// The Unix socket to listen on (created; a stale socket there is replaced, any other
+    /// file is refused).
+    #[arg(long, value_name = "PATH")]
+    pub socket: PathBuf,
+    /// Write the twin's record of what it received (twin.json) to FILE.
+    #[arg(long, value_name = "FILE")]
+    pub record: Option<PathBuf>,
+    /// Print exactly the record as one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Inject a fault to test a runner's stop paths: `stall@K` (from read K on, never
+    /// answer), `nan@K` (read K measures NaN) or `slow@K:MS` (read K answers MS ms late).
+    #[arg(long, value_name = "FAULT")]
+    pub fault: Option<smcbench_rt::twin::Fault>,
 }
 
 /// `smcbench pil`.
@@ -163,7 +188,7 @@ pub struct PilArgs {
     #[arg(long, value_name = "SECONDS", default_value_t = 5.0, value_parser = parse_deadline)]
     pub deadline: f64,
     /// The target's CPU clock for the share of the control period an update takes, at one
-    /// cycle per instruction [MHz].
+    /// cycle per instruction, in MHz.
     #[arg(long, value_name = "MHZ", default_value_t = 168.0, value_parser = parse_clock)]
     pub clock_mhz: f64,
     /// The emulator to run the firmware in.

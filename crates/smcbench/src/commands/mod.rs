@@ -11,6 +11,7 @@ mod replay;
 pub(crate) mod run;
 mod sweep;
 mod tuner;
+mod twin;
 
 use std::io::{IsTerminal, Write};
 use std::sync::Mutex;
@@ -39,6 +40,7 @@ pub fn dispatch(cli: Cli) -> Result<()> {
         Command::Identify(a) => identify::run(a),
         Command::Tuner(a) => tuner::run(a),
         Command::Pil(a) => pil::run(a),
+        Command::Twin(a) => twin::run(a),
     }
 }
 
