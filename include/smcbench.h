@@ -254,7 +254,8 @@
 // The library's patch version.
 #define SMC_VERSION_PATCH 0
 
-// The protocol's version, the fifth byte of the hello.
+// The version of the processor-in-the-loop protocol (`SMC_PIL_*`), the fifth byte of the
+// hello.
 #define SMC_PIL_VERSION 1
 
 // Target → host at boot: `"SMCP"`, version, calibration instructions (u32) and ticks (u32).
@@ -278,7 +279,7 @@
 // The bytes of the hello after its tag.
 #define SMC_PIL_HELLO_BYTES 13
 
-// The bytes of an `SmcParams` on the wire (its C size on every target: checked below).
+// The bytes of an `SmcParams` on the wire: its C size, the same on every target.
 #define SMC_PIL_PARAMS_BYTES 208
 
 // The bytes of a step answer after its tag: the `SmcStepF32` and the ticks.

@@ -9,14 +9,23 @@
 #
 # Environment: PYTHON (default python3), SMCBENCH_VENV (default: a new temporary directory),
 # SMCBENCH_BIN (the CLI the comparisons run; default: built here in release),
-# CARGO_TARGET_DIR (shared by the CLI build and maturin when set).
+# CARGO_TARGET_DIR (shared by the CLI build and maturin when set), SMCBENCH_PY_STAGE: `build`
+# (the venv, the install line, the README blocks and the static checks, then stop) or `test`
+# (pytest only, in the SMCBENCH_VENV a `build` stage made): CI runs the build while the Rust
+# tests build, and pytest once they have built the CLI; unset, both.
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/.." && pwd)"
 python="${PYTHON:-python3}"
 venv="${SMCBENCH_VENV:-$(mktemp -d -t smcbench-venv.XXXXXX)/venv}"
+stage="${SMCBENCH_PY_STAGE:-all}"
+case "$stage" in
+    all | build | test) ;;
+    *) echo "run-tests.sh: SMCBENCH_PY_STAGE=$stage: one of build, test (unset: both)" >&2; exit 2 ;;
+esac
 
+if [ "$stage" != test ]; then
 echo "== fresh venv in $venv"
 "$python" -m venv "$venv"
 pip=("$venv/bin/python" -m pip --disable-pip-version-check)
@@ -32,6 +41,12 @@ echo "== the extension's stubs against the built module (mypy.stubtest), mypy, r
 (cd "$root" && timeout 300 "$venv/bin/python" -m mypy.stubtest smcbench --mypy-config-file python/pyproject.toml)
 (cd "$here" && timeout 300 "$venv/bin/python" -m mypy smcbench --config-file pyproject.toml)
 (cd "$root" && timeout 120 "$venv/bin/ruff" check --config python/pyproject.toml python/)
+fi
+[ "$stage" != build ] || exit 0
+if [ ! -x "$venv/bin/pytest" ]; then
+    echo "run-tests.sh: no pytest in $venv: run the build stage first (SMCBENCH_PY_STAGE=build)" >&2
+    exit 2
+fi
 
 if [ -n "${SMCBENCH_BIN:-}" ]; then
     echo "== the CLI, for the comparisons: $SMCBENCH_BIN (SMCBENCH_BIN)"

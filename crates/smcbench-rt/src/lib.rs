@@ -192,6 +192,10 @@ impl ScenarioLoop {
     }
 }
 
+/// The most periods one run logs (its log is allocated before the loop: 72 bytes a period,
+/// 720 MB at the most; 1000 s at 10 kHz).
+pub const MAX_PERIODS: u64 = 10_000_000;
+
 /// What the runner needs besides the rig and the loop.
 #[derive(Clone, Copy, Debug)]
 pub struct Config {
@@ -208,6 +212,19 @@ pub struct Config {
 }
 
 impl Config {
+    /// Checks what the scenario asks of the runner: at most [`MAX_PERIODS`] periods.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.samples > MAX_PERIODS {
+            return Err(format!(
+                "{} periods ({} s at {} Hz): the runner logs at most {MAX_PERIODS} in memory; shorten duration",
+                self.samples,
+                self.samples as f64 / self.rate,
+                self.rate
+            ));
+        }
+        self.limits.validate()
+    }
+
     /// The runner's settings for `scenario`, with `limits`.
     pub fn of(scenario: &ValidScenario, limits: Limits) -> Self {
         Self {
@@ -424,12 +441,12 @@ pub struct Record {
     pub lateness: Lateness,
 }
 
-/// Runs `control` against `rig` for `cfg.samples` periods (or until a stop) and puts the
-/// output to zero at the end. SIGINT is caught for the run's duration (the process is not
+/// Runs `control` against `rig` for `cfg.samples` periods (at most [`MAX_PERIODS`]: check
+/// with [`Config::validate`]) or until a stop, and puts the output to zero at the end. SIGINT is caught for the run's duration (the process is not
 /// killed: the loop stops at the next period).
 pub fn run<R: Rig>(cfg: &Config, control: &mut ScenarioLoop, rig: &mut R) -> Record {
     // the log's memory up front: no allocation in the loop
-    let mut rows = Vec::with_capacity(cfg.samples.min(100_000_000) as usize);
+    let mut rows = Vec::with_capacity(cfg.samples.min(MAX_PERIODS) as usize);
     let caught = sys::catch_sigint();
     // best effort: without it a normal thread wakes up to 50 µs late
     let _ = sys::tight_timer_slack();
@@ -441,7 +458,7 @@ pub fn run<R: Rig>(cfg: &Config, control: &mut ScenarioLoop, rig: &mut R) -> Rec
     let t0 = now() + Duration::from_millis(1);
     let since = |t: Duration| t.saturating_sub(t0).as_secs_f64();
     let mut stop = None;
-    for k in 0..cfg.samples {
+    for k in 0..cfg.samples.min(MAX_PERIODS) {
         let release = t0 + release_of(k);
         if let Err(e) = sys::sleep_until(release) {
             stop = Some((

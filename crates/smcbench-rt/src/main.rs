@@ -161,8 +161,9 @@ fn main() -> ExitCode {
             None => Duration::from_secs_f64(10.0 / s.sensor.rate),
         },
     };
-    if let Err(e) = limits.validate() {
-        return fail(2, format!("--position-limit/--voltage-limit: {e}"));
+    let cfg = Config::of(&s, limits);
+    if let Err(e) = cfg.validate() {
+        return fail(2, e);
     }
     let out = match &a.out {
         Some(dir) => match smcbench_analysis::output::OutputDir::new(dir)
@@ -195,7 +196,6 @@ fn main() -> ExitCode {
         cpu: a.cpu,
     }
     .apply();
-    let cfg = Config::of(&s, limits);
     let record = smcbench_rt::run(&cfg, &mut control, &mut rig);
     let report = Report {
         scenario: &s.name,

@@ -189,7 +189,7 @@ pub fn serve(
     let mut random = RandomForce::new(s, seed);
     let mut state: State = Plant::initial_state(s);
     // (x, ẋ, x_meas, u) of each period, for the record at the end
-    let mut periods: Vec<[f64; 4]> = Vec::with_capacity(n.min(100_000_000) as usize);
+    let mut periods: Vec<[f64; 4]> = Vec::with_capacity(n.min(crate::MAX_PERIODS) as usize);
     let mut reads = 0u64;
     let mut x_meas = f64::NAN;
     let mut stopped_cleanly = false;
@@ -246,7 +246,14 @@ pub fn serve(
                     r => r?,
                 }
                 let u = f64::from_le_bytes(b);
-                // past the scenario's samples too: the runner decides how long the run is
+                // past the scenario's samples too: the runner decides how long the run is,
+                // up to what one run logs
+                if periods.len() as u64 >= crate::MAX_PERIODS {
+                    return Err(io::Error::new(
+                        io::ErrorKind::InvalidData,
+                        format!("the runner sent more than {} periods", crate::MAX_PERIODS),
+                    ));
+                }
                 periods.push([state.x, state.xdot, x_meas, u]);
                 plant.step(&mut state, u, random.next_force());
                 match link.write_all(&[WRITE_ACK]) {

@@ -16,6 +16,15 @@ pub fn run(a: TwinArgs) -> Result<()> {
     let inv = super::load_invocation(&a.scenario)?;
     super::run::refuse_a_multi_run_artifact(&inv, a.scenario.scenario.as_deref())?;
     let s = inv.scenario;
+    if s.samples() > smcbench_rt::MAX_PERIODS {
+        return Err(CliError::bad(format!(
+            "duration = {} s: {} periods at {} Hz, more than the {} a real-time run logs",
+            s.duration,
+            s.samples(),
+            s.sensor.rate,
+            smcbench_rt::MAX_PERIODS
+        )));
+    }
     if let Some(record) = &a.record {
         // refused before the run, not after it: an input or a directory
         smcbench_analysis::output::claim_file(

@@ -15,6 +15,8 @@ mod existence;
 mod hardening_cli;
 mod hardening_numerics;
 mod hardening_sweep;
+#[cfg(unix)]
+mod in_the_loop;
 mod library;
 mod messages;
 #[cfg(unix)]
