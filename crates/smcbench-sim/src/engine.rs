@@ -366,6 +366,50 @@ mod tests {
         assert!(a != c);
     }
 
+    /// The loop of `run_remote` is `run`'s: the scenario's own f32 loop on the far side
+    /// gives the f32 run bit for bit; a failed answer stops the run at its sample.
+    #[test]
+    fn run_remote_with_the_scenarios_loop_is_the_f32_run_and_stops_where_it_fails() {
+        struct Far(ControlLoop32<AnyController32>, u64);
+        impl RemoteLoop for Far {
+            type Error = &'static str;
+            fn update(
+                &mut self,
+                k: u64,
+                e: f32,
+            ) -> Result<smcbench_core::controller::Step<f32>, &'static str> {
+                if k == self.1 {
+                    return Err("no answer");
+                }
+                Ok(self.0.update(e))
+            }
+        }
+        let mut s = Scenario::paper_default();
+        s.controller.precision = Precision::F32;
+        let v = s.validate().unwrap();
+        let engine = Engine::new(&v, ControllerKind::EsSosmc).unwrap();
+        let far = || ControllerKind::EsSosmc.control_loop_f32(v.parts()).unwrap();
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        let m = engine.run(3, &mut a);
+        let r = engine
+            .run_remote(3, &mut b, &mut Far(far(), u64::MAX))
+            .unwrap();
+        assert_eq!(a, b);
+        assert_eq!(m.energy.to_bits(), r.energy.to_bits());
+        let mut c = Vec::new();
+        let stop = engine
+            .run_remote(3, &mut c, &mut Far(far(), 250))
+            .unwrap_err();
+        assert_eq!(
+            stop,
+            Stopped {
+                k: 250,
+                error: "no answer"
+            }
+        );
+        assert_eq!(c[..], a[..250]);
+    }
+
     #[test]
     fn precision_f32_runs_the_paper_benchmark_and_differs_slightly_from_f64() {
         let f64_run = Scenario::paper_default().validate().unwrap();

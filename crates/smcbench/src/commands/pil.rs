@@ -591,13 +591,7 @@ pub fn run(a: PilArgs) -> Result<()> {
         }
         super::print_out(&text)?;
     }
-    match summary.diverged_at {
-        Some(t) if !a.allow_diverged => Err(CliError::diverged(format!(
-            "the simulation diverged: the state went non-finite at t = {} s (pass --allow-diverged to exit 0)",
-            compact(t)
-        ))),
-        _ => Ok(()),
-    }
+    super::run::diverged_exit(&summary, a.allow_diverged)
 }
 
 #[cfg(test)]

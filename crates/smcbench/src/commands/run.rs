@@ -157,8 +157,13 @@ pub fn run(a: RunArgs) -> Result<()> {
         }
         super::print_out(&text)?;
     }
+    diverged_exit(&summary, a.allow_diverged)
+}
+
+/// A run's exit: exit 3 when it diverged, unless `--allow-diverged` (run and pil).
+pub(crate) fn diverged_exit(summary: &RunSummary, allow_diverged: bool) -> Result<()> {
     match summary.diverged_at {
-        Some(t) if !a.allow_diverged => Err(CliError::diverged(format!(
+        Some(t) if !allow_diverged => Err(CliError::diverged(format!(
             "the simulation diverged: the state went non-finite at t = {} s (pass --allow-diverged to exit 0)",
             compact(t)
         ))),
