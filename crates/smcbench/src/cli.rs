@@ -415,6 +415,14 @@ pub struct BenchArgs {
     /// Print exactly one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+    /// The time of one 1 s default run of a reference implementation measured in the same
+    /// sitting (a plain C loop of the same model), in ms: adds the ratios to it.
+    #[arg(long, value_name = "MS", value_parser = parse_reference_ms)]
+    pub reference_ms: Option<f64>,
+}
+
+fn parse_reference_ms(s: &str) -> Result<f64, String> {
+    in_range(s, 1e-3, 1e6)
 }
 
 /// How to read experiment logs (`replay`, `identify`).

@@ -242,9 +242,29 @@ fn bad_sweep_input() {
 #[test]
 fn bench_json_reports_the_figures() {
     let dir = tempfile::tempdir().unwrap();
-    let o = run_in(dir.path(), &["bench", "--quick", "--json"]);
+    let o = run_in(
+        dir.path(),
+        &["bench", "--quick", "--json", "--reference-ms", "2.5"],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    // the ratios to the reference's 2.5 ms a run, from the figures beside them
+    let r = &v["reference"];
+    let f = |k: &str| v[k].as_f64().unwrap();
+    assert_eq!(r["c_ms"].as_f64(), Some(2.5));
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs();
+    assert!(close(
+        r["run_ratio"].as_f64().unwrap(),
+        v["run_ms"]["es-sosmc"].as_f64().unwrap() / 2.5
+    ));
+    assert!(close(
+        r["runs_per_s_1_ratio"].as_f64().unwrap(),
+        f("runs_per_s_1") / 400.0
+    ));
+    assert!(close(
+        r["runs_per_s_all_per_thread_ratio"].as_f64().unwrap(),
+        f("runs_per_s_all") / f("threads") / 400.0
+    ));
     for k in [
         "run_ms",
         "runs_per_s_1",
@@ -266,4 +286,8 @@ fn bench_json_reports_the_figures() {
     let h = v["halving_m"].as_array().unwrap();
     let e: Vec<f64> = h.iter().map(|p| p[1].as_f64().unwrap()).collect();
     assert!(e[0] / e[1] > 10.0 && e[1] / e[2] > 10.0, "{e:?}");
+    // a reference time that is no time is refused
+    let o = run_in(dir.path(), &["bench", "--reference-ms", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--reference-ms"), "{}", stderr(&o));
 }
