@@ -226,19 +226,21 @@ impl Target {
         }
     }
 
-    /// A failure of the firmware: `what` it did, QEMU's exit status when it had exited by
-    /// itself, and its output.
+    /// A failure of the firmware: `what` it did, then [`Target::kill`]'s account.
     fn failure(&mut self, what: &str) -> CliError {
+        CliError::fail(format!("pil: the firmware {what}{}", self.kill()))
+    }
+
+    /// Stops QEMU; QEMU's exit status when it had exited by itself, and its output, for a
+    /// message.
+    fn kill(&mut self) -> String {
         let status = match self.qemu.try_wait() {
             Ok(Some(s)) => format!(" (QEMU: {s})"),
             _ => String::new(),
         };
         let _ = self.qemu.kill();
         let _ = self.qemu.wait();
-        CliError::fail(format!(
-            "pil: the firmware {what}{status}{}",
-            log_tail(&self.log)
-        ))
+        format!("{status}{}", log_tail(&self.log))
     }
 
     /// Sends the quit frame and waits for QEMU to stop, with the firmware's exit status.
@@ -519,7 +521,8 @@ pub fn run(a: PilArgs) -> Result<()> {
     let wall = start.elapsed();
     let rate = scenario.sensor.rate;
     let mut rep = report(&a, &target, rate, wall);
-    let metrics = match result {
+    // a complete run's summary, or where and why the firmware stopped it
+    let outcome = match result {
         Ok(m) => {
             let status = target.quit()?;
             if !status.success() {
@@ -527,7 +530,7 @@ pub fn run(a: PilArgs) -> Result<()> {
                     "pil: the firmware exited with {status} after the run"
                 )));
             }
-            Ok(m)
+            Ok(engine.summary(seed, &m))
         }
         Err(Stopped { k, error }) => {
             let reason = format!("the firmware {error}");
@@ -536,15 +539,14 @@ pub fn run(a: PilArgs) -> Result<()> {
                 t: k as f64 / rate,
                 reason: reason.clone(),
             });
-            Err((k, reason, target.failure("stopped the run")))
+            Err((k, reason, target.kill()))
         }
     };
-    let summary: Option<RunSummary> = metrics.as_ref().ok().map(|m| engine.summary(seed, m));
     if let Some(o) = out {
         if let Some(tr) = trace {
             tr.finish()?;
         }
-        if let Some(s) = &summary {
+        if let Ok(s) = &outcome {
             let json = serde_json::to_vec_pretty(s).map_err(|e| CliError::fail(e.to_string()))?;
             write_atomic(&o.path().join("summary.json"), &json)?;
         }
@@ -552,23 +554,18 @@ pub fn run(a: PilArgs) -> Result<()> {
         write_atomic(&o.path().join("pil.json"), &json)?;
         super::finish_output(o)?;
     }
-    let summary = match (summary, metrics) {
-        (Some(s), _) => s,
-        (None, Err((k, reason, failure))) => {
+    let summary = match outcome {
+        Ok(s) => s,
+        Err((k, reason, qemu)) => {
             return Err(CliError::fail(format!(
-                "pil: sample {k} (t = {} s): {reason}; the run stopped there{}{}",
+                "pil: sample {k} (t = {} s): {reason}; the run stopped there{}{qemu}",
                 compact(k as f64 / rate),
                 match &a.out {
                     Some(dir) => format!(", its trace so far is in {}/trace.csv", dir.display()),
                     None => String::new(),
                 },
-                failure
-                    .to_string()
-                    .strip_prefix("pil: the firmware stopped the run")
-                    .unwrap_or_default()
             )))
         }
-        (None, Ok(_)) => unreachable!("a complete run has its summary"),
     };
     if a.json {
         #[derive(Serialize)]
