@@ -75,7 +75,7 @@ join_twin
 stopped=$(json "$work/int/rt.json" "(d['stopped']['reason']['kind'], d['zeroed'], d['logged'])")
 periods=$(json "$work/twin.json" "(d['periods'], d['stopped_cleanly'])")
 logged=$(json "$work/int/rt.json" "d['logged']")
-if [ "$status" -ne 130 ] || [[ "$stopped" != "('interrupted', {'Ok': None}, "* ]] \
+if [ "$status" -ne 130 ] || [[ "$stopped" != "('interrupted', True, "* ]] \
     || [ "$periods" != "($logged, True)" ] || [ "$logged" -ge 10000 ] || [ "$logged" -eq 0 ]; then
     echo "FAIL: SIGINT: exit $status, rt.json $stopped, twin $periods; $(cat "$work/int.err")" >&2
     exit 1

@@ -172,7 +172,7 @@ impl ScenarioLoop {
         // the engine builds and checks it the same way; its errors blame the scenario's keys
         smcbench_sim::Engine::new(scenario, kind)?;
         let parts = scenario.parts();
-        let located = |e| ScenarioError::from_param(e);
+        let located = ScenarioError::from_param;
         Ok(match scenario.controller.precision {
             smcbench_sim::scenario::Precision::F64 => {
                 Self::F64(kind.control_loop(parts).map_err(located)?)

@@ -94,8 +94,10 @@ struct Report<'a> {
     logged: usize,
     /// Null for a run of every period.
     stopped: Option<Stop>,
-    /// Whether the output was put to zero at the end; else the rig's error.
-    zeroed: Result<(), String>,
+    /// Whether the output was put to zero at the end.
+    zeroed: bool,
+    /// Why not (null when it was).
+    zero_error: Option<String>,
     lateness: Lateness,
 }
 
@@ -207,7 +209,8 @@ fn main() -> ExitCode {
         realtime,
         logged: record.rows.len(),
         stopped: record.stop.clone(),
-        zeroed: record.zeroed.clone(),
+        zeroed: record.zeroed.is_ok(),
+        zero_error: record.zeroed.clone().err(),
         lateness: record.lateness.clone(),
     };
     if let Some(o) = out {

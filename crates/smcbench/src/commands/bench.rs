@@ -14,8 +14,9 @@ use crate::table::count;
 struct Reference {
     /// The reference's time for one 1 s default run \[ms\].
     c_ms: f64,
-    /// One ES-SOSMC run here over the reference's (below 1: faster).
-    run_ratio: f64,
+    /// One ES-SOSMC run here over the reference's (below 1: faster); null without an
+    /// ES-SOSMC run time.
+    run_ratio: Option<f64>,
     /// Monte Carlo runs per second on one thread over the reference's 1000 / c_ms.
     runs_per_s_1_ratio: f64,
     /// Monte Carlo runs per second per thread, all threads, over the reference's.
@@ -27,7 +28,7 @@ impl Reference {
         let c_runs_per_s = 1000.0 / c_ms;
         Self {
             c_ms,
-            run_ratio: out.run_ms.get("es-sosmc").copied().unwrap_or(f64::NAN) / c_ms,
+            run_ratio: out.run_ms.get("es-sosmc").map(|ms| ms / c_ms),
             runs_per_s_1_ratio: out.runs_per_s_1 / c_runs_per_s,
             runs_per_s_all_per_thread_ratio: out.runs_per_s_all
                 / out.threads.max(1) as f64
@@ -109,9 +110,9 @@ pub fn run(a: BenchArgs) -> Result<()> {
     );
     if let Some(r) = &reference {
         text += &format!(
-            "  against the reference     {} ms a run: one run {:.2}x its time, Monte Carlo {:.2}x its runs/s on 1 thread, {:.2}x per thread on {}\n",
+            "  against the reference     {} ms a run: one run {}x its time, Monte Carlo {:.2}x its runs/s on 1 thread, {:.2}x per thread on {}\n",
             num(r.c_ms),
-            r.run_ratio,
+            r.run_ratio.map_or("-".into(), |v| format!("{v:.2}")),
             r.runs_per_s_1_ratio,
             r.runs_per_s_all_per_thread_ratio,
             count(threads as u64, "thread", "threads")

@@ -480,14 +480,7 @@ pub fn run(a: PilArgs) -> Result<()> {
     // controller.precision=f32` (the last override wins)
     let mut args = a.scenario.clone();
     args.overrides.push("controller.precision=\"f32\"".into());
-    let inv = super::load_invocation(&args)?;
-    if a.controller.is_none() {
-        super::run::refuse_a_multi_run_artifact(&inv, a.scenario.scenario.as_deref())?;
-    }
-    let mut scenario = inv.scenario;
-    if let Some(c) = a.controller {
-        scenario.set_controller(c.0);
-    }
+    let scenario = super::run::run_scenario(&args, a.controller)?;
     let kind = scenario.controller.kind;
     let seed = scenario.seed;
     let engine = Engine::new(&scenario, kind)?;

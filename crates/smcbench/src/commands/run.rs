@@ -89,7 +89,7 @@ pub const FILES: &[&str] = &["summary.json", "trace.csv"];
 /// A compare summary or a sweep manifest records more than one run: `run` would rerun one
 /// of them under another name, so without `--controller` it refuses, naming the command that
 /// reruns what the file records.
-pub(crate) fn refuse_a_multi_run_artifact(
+fn refuse_a_multi_run_artifact(
     inv: &smcbench_analysis::invocation::Invocation,
     path: Option<&std::path::Path>,
 ) -> Result<()> {
@@ -117,20 +117,30 @@ pub(crate) fn refuse_a_multi_run_artifact(
     Err(CliError::bad(format!("{path}: {what}")))
 }
 
+/// The scenario of one run (`run`, `pil`): loaded from `args`, a multi-run artifact refused
+/// unless `controller` picks one of its runs, the controller overridden by `controller`.
+pub(crate) fn run_scenario(
+    args: &crate::cli::ScenarioArgs,
+    controller: Option<crate::cli::ControllerArg>,
+) -> Result<smcbench_sim::ValidScenario> {
+    let inv = super::load_invocation(args)?;
+    if controller.is_none() {
+        refuse_a_multi_run_artifact(&inv, args.scenario.as_deref())?;
+    }
+    let mut scenario = inv.scenario;
+    if let Some(c) = controller {
+        scenario.set_controller(c.0);
+    }
+    Ok(scenario)
+}
+
 /// Runs the command.
 pub fn run(a: RunArgs) -> Result<()> {
     let out = match &a.out {
         Some(dir) => Some(super::output_dir(dir, FILES, &a.scenario.scenario)?),
         None => None,
     };
-    let inv = super::load_invocation(&a.scenario)?;
-    if a.controller.is_none() {
-        refuse_a_multi_run_artifact(&inv, a.scenario.scenario.as_deref())?;
-    }
-    let mut scenario = inv.scenario;
-    if let Some(c) = a.controller {
-        scenario.set_controller(c.0);
-    }
+    let scenario = run_scenario(&a.scenario, a.controller)?;
     let kind = scenario.controller.kind;
     let seed = scenario.seed;
     let engine = Engine::new(&scenario, kind)?;

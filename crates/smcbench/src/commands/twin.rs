@@ -13,9 +13,7 @@ use crate::error::{CliError, Result};
 
 /// Runs the command.
 pub fn run(a: TwinArgs) -> Result<()> {
-    let inv = super::load_invocation(&a.scenario)?;
-    super::run::refuse_a_multi_run_artifact(&inv, a.scenario.scenario.as_deref())?;
-    let s = inv.scenario;
+    let s = super::run::run_scenario(&a.scenario, None)?;
     if s.samples() > smcbench_rt::MAX_PERIODS {
         return Err(CliError::bad(format!(
             "duration = {} s: {} periods at {} Hz, more than the {} a real-time run logs",
