@@ -35,8 +35,9 @@ json() { python3 -c "import json, sys; d = json.load(open(sys.argv[1])); print(e
 echo "== a 10 s run at 10 kHz against the twin (a CI machine shares its cores: misses are expected)"
 ten=(--set duration=10)
 twin "${ten[@]}"
-# the watchdog is generous: this is a shared machine, not a rig
-timeout 120 "$bin/smcbench-rt" --twin "$sock" "${ten[@]}" --watchdog-ms 100 --out "$work/rt"
+# the watchdog is generous (5 s): this is a shared machine, not a rig, and a CI lane beside
+# it may stall the twin for a tenth of a second (a 100 ms watchdog stopped a run once)
+timeout 120 "$bin/smcbench-rt" --twin "$sock" "${ten[@]}" --watchdog-ms 5000 --out "$work/rt"
 join_twin
 rows=$(($(wc -l < "$work/rt/log.csv") - 1))
 [ "$rows" -eq 100000 ] || { echo "FAIL: $rows periods logged, 100000 expected" >&2; exit 1; }
@@ -65,7 +66,7 @@ PY
 echo
 echo "== stop: SIGINT puts the output to zero and keeps the log"
 twin
-timeout 60 "$bin/smcbench-rt" --twin "$sock" --watchdog-ms 100 --out "$work/int" > /dev/null 2> "$work/int.err" &
+timeout 60 "$bin/smcbench-rt" --twin "$sock" --watchdog-ms 5000 --out "$work/int" > /dev/null 2> "$work/int.err" &
 rt=$!
 sleep 0.3
 kill -INT "$rt"
@@ -86,7 +87,7 @@ echo
 echo "== stop: the position limit"
 twin
 status=0
-timeout 60 "$bin/smcbench-rt" --twin "$sock" --watchdog-ms 100 --position-limit=-0.001:0.005 \
+timeout 60 "$bin/smcbench-rt" --twin "$sock" --watchdog-ms 5000 --position-limit=-0.001:0.005 \
     --out "$work/pos" > /dev/null 2> "$work/pos.err" || status=$?
 join_twin
 kind=$(json "$work/pos/rt.json" "d['stopped']['reason']['kind']")
