@@ -48,6 +48,7 @@ __all__ = [
     "Run",
     "Rows",
     "Controller",
+    "Plant",
     "run",
     "compare",
     "sweep",
@@ -65,6 +66,89 @@ __all__ = [
 ]
 
 ControllerSpec = Union[str, Callable[[float, float], float], Tuple[str, Callable[[float, float], float]]]
+
+
+def _takes_d(f: Callable[..., Any]) -> bool:
+    """Whether ``f`` takes the disturbance as a fourth argument: ``f(t, y, u, d)`` (True)
+    or ``f(t, y, u)`` (False); TypeError for any other signature."""
+    import inspect
+
+    try:
+        sig = inspect.signature(f)
+    except (TypeError, ValueError):  # a builtin or compiled callable: assume the full form
+        return True
+    for n, takes in ((4, True), (3, False)):
+        try:
+            sig.bind(*([0.0] * n))
+            return takes
+        except TypeError:
+            pass
+    raise TypeError(f"Plant f{sig}: allowed f(t, y, u, d) -> dy or f(t, y, u) -> dy")
+
+
+class Plant:
+    """Your own plant: the ODE ẏ = f(t, y, u, d) of any order (2 ..= 16 states), run by
+    ``run``, ``compare``, ``sweep`` and ``smcbench.dask.sweep`` (``plant=``) with the
+    scenario's sensor, noise, disturbance, estimator and controller, integrated by the
+    library's fixed-step RK4 (``integrator.substeps`` steps per control period, the input
+    held). The controller stays a built-in one (or a Python law).
+
+    ``f(t, y, u, d) -> dy``: t [s], y the state (a float64 numpy array: write it with numpy
+    expressions or index it), u [V] the held input (gain ripple applied), d the scenario's
+    ``[disturbance]`` at this state as a force on the position coordinate; returns the
+    derivative, any sequence of len(y0) floats. ``f(t, y, u)`` works too when the scenario's
+    disturbance is off (else ValueError: nothing would apply it). A derivative that is not
+    finite stops the run as diverged at that sample (``diverged_at``); an exception in ``f``
+    stops the call and is raised.
+
+    ``y0``: the initial state; ``y0[position]`` must equal the scenario's ``plant.x0``.
+    ``position``, ``velocity``: the indices of x and ẋ in y (defaults 0 and 1).
+    ``mass``, ``gain``, ``lag``, ``feedforward``: the nominal model m·ẍ = v, μ·v̇ = K·u − v
+    and constant feedforward u_gr [V] that the surface, the gain rules, the findings and the
+    design see (m > 0, K > 0, μ ≥ 0). ``force(y, u) -> float``: the actuator's output for the
+    trace's ``force`` column (default K·u). ``name``: for reports (``custom_plant`` in the
+    summary; such a summary cannot be reloaded as a scenario).
+
+    Each call of ``f`` holds the GIL: expect about 4·substeps calls of a few µs per control
+    sample (a 10 000-sample run takes a fraction of a second).
+    """
+
+    def __init__(
+        self,
+        f: Callable[..., Any],
+        y0: Sequence[float],
+        position: int = 0,
+        velocity: int = 1,
+        gain: float = 1.0,
+        mass: float = 1.0,
+        lag: float = 0.0,
+        feedforward: float = 0.0,
+        force: Optional[Callable[[Any, float], float]] = None,
+        name: str = "python-plant",
+    ):
+        if not callable(f):
+            raise TypeError(f"Plant f: {type(f).__name__} is not callable: allowed f(t, y, u, d) -> dy")
+        y = _np.asarray(y0, dtype=float)
+        if y.ndim != 1:
+            raise ValueError(f"Plant y0: a {y.ndim}-D array: allowed a 1-D sequence of floats")
+        self.f = f
+        self.takes_d = _takes_d(f)
+        self.y0 = tuple(float(v) for v in y)
+        self.position = _operator_index(position, "Plant position")
+        self.velocity = _operator_index(velocity, "Plant velocity")
+        self.mass = float(mass)
+        self.gain = float(gain)
+        self.lag = float(lag)
+        self.feedforward = float(feedforward)
+        self.force = force
+        self.name = str(name)
+        _smcbench.check_plant(self)
+
+    def __repr__(self) -> str:
+        return (
+            f"Plant({self.name!r}, {len(self.y0)} states, mass={self.mass}, gain={self.gain}, "
+            f"lag={self.lag})"
+        )
 
 
 class Run:
@@ -116,6 +200,7 @@ def run(
     controller: Optional[ControllerSpec] = None,
     seed: Optional[int] = None,
     trace: bool = True,
+    plant: Optional[Plant] = None,
 ) -> Run:
     """One closed-loop run of ``controller`` on ``scenario`` with ``seed``, as
     ``smcbench run --json --scenario FILE`` runs the scenario's file: by default the
@@ -133,8 +218,9 @@ def run(
     ``seed``: the seed of every random stream, an integer in 0 ..= 2⁶⁴−1 (numpy integers
     too; out of range a ValueError); None (default): the scenario's ``seed``.
     ``trace``: keep every sample (``Run.trace``); False is faster and needs no memory.
+    ``plant``: your own plant (``smcbench.Plant``) instead of the scenario's ``plant.kind``.
     """
-    metrics, columns, seconds = _smcbench.run(scenario, controller, seed, trace)
+    metrics, columns, seconds = _smcbench.run(scenario, controller, seed, trace, plant)
     return Run(cast(RunSummary, metrics), dict(columns) if columns is not None else {}, seconds)
 
 
@@ -144,6 +230,7 @@ def compare(
     seeds: int = 1,
     robustness: bool = True,
     threads: Optional[int] = None,
+    plant: Optional[Plant] = None,
 ) -> CompareSummary:
     """The paper's benchmark: every controller on seeds s, s+1, …, s+seeds−1 from the
     scenario's seed, statistics over the seeds, the five findings and (``robustness``) the
@@ -153,9 +240,10 @@ def compare(
     may mix built-in names and Python callables ``f(e, w) -> u`` (see ``run``).
     ``seeds``, ``threads``: integers (numpy integers too). ``threads``: worker threads
     (None: all cores). Ctrl-C stops the call within a moment (KeyboardInterrupt), Python
-    controllers too.
+    controllers too. ``plant``: your own plant (``smcbench.Plant``) for every run; the
+    findings use its nominal model, and the summary names it (``custom_plant``).
     """
-    return cast(CompareSummary, _smcbench.compare(scenario, controllers, seeds, robustness, threads))
+    return cast(CompareSummary, _smcbench.compare(scenario, controllers, seeds, robustness, threads, plant))
 
 
 def param_specs(params: Union[Mapping[str, Any], Iterable[str]]) -> list:
@@ -219,6 +307,7 @@ def sweep(
     out: Optional[Union[str, bytes, "_os.PathLike"]] = None,
     shard: Optional[Union[Tuple[int, int], str]] = None,
     threads: Optional[int] = None,
+    plant: Optional[Plant] = None,
 ) -> Rows:
     """A grid over scenario keys × seeds, on every core (``smcbench sweep``).
 
@@ -236,10 +325,13 @@ def sweep(
     rows). Without ``out`` a temporary directory is used.
     ``shard=(i, n)`` or ``"i/n"``: only the runs with id mod n = i−1 (as ``--shard i/n``).
 
+    ``plant``: your own plant (``smcbench.Plant``) for every cell (the manifest records its
+    name and nominal model; a resume must give the same).
+
     Returns the rows (``Rows``, a dict of numpy arrays) sorted by (cell, seed): the same rows
     whatever the thread count, shard or order.
     """
-    cols, report = _smcbench.sweep(scenario, params, seeds, out, shard, threads)
+    cols, report = _smcbench.sweep(scenario, params, seeds, out, shard, threads, plant)
     return Rows(cols, report)
 
 

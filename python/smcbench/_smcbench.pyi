@@ -9,7 +9,7 @@ from .summaries import IdentifySummary
 
 __all__ = [
     "Controller", "Scenario", "ScenarioError", "TRACE_COLUMNS", "_Identification", "__version__",
-    "chatter", "compare", "controllers", "design", "identify", "metric_info", "param_specs",
+    "chatter", "check_plant", "compare", "controllers", "design", "identify", "metric_info", "param_specs",
     "replay", "run", "sweep", "sweep_runs",
 ]
 __version__: str
@@ -102,6 +102,7 @@ def run(
     controller: Optional[_ControllerSpec] = None,
     seed: Optional[int] = None,
     trace: bool = True,
+    plant: Optional[Any] = None,
 ) -> Tuple[Dict[str, Any], Optional[Dict[str, "np.ndarray"]], float]: ...
 def compare(
     scenario: Scenario,
@@ -109,6 +110,7 @@ def compare(
     seeds: Optional[int] = None,
     robustness: bool = True,
     threads: Optional[int] = None,
+    plant: Optional[Any] = None,
 ) -> Dict[str, Any]: ...
 def sweep(
     scenario: Scenario,
@@ -117,7 +119,10 @@ def sweep(
     out: Optional[_Path] = None,
     shard: Optional[Union[Tuple[int, int], str]] = None,
     threads: Optional[int] = None,
+    plant: Optional[Any] = None,
 ) -> Tuple[Dict[str, "np.ndarray"], Dict[str, Any]]: ...
+def check_plant(plant: Any) -> None:
+    """Checks a ``smcbench.Plant`` (ValueError naming the field)."""
 def sweep_runs(scenario: Scenario, params: _Params, seeds: Optional[int] = None) -> int:
     """The number of runs (cells × seeds) of the sweep, its grid checked as ``sweep`` does."""
 def param_specs(params: _Params) -> List[str]:

@@ -36,6 +36,7 @@ def run_shard(
     count: int,
     threads: Optional[int] = None,
     version: Optional[str] = None,
+    plant: Optional["_smc.Plant"] = None,
 ) -> dict:
     """One shard (``index`` of ``count``, 1-based) of a sweep, in a temporary directory on the
     worker: its rows as a plain dict of numpy arrays (the task's result). ``specs``: the
@@ -44,7 +45,7 @@ def run_shard(
         raise RuntimeError(
             f"smcbench {_smc.__version__} on this worker, {version} on the client: install the same version"
         )
-    rows = _smc.sweep(scenario, specs, seeds=seeds, shard=(index, count), threads=threads)
+    rows = _smc.sweep(scenario, specs, seeds=seeds, shard=(index, count), threads=threads, plant=plant)
     return dict(rows)
 
 
@@ -86,13 +87,15 @@ def sweep(
     seeds: int = 1,
     shards: Optional[int] = None,
     threads: Optional[int] = None,
+    plant: Optional["_smc.Plant"] = None,
 ) -> "_smc.Rows":
     """The sweep of ``smcbench.sweep(scenario, params, seeds)`` as ``shards`` tasks on the
     ``dask.distributed`` ``client``: an integer ≥ 1 (ValueError for 0 or less), at most the
     number of runs (cells × seeds; more would be empty tasks), or None for two per worker.
     ``threads``: worker threads per task (None: all cores of the worker). Returns the rows
     (``smcbench.Rows``) sorted by (cell, seed), identical to the local sweep's;
-    ``rows.report["shards"]`` is the number of tasks used."""
+    ``rows.report["shards"]`` is the number of tasks used. ``plant``: your own plant
+    (``smcbench.Plant``, pickled to the workers with its ``f``)."""
     # the grid is checked here, before any task: the same checks as the local sweep
     runs = _smc._smcbench.sweep_runs(scenario, params, seeds)
     specs = dict(params) if isinstance(params, Mapping) else list(params)
@@ -113,6 +116,7 @@ def sweep(
             shards,
             threads,
             _smc.__version__,
+            plant,
             pure=False,
         )
         for i in range(1, shards + 1)

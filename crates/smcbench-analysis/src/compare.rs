@@ -23,10 +23,10 @@ use serde::Serialize;
 use smcbench_sim::batch::LANES;
 use smcbench_sim::{ControllerKind, Metrics, RunSummary, Sample, Scenario, ValidScenario, METRICS};
 
-use crate::contender::{check_contenders, Contender, Runner};
+use crate::contender::{check_contenders, Contender, CustomPlant, Runner};
 use crate::error::{Error, Result};
-use crate::findings::{combine, evaluate_findings, Finding};
-use crate::harmonic::{harmonic_balance_of, HarmonicBalance};
+use crate::findings::{combine, evaluate_findings_on, Finding};
+use crate::harmonic::HarmonicBalance;
 use crate::progress::{in_pool, Progress};
 use crate::stats::Stats;
 
@@ -74,6 +74,10 @@ pub struct CompareSummary {
     pub prediction: Option<HarmonicBalance>,
     /// The findings under scenario variants.
     pub robustness: Vec<Variant>,
+    /// The user plant every run simulated ([`compare_on`]), by name: the scenario's `plant`
+    /// is not the plant that ran, so the file cannot be rerun. Absent for a built-in plant.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub custom_plant: Option<String>,
     /// The scenario (with the first seed).
     pub scenario: Scenario,
 }
@@ -223,7 +227,9 @@ fn run_seeds(
                         batch.iter().map(|ms| ms[j].clone()).collect()
                     };
                     let findings = match pair {
-                        (Some(t), Some(e)) => evaluate_findings(s, &metrics[t], &metrics[e]),
+                        (Some(t), Some(e)) => {
+                            evaluate_findings_on(s, &engines[e].nominal(), &metrics[t], &metrics[e])
+                        }
                         _ => Vec::new(),
                     };
                     let summaries = engines
@@ -290,6 +296,19 @@ pub fn compare(
     contenders: &[Contender],
     opts: &CompareOptions<'_>,
 ) -> Result<Comparison> {
+    compare_on(scenario, None, contenders, opts)
+}
+
+/// [`compare`] on your own `plant` instead of the scenario's (`plant.kind`): every
+/// controller, seed and robustness variant runs on it (one run at a time, see
+/// `Engine::with_plant`), the findings and the prediction use its nominal model, and the
+/// summary records its name (`custom_plant`: it cannot be rerun from the CLI).
+pub fn compare_on(
+    scenario: &ValidScenario,
+    plant: Option<&CustomPlant>,
+    contenders: &[Contender],
+    opts: &CompareOptions<'_>,
+) -> Result<Comparison> {
     check_contenders(contenders)?;
     if opts.seeds == 0 || opts.seeds > MAX_SEEDS {
         return Err(Error::Analysis(crate::AnalysisError::new(
@@ -306,17 +325,20 @@ pub fn compare(
             scenario.sensor.rate
         )));
     }
-    in_pool(opts.threads, || compare_in_pool(scenario, contenders, opts))?
+    in_pool(opts.threads, || {
+        compare_in_pool(scenario, plant, contenders, opts)
+    })?
 }
 
 fn compare_in_pool(
     s: &ValidScenario,
+    plant: Option<&CustomPlant>,
     contenders: &[Contender],
     opts: &CompareOptions<'_>,
 ) -> Result<Comparison> {
     let engines = contenders
         .iter()
-        .map(|c| c.engine(s))
+        .map(|c| c.engine_on(s, plant))
         .collect::<std::result::Result<Vec<_>, _>>()?;
     let seeds: Vec<u64> = (0..opts.seeds).map(|i| s.seed.wrapping_add(i)).collect();
     let mut runs = run_seeds(
@@ -355,7 +377,8 @@ fn compare_in_pool(
         );
     }
     let findings = findings_of(&runs);
-    let prediction = harmonic_balance_of(s).ok();
+    let nominal = engines[0].nominal();
+    let prediction = crate::harmonic::harmonic_balance_on(s, &nominal).ok();
     let mut robustness = Vec::new();
     if opts.robustness {
         for (id, description, set) in variants() {
@@ -366,7 +389,7 @@ fn compare_in_pool(
             let vs = s.with_values(&values, "robustness variant")?;
             let ve = contenders
                 .iter()
-                .map(|c| c.engine(&vs))
+                .map(|c| c.engine_on(&vs, plant))
                 .collect::<std::result::Result<Vec<_>, _>>()?;
             let vr = run_seeds(&vs, contenders, &ve, &seeds, false, id, opts.progress);
             robustness.push(Variant {
@@ -380,6 +403,7 @@ fn compare_in_pool(
     let mut scenario = Scenario::clone(s);
     scenario.seed = seeds[0];
     let first = runs.swap_remove(0);
+    let runs_custom_plant = first.summaries[0].custom_plant.clone();
     Ok(Comparison {
         summary: CompareSummary {
             version: env!("CARGO_PKG_VERSION").into(),
@@ -392,6 +416,7 @@ fn compare_in_pool(
             findings,
             prediction,
             robustness,
+            custom_plant: runs_custom_plant,
             scenario,
         },
         traces: first.traces.unwrap_or_default(),

@@ -5,10 +5,65 @@ use std::sync::Arc;
 
 use crate::arg::Arg;
 use smcbench_core::AnyController;
+use smcbench_sim::plants::{Nominal, PlantModel};
 use smcbench_sim::{
     ControllerKind, DynController, Engine, Metrics, Observer, RunSummary, ScenarioError,
     ValidScenario,
 };
+
+type BuildPlant =
+    dyn Fn(&ValidScenario) -> Result<Arc<dyn PlantModel>, ScenarioError> + Send + Sync;
+
+/// Your own plant for the benchmark ([`crate::compare::compare_on`]): a name for reports and
+/// a function that builds it for a scenario (called once per scenario: the base and each
+/// robustness variant, whose `[disturbance]`, sensor and estimator it runs under).
+#[derive(Clone)]
+pub struct CustomPlant {
+    name: String,
+    build: Arc<BuildPlant>,
+}
+
+impl CustomPlant {
+    /// A plant built by `build` for each scenario it runs on; named by its
+    /// [`PlantModel::name`].
+    pub fn new<P, F>(build: F) -> Self
+    where
+        P: PlantModel + 'static,
+        F: Fn(&ValidScenario) -> Result<P, ScenarioError> + Send + Sync + 'static,
+    {
+        Self {
+            name: String::new(),
+            build: Arc::new(move |s| Ok(Arc::new(build(s)?) as Arc<dyn PlantModel>)),
+        }
+    }
+
+    /// The same plant whatever the scenario.
+    pub fn fixed(plant: Arc<dyn PlantModel>) -> Self {
+        Self {
+            name: plant.name().to_string(),
+            build: Arc::new(move |_| Ok(plant.clone())),
+        }
+    }
+
+    /// The plant for scenario `s`.
+    pub fn build(&self, s: &ValidScenario) -> Result<Arc<dyn PlantModel>, ScenarioError> {
+        (self.build)(s)
+    }
+
+    /// Its name, as [`CustomPlant::fixed`] was given it (empty for [`CustomPlant::new`] until
+    /// built: the name is the built plant's).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+}
+
+impl fmt::Debug for CustomPlant {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("CustomPlant")
+            .field("name", &self.name)
+            .finish_non_exhaustive()
+    }
+}
 
 type Build = dyn Fn(&ValidScenario) -> Result<Box<dyn DynController>, ScenarioError> + Send + Sync;
 
@@ -88,9 +143,23 @@ impl Contender {
 
     /// The ready-to-run loop on `s`.
     pub fn engine(&self, s: &ValidScenario) -> Result<Runner, ScenarioError> {
-        Ok(match self {
-            Self::Builtin(k) => Runner::Builtin(Engine::new(s, *k)?),
-            Self::Custom(c) => Runner::Custom(Engine::custom(s, &c.name, (c.build)(s)?)?),
+        self.engine_on(s, None)
+    }
+
+    /// The ready-to-run loop on `s`, on `plant` when one is given (else `s`'s own).
+    pub fn engine_on(
+        &self,
+        s: &ValidScenario,
+        plant: Option<&CustomPlant>,
+    ) -> Result<Runner, ScenarioError> {
+        let plant = plant.map(|p| p.build(s)).transpose()?;
+        Ok(match (self, plant) {
+            (Self::Builtin(k), None) => Runner::Builtin(Engine::new(s, *k)?),
+            (Self::Builtin(k), Some(p)) => Runner::Builtin(Engine::new(s, *k)?.with_plant(p)?),
+            (Self::Custom(c), None) => Runner::Custom(Engine::custom(s, &c.name, (c.build)(s)?)?),
+            (Self::Custom(c), Some(p)) => {
+                Runner::Custom(Engine::custom(s, &c.name, (c.build)(s)?)?.custom_on_plant(p)?)
+            }
         })
     }
 }
@@ -154,6 +223,14 @@ impl Runner {
         match self {
             Self::Builtin(e) => e.summary(seed, m),
             Self::Custom(e) => e.summary(seed, m),
+        }
+    }
+
+    /// The plant's nominal model.
+    pub fn nominal(&self) -> Nominal {
+        match self {
+            Self::Builtin(e) => e.nominal(),
+            Self::Custom(e) => e.nominal(),
         }
     }
 

@@ -134,8 +134,8 @@ pub fn design(a: &DesignRequest) -> Result<DesignOutput> {
         (Some(s), _) => (
             s.ratio(),
             s.name.clone(),
-            s.plant.gain * s.controller.amplitude / s.plant.mass,
-            s.disturbance.bound / s.plant.mass,
+            s.nominal().input_gain() * s.controller.amplitude,
+            s.disturbance.bound / s.nominal().mass,
         ),
         (None, Some(r)) => {
             if !ratio_in_range(r) {

@@ -147,7 +147,22 @@ fn with_status(
 }
 
 /// The five findings for one TSM run and one ES-SOSMC run of scenario `s`.
+///
+/// The five hold for any plant: 1–4 compare the two runs and the sensor noise; finding 5's
+/// prediction is the harmonic balance of the plant's nominal model (the lagged double
+/// integrator: exact for the voice coil's linear part, the DC motor without its back-EMF, the
+/// arm without gravity), not evaluated when that model has no lag.
 pub fn evaluate_findings(s: &Scenario, tsm: &Metrics, es: &Metrics) -> Vec<Finding> {
+    evaluate_findings_on(s, &s.nominal(), tsm, es)
+}
+
+/// [`evaluate_findings`] on a plant whose nominal model is `plant` (a user plant's).
+pub fn evaluate_findings_on(
+    s: &Scenario,
+    plant: &smcbench_sim::plants::Nominal,
+    tsm: &Metrics,
+    es: &Metrics,
+) -> Vec<Finding> {
     let sigma_n = s.sensor.noise_std;
     let noise = ("noise_std", Ok(sigma_n));
     let (ts_t, ts_e) = (metric(tsm, "settling_time"), metric(es, "settling_time"));
@@ -212,15 +227,8 @@ pub fn evaluate_findings(s: &Scenario, tsm: &Metrics, es: &Metrics) -> Vec<Findi
         |v| v("energy_es_sosmc") < v("energy_tsm") && v("gap_at_end") > v("gap_at_settling"),
     );
     let c = &s.controller;
-    let hb = if s.plant.lag > 0.0 {
-        harmonic_balance(
-            c.beta1,
-            c.beta2,
-            s.plant.lag,
-            s.plant.gain / s.plant.mass,
-            c.amplitude,
-        )
-        .ok()
+    let hb = if plant.lag > 0.0 {
+        harmonic_balance(c.beta1, c.beta2, plant.lag, plant.input_gain(), c.amplitude).ok()
     } else {
         None
     };

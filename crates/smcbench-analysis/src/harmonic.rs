@@ -96,16 +96,19 @@ pub fn harmonic_balance(
 }
 
 /// [`harmonic_balance`] for a scenario's loop: its controller's β₁, β₂ and U, its plant's
-/// lag μ and gain K/m (the one place that maps a scenario onto the balance).
+/// lag μ and gain K/m, of its nominal model (the one place that maps a scenario onto the
+/// balance).
 pub fn harmonic_balance_of(s: &smcbench_sim::Scenario) -> Result<HarmonicBalance, AnalysisError> {
+    harmonic_balance_on(s, &s.nominal())
+}
+
+/// [`harmonic_balance_of`] on the nominal model `plant` (a user plant's).
+pub fn harmonic_balance_on(
+    s: &smcbench_sim::Scenario,
+    plant: &smcbench_sim::plants::Nominal,
+) -> Result<HarmonicBalance, AnalysisError> {
     let c = &s.controller;
-    harmonic_balance(
-        c.beta1,
-        c.beta2,
-        s.plant.lag,
-        s.plant.gain / s.plant.mass,
-        c.amplitude,
-    )
+    harmonic_balance(c.beta1, c.beta2, plant.lag, plant.input_gain(), c.amplitude)
 }
 
 #[cfg(test)]

@@ -25,7 +25,7 @@ pub mod trace;
 pub mod validate;
 
 pub use compare::{compare, CompareOptions, CompareSummary, Comparison};
-pub use contender::{Contender, CustomController};
+pub use contender::{Contender, CustomController, CustomPlant};
 pub use error::{Error, Result};
 pub use findings::{evaluate_findings, Finding};
 pub use harmonic::{harmonic_balance, harmonic_balance_of, HarmonicBalance};

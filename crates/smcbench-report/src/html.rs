@@ -146,11 +146,7 @@ pub fn percent_encode(text: &str) -> String {
 /// at least U, is u_gr·T plus the *signed* integral of u_sm.
 pub fn energy_note(summary: &CompareSummary) -> String {
     let s = &summary.scenario;
-    let (u_gr, u, t) = (
-        s.plant.gravity_compensation,
-        s.controller.amplitude,
-        s.duration,
-    );
+    let (u_gr, u, t) = (s.nominal().feedforward, s.controller.amplitude, s.duration);
     let mut h = format!(
         "<b>Energy.</b> E (<code>energy</code>) = ∫|u_sm| dt integrates the sliding-mode part \
          of the input only (eq. (32), the paper's metric). <code>energy_total</code> = \

@@ -231,7 +231,7 @@ impl Config {
             rate: scenario.sensor.rate,
             samples: scenario.samples(),
             reference: scenario.reference,
-            feedforward: scenario.plant.gravity_compensation,
+            feedforward: scenario.nominal().feedforward,
             limits,
         }
     }

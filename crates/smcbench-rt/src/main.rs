@@ -156,7 +156,7 @@ fn main() -> ExitCode {
             .unwrap_or((x0.min(xr) - half, x0.max(xr) + half)),
         voltage: a
             .voltage_limit
-            .unwrap_or(1.25 * (s.controller.amplitude + s.plant.gravity_compensation.abs())),
+            .unwrap_or(1.25 * (s.controller.amplitude + s.nominal().feedforward.abs())),
         watchdog: match a.watchdog_ms {
             Some(ms) if ms.is_finite() && ms > 0.0 => Duration::from_secs_f64(ms * 1e-3),
             Some(ms) => return fail(2, format!("--watchdog-ms {ms}: allowed (0, inf)")),

@@ -181,6 +181,8 @@ pub fn serve(
     seed: u64,
     fault: Option<Fault>,
 ) -> io::Result<TwinRecord> {
+    smcbench_sim::plants::require_voice_coil(scenario, "the twin")
+        .map_err(|e| io::Error::new(io::ErrorKind::InvalidInput, e.to_string()))?;
     let (mut link, _) = listener.accept()?;
     let s = scenario;
     let n = s.samples();

@@ -84,6 +84,10 @@ impl<C: Controller + Clone> Engine<C> {
     /// (1 lane): its copies may share state (a Python object, an `Arc`), which interleaved
     /// runs would mix.
     pub fn run_many(&self, seeds: &[u64]) -> Vec<Metrics> {
+        let crate::plants::Model::VoiceCoil(plant) = &self.plant else {
+            // an ODE plant (a built-in second plant, a user plant): one run at a time
+            return seeds.iter().map(|&s| self.run(s, &mut ())).collect();
+        };
         if self.builtin().is_none() {
             return seeds.iter().map(|&s| self.run(s, &mut ())).collect();
         }
@@ -91,8 +95,8 @@ impl<C: Controller + Clone> Engine<C> {
         let mut out = Vec::with_capacity(seeds.len());
         for chunk in seeds.chunks(LANES) {
             match chunk.len() {
-                5.. => self.run_lanes::<8>(arch, chunk, &mut out),
-                2.. => self.run_lanes::<4>(arch, chunk, &mut out),
+                5.. => self.run_lanes::<8>(plant, arch, chunk, &mut out),
+                2.. => self.run_lanes::<4>(plant, arch, chunk, &mut out),
                 _ => out.extend(chunk.iter().map(|&s| self.run(s, &mut ()))),
             }
         }
@@ -100,10 +104,17 @@ impl<C: Controller + Clone> Engine<C> {
     }
 
     /// Up to L runs in L lanes (unused lanes idle), in the precision of the controller.
-    fn run_lanes<const L: usize>(&self, arch: Arch, seeds: &[u64], out: &mut Vec<Metrics>) {
+    fn run_lanes<const L: usize>(
+        &self,
+        plant: &Plant,
+        arch: Arch,
+        seeds: &[u64],
+        out: &mut Vec<Metrics>,
+    ) {
         match self.control32 {
             // the measured error rounded to f32 once, the outputs widened exactly (as `run`)
             Some(c32) => self.lanes_with::<L, _>(
+                plant,
                 arch,
                 seeds,
                 out,
@@ -115,6 +126,7 @@ impl<C: Controller + Clone> Engine<C> {
                 |c, e| c.update(e as f32).cast::<f64>(),
             ),
             None => self.lanes_with::<L, _>(
+                plant,
                 arch,
                 seeds,
                 out,
@@ -131,6 +143,7 @@ impl<C: Controller + Clone> Engine<C> {
     #[inline(always)]
     fn lanes_with<const L: usize, K>(
         &self,
+        plant: &Plant,
         arch: Arch,
         seeds: &[u64],
         out: &mut Vec<Metrics>,
@@ -142,7 +155,7 @@ impl<C: Controller + Clone> Engine<C> {
         let n = s.samples();
         let rate = s.sensor.rate;
         let x_r = s.reference;
-        let u_gr = s.plant.gravity_compensation;
+        let u_gr = self.nominal().feedforward;
         let band = s.metrics.band * s.step_size();
         // each lane's own scalar parts, side by side
         struct Lane<K> {
@@ -205,7 +218,7 @@ impl<C: Controller + Clone> Engine<C> {
                 break;
             }
             arch.dispatch(StepOp {
-                plant: &self.plant,
+                plant,
                 x: &mut x,
                 xdot: &mut xdot,
                 v: &mut v,

@@ -11,8 +11,9 @@ use smcbench_core::{
 
 use smcbench_core::Reason;
 
+use crate::plants::Nominal;
 use crate::sections::{
-    DisturbanceSection, EstimatorSection, PlantSection, SensorSection, SurfaceKind, SurfaceSection,
+    DisturbanceSection, EstimatorSection, SensorSection, SurfaceKind, SurfaceSection,
 };
 
 /// Which controller a run uses.
@@ -191,8 +192,9 @@ pub struct LoopParts<'a> {
     pub controller: &'a ControllerSection,
     /// `[surface]`.
     pub surface: &'a SurfaceSection,
-    /// `[plant]` (m, K and μ enter surfaces and gain rules).
-    pub plant: &'a PlantSection,
+    /// The plant's nominal model (m, K and μ enter surfaces and gain rules): the voice
+    /// coil's `[plant]`, or another plant's own (see [`crate::Scenario::nominal`]).
+    pub plant: Nominal,
     /// `[disturbance]` (the design bound D enters gain rules).
     pub disturbance: &'a DisturbanceSection,
     /// `[sensor]` (the rate).

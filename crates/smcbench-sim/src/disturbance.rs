@@ -199,8 +199,75 @@ pub struct DisturbanceBound {
 }
 
 impl DisturbanceBound {
-    /// The bound over x ∈ [x_min, x_max], |ẋ| ≤ v_max, |u| ≤ u_max.
+    /// Every component 0.
+    pub const ZERO: Self = Self {
+        coulomb: 0.0,
+        viscous: 0.0,
+        cogging: 0.0,
+        constant: 0.0,
+        random: 0.0,
+        gain_ripple: 0.0,
+        gravity_residual: 0.0,
+        total: 0.0,
+    };
+
+    /// The bound over x ∈ [x_min, x_max], |ẋ| ≤ v_max, |u| ≤ u_max, for the scenario's
+    /// plant: the voice coil's components, or a built-in plant's own with the scenario's
+    /// load (`disturbance.constant`, `disturbance.random`) added.
     pub fn over(s: &Scenario, x_min: f64, x_max: f64, v_max: f64, u_max: f64) -> Self {
+        match crate::plants::Model::of(s) {
+            Ok(model) => Self::of_model(s, &model, x_min, x_max, v_max, u_max),
+            // not a valid scenario: its own components only
+            Err(_) => Self::voice_coil(s, x_min, x_max, v_max, u_max),
+        }
+    }
+
+    /// [`DisturbanceBound::over`] for the plant `model` run on scenario `s`: an ODE plant's
+    /// own components (see [`crate::plants::PlantModel::disturbance_bound`]) added to the
+    /// scenario's `[disturbance]` acting on it.
+    pub fn of_model(
+        s: &Scenario,
+        model: &crate::plants::Model,
+        x_min: f64,
+        x_max: f64,
+        v_max: f64,
+        u_max: f64,
+    ) -> Self {
+        let ode = match model {
+            crate::plants::Model::VoiceCoil(_) => {
+                return Self::voice_coil(s, x_min, x_max, v_max, u_max)
+            }
+            crate::plants::Model::Ode(o) => o,
+        };
+        let gain = ode.model().nominal().gain;
+        let mut b = Self::components(s, gain, x_min, x_max, v_max, u_max);
+        let own = ode.model().disturbance_bound(x_min, x_max, v_max, u_max);
+        b.coulomb += own.coulomb;
+        b.viscous += own.viscous;
+        b.cogging += own.cogging;
+        b.constant += own.constant;
+        b.random += own.random;
+        b.gain_ripple += own.gain_ripple;
+        b.gravity_residual = own.gravity_residual;
+        b.total = b.coulomb
+            + b.viscous
+            + b.cogging
+            + b.constant
+            + b.random
+            + b.gain_ripple
+            + b.gravity_residual;
+        b
+    }
+
+    fn voice_coil(s: &Scenario, x_min: f64, x_max: f64, v_max: f64, u_max: f64) -> Self {
+        let mut b = Self::components(s, s.plant.gain, x_min, x_max, v_max, u_max);
+        b.gravity_residual = (s.plant.gain * s.plant.gravity_compensation - s.plant.gravity).abs();
+        b.total += b.gravity_residual;
+        b
+    }
+
+    /// The `[disturbance]` components on a plant of input gain `gain`, no gravity residual.
+    fn components(s: &Scenario, gain: f64, x_min: f64, x_max: f64, v_max: f64, u_max: f64) -> Self {
         let d = Disturbance::new(s);
         let coulomb = d.coulomb * tanh(v_max * d.inv_coulomb_velocity);
         let viscous = d.viscous * v_max;
@@ -208,9 +275,7 @@ impl DisturbanceBound {
         let constant = d.constant.abs();
         let random = s.disturbance.random;
         let gain_ripple =
-            s.plant.gain * d.gain_ripple * max_abs_sin(d.ripple_wavenumber, x_min, x_max) * u_max;
-        let gravity_residual =
-            (s.plant.gain * s.plant.gravity_compensation - s.plant.gravity).abs();
+            gain * d.gain_ripple * max_abs_sin(d.ripple_wavenumber, x_min, x_max) * u_max;
         Self {
             coulomb,
             viscous,
@@ -218,8 +283,8 @@ impl DisturbanceBound {
             constant,
             random,
             gain_ripple,
-            gravity_residual,
-            total: coulomb + viscous + cogging + constant + random + gain_ripple + gravity_residual,
+            gravity_residual: 0.0,
+            total: coulomb + viscous + cogging + constant + random + gain_ripple,
         }
     }
 }

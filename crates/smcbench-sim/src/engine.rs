@@ -5,8 +5,9 @@
 use smcbench_core::f32::{AnyController as AnyController32, ControlLoop as ControlLoop32};
 use smcbench_core::{AnyController, Branch, ControlLoop, Controller, Step};
 
+use crate::disturbance::DisturbanceBound;
 use crate::metrics::{Accumulator, Metrics};
-use crate::plant::{Plant, State};
+use crate::plants::{Dynamics, Model, Nominal, Ode, PlantModel};
 use crate::scenario::{ControllerKind, Precision, ScenarioError, ValidScenario};
 use crate::sensor::{RandomForce, Sensor};
 pub use crate::summary::RunSummary;
@@ -133,7 +134,11 @@ pub struct Engine<C = AnyController> {
     pub(crate) scenario: ValidScenario,
     name: String,
     kind: Option<ControllerKind>,
-    pub(crate) plant: Plant,
+    pub(crate) plant: Model,
+    /// The plant's nominal model (the surface, the gain rules, the feedforward u_gr).
+    nominal: Nominal,
+    /// Set by [`Engine::with_plant`]: the user plant's name.
+    custom_plant: Option<String>,
     pub(crate) control: ControlLoop<C>,
     /// The single-precision loop that replaces `control` when a built-in kind runs with
     /// `controller.precision = "f32"`.
@@ -157,7 +162,9 @@ impl Engine<AnyController> {
             Precision::F32 => Some(kind.control_loop_f32(scenario.parts()).map_err(located)?),
         };
         Ok(Self {
-            plant: Plant::new(scenario),
+            plant: Model::of(scenario)?,
+            nominal: scenario.nominal(),
+            custom_plant: None,
             control: kind.control_loop(scenario.parts()).map_err(located)?,
             control32,
             scenario: scenario.clone(),
@@ -166,10 +173,95 @@ impl Engine<AnyController> {
         })
     }
 
+    /// This loop on your own plant instead of the scenario's (`plant.kind` is not used):
+    /// integrated by the fixed-step RK4 of [`Ode`] with `integrator.substeps` steps per
+    /// period, under the scenario's `[disturbance]`, sensor and estimator. The built-in
+    /// controller is rebuilt on the plant's [`PlantModel::nominal`] model (the terminal
+    /// surface's δ, the peers' gain rules) and its feedforward replaces
+    /// `plant.gravity_compensation`.
+    ///
+    /// A plant whose state turns non-finite stops the run as diverged at that sample
+    /// ([`Metrics::diverged_at`]). Runs on a user plant go one seed at a time (no lanes),
+    /// and their summaries carry `custom_plant` (they cannot be rerun from the CLI).
+    pub fn with_plant(self, plant: std::sync::Arc<dyn PlantModel>) -> Result<Self, ScenarioError> {
+        let nominal = plant.nominal();
+        check_nominal(&nominal)?;
+        let s = &self.scenario;
+        let kind = self.kind();
+        let parts = s.parts_with(nominal);
+        let nominal_error = |e| ScenarioError::from_param(e);
+        let control32 = match s.controller.precision {
+            Precision::F64 => None,
+            Precision::F32 => Some(kind.control_loop_f32(parts).map_err(nominal_error)?),
+        };
+        Ok(Self {
+            control: kind.control_loop(parts).map_err(nominal_error)?,
+            control32,
+            ..self.on_plant(plant, nominal)?
+        })
+    }
+
     /// The controller kind.
     pub fn kind(&self) -> ControllerKind {
         self.kind.unwrap_or(ControllerKind::EsSosmc)
     }
+}
+
+impl<C: Controller + Clone> Engine<C> {
+    /// This engine with its plant replaced; the controller is kept as it is.
+    fn on_plant(
+        self,
+        plant: std::sync::Arc<dyn PlantModel>,
+        nominal: Nominal,
+    ) -> Result<Self, ScenarioError> {
+        check_nominal(&nominal)?;
+        let name = plant.name().to_string();
+        Ok(Self {
+            plant: Model::Ode(Ode::new(plant, &self.scenario)?),
+            nominal,
+            custom_plant: Some(name),
+            ..self
+        })
+    }
+
+    /// A custom controller's loop on your own plant (see [`Engine::with_plant`]; the
+    /// controller carries its own parameters, so only the feedforward comes from the plant).
+    pub fn custom_on_plant(
+        self,
+        plant: std::sync::Arc<dyn PlantModel>,
+    ) -> Result<Self, ScenarioError> {
+        let nominal = plant.nominal();
+        self.on_plant(plant, nominal)
+    }
+
+    /// The plant's nominal model.
+    pub fn nominal(&self) -> Nominal {
+        self.nominal
+    }
+
+    /// The plant's name: a `plant.kind` or a user plant's.
+    pub fn plant_name(&self) -> &str {
+        self.plant.name()
+    }
+
+    /// Whether the plant is the voice coil (the runs of [`Engine::run_many`] go in lanes).
+    pub fn on_voice_coil(&self) -> bool {
+        matches!(self.plant, Model::VoiceCoil(_))
+    }
+}
+
+/// A user plant's nominal model must be usable by the design formulas.
+fn check_nominal(n: &Nominal) -> Result<(), ScenarioError> {
+    use crate::plants::check;
+    check("plant.nominal.mass", n.mass, "(0, inf)", n.mass > 0.0)?;
+    check("plant.nominal.gain", n.gain, "(0, inf)", n.gain > 0.0)?;
+    check("plant.nominal.lag", n.lag, "[0, inf)", n.lag >= 0.0)?;
+    check(
+        "plant.nominal.feedforward",
+        n.feedforward,
+        "any finite number",
+        true,
+    )
 }
 
 impl<C: Controller + Clone> Engine<C> {
@@ -183,7 +275,9 @@ impl<C: Controller + Clone> Engine<C> {
         controller: C,
     ) -> Result<Self, ScenarioError> {
         Ok(Self {
-            plant: Plant::new(scenario),
+            plant: Model::of(scenario)?,
+            nominal: scenario.nominal(),
+            custom_plant: None,
             control: ControlLoop::new(scenario.parts().estimator(), controller)
                 .map_err(ScenarioError::from_param)?,
             control32: None,
@@ -258,6 +352,20 @@ impl<C: Controller + Clone> Engine<C> {
         &self,
         seed: u64,
         observer: &mut impl Observer,
+        control: impl FnMut(u64, f64) -> Result<Step, E>,
+    ) -> Result<Metrics, Stopped<E>> {
+        match &self.plant {
+            Model::VoiceCoil(p) => self.closed_loop_on(p, seed, observer, control),
+            Model::Ode(p) => self.closed_loop_on(p, seed, observer, control),
+        }
+    }
+
+    #[inline(always)]
+    fn closed_loop_on<P: Dynamics, E>(
+        &self,
+        plant: &P,
+        seed: u64,
+        observer: &mut impl Observer,
         mut control: impl FnMut(u64, f64) -> Result<Step, E>,
     ) -> Result<Metrics, Stopped<E>> {
         let s = &self.scenario;
@@ -265,10 +373,10 @@ impl<C: Controller + Clone> Engine<C> {
         let rate = s.sensor.rate;
         let ts = 1.0 / rate;
         let x_r = s.reference;
-        let u_gr = s.plant.gravity_compensation;
+        let u_gr = self.nominal.feedforward;
         let mut sensor = Sensor::new(s, seed);
         let mut random = RandomForce::new(s, seed);
-        let mut state: State = Plant::initial_state(s);
+        let mut state = plant.start(s);
         let band = s.metrics.band * s.step_size();
         let mut acc = Accumulator::new(
             n,
@@ -279,18 +387,19 @@ impl<C: Controller + Clone> Engine<C> {
             s.metrics.chatter_min_freq,
         );
         for k in 0..n {
-            if !(state.x.is_finite() && state.xdot.is_finite() && state.v.is_finite()) {
+            if !plant.finite(&state) {
                 acc.diverge(k);
                 break;
             }
-            let x_meas = sensor.measure(state.x);
+            let (x, xdot, force) = plant.observe(&state);
+            let x_meas = sensor.measure(x);
             let e = x_meas - x_r;
             let step = control(k, e).map_err(|error| Stopped { k, error })?;
             let u = step.u_sm + u_gr;
             acc.push(
                 k,
-                state.x,
-                state.xdot,
+                x,
+                xdot,
                 x_meas,
                 step.u_sm,
                 u,
@@ -300,9 +409,9 @@ impl<C: Controller + Clone> Engine<C> {
             observer.sample(&Sample {
                 k,
                 t: k as f64 * ts,
-                x: state.x,
-                xdot: state.xdot,
-                force: state.v,
+                x,
+                xdot,
+                force,
                 x_meas,
                 w: step.w,
                 sigma: step.sigma,
@@ -313,14 +422,26 @@ impl<C: Controller + Clone> Engine<C> {
                 branch: step.branch,
                 sigma_m_updated: step.sigma_m_updated,
             });
-            self.plant.step(&mut state, u, random.next_force());
+            plant.advance(&mut state, u, random.next_force());
         }
         Ok(acc.finish(rate))
     }
 
     /// The summary of metrics `m` of a run of this engine with `seed`.
     pub fn summary(&self, seed: u64, m: &Metrics) -> RunSummary {
-        RunSummary::named(&self.scenario, &self.name, self.kind, seed, m)
+        let s = &self.scenario;
+        let bound =
+            DisturbanceBound::of_model(s, &self.plant, m.x_min, m.x_max, m.speed_max, m.u_max);
+        RunSummary::with_bound(
+            s,
+            &self.name,
+            self.kind,
+            seed,
+            m,
+            bound,
+            self.nominal.gain,
+            self.custom_plant.clone(),
+        )
     }
 
     /// One run with `seed` and its JSON summary.
@@ -496,18 +617,27 @@ pub fn integrator_accuracy<C: Controller + Clone>(
     engine.run(seed, &mut inputs);
     let mut random = RandomForce::new(s, seed);
     let forces: Vec<f64> = (0..inputs.0.len()).map(|_| random.next_force()).collect();
-    let replay = |sub: u32| -> Vec<f64> {
-        let plant = Plant::with_substeps(s, sub);
-        let mut y = Plant::initial_state(s);
+    fn replay<P: Dynamics>(p: &P, s: &ValidScenario, inputs: &[f64], forces: &[f64]) -> Vec<f64> {
+        let mut y = p.start(s);
         inputs
-            .0
             .iter()
-            .zip(&forces)
+            .zip(forces)
             .map(|(&u, &f)| {
-                plant.step(&mut y, u, f);
-                y.x
+                p.advance(&mut y, u, f);
+                p.observe(&y).0
             })
             .collect()
+    }
+    let replay = |sub: u32| -> Vec<f64> {
+        match &engine.plant {
+            Model::VoiceCoil(_) => replay(
+                &crate::plant::Plant::with_substeps(s, sub),
+                s,
+                &inputs.0,
+                &forces,
+            ),
+            Model::Ode(o) => replay(&o.with_substeps(sub), s, &inputs.0, &forces),
+        }
     };
     let xref = replay(reference);
     substeps

@@ -34,6 +34,7 @@ pub mod kernels;
 pub mod lanes;
 pub mod metrics;
 pub mod plant;
+pub mod plants;
 pub mod rng;
 pub mod scenario;
 pub mod sections;

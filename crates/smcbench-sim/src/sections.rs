@@ -16,10 +16,19 @@ pub enum SurfaceKind {
     Linear,
 }
 
-/// `[plant]`: the voice-coil actuator m ẍ = v − G + d, μ v̇ = K(x)u − v (eq. (28)–(29)).
+/// `[plant]`: which plant (`kind`), where it starts (`x0`, `v0`), and the voice-coil actuator
+/// m ẍ = v − G + d, μ v̇ = K(x)u − v (eq. (28)–(29)) whose parameters the other keys are. The
+/// other kinds read their own section (`[dc_motor]`, `[pendulum]`) and not these.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlantSection {
+    /// The plant: `"voice-coil"` (default), `"dc-motor"`, `"pendulum"`. Left out of the
+    /// serialized form at its default.
+    #[serde(
+        default,
+        skip_serializing_if = "crate::plants::PlantKind::is_voice_coil"
+    )]
+    pub kind: crate::plants::PlantKind,
     /// Mover mass m \[kg\]. Default 0.538.
     pub mass: f64,
     /// Input gain K \[N/V\]. Default 3.28.

@@ -79,6 +79,12 @@ pub struct RunSummary {
     /// for a built-in controller.
     #[serde(default, skip_serializing_if = "is_false")]
     pub custom: bool,
+    /// The name of the user plant the run simulated (a library `PlantModel`, a Python
+    /// `Plant`): its scenario's `plant` is not the plant that ran, so, as for `custom`, the
+    /// file cannot be rerun and loading it as a scenario is refused. Absent (not serialized)
+    /// for a built-in plant.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub custom_plant: Option<String>,
     /// The tool version that made the run.
     pub version: String,
     /// The whole scenario (with the seed), so that the run can be reproduced from this file.
@@ -101,7 +107,23 @@ impl RunSummary {
         m: &Metrics,
     ) -> Self {
         let bound = DisturbanceBound::over(s, m.x_min, m.x_max, m.speed_max, m.u_max);
-        let authority = s.plant.gain * s.controller.amplitude;
+        Self::with_bound(s, name, kind, seed, m, bound, s.nominal().gain, None)
+    }
+
+    /// [`RunSummary::named`] with the disturbance bound, the plant's nominal gain and the
+    /// user plant's name given (an engine on a user plant: [`crate::Engine::summary`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn with_bound(
+        s: &Scenario,
+        name: &str,
+        kind: Option<ControllerKind>,
+        seed: u64,
+        m: &Metrics,
+        bound: DisturbanceBound,
+        gain: f64,
+        custom_plant: Option<String>,
+    ) -> Self {
+        let authority = gain * s.controller.amplitude;
         let mut scenario = s.clone();
         scenario.seed = seed;
         if let Some(kind) = kind {
@@ -138,6 +160,7 @@ impl RunSummary {
             invalid_samples: m.invalid_samples,
             speed_max: m.speed_max,
             custom: kind.is_none(),
+            custom_plant,
             version: env!("CARGO_PKG_VERSION").into(),
             scenario,
         }

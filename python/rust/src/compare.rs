@@ -6,7 +6,7 @@ use std::sync::atomic::Ordering;
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 
-use smcbench_analysis::compare::{compare as lib_compare, CompareOptions};
+use smcbench_analysis::compare::{compare_on, CompareOptions};
 use smcbench_analysis::{Contender, Progress};
 
 use crate::arrays::to_py;
@@ -14,11 +14,12 @@ use crate::cancel::{interruptible, Cancelled};
 use crate::contender::{contender_of, Failure, PyContender};
 use crate::conv;
 use crate::errors::analysis_err;
+use crate::plant::plant_of;
 use crate::scenario::PyScenario;
 
 /// The paper's benchmark (`compare`): the object of `compare --json`.
 #[pyfunction]
-#[pyo3(signature = (scenario, controllers, seeds=None, robustness=true, threads=None))]
+#[pyo3(signature = (scenario, controllers, seeds=None, robustness=true, threads=None, plant=None))]
 pub(crate) fn compare<'py>(
     py: Python<'py>,
     scenario: &PyScenario,
@@ -26,6 +27,7 @@ pub(crate) fn compare<'py>(
     seeds: Option<&Bound<'_, PyAny>>,
     robustness: bool,
     threads: Option<&Bound<'_, PyAny>>,
+    plant: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let controllers = conv::seq_of(controllers, "controllers")?;
     let seeds = match seeds {
@@ -35,6 +37,10 @@ pub(crate) fn compare<'py>(
     let threads = conv::threads_of(threads)?;
     let vs = scenario.valid()?;
     let failure = Failure::default();
+    let plant = match plant {
+        Some(p) if !p.is_none() => Some(plant_of(p, &failure)?.custom()),
+        _ => None,
+    };
     let mut contenders = Vec::new();
     for c in &controllers {
         contenders.push(match contender_of(c)? {
@@ -56,7 +62,9 @@ pub(crate) fn compare<'py>(
         threads,
         progress: Some(&progress),
     };
-    let out = interruptible(py, cancel, || lib_compare(&vs, &contenders, &opts))?;
+    let out = interruptible(py, cancel, || {
+        compare_on(&vs, plant.as_ref(), &contenders, &opts)
+    })?;
     if let Some(e) = failure.take() {
         return Err(e);
     }

@@ -18,6 +18,7 @@ mod controller;
 mod conv;
 mod design;
 mod errors;
+mod plant;
 mod rig;
 mod run;
 mod scenario;
@@ -34,6 +35,8 @@ mod _smcbench {
     use crate::controller::{controllers, PyCtl};
     #[pymodule_export]
     use crate::design::{chatter, design};
+    #[pymodule_export]
+    use crate::plant::check_plant;
     #[pymodule_export]
     use crate::rig::{identify, replay, PyIdentification};
     #[pymodule_export]

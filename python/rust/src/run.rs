@@ -16,6 +16,7 @@ use crate::cancel::{Cancelled, Watch};
 use crate::contender::{contender_of, Failure, PyContender};
 use crate::conv;
 use crate::errors::{analysis_err, scenario_err};
+use crate::plant::plant_of;
 use crate::scenario::PyScenario;
 
 /// The trace columns (those of trace.csv) plus a signal watch.
@@ -45,13 +46,14 @@ impl Observer for Columns {
 /// One closed-loop run: returns the summary as JSON text (the object of `run --json`) and,
 /// with `trace`, the columns of trace.csv as numpy arrays.
 #[pyfunction]
-#[pyo3(signature = (scenario, controller=None, seed=None, trace=true))]
+#[pyo3(signature = (scenario, controller=None, seed=None, trace=true, plant=None))]
 pub(crate) fn run<'py>(
     py: Python<'py>,
     scenario: &PyScenario,
     controller: Option<&Bound<'py, PyAny>>,
     seed: Option<&Bound<'py, PyAny>>,
     trace: bool,
+    plant: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<(Bound<'py, PyAny>, Option<Bound<'py, PyDict>>, f64)> {
     let seed = conv::opt_seed(seed, "seed")?;
     let mut vs = scenario.valid()?;
@@ -65,6 +67,15 @@ pub(crate) fn run<'py>(
         _ => PyContender::Builtin(vs.controller.kind),
     };
     let failure = Failure::default();
+    let plant = match plant {
+        Some(p) if !p.is_none() => Some(
+            plant_of(p, &failure)?
+                .custom()
+                .build(&vs)
+                .map_err(scenario_err)?,
+        ),
+        _ => None,
+    };
     // a custom law's name: the one check of compare's contenders
     if let PyContender::Python { name, f } = &contender {
         check_contenders(&[failure.contender(name, f)]).map_err(analysis_err)?;
@@ -89,12 +100,18 @@ pub(crate) fn run<'py>(
     let summary = match &contender {
         PyContender::Builtin(kind) => {
             vs.set_controller(*kind);
-            let engine = Engine::new(&vs, *kind).map_err(scenario_err)?;
+            let mut engine = Engine::new(&vs, *kind).map_err(scenario_err)?;
+            if let Some(p) = plant {
+                engine = engine.with_plant(p).map_err(scenario_err)?;
+            }
             py.allow_threads(|| catch_unwind(AssertUnwindSafe(|| engine.summarize(seed, &mut obs))))
         }
         PyContender::Python { name, f } => {
             let c = failure.controller(name, f, &vs).map_err(scenario_err)?;
-            let engine = Engine::custom(&vs, name, c).map_err(scenario_err)?;
+            let mut engine = Engine::custom(&vs, name, c).map_err(scenario_err)?;
+            if let Some(p) = plant {
+                engine = engine.custom_on_plant(p).map_err(scenario_err)?;
+            }
             py.allow_threads(|| catch_unwind(AssertUnwindSafe(|| engine.summarize(seed, &mut obs))))
         }
     };

@@ -2,7 +2,7 @@
 
 use std::panic::resume_unwind;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 use std::time::Instant;
 
 use pyo3::exceptions::{PyOSError, PyRuntimeError};
@@ -14,8 +14,10 @@ use smcbench_analysis::Progress;
 
 use crate::arrays::{bool_array, f64_array, str_array, u64_array};
 use crate::cancel::{interruptible, Cancelled};
+use crate::contender::Failure;
 use crate::conv;
 use crate::errors::analysis_err;
+use crate::plant::plant_of;
 use crate::scenario::PyScenario;
 
 /// The rows of results.csv read back by the library's one checked reader
@@ -113,7 +115,8 @@ pub(crate) fn param_specs(params: &Bound<'_, PyAny>) -> PyResult<Vec<String>> {
 /// resumed) and returns (rows as a dict of numpy arrays sorted by (cell, seed), a report
 /// dict).
 #[pyfunction]
-#[pyo3(signature = (scenario, params, seeds=None, out=None, shard=None, threads=None))]
+#[pyo3(signature = (scenario, params, seeds=None, out=None, shard=None, threads=None, plant=None))]
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn sweep<'py>(
     py: Python<'py>,
     scenario: &PyScenario,
@@ -122,7 +125,13 @@ pub(crate) fn sweep<'py>(
     out: Option<&Bound<'py, PyAny>>,
     shard: Option<&Bound<'py, PyAny>>,
     threads: Option<&Bound<'py, PyAny>>,
+    plant: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+    let failure = Failure::default();
+    let plant = match plant {
+        Some(p) if !p.is_none() => Some(plant_of(p, &failure)?.custom()),
+        _ => None,
+    };
     let one = 1u64.into_pyobject(py)?.into_any();
     let def = sweep_def(scenario, params, seeds.unwrap_or(&one))?;
     let out = conv::opt_path(out, "out")?;
@@ -150,7 +159,8 @@ pub(crate) fn sweep<'py>(
             tmp.path().to_path_buf()
         }
     };
-    let cancel = AtomicBool::new(false);
+    // Ctrl-C raises the Python plant's flag too: its runs stop at their next step
+    let cancel = &*failure.failed;
     let progress = |_: Progress| {
         if cancel.load(Ordering::Relaxed) {
             resume_unwind(Box::new(Cancelled));
@@ -161,10 +171,15 @@ pub(crate) fn sweep<'py>(
         resume: out.is_some(),
         threads,
         custom: None,
+        plant: plant.as_ref(),
         progress: Some(&progress),
     };
     let start = Instant::now();
-    let report = match interruptible(py, &cancel, || run_sweep(&def, &dir, &opts))? {
+    let report = interruptible(py, cancel, || run_sweep(&def, &dir, &opts))?;
+    if let Some(e) = failure.take() {
+        return Err(e);
+    }
+    let report = match report {
         Ok(r) => r.map_err(analysis_err)?,
         Err(()) => return Err(PyRuntimeError::new_err("sweep: interrupted")),
     };

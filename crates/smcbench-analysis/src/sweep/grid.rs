@@ -13,7 +13,7 @@ use smcbench_sim::{Scenario, ScenarioError, ValidScenario, METRICS};
 
 use super::rows::{admissible_for, check_row, CellFacts};
 use crate::arg::Arg;
-use crate::contender::{Contender, CustomController};
+use crate::contender::{Contender, CustomController, CustomPlant};
 use crate::error::{Error, Result};
 
 /// One swept key and its values.
@@ -445,6 +445,18 @@ impl SweepDef {
     /// cell run together in the batched engine (SIMD lanes; each row bit for bit what
     /// [`SweepDef::run_item`] gives alone). An empty `ids` gives no rows.
     pub fn run_items(&self, ids: &[u64], custom: Option<&CustomController>) -> Vec<Row> {
+        self.run_items_on(ids, custom, None)
+    }
+
+    /// [`SweepDef::run_items`] on a user plant: `plant` and the nominal gain the rows'
+    /// admissibility uses (the plant's on the base scenario, as the manifest records it).
+    pub fn run_items_on(
+        &self,
+        ids: &[u64],
+        custom: Option<&CustomController>,
+        plant: Option<(&CustomPlant, f64)>,
+    ) -> Vec<Row> {
+        let gain = plant.map(|p| p.1);
         let mut out = Vec::with_capacity(ids.len());
         for group in ids.chunk_by(|a, b| a / self.seeds == b / self.seeds) {
             let cell = group[0] / self.seeds;
@@ -481,8 +493,8 @@ impl SweepDef {
                 Some(c) => Contender::Custom(c.clone()),
                 None => Contender::Builtin(s.controller.kind),
             };
-            let admissible = admissible_for(contender.kind(), &s);
-            let engine = match contender.engine(&s) {
+            let admissible = admissible_for(contender.kind(), &s, gain);
+            let engine = match contender.engine_on(&s, plant.map(|p| p.0)) {
                 Ok(e) => e,
                 Err(e) => {
                     let e = e.to_string();
@@ -492,7 +504,13 @@ impl SweepDef {
                 }
             };
             // what the reader will check these rows against (a custom controller may fail)
-            let facts = CellFacts::valid(&s, contender.name(), contender.kind(), custom.is_some());
+            let facts = CellFacts::valid(
+                &s,
+                contender.name(),
+                contender.kind(),
+                custom.is_some() || plant.is_some(),
+                gain,
+            );
             for (m, &seed) in engine.run_many(&seeds).iter().zip(&seeds) {
                 let r = engine.summary(seed, m);
                 // undefined is empty, never a non-finite number

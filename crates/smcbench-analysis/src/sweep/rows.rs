@@ -132,12 +132,21 @@ pub(crate) struct CellFacts {
 
 /// Whether the parameters of `s` are admissible for `kind` (eq. (14)–(16) with D/(K·U) for
 /// ES-SOSMC, β > D/(K·U) for SOSMC; always for the other kinds and a custom controller).
-pub(crate) fn admissible_for(kind: Option<ControllerKind>, s: &ValidScenario) -> bool {
+/// `gain`: a user plant's nominal gain K, which replaces the scenario plant's in D/(K·U).
+pub(crate) fn admissible_for(
+    kind: Option<ControllerKind>,
+    s: &ValidScenario,
+    gain: Option<f64>,
+) -> bool {
+    let ratio = match gain {
+        Some(k) => s.disturbance.bound / (k * s.controller.amplitude),
+        None => s.ratio(),
+    };
     match kind {
         Some(ControllerKind::EsSosmc) => {
-            smcbench_core::admissible(s.controller.beta1, s.controller.beta2, s.ratio()).is_ok()
+            smcbench_core::admissible(s.controller.beta1, s.controller.beta2, ratio).is_ok()
         }
-        Some(ControllerKind::Sosmc) => s.controller.beta > s.ratio(),
+        Some(ControllerKind::Sosmc) => s.controller.beta > ratio,
         _ => true,
     }
 }
@@ -150,11 +159,12 @@ impl CellFacts {
         name: &str,
         kind: Option<ControllerKind>,
         may_fail: bool,
+        gain: Option<f64>,
     ) -> Self {
         Self {
             invalid: false,
             controller: name.to_string(),
-            admissible: admissible_for(kind, s),
+            admissible: admissible_for(kind, s, gain),
             may_fail,
             duration: s.duration,
             samples: s.samples(),
@@ -174,16 +184,23 @@ impl CellFacts {
     }
 
     /// The facts of `cell` of `def`, run by the custom controller `custom` or by each cell's
-    /// `controller.kind`.
-    pub(crate) fn of(def: &SweepDef, cell: u64, custom: Option<&str>) -> Self {
+    /// `controller.kind`, on the user plant of nominal gain `plant_gain` or the cell's own
+    /// (a loop on a user plant may fail to build where the scenario's builds).
+    pub(crate) fn of(
+        def: &SweepDef,
+        cell: u64,
+        custom: Option<&str>,
+        plant_gain: Option<f64>,
+    ) -> Self {
         match def.cell_scenario(cell) {
             Err(_) => Self::refused(),
             Ok(s) => match custom {
-                Some(name) => Self::valid(&s, name, None, true),
+                Some(name) => Self::valid(&s, name, None, true, plant_gain),
                 None => {
                     let kind = s.controller.kind;
-                    let fails = Contender::Builtin(kind).engine(&s).is_err();
-                    Self::valid(&s, kind.name(), Some(kind), fails)
+                    let fails =
+                        plant_gain.is_some() || Contender::Builtin(kind).engine(&s).is_err();
+                    Self::valid(&s, kind.name(), Some(kind), fails, plant_gain)
                 }
             },
         }
@@ -198,13 +215,19 @@ pub(crate) struct FactsCache(HashMap<u64, CellFacts>);
 impl FactsCache {
     const MAX: usize = 4096;
 
-    pub(crate) fn get(&mut self, def: &SweepDef, cell: u64, custom: Option<&str>) -> &CellFacts {
+    pub(crate) fn get(
+        &mut self,
+        def: &SweepDef,
+        cell: u64,
+        custom: Option<&str>,
+        plant_gain: Option<f64>,
+    ) -> &CellFacts {
         if self.0.len() >= Self::MAX && !self.0.contains_key(&cell) {
             self.0.clear();
         }
         self.0
             .entry(cell)
-            .or_insert_with(|| CellFacts::of(def, cell, custom))
+            .or_insert_with(|| CellFacts::of(def, cell, custom, plant_gain))
     }
 }
 

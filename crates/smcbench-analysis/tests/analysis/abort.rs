@@ -41,6 +41,7 @@ fn aborted_sweep_stops_its_workers_and_leaves_complete_rows() {
     let opts = SweepOptions {
         threads: Some(2),
         custom: Some(&custom),
+        plant: None,
         progress: Some(&abort),
         ..SweepOptions::default()
     };
@@ -66,6 +67,7 @@ fn aborted_sweep_stops_its_workers_and_leaves_complete_rows() {
         &SweepOptions {
             resume: true,
             custom: Some(&custom),
+            plant: None,
             ..SweepOptions::default()
         },
     )

@@ -408,6 +408,7 @@ fn rows_of_a_custom_controller_with_non_finite_output_read_back() {
         let dir = tempfile::tempdir().unwrap();
         let opts = SweepOptions {
             custom: Some(&custom),
+            plant: None,
             ..Default::default()
         };
         let r = run_sweep(&def(), dir.path(), &opts).unwrap();

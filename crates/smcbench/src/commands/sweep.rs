@@ -38,6 +38,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
             resume: a.resume,
             threads: a.threads,
             custom: None,
+            plant: None,
             progress: Some(&drive),
         },
     )?;

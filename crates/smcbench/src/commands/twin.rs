@@ -14,6 +14,7 @@ use crate::error::{CliError, Result};
 /// Runs the command.
 pub fn run(a: TwinArgs) -> Result<()> {
     let s = super::run::run_scenario(&a.scenario, None)?;
+    smcbench_sim::plants::require_voice_coil(&s, "the twin")?;
     if s.samples() > smcbench_rt::MAX_PERIODS {
         return Err(CliError::bad(format!(
             "duration = {} s: {} periods at {} Hz, more than the {} a real-time run logs",

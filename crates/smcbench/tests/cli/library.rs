@@ -150,6 +150,7 @@ fn a_sweep_with_a_custom_controller_equals_the_builtin_sweep_but_its_name() {
     run_sweep(&def, &a, &SweepOptions::default()).unwrap();
     let opts = SweepOptions {
         custom: Some(&mine),
+        plant: None,
         ..SweepOptions::default()
     };
     let r = run_sweep(&def, &b, &opts).unwrap();

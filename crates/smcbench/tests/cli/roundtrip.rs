@@ -310,6 +310,7 @@ fn a_custom_controllers_artifacts_are_refused_in_one_line() {
     let custom = CustomController::new("mylaw", mylaw);
     let opts = SweepOptions {
         custom: Some(&custom),
+        plant: None,
         ..SweepOptions::default()
     };
     run_sweep(&def, dir.path(), &opts).unwrap();

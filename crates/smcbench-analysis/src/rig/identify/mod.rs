@@ -444,6 +444,7 @@ pub fn identify_with_progress(
     opts: &IdentifyOptions,
     progress: Option<&(dyn Fn(crate::Progress) + Sync)>,
 ) -> Result<Identification> {
+    smcbench_sim::plants::require_voice_coil(s, "identification")?;
     let free = free_parameters(opts)?;
     let candidates = (opts.cogging_periods.len().max(1) * opts.delays.len().max(1)) as u64;
     // per candidate: the window states, the stages, the second pass

@@ -28,6 +28,20 @@ pub struct Manifest {
     /// The custom controller that made the rows (absent: each cell's `controller.kind`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub controller: Option<String>,
+    /// The user plant every run simulated (absent: each cell's `plant.kind`): its name and
+    /// nominal model (as built on the base scenario; the admissibility of the rows uses its
+    /// gain). Such a sweep cannot be rerun from the CLI.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub custom_plant: Option<PlantRecord>,
+}
+
+/// A user plant as a manifest records it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlantRecord {
+    /// Its name.
+    pub name: String,
+    /// Its nominal model.
+    pub nominal: smcbench_sim::plants::Nominal,
 }
 
 impl Manifest {
@@ -50,6 +64,7 @@ impl Manifest {
                 .collect(),
             columns: Row::header(&def.params),
             controller: None,
+            custom_plant: None,
         }
     }
 

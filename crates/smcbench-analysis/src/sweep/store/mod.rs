@@ -24,7 +24,7 @@ mod run;
 mod shard;
 
 pub use cells::{finalize, CellAgg};
-pub use manifest::Manifest;
+pub use manifest::{Manifest, PlantRecord};
 pub use merge::{merge, merge_into, MergeReport};
 pub use results::{read_results, ResultRow};
 pub use run::{

@@ -120,7 +120,8 @@ pub(super) fn read_row(
     let field = |name: &str| cols.get(rec, name).unwrap_or("");
     let at = |b: Bad| (b.column.and_then(|c| cols.0.get(&c).map(|i| i + 1)), b.what);
     let row = parse_row(def, m.cells, field).map_err(at)?;
-    let f = facts.get(def, row.cell, m.controller.as_deref());
+    let gain = m.custom_plant.as_ref().map(|p| p.nominal.gain);
+    let f = facts.get(def, row.cell, m.controller.as_deref(), gain);
     check_row(f, &row).map_err(at)?;
     Ok((
         row.cell * def.seeds + (row.seed.wrapping_sub(def.base_seed)),

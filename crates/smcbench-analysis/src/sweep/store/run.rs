@@ -11,10 +11,10 @@ use rayon::prelude::*;
 
 use smcbench_sim::batch::LANES;
 
-use super::manifest::manifest_differences;
+use super::manifest::{manifest_differences, PlantRecord};
 use super::results::{check_item, csv_line, read_rows, Bits};
 use crate::arg::Arg;
-use crate::contender::CustomController;
+use crate::contender::{CustomController, CustomPlant};
 use crate::error::{Error, Result};
 use crate::output::{write_atomic, OutputDir};
 use crate::progress::{in_pool, Progress};
@@ -32,6 +32,8 @@ pub struct SweepOptions<'a> {
     pub threads: Option<usize>,
     /// Your own controller instead of each cell's `controller.kind`.
     pub custom: Option<&'a CustomController>,
+    /// Your own plant instead of each cell's `plant.kind`.
+    pub plant: Option<&'a CustomPlant>,
     /// Called as runs finish.
     pub progress: Option<&'a (dyn Fn(Progress) + Sync)>,
 }
@@ -122,6 +124,18 @@ pub fn run_sweep_in(
     def.check()?;
     let mut manifest = Manifest::new(def, opts.shard);
     manifest.controller = opts.custom.map(|c| c.name().to_string());
+    let plant = match opts.plant {
+        Some(p) => {
+            let built = p.build(&def.scenario.validate()?)?;
+            let nominal = built.nominal();
+            manifest.custom_plant = Some(PlantRecord {
+                name: built.name().to_string(),
+                nominal,
+            });
+            Some((p, nominal.gain))
+        }
+        None => None,
+    };
     let dir = out.path().to_path_buf();
     let dir = dir.as_path();
     let mpath = dir.join("manifest.json");
@@ -213,7 +227,7 @@ pub fn run_sweep_in(
                     if abort.load(Ordering::Relaxed) {
                         return Err(());
                     }
-                    for row in def.run_items(&group, custom) {
+                    for row in def.run_items_on(&group, custom, plant) {
                         let refused = !row.error.is_empty();
                         tx.send((csv_line(&row.fields()), refused))
                             .map_err(|_| ())?;
