@@ -37,6 +37,7 @@ HASHES = [
     "controller.beta2=0.3&sensor.noise_std=0&seed=7",
     "controllers=tsm,es-sosmc,sosmc,pd&disturbance.constant=0.4&plant.lag=0.002"
     "&estimator.cutoff=500&controller.detector=adaptive&disturbance.random=0.2&seed=3",
+    "plant.kind=dc-motor&dc_motor.inductance=0.002&seed=2",
 ]
 failures = []
 
@@ -281,6 +282,15 @@ def checks(dt, url, name, full):
         total += compare_with_cli(page_values(dt), controllers, sets, f"hash #{h}")
         check(dt.js("document.body.dataset.hash") == h, f"hash #{h}: restored as "
               f"{dt.js('document.body.dataset.hash')!r}")
+        # the plant's own group shows, the other plants' are hidden
+        kind = next((p.split("=", 1)[1] for p in h.split("&") if p.startswith("plant.kind=")),
+                    "voice-coil")
+        shown = json.loads(dt.js("JSON.stringify([...document.querySelectorAll('fieldset[data-plant]')]"
+                                 ".filter((f) => !f.hidden).map((f) => f.dataset.plant))"))
+        check(shown == [kind], f"hash #{h}: plant groups shown {shown}, want [{kind!r}]")
+        if kind != "voice-coil":
+            sel = dt.js("document.querySelector('select[data-key=\"plant.kind\"]').value")
+            check(sel == kind, f"hash #{h}: the plant selector shows {sel!r}")
         first = float(dt.js("document.getElementById('runtime').dataset.ms"))
         # an edit's recompute: the median of five (the seed field, changed and put back),
         # after the page's first run (which may still run in the browser's baseline tier)

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """The README's Python section as a new user runs it: its install line exactly as written
 (with the venv's `pip` and `python` first on PATH), its `python -c` line (checked against
-the value its comment gives), then every ```python block as a script of its own in a
+the value its comment gives), then every ```python block of the whole README (the Python
+section's and those of other sections, e.g. a user plant's) as a script of its own in a
 scratch directory (with testdata/ linked in, as from the checkout's root), with nothing
 installed but what that line installed.
 
@@ -21,8 +22,12 @@ import tempfile
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
+def readme():
+    return (ROOT / "README.md").read_text(encoding="utf-8")
+
+
 def section():
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    text = readme()
     start = text.index("## From Python")
     return text[start : text.index("\n## ", start + 1)]
 
@@ -37,7 +42,7 @@ def main():
     shell = "\n".join(re.findall(r"```sh\n(.*?)```", text, re.S)).splitlines()
     installs = [line for line in shell if line.startswith("pip install")]
     checks = [line for line in shell if line.startswith("python -c")]
-    blocks = re.findall(r"```python\n(.*?)```", text, re.S)
+    blocks = re.findall(r"```python\n(.*?)```", readme(), re.S)
     if len(installs) != 1 or len(checks) != 1 or len(blocks) < 2:
         sys.exit(f"README's Python section: want one install line, one `python -c` line and "
                  f"the Python blocks; found {len(installs)}, {len(checks)}, {len(blocks)}")

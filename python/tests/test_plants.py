@@ -230,3 +230,32 @@ def test_a_sweep_manifest_records_the_python_plant(tmp_path):
     assert m["custom_plant"]["nominal"]["gain"] == 3.28
     with pytest.raises(ValueError, match=r"user plant 'flexure'"):
         smcbench.Scenario.from_toml(out / "manifest.json")
+
+
+def test_the_python_example_benchmarks_a_user_plant():
+    import importlib.util
+    import pathlib
+
+    path = pathlib.Path(__file__).resolve().parents[1] / "examples" / "user_plant.py"
+    spec = importlib.util.spec_from_file_location("user_plant", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    report = mod.main(2)
+    assert report["custom_plant"] == "flexure-stage"
+    assert [f["status"] for f in report["findings"]] == ["holds"] * 5
+    st = report["statistics"]
+    assert st["es-sosmc"]["energy"]["mean"] < st["tsm"]["energy"]["mean"]
+
+
+def test_the_readmes_user_plant_block_runs_as_its_comment_says(capsys):
+    import pathlib
+    import re
+
+    text = (pathlib.Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
+    section = text[text.index("## Your plant"):]
+    section = section[: section.index("\n## ", 1)]
+    (code,) = re.findall(r"```python\n(.*?)```", section, re.S)
+    ns = {}
+    exec(compile(code, "README.md (your plant)", "exec"), ns)
+    assert ns["report"]["custom_plant"] == "flexure-stage"
+    assert capsys.readouterr().out.strip() == str(["holds"] * 5)

@@ -157,11 +157,11 @@ pub fn position(s: &Scenario, runs: &[RunView], seed: u64, measured: bool) -> Fi
     // the settling band x_r ± band·|x_r − x0|, in µm about x_r, shaded behind everything
     let band = s.metrics.band * (s.reference - s.plant.x0).abs() * 1e6;
     let mut zoom = vec![Series::polygon(
-        &format!(
+        &s.plant.kind.label(&format!(
             "±{} % settling band (x_r ± {} µm)",
             crate::num_s(s.metrics.band * 100.0),
             crate::num_s(band)
-        ),
+        )),
         plotters::style::RGBColor(160, 160, 160),
         vec![
             (t0, -band),
@@ -215,7 +215,7 @@ pub fn position(s: &Scenario, runs: &[RunView], seed: u64, measured: bool) -> Fi
                     "x(t), true position".into()
                 },
                 x_label: "time t [s]".into(),
-                y_label: "position x [mm]".into(),
+                y_label: s.plant.kind.label("position x [mm]"),
                 series: top,
                 y_range: None,
                 x_range: Some((0.0, s.duration)),
@@ -228,7 +228,7 @@ pub fn position(s: &Scenario, runs: &[RunView], seed: u64, measured: bool) -> Fi
                     format!("steady state from t = {t0} s: true error")
                 },
                 x_label: "time t [s]".into(),
-                y_label: "x − x_r [µm]".into(),
+                y_label: s.plant.kind.label("x − x_r [µm]"),
                 series: zoom,
                 y_range: None,
                 x_range: Some((t0, s.duration)),
@@ -349,11 +349,11 @@ pub fn noise(s: &Scenario, runs: &[RunView], seed: u64) -> Figure {
     let top = vec![
         Series::polygon(&format!("x_meas − x, {} samples", e.len()), grey, bars),
         Series::line(
-            &format!(
+            &s.plant.kind.label(&format!(
                 "fitted N(μ̂, σ̂²): {} (σ_n = {} µm)",
                 normal_fit_text(mean, sigma, "µm"),
                 crate::num_s(s.sensor.noise_std * 1e6)
-            ),
+            )),
             red,
             pdf,
         ),
@@ -401,8 +401,8 @@ pub fn noise(s: &Scenario, runs: &[RunView], seed: u64) -> Figure {
         panels: vec![
             Panel {
                 title: "measured-position noise x_meas − x: histogram and fitted normal".into(),
-                x_label: "x_meas − x [µm]".into(),
-                y_label: "density [1/µm]".into(),
+                x_label: s.plant.kind.label("x_meas − x [µm]"),
+                y_label: s.plant.kind.label("density [1/µm]"),
                 series: top,
                 y_range: Some((0.0, headroom)),
                 x_range: Some((lo, hi)),
@@ -414,7 +414,7 @@ pub fn noise(s: &Scenario, runs: &[RunView], seed: u64) -> Figure {
                     crate::num_s(t_end)
                 ),
                 x_label: "time t [s]".into(),
-                y_label: "velocity [mm/s]".into(),
+                y_label: s.plant.kind.label("velocity [mm/s]"),
                 series: bottom,
                 y_range: None,
                 x_range: Some((0.0, t_end)),
@@ -579,8 +579,8 @@ pub fn phase(s: &Scenario, runs: &[RunView], seed: u64, surface: Surface) -> Fig
         size: (1100, 720),
         panels: vec![Panel {
             title: "true state (x − x_r, ẋ) and the switching surface".into(),
-            x_label: "error x − x_r [mm]".into(),
-            y_label: "velocity ẋ [mm/s]".into(),
+            x_label: s.plant.kind.label("error x − x_r [mm]"),
+            y_label: s.plant.kind.label("velocity ẋ [mm/s]"),
             series,
             y_range: Some((-vmax * 1e3, vmax * 1e3)),
             x_range: Some((e_lo - pad, e_hi + pad)),

@@ -125,6 +125,11 @@ pub fn scenario_units() -> std::collections::HashMap<String, String> {
             out.insert(full, u);
         }
     }
+    for kind in smcbench_sim::plants::PlantKind::ALL {
+        for (k, u) in kind.section_units() {
+            out.insert(k.to_string(), u.to_string());
+        }
+    }
     out
 }
 
@@ -197,6 +202,16 @@ pub fn energy_note(summary: &CompareSummary) -> String {
 pub fn html(summary: &CompareSummary, figures: &[(&str, &str)]) -> String {
     let s = &summary.scenario;
     let names = &summary.controllers;
+    // the plant's units (a user plant's are its own: SI as the voice coil's)
+    let kind = match &summary.custom_plant {
+        Some(_) => smcbench_sim::plants::PlantKind::VoiceCoil,
+        None => s.plant.kind,
+    };
+    let plant = match (&summary.custom_plant, s.plant.kind) {
+        (Some(name), _) => format!(" · user plant <b>{}</b>", esc(name)),
+        (None, k) if !k.is_voice_coil() => format!(" · plant <b>{}</b>", k.name()),
+        _ => String::new(),
+    };
     let mut h = String::with_capacity(1 << 20);
     let _ = write!(
         h,
@@ -206,7 +221,7 @@ pub fn html(summary: &CompareSummary, figures: &[(&str, &str)]) -> String {
     );
     let _ = writeln!(
         h,
-        "<header><h1>smcbench benchmark report</h1><p class=\"muted\">scenario <b>{}</b> · controllers {} · {} from {} · smcbench {}</p>\
+        "<header><h1>smcbench benchmark report</h1><p class=\"muted\">scenario <b>{}</b>{plant} · controllers {} · {} from {} · smcbench {}</p>\
 <p>The paper's benchmark (Ruderman, IEEE VSS 2024) in simulation: {} on the same scenario and the same noise realization.</p></header>",
         esc(&s.name),
         esc(&names.join(", ")),
@@ -227,7 +242,8 @@ pub fn html(summary: &CompareSummary, figures: &[(&str, &str)]) -> String {
             .iter()
             .map(|(k, v)| match (value_unit(k), v) {
                 (Some(u), Some(_)) => {
-                    format!("{} = {} {}", esc(k), finding_value(f, k), esc(u))
+                    let u = kind.unit(u);
+                    format!("{} = {} {}", esc(k), finding_value(f, k), esc(&u))
                 }
                 _ => format!("{} = {}", esc(k), esc(&finding_value(f, k))),
             })
@@ -264,7 +280,12 @@ pub fn html(summary: &CompareSummary, figures: &[(&str, &str)]) -> String {
     }
     h.push_str("</tr></thead><tbody>\n");
     for m in METRICS.iter().filter(|m| m.stat) {
-        let _ = write!(h, "<tr><td>{}</td><td>{}</td>", m.name, esc(m.unit));
+        let _ = write!(
+            h,
+            "<tr><td>{}</td><td>{}</td>",
+            m.name,
+            esc(&kind.unit(m.unit))
+        );
         for n in names {
             let cell = esc(&metric(m, &summary.runs[n]));
             let _ = write!(h, "<td class=\"num\">{cell}</td>");
@@ -280,7 +301,12 @@ pub fn html(summary: &CompareSummary, figures: &[(&str, &str)]) -> String {
         }
         h.push_str("</tr></thead><tbody>\n");
         for m in METRICS.iter().filter(|m| m.stat) {
-            let _ = write!(h, "<tr><td>{}</td><td>{}</td>", m.name, esc(m.unit));
+            let _ = write!(
+                h,
+                "<tr><td>{}</td><td>{}</td>",
+                m.name,
+                esc(&kind.unit(m.unit))
+            );
             for n in names {
                 let cell = match summary.statistics[n].get(m.name).cloned().flatten() {
                     Some(st) => format!(
@@ -363,14 +389,23 @@ pub fn html(summary: &CompareSummary, figures: &[(&str, &str)]) -> String {
         flatten("", &v, &mut rows);
     }
     let units = scenario_units();
+    let kind = s.plant.kind;
     for (k, v) in rows {
         let unit = units.get(&k).map(String::as_str).unwrap_or("");
+        // the voice coil's own keys keep theirs; the rest are in the plant's units
+        let voice_coil_key =
+            k.starts_with("plant.") && !["plant.x0", "plant.v0"].contains(&k.as_str());
+        let unit = if voice_coil_key {
+            unit.to_string()
+        } else {
+            kind.unit(unit)
+        };
         let _ = writeln!(
             h,
             "<tr><td>{}</td><td class=\"num\">{}</td><td>{}</td></tr>",
             esc(&k),
             esc(&v),
-            esc(unit)
+            esc(&unit)
         );
     }
     h.push_str("</tbody></table></section>\n</body></html>\n");

@@ -81,13 +81,44 @@ fn a_section_of_a_kind_is_set_key_by_key_and_checked_with_its_key_and_line() {
 
 #[test]
 fn a_section_no_plant_reads_is_refused_not_ignored() {
+    // the key moved off its default is blamed, with the line it is on
     let e = scenario("[dc_motor]\nresistance = 2.0\n", &[]).unwrap_err();
     assert!(
-        e.contains("plant.kind") && e.contains("\"voice-coil\"") && e.contains("[dc_motor]"),
+        e.contains("line 2")
+            && e.contains("dc_motor.resistance = 2")
+            && e.contains("only with plant.kind = \"dc-motor\"")
+            && e.contains("[dc_motor]"),
         "{e}"
     );
     let e = scenario("", &["plant.kind=dc-motor", "pendulum.mass=2"]).unwrap_err();
-    assert!(e.contains("[pendulum]"), "{e}");
+    assert!(
+        e.contains("pendulum.mass = 2") && e.contains("[pendulum]"),
+        "{e}"
+    );
+    // a section at its defaults: the kind is what is wrong
+    let e = scenario("[pendulum]\ngain = 3.0\n", &[]).unwrap_err();
+    assert!(
+        e.contains("plant.kind = \"voice-coil\"")
+            && e.contains("\"pendulum\" when a [pendulum] section"),
+        "{e}"
+    );
+    // a voice-coil key moved off its default is a parameter the other plant would ignore
+    let e = scenario("", &["plant.kind=dc-motor", "plant.mass=2"]).unwrap_err();
+    assert!(
+        e.contains("plant.mass = 2")
+            && e.contains("its default 0.538 when plant.kind = \"dc-motor\"")
+            && e.contains("[dc_motor]"),
+        "{e}"
+    );
+    let e = scenario(
+        "[plant]\nkind = \"pendulum\"\ngravity_compensation = 0.5\n",
+        &[],
+    )
+    .unwrap_err();
+    assert!(
+        e.contains("plant.gravity_compensation") && e.contains("line 3"),
+        "{e}"
+    );
 }
 
 #[test]

@@ -39,6 +39,16 @@ pub struct DcMotorSection {
     pub feedforward: f64,
 }
 
+/// The unit of each key of `[dc_motor]`.
+pub const UNITS: &[(&str, &str)] = &[
+    ("dc_motor.inertia", "kg·m²"),
+    ("dc_motor.torque_constant", "N·m/A"),
+    ("dc_motor.back_emf", "V·s/rad"),
+    ("dc_motor.resistance", "Ω"),
+    ("dc_motor.inductance", "H"),
+    ("dc_motor.feedforward", "V"),
+];
+
 impl Default for DcMotorSection {
     fn default() -> Self {
         Self {

@@ -52,6 +52,57 @@ impl PlantKind {
         }
     }
 
+    /// The section of its parameters (`"dc_motor"`; the voice coil's is `"plant"`).
+    pub fn section(self) -> &'static str {
+        match self {
+            Self::VoiceCoil => "plant",
+            Self::DcMotor => "dc_motor",
+            Self::Pendulum => "pendulum",
+        }
+    }
+
+    /// Whether its position is an angle (rad) rather than a length (m).
+    pub fn is_rotary(self) -> bool {
+        !self.is_voice_coil()
+    }
+
+    /// A unit of the voice coil's (a metric's: `m`, `m/s`, `N`, …) in this plant's position
+    /// and force units: `rad`, `rad/s`, `N·m` for the rotary plants; others unchanged.
+    pub fn unit(self, si: &str) -> String {
+        if !self.is_rotary() {
+            return si.to_string();
+        }
+        match si {
+            "m" => "rad",
+            "m/s" => "rad/s",
+            "N" => "N·m",
+            "N s/m" | "N·s/m" => "N·m·s/rad",
+            "µm" => "µrad",
+            "mm" => "mrad",
+            "mm/s" => "mrad/s",
+            u => u,
+        }
+        .to_string()
+    }
+
+    /// A figure's axis label in this plant's units: `[mm]` → `[mrad]`, `µm` → `µrad`, … for
+    /// the rotary plants.
+    pub fn label(self, text: &str) -> String {
+        if !self.is_rotary() {
+            return text.to_string();
+        }
+        text.replace("mm", "mrad").replace("µm", "µrad")
+    }
+
+    /// The units of its section's keys (`dc_motor.inertia` → `kg·m²`), for reports.
+    pub fn section_units(self) -> &'static [(&'static str, &'static str)] {
+        match self {
+            Self::VoiceCoil => &[],
+            Self::DcMotor => dc_motor::UNITS,
+            Self::Pendulum => pendulum::UNITS,
+        }
+    }
+
     /// Whether this is the voice coil (whose `[plant]` keys are its parameters).
     pub fn is_voice_coil(&self) -> bool {
         *self == Self::VoiceCoil
@@ -70,27 +121,92 @@ impl PlantKind {
 /// Checks the plant sections of scenario `s`: the section of `plant.kind` (absent: its
 /// defaults), and no section of another kind (it would be read by nothing).
 pub fn check_sections(s: &Scenario) -> Result<(), ScenarioError> {
-    let given = [
-        (PlantKind::DcMotor, "dc_motor", s.dc_motor.is_some()),
-        (PlantKind::Pendulum, "pendulum", s.pendulum.is_some()),
+    // a section's own values first (the key the user wrote is the one to blame), then
+    // whether its plant runs at all
+    if let Some(m) = &s.dc_motor {
+        m.check()?;
+    }
+    if let Some(m) = &s.pendulum {
+        m.check()?;
+    }
+    let changed = [
+        (PlantKind::DcMotor, s.dc_motor.as_ref().map(first_changed)),
+        (PlantKind::Pendulum, s.pendulum.as_ref().map(first_changed)),
     ];
-    for (kind, section, present) in given {
-        if present && s.plant.kind != kind {
-            return Err(ScenarioError::invalid_relative(
+    for (kind, present) in changed {
+        let section = kind.section();
+        let Some(changed) = present.filter(|_| s.plant.kind != kind) else {
+            continue;
+        };
+        let why = format!("no other plant reads [{section}]");
+        return Err(match changed {
+            // the key the user moved off its default is the one to blame
+            Some((key, value)) => ScenarioError::invalid_relative(
+                &format!("{section}.{key}"),
+                value,
+                format!("a value only with plant.kind = \"{}\" ({why})", kind.name()),
+                &["plant.kind"],
+            ),
+            None => ScenarioError::invalid_relative(
                 "plant.kind",
                 format!("\"{}\"", s.plant.kind.name()),
                 format!(
-                    "\"{}\" when a [{section}] section is given (no other plant reads it)",
+                    "\"{}\" when a [{section}] section is given ({why})",
                     kind.name()
                 ),
                 &[section],
-            ));
-        }
+            ),
+        });
     }
-    match s.plant.kind.builtin(s) {
-        Some(m) => m.check(),
-        None => Ok(()),
+    let Some(model) = s.plant.kind.builtin(s) else {
+        return Ok(());
+    };
+    // the voice coil's keys are read by no other plant: one that is not at its default
+    // would be a parameter the user expects to matter, silently ignored
+    let vc = crate::scenario::ValidScenario::paper_default();
+    let (p, d) = (&s.plant, &vc.plant);
+    let own = [
+        ("plant.mass", p.mass, d.mass),
+        ("plant.gain", p.gain, d.gain),
+        ("plant.gravity", p.gravity, d.gravity),
+        ("plant.lag", p.lag, d.lag),
+        (
+            "plant.gravity_compensation",
+            p.gravity_compensation,
+            d.gravity_compensation,
+        ),
+    ];
+    if let Some((key, v, default)) = own.into_iter().find(|(_, v, d)| v.to_bits() != d.to_bits()) {
+        let kind = s.plant.kind;
+        return Err(ScenarioError::invalid_relative(
+            key,
+            crate::scenario::compact(v),
+            format!(
+                "its default {} when plant.kind = \"{}\" (a voice-coil key: that plant reads [{}])",
+                crate::scenario::compact(default),
+                kind.name(),
+                kind.section()
+            ),
+            &["plant.kind"],
+        ));
     }
+    model.check()
+}
+
+/// The first key of a section whose value differs from its default, with that value as TOML
+/// text (`None`: every key at its default).
+fn first_changed<T: Serialize + Default>(section: &T) -> Option<(String, String)> {
+    let table = |t: &T| toml::Table::try_from(t).unwrap_or_default();
+    let (now, default) = (table(section), table(&T::default()));
+    now.into_iter()
+        .find(|(k, v)| default.get(k) != Some(v))
+        .map(|(k, v)| {
+            let text = match v {
+                toml::Value::Float(x) => crate::scenario::compact(x),
+                v => v.to_string(),
+            };
+            (k, text)
+        })
 }
 
 /// Refuses a scenario whose plant is not the voice coil, for `what` (a part of smcbench that

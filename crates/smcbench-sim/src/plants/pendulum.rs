@@ -39,6 +39,17 @@ pub struct PendulumSection {
     pub feedforward: f64,
 }
 
+/// The unit of each key of `[pendulum]`.
+pub const UNITS: &[(&str, &str)] = &[
+    ("pendulum.inertia", "kg·m²"),
+    ("pendulum.mass", "kg"),
+    ("pendulum.length", "m"),
+    ("pendulum.gravity", "m/s²"),
+    ("pendulum.gain", "N·m/V"),
+    ("pendulum.lag", "s"),
+    ("pendulum.feedforward", "V"),
+];
+
 impl Default for PendulumSection {
     fn default() -> Self {
         Self {

@@ -286,8 +286,9 @@ impl Scenario {
     }
 
     /// This scenario with every key present in its serialized form: the optional keys (the
-    /// peers' gains) set where unset, and the precision, which is left out at its default, at
-    /// f32.
+    /// peers' gains) set where unset, the precision and the plant's kind, which are left out
+    /// at their defaults, at f32 and dc-motor, and every plant's section. Not a scenario to
+    /// run (it is not valid: a section its kind does not read).
     pub(super) fn with_every_key(&self) -> Scenario {
         let mut full = self.clone();
         let c = &mut full.controller;
@@ -304,6 +305,10 @@ impl Scenario {
         ] {
             k.get_or_insert(0.0);
         }
+        // the plant's kind, left out at the voice coil, and every plant's section
+        full.plant.kind = crate::plants::PlantKind::DcMotor;
+        full.dc_motor.get_or_insert_with(Default::default);
+        full.pendulum.get_or_insert_with(Default::default);
         full
     }
 

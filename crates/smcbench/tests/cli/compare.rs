@@ -256,3 +256,44 @@ fn six_controllers_side_by_side() {
         &["twice"],
     );
 }
+
+/// The benchmark on another plant kind: the report names the plant and gives its numbers in
+/// its units (rad, N·m), the figures' axes too, and the five findings are evaluated.
+#[test]
+fn compare_on_a_dc_motor_reports_in_its_units() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = run_in(
+        dir.path(),
+        &["compare", "--set", "plant.kind=dc-motor", "--out", "out"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = dir.path().join("out");
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains(" · plant <b>dc-motor</b>"));
+    assert!(
+        html.contains("<td>ss_rms</td><td>rad</td>"),
+        "metric units in rad"
+    );
+    assert!(html.contains("dc_motor.inertia</td><td class=\"num\">0.5</td><td>kg·m²</td>"));
+    assert!(html.contains("reference</td><td class=\"num\">0.015</td><td>rad</td>"));
+    // the voice coil's keys keep their own units
+    assert!(html.contains("plant.mass</td><td class=\"num\">0.538</td><td>kg</td>"));
+    let svg = std::fs::read_to_string(out.join("position.svg")).unwrap();
+    assert!(svg.contains("position x [mrad]") && svg.contains("µrad"));
+    assert!(!svg.contains("[mm]"));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let statuses: Vec<&str> = summary["findings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["status"].as_str().unwrap())
+        .collect();
+    assert_eq!(statuses, ["holds"; 5]);
+    assert_eq!(summary["scenario"]["plant"]["kind"], "dc-motor");
+    // the voice coil's report keeps its units and says nothing of a plant
+    let o = run_in(dir.path(), &["compare", "--no-robustness", "--out", "vc"]);
+    assert!(o.status.success());
+    let html = std::fs::read_to_string(dir.path().join("vc/report.html")).unwrap();
+    assert!(!html.contains("plant <b>") && html.contains("<td>ss_rms</td><td>m</td>"));
+}

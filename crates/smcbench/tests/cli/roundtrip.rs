@@ -26,6 +26,19 @@ fn short() -> ValidScenario {
     .unwrap()
 }
 
+/// `short()` on another plant kind, with one of its section's keys off its default.
+fn on_plant(kind: &str) -> ValidScenario {
+    let set = match kind {
+        "dc-motor" => "dc_motor.inductance=0.002",
+        _ => "pendulum.feedforward=0.02",
+    };
+    let values = [format!("plant.kind={kind}"), set.to_string()]
+        .iter()
+        .map(|a| smcbench_sim::scenario::parse_override(a).unwrap())
+        .collect::<Vec<_>>();
+    short().with_values(&values, "--set").unwrap()
+}
+
 fn write(dir: &Path, name: &str, bytes: &[u8]) -> std::path::PathBuf {
     let p = dir.join(name);
     std::fs::write(&p, bytes).unwrap();
@@ -87,6 +100,17 @@ fn round_trip(a: Artifact, dir: &Path) {
                 assert_eq!(inv.recorded, a.recorded());
                 assert_eq!(text(&rerun_run(&inv)), text(&first), "{}", kind.name());
             }
+            // on the other plant kinds: the summary records the plant's whole section
+            for plant in ["dc-motor", "pendulum"] {
+                let v = on_plant(plant);
+                let first = Engine::new(&v, v.controller.kind)
+                    .unwrap()
+                    .summarize(v.seed, &mut ());
+                let p = write(dir, "summary.json", text(&first).as_bytes());
+                let inv = Invocation::load(&p, &[]).unwrap();
+                assert_eq!(inv.scenario.plant.kind.name(), plant);
+                assert_eq!(text(&rerun_run(&inv)), text(&first), "{plant}");
+            }
         }
         Artifact::CompareSummary => {
             // 4 seeds x 3 controllers with the robustness variants: the case
@@ -123,11 +147,25 @@ fn round_trip(a: Artifact, dir: &Path) {
             let inv = Invocation::load(&p, &[]).unwrap();
             assert_eq!(inv.robustness, Some(false));
             assert_eq!(text(&rerun_compare(&inv)), text(&first));
+            // on a DC motor, with the variants
+            let opts = CompareOptions {
+                robustness: true,
+                seeds: 2,
+                ..opts
+            };
+            let first = compare(&on_plant("dc-motor"), &contenders[..2], &opts)
+                .unwrap()
+                .summary;
+            let p = write(dir, "summary3.json", text(&first).as_bytes());
+            let inv = Invocation::load(&p, &[]).unwrap();
+            assert_eq!(inv.scenario.dc_motor.as_ref().unwrap().inductance, 0.002);
+            assert_eq!(text(&rerun_compare(&inv)), text(&first));
         }
         Artifact::SweepManifest => {
             let params = vec![
                 Param::parse("controller.beta2=0,0.3").unwrap(),
                 Param::parse("controller.kind=tsm,es-sosmc").unwrap(),
+                Param::parse("plant.kind=voice-coil,pendulum").unwrap(),
             ];
             let def = SweepDef::new(&s, params, 2).unwrap();
             let (d1, d2) = (dir.join("sweep1"), dir.join("sweep2"));
