@@ -131,6 +131,10 @@ pub const FILES: &[&str] = &[
 
 /// Runs the command.
 pub fn run(a: IdentifyArgs) -> Result<()> {
+    // the scenario first: a plant identification does not model is refused before any
+    // output or log is touched
+    let scenario = super::load_scenario(&a.scenario)?;
+    smcbench_sim::plants::require_voice_coil(&scenario, "identification")?;
     let out = super::output_dir(
         &a.out,
         FILES,
@@ -141,7 +145,6 @@ pub fn run(a: IdentifyArgs) -> Result<()> {
     )?;
     let format = super::log_format(&a.format)?;
     let logs = super::read_logs(&a.logs, &format)?;
-    let scenario = super::load_scenario(&a.scenario)?;
     let opts = IdentifyOptions {
         mass: a.mass,
         window: a.window,

@@ -50,3 +50,43 @@ fn twin_never_replaces_a_file_that_is_not_a_socket() {
     assert_eq!(o.status.code(), Some(2));
     assert!(crate::common::stderr(&o).contains("stall@K, nan@K or slow@K:MS"));
 }
+
+/// The twin and identification model the voice coil only: another plant kind is refused
+/// before anything is opened, read or written.
+#[test]
+fn twin_and_identify_refuse_another_plant_kind() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = run_in(
+        dir.path(),
+        &["twin", "--set", "plant.kind=pendulum", "--socket", "t.sock"],
+    );
+    assert_bad_input(
+        &o,
+        &[
+            "plant.kind = \"pendulum\"",
+            "\"voice-coil\" (the twin models the voice coil only)",
+        ],
+    );
+    assert!(!dir.path().join("t.sock").exists());
+    let o = run_in(
+        dir.path(),
+        &[
+            "identify",
+            "no-such-log.csv",
+            "--mass",
+            "0.5",
+            "--set",
+            "plant.kind=dc-motor",
+            "--out",
+            "id",
+        ],
+    );
+    assert_bad_input(
+        &o,
+        &[
+            "plant.kind = \"dc-motor\"",
+            "(identification models the voice coil only)",
+        ],
+    );
+    assert!(!dir.path().join("id").exists());
+}
