@@ -23,6 +23,8 @@ pub mod abi;
 mod hash;
 mod trace;
 
+pub use hash::SCENARIO_KEYS;
+
 use serde::Serialize;
 use serde_json::{json, Value};
 use smcbench_analysis::evaluate::{design, DesignRequest};
