@@ -136,3 +136,20 @@ fn the_report_page_carries_hostile_names_only_escaped() {
         roxmltree::Document::parse(&svg).unwrap_or_else(|e| panic!("{f}.svg: {e}"));
     }
 }
+
+/// A user plant's name is user text too: the report names it only escaped.
+#[test]
+fn the_report_names_a_hostile_user_plant_only_escaped() {
+    let mut c = comparison().clone();
+    let name = "stage\u{1b}[31m<!--<script>alert(1)</script>]]>&\"'\u{0}";
+    c.summary.custom_plant = Some(name.into());
+    let dir = tempfile::tempdir().unwrap();
+    smcbench_report::write_compare(dir.path(), &c).unwrap();
+    let page = std::fs::read_to_string(dir.path().join("report.html")).unwrap();
+    assert!(!page.chars().any(|c| replacement(c).is_some()));
+    assert!(!page.contains("<!--<script>") && !page.contains("<script"));
+    assert!(page.contains(&format!(
+        " · user plant <b>{}</b>",
+        smcbench_report::html::esc(name)
+    )));
+}
