@@ -239,7 +239,7 @@ fn run_seeds(
                         .collect();
                     if i != 0 {
                         for m in &mut metrics {
-                            m.energy_series = Vec::new();
+                            m.energy_series = Default::default();
                         }
                     }
                     let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;

@@ -18,7 +18,7 @@ use pulp::{Arch, Simd, WithSimd};
 use smcbench_core::{Controller, Step};
 
 use crate::engine::Engine;
-use crate::metrics::{Accumulator, Metrics};
+use crate::metrics::{Inputs, LaneAccumulator, Metrics};
 use crate::plant::Plant;
 use crate::sensor::{RandomForce, Sensor};
 
@@ -157,13 +157,12 @@ impl<C: Controller + Clone> Engine<C> {
         let x_r = s.reference;
         let u_gr = self.nominal().feedforward;
         let band = s.metrics.band * s.step_size();
-        // each lane's own scalar parts, side by side
+        // each lane's own scalar parts, side by side; the metrics of all lanes in one
+        // structure of arrays (their accumulation branch-free across the lanes)
         struct Lane<K> {
             control: K,
             sensor: Sensor,
             random: RandomForce,
-            acc: Accumulator,
-            live: bool,
         }
         let mut lanes: Vec<Lane<K>> = seeds
             .iter()
@@ -171,29 +170,39 @@ impl<C: Controller + Clone> Engine<C> {
                 control: fresh(),
                 sensor: Sensor::new(s, q),
                 random: RandomForce::new(s, q),
-                acc: Accumulator::new(
-                    n,
-                    rate,
-                    x_r,
-                    band,
-                    s.metrics.steady_from,
-                    s.metrics.chatter_min_freq,
-                ),
-                live: true,
             })
             .collect();
+        let mut acc = LaneAccumulator::<L>::new(
+            n,
+            rate,
+            x_r,
+            band,
+            s.metrics.steady_from,
+            s.metrics.chatter_min_freq,
+        );
         let y0 = Plant::initial_state(s);
         let (mut x, mut xdot, mut v) = ([y0.x; L], [y0.xdot; L], [y0.v; L]);
         let (mut u, mut fr) = ([0.0; L], [0.0; L]);
+        let mut sample = Inputs {
+            x: [0.0; L],
+            xdot: [0.0; L],
+            x_meas: [0.0; L],
+            u_sm: [0.0; L],
+            u: [0.0; L],
+            updated: [false; L],
+            valid: [true; L],
+            // the lanes beyond the seeds never run
+            live: std::array::from_fn(|i| i < lanes.len()),
+        };
         for k in 0..n {
             let mut any = false;
             for (i, lane) in lanes.iter_mut().enumerate() {
-                if !lane.live {
+                if !sample.live[i] {
                     continue;
                 }
                 if !(x[i].is_finite() && xdot[i].is_finite() && v[i].is_finite()) {
-                    lane.acc.diverge(k);
-                    lane.live = false;
+                    acc.diverge(i, k);
+                    sample.live[i] = false;
                     // an idle lane integrates a harmless state
                     (x[i], xdot[i], v[i], u[i], fr[i]) = (y0.x, y0.xdot, y0.v, 0.0, 0.0);
                     continue;
@@ -202,21 +211,19 @@ impl<C: Controller + Clone> Engine<C> {
                 let x_meas = lane.sensor.measure(x[i]);
                 let step = update(&mut lane.control, x_meas - x_r);
                 u[i] = step.u_sm + u_gr;
-                lane.acc.push(
-                    k,
-                    x[i],
-                    xdot[i],
-                    x_meas,
-                    step.u_sm,
-                    u[i],
-                    step.sigma_m_updated,
-                    step.valid,
-                );
+                sample.x_meas[i] = x_meas;
+                sample.u_sm[i] = step.u_sm;
+                sample.updated[i] = step.sigma_m_updated;
+                sample.valid[i] = step.valid;
                 fr[i] = lane.random.next_force();
             }
             if !any {
                 break;
             }
+            sample.x = x;
+            sample.xdot = xdot;
+            sample.u = u;
+            acc.push(k, &sample);
             arch.dispatch(StepOp {
                 plant,
                 x: &mut x,
@@ -226,6 +233,6 @@ impl<C: Controller + Clone> Engine<C> {
                 fr: &fr,
             });
         }
-        out.extend(lanes.into_iter().map(|l| l.acc.finish(rate)));
+        out.extend(acc.finish(rate).into_iter().take(lanes.len()));
     }
 }

@@ -171,9 +171,69 @@ pub struct Metrics {
     pub speed_max: f64,
     /// Largest |u| applied \[V\].
     pub u_max: f64,
-    /// E(t): (t \[s\], E \[V·s\]) after each stored sample, at most [`ENERGY_SERIES_MAX`] points,
-    /// starting with (0, 0).
-    pub energy_series: Vec<(f64, f64)>,
+    /// E(t) after each stored sample, at most [`ENERGY_SERIES_MAX`] points, starting with
+    /// (0, 0).
+    pub energy_series: EnergySeries,
+}
+
+/// E(t) at the samples a run stored: E after every `stride`-th sample and after the last,
+/// starting with E(0) = 0. Only the energies are kept (half the memory of (t, E) pairs, which
+/// the batched engine writes for every lane and sample); [`EnergySeries::point`] gives the
+/// time of each, computed as the run computed it.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EnergySeries {
+    ts: f64,
+    stride: u64,
+    n: u64,
+    values: Vec<f64>,
+}
+
+impl EnergySeries {
+    fn new(ts: f64, stride: u64, n: u64) -> Self {
+        let mut values = Vec::with_capacity((n / stride + 2) as usize);
+        values.push(0.0);
+        Self {
+            ts,
+            stride,
+            n,
+            values,
+        }
+    }
+
+    /// Points stored.
+    pub fn len(&self) -> usize {
+        self.values.len()
+    }
+
+    /// No point stored (a series dropped to save memory).
+    pub fn is_empty(&self) -> bool {
+        self.values.is_empty()
+    }
+
+    /// The time of point j \[s\]: after sample min(j·stride, N).
+    #[inline]
+    fn time(&self, j: usize) -> f64 {
+        if j == 0 {
+            0.0
+        } else {
+            (j as u64 * self.stride).min(self.n) as f64 * self.ts
+        }
+    }
+
+    /// Point j: (t \[s\], E \[V·s\]).
+    pub fn point(&self, j: usize) -> (f64, f64) {
+        (self.time(j), self.values[j])
+    }
+
+    /// Every point, in order.
+    pub fn points(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
+        (0..self.len()).map(|j| self.point(j))
+    }
+
+    #[inline(always)]
+    fn push(&mut self, energy: f64) {
+        self.values.push(energy);
+    }
 }
 
 impl Metrics {
@@ -194,14 +254,24 @@ impl Metrics {
     /// E is piecewise linear in t).
     pub fn energy_at(&self, t: f64) -> f64 {
         let s = &self.energy_series;
-        let i = s.partition_point(|&(ti, _)| ti <= t);
+        // the first point after t (the times increase with j)
+        let (mut lo, mut hi) = (0, s.len());
+        while lo < hi {
+            let mid = lo + (hi - lo) / 2;
+            if s.time(mid) <= t {
+                lo = mid + 1;
+            } else {
+                hi = mid;
+            }
+        }
+        let i = lo;
         if i == 0 {
             return 0.0;
         }
         if i >= s.len() {
-            return s[s.len() - 1].1;
+            return s.values[s.len() - 1];
         }
-        let ((t0, e0), (t1, e1)) = (s[i - 1], s[i]);
+        let ((t0, e0), (t1, e1)) = (s.point(i - 1), s.point(i));
         e0 + (e1 - e0) * (t - t0) / (t1 - t0)
     }
 }
@@ -219,43 +289,10 @@ fn nan_max(a: f64, b: f64) -> f64 {
     }
 }
 
-/// Streaming accumulator of [`Metrics`].
+/// Streaming accumulator of [`Metrics`]: one run, the one-lane instance of
+/// [`LaneAccumulator`] (so a run computes alone exactly what it computes in a batch).
 #[derive(Clone, Debug)]
-pub struct Accumulator {
-    ts: f64,
-    n: u64,
-    simulated: u64,
-    reference: f64,
-    band: f64,
-    k_ss: u64,
-    k_chatter: u64,
-    chatter_min_freq: f64,
-    stride: u64,
-    until_store: u64,
-    sum_abs_u_sm: f64,
-    sum_abs_u: f64,
-    on: u64,
-    commutations: u64,
-    last_u_sm: f64,
-    last_out: Option<u64>,
-    ss_n: u64,
-    ss_sq: f64,
-    ss_sq_small: f64,
-    ss_max: f64,
-    ss_sq_m: f64,
-    ss_sq_m_small: f64,
-    ss_max_m: f64,
-    diverged: Option<u64>,
-    final_error: f64,
-    chatter: Vec<f64>,
-    updates: u64,
-    invalid: u64,
-    x_min: f64,
-    x_max: f64,
-    speed_max: f64,
-    u_max: f64,
-    series: Vec<(f64, f64)>,
-}
+pub struct Accumulator(LaneAccumulator<1>);
 
 impl Accumulator {
     /// For a run of `n` samples at `rate`, reference x_r, absolute settling band \[m\] and
@@ -268,66 +305,32 @@ impl Accumulator {
         steady_from: f64,
         chatter_min_freq: f64,
     ) -> Self {
-        let k_ss = crate::summary::steady_start(steady_from, rate);
-        let k_chatter = k_ss.max(n.saturating_sub(CHATTER_WINDOW_MAX as u64));
-        let stride = n.div_ceil(ENERGY_SERIES_MAX as u64).max(1);
-        let mut series = Vec::with_capacity((n / stride + 2) as usize);
-        series.push((0.0, 0.0));
-        Self {
-            ts: 1.0 / rate,
+        Self(LaneAccumulator::new(
             n,
-            simulated: 0,
+            rate,
             reference,
             band,
-            k_ss,
-            k_chatter,
+            steady_from,
             chatter_min_freq,
-            stride,
-            until_store: stride,
-            sum_abs_u_sm: 0.0,
-            sum_abs_u: 0.0,
-            on: 0,
-            commutations: 0,
-            last_u_sm: 0.0,
-            last_out: None,
-            ss_n: 0,
-            ss_sq: 0.0,
-            ss_sq_small: 0.0,
-            ss_max: 0.0,
-            ss_sq_m: 0.0,
-            ss_sq_m_small: 0.0,
-            ss_max_m: 0.0,
-            diverged: None,
-            final_error: 0.0,
-            chatter: Vec::with_capacity(n.saturating_sub(k_chatter) as usize),
-            updates: 0,
-            invalid: 0,
-            x_min: f64::INFINITY,
-            x_max: f64::NEG_INFINITY,
-            speed_max: 0.0,
-            u_max: 0.0,
-            series,
-        }
+        ))
     }
 
     /// E after sample k \[V·s\] = T_s·Σ_{j≤k}|u_sm\[j\]|.
     #[inline(always)]
     pub fn energy(&self) -> f64 {
-        self.ts * self.sum_abs_u_sm
+        self.0.energy(0)
     }
 
     /// Marks the run as diverged at sample k (its true state is not finite) unless an
     /// earlier sample already did. The engine calls this and stops; [`Accumulator::push`]
     /// does it itself for a non-finite x or ẋ.
     pub fn diverge(&mut self, k: u64) {
-        if self.diverged.is_none_or(|d| k < d) {
-            self.diverged = Some(k);
-        }
+        self.0.diverge(0, k);
     }
 
     /// The first sample marked as diverged, if any.
     pub fn diverged(&self) -> Option<u64> {
-        self.diverged
+        self.0.diverged[0]
     }
 
     /// Adds sample k: true x and ẋ, measured x, the controller output and the total input.
@@ -345,106 +348,339 @@ impl Accumulator {
         updated: bool,
         valid: bool,
     ) {
-        self.simulated += 1;
-        self.sum_abs_u_sm += u_sm.abs();
-        self.sum_abs_u += u.abs();
-        self.on += (u_sm != 0.0) as u64;
-        // counted without a branch: a switching relay flips this test with the noise
-        self.commutations += ((k > 0) & (u_sm != self.last_u_sm)) as u64;
-        self.last_u_sm = u_sm;
-        if !(x.is_finite() && xdot.is_finite()) {
-            self.diverge(k);
-        }
-        let e = x - self.reference;
-        // a NaN error is outside the band (`e.abs() > band` would call it inside)
-        if e.is_nan() || e.abs() > self.band {
-            self.last_out = Some(k);
-        }
-        if k >= self.k_ss {
-            let em = x_meas - self.reference;
-            self.ss_n += 1;
-            self.ss_sq += e * e;
-            // the same sum scaled by 2⁻¹⁰⁰⁰ (exact: a power of two), used when the plain one
-            // overflows (errors above ~1e154 m)
-            self.ss_sq_small += (e * SS_SCALE) * (e * SS_SCALE);
-            self.ss_max = nan_max(self.ss_max, e.abs());
-            self.ss_sq_m += em * em;
-            self.ss_sq_m_small += (em * SS_SCALE) * (em * SS_SCALE);
-            self.ss_max_m = nan_max(self.ss_max_m, em.abs());
-        }
-        if k >= self.k_chatter {
-            self.chatter.push(x);
-        }
-        self.final_error = e;
-        self.updates += updated as u64;
-        self.invalid += (!valid) as u64;
-        self.x_min = self.x_min.min(x);
-        self.x_max = self.x_max.max(x);
-        self.speed_max = self.speed_max.max(xdot.abs());
-        self.u_max = self.u_max.max(u.abs());
-        self.until_store -= 1;
-        if self.until_store == 0 || k + 1 == self.n {
-            self.until_store = self.stride;
-            self.series.push(((k + 1) as f64 * self.ts, self.energy()));
-        }
+        self.0.push(
+            k,
+            &Inputs {
+                x: [x],
+                xdot: [xdot],
+                x_meas: [x_meas],
+                u_sm: [u_sm],
+                u: [u],
+                updated: [updated],
+                valid: [valid],
+                live: [true],
+            },
+        );
     }
 
     /// The finished metrics.
     pub fn finish(self, rate: f64) -> Metrics {
-        let diverged = self.diverged.is_some();
-        let facts = crate::Facts {
-            diverged,
-            steady_samples: self.ss_n,
-        };
-        // each value through its metric's existence rule in the registry
-        let gate = |name: &str, v: Option<f64>| crate::MetricDef::rule(name).check(facts, v).ok();
-        let settling_time = match self.last_out {
-            None => Some(0.0),
-            Some(k) if k + 1 < self.n => Some((k + 1) as f64 * self.ts),
-            Some(_) => None,
-        };
-        let ss = self.ss_n as f64;
-        let rms = |sq: f64, small: f64| {
-            if sq.is_finite() {
-                Some((sq / ss).sqrt())
-            } else {
-                Some((small / ss).sqrt() / SS_SCALE)
-            }
-        };
-        let peak = if diverged {
-            None
-        } else {
-            spectral_peak(&self.chatter, rate, self.chatter_min_freq)
-                .filter(|p| p.omega.is_finite() && p.amplitude.is_finite())
-        };
-        let chatter_freq = gate("chatter_freq", peak.map(|p| p.omega));
-        let chatter_amp = gate("chatter_amp", peak.map(|p| p.amplitude));
-        Metrics {
-            samples: self.n,
-            samples_simulated: self.simulated,
-            steady_samples: self.ss_n,
-            energy: self.ts * self.sum_abs_u_sm,
-            energy_total: self.ts * self.sum_abs_u,
-            on_fraction: self.on as f64 / self.simulated as f64,
-            commutations: self.commutations,
-            settling_time: gate("settling_time", settling_time),
-            ss_rms: gate("ss_rms", rms(self.ss_sq, self.ss_sq_small)),
-            ss_max: gate("ss_max", Some(self.ss_max)),
-            ss_rms_measured: gate("ss_rms_measured", rms(self.ss_sq_m, self.ss_sq_m_small)),
-            ss_max_measured: gate("ss_max_measured", Some(self.ss_max_m)),
-            final_error: gate("final_error", Some(self.final_error)),
-            diverged_at: self.diverged.map(|k| k as f64 * self.ts),
-            chatter_freq,
-            chatter_amp,
-            chatter_at_edge: chatter_amp.is_some() && peak.is_some_and(|p| p.at_edge),
-            sigma_m_updates: self.updates,
-            invalid_samples: self.invalid,
-            x_min: self.x_min,
-            x_max: self.x_max,
-            speed_max: self.speed_max,
-            u_max: self.u_max,
-            energy_series: self.series,
+        let [m] = self.0.finish(rate);
+        m
+    }
+}
+
+/// One sample of L runs for [`LaneAccumulator::push`]: lane i's true x and ẋ, measured x,
+/// controller output, total input, σ_M update and validity flags, and whether lane i is
+/// running (a lane that stopped is left unchanged).
+#[derive(Clone, Copy, Debug)]
+pub struct Inputs<const L: usize> {
+    /// True position x \[m\].
+    pub x: [f64; L],
+    /// True velocity ẋ \[m/s\].
+    pub xdot: [f64; L],
+    /// Measured position \[m\].
+    pub x_meas: [f64; L],
+    /// SM control u_sm \[V\].
+    pub u_sm: [f64; L],
+    /// Total input u \[V\].
+    pub u: [f64; L],
+    /// σ_M updated.
+    pub updated: [bool; L],
+    /// The sample was valid.
+    pub valid: [bool; L],
+    /// The lane is running.
+    pub live: [bool; L],
+}
+
+/// Lane i's `new` where lane i is live, `old` elsewhere.
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+fn keep<const L: usize>(live: &[bool; L], old: &mut [f64; L], new: [f64; L]) {
+    for i in 0..L {
+        old[i] = if live[i] { new[i] } else { old[i] };
+    }
+}
+
+/// Streaming accumulator of [`Metrics`] for L runs of one scenario side by side (structure
+/// of arrays): each lane computes, operation for operation, what a single run's
+/// [`Accumulator`] computes, with no branch on the data (the batched engine's hot loop).
+#[derive(Clone, Debug)]
+pub struct LaneAccumulator<const L: usize> {
+    ts: f64,
+    n: u64,
+    reference: f64,
+    band: f64,
+    k_ss: u64,
+    k_chatter: u64,
+    chatter_min_freq: f64,
+    stride: u64,
+    until_store: u64,
+    simulated: [u64; L],
+    sum_abs_u_sm: [f64; L],
+    sum_abs_u: [f64; L],
+    on: [u64; L],
+    commutations: [u64; L],
+    last_u_sm: [f64; L],
+    /// The last sample outside the band, `u64::MAX` for none.
+    last_out: [u64; L],
+    ss_n: [u64; L],
+    ss_sq: [f64; L],
+    ss_sq_small: [f64; L],
+    ss_max: [f64; L],
+    ss_sq_m: [f64; L],
+    ss_sq_m_small: [f64; L],
+    ss_max_m: [f64; L],
+    diverged: [Option<u64>; L],
+    final_error: [f64; L],
+    chatter: [Vec<f64>; L],
+    updates: [u64; L],
+    invalid: [u64; L],
+    x_min: [f64; L],
+    x_max: [f64; L],
+    speed_max: [f64; L],
+    u_max: [f64; L],
+    series: [EnergySeries; L],
+}
+
+impl<const L: usize> LaneAccumulator<L> {
+    /// L runs as [`Accumulator::new`] sets up one.
+    pub fn new(
+        n: u64,
+        rate: f64,
+        reference: f64,
+        band: f64,
+        steady_from: f64,
+        chatter_min_freq: f64,
+    ) -> Self {
+        let ts = 1.0 / rate;
+        let k_ss = crate::summary::steady_start(steady_from, rate);
+        let k_chatter = k_ss.max(n.saturating_sub(CHATTER_WINDOW_MAX as u64));
+        let stride = n.div_ceil(ENERGY_SERIES_MAX as u64).max(1);
+        Self {
+            ts,
+            n,
+            reference,
+            band,
+            k_ss,
+            k_chatter,
+            chatter_min_freq,
+            stride,
+            until_store: stride,
+            simulated: [0; L],
+            sum_abs_u_sm: [0.0; L],
+            sum_abs_u: [0.0; L],
+            on: [0; L],
+            commutations: [0; L],
+            last_u_sm: [0.0; L],
+            last_out: [u64::MAX; L],
+            ss_n: [0; L],
+            ss_sq: [0.0; L],
+            ss_sq_small: [0.0; L],
+            ss_max: [0.0; L],
+            ss_sq_m: [0.0; L],
+            ss_sq_m_small: [0.0; L],
+            ss_max_m: [0.0; L],
+            diverged: [None; L],
+            final_error: [0.0; L],
+            chatter: std::array::from_fn(|_| {
+                Vec::with_capacity(n.saturating_sub(k_chatter) as usize)
+            }),
+            updates: [0; L],
+            invalid: [0; L],
+            x_min: [f64::INFINITY; L],
+            x_max: [f64::NEG_INFINITY; L],
+            speed_max: [0.0; L],
+            u_max: [0.0; L],
+            series: std::array::from_fn(|_| EnergySeries::new(ts, stride, n)),
         }
+    }
+
+    /// Lane i's E after its last sample \[V·s\].
+    #[inline(always)]
+    pub fn energy(&self, i: usize) -> f64 {
+        self.ts * self.sum_abs_u_sm[i]
+    }
+
+    /// Marks lane i as diverged at sample k unless an earlier sample already did.
+    pub fn diverge(&mut self, i: usize, k: u64) {
+        if self.diverged[i].is_none_or(|d| k < d) {
+            self.diverged[i] = Some(k);
+        }
+    }
+
+    /// Adds sample k of every live lane (see [`Accumulator::push`]).
+    // lane loops: one index into several arrays, which the compiler turns into vector code
+    #[allow(clippy::needless_range_loop)]
+    #[inline(always)]
+    pub fn push(&mut self, k: u64, s: &Inputs<L>) {
+        let live = &s.live;
+        let lv = |i: usize| live[i] as u64;
+        for i in 0..L {
+            self.simulated[i] += lv(i);
+            self.on[i] += lv(i) & (s.u_sm[i] != 0.0) as u64;
+            // counted without a branch: a switching relay flips this test with the noise
+            self.commutations[i] += lv(i) & ((k > 0) & (s.u_sm[i] != self.last_u_sm[i])) as u64;
+            self.updates[i] += lv(i) & s.updated[i] as u64;
+            self.invalid[i] += lv(i) & (!s.valid[i]) as u64;
+        }
+        let mut new = [0.0; L];
+        for i in 0..L {
+            new[i] = self.sum_abs_u_sm[i] + s.u_sm[i].abs();
+        }
+        keep(live, &mut self.sum_abs_u_sm, new);
+        for i in 0..L {
+            new[i] = self.sum_abs_u[i] + s.u[i].abs();
+        }
+        keep(live, &mut self.sum_abs_u, new);
+        keep(live, &mut self.last_u_sm, s.u_sm);
+        for i in 0..L {
+            if live[i] && !(s.x[i].is_finite() && s.xdot[i].is_finite()) {
+                self.diverge(i, k);
+            }
+        }
+        let mut e = [0.0; L];
+        for i in 0..L {
+            e[i] = s.x[i] - self.reference;
+            // a NaN error is outside the band (`e.abs() > band` would call it inside)
+            let out = live[i] & (e[i].is_nan() | (e[i].abs() > self.band));
+            self.last_out[i] = if out { k } else { self.last_out[i] };
+        }
+        if k >= self.k_ss {
+            let mut em = [0.0; L];
+            for i in 0..L {
+                em[i] = s.x_meas[i] - self.reference;
+                self.ss_n[i] += lv(i);
+            }
+            for i in 0..L {
+                new[i] = self.ss_sq[i] + e[i] * e[i];
+            }
+            keep(live, &mut self.ss_sq, new);
+            // the same sum scaled by 2⁻¹⁰⁰⁰ (exact: a power of two), used when the plain one
+            // overflows (errors above ~1e154 m)
+            for i in 0..L {
+                new[i] = self.ss_sq_small[i] + (e[i] * SS_SCALE) * (e[i] * SS_SCALE);
+            }
+            keep(live, &mut self.ss_sq_small, new);
+            for i in 0..L {
+                new[i] = nan_max(self.ss_max[i], e[i].abs());
+            }
+            keep(live, &mut self.ss_max, new);
+            for i in 0..L {
+                new[i] = self.ss_sq_m[i] + em[i] * em[i];
+            }
+            keep(live, &mut self.ss_sq_m, new);
+            for i in 0..L {
+                new[i] = self.ss_sq_m_small[i] + (em[i] * SS_SCALE) * (em[i] * SS_SCALE);
+            }
+            keep(live, &mut self.ss_sq_m_small, new);
+            for i in 0..L {
+                new[i] = nan_max(self.ss_max_m[i], em[i].abs());
+            }
+            keep(live, &mut self.ss_max_m, new);
+        }
+        if k >= self.k_chatter {
+            for i in 0..L {
+                if live[i] {
+                    self.chatter[i].push(s.x[i]);
+                }
+            }
+        }
+        keep(live, &mut self.final_error, e);
+        for i in 0..L {
+            new[i] = self.x_min[i].min(s.x[i]);
+        }
+        keep(live, &mut self.x_min, new);
+        for i in 0..L {
+            new[i] = self.x_max[i].max(s.x[i]);
+        }
+        keep(live, &mut self.x_max, new);
+        for i in 0..L {
+            new[i] = self.speed_max[i].max(s.xdot[i].abs());
+        }
+        keep(live, &mut self.speed_max, new);
+        for i in 0..L {
+            new[i] = self.u_max[i].max(s.u[i].abs());
+        }
+        keep(live, &mut self.u_max, new);
+        // every live lane has pushed every sample so far: one countdown serves them all
+        self.until_store -= 1;
+        if self.until_store == 0 || k + 1 == self.n {
+            self.until_store = self.stride;
+            for i in 0..L {
+                if live[i] {
+                    let energy = self.energy(i);
+                    self.series[i].push(energy);
+                }
+            }
+        }
+    }
+
+    /// The finished metrics of every lane.
+    pub fn finish(self, rate: f64) -> [Metrics; L] {
+        let mut chatter = self.chatter;
+        let mut series = self.series;
+        std::array::from_fn(|i| {
+            let diverged = self.diverged[i].is_some();
+            let facts = crate::Facts {
+                diverged,
+                steady_samples: self.ss_n[i],
+            };
+            // each value through its metric's existence rule in the registry
+            let gate =
+                |name: &str, v: Option<f64>| crate::MetricDef::rule(name).check(facts, v).ok();
+            let settling_time = match self.last_out[i] {
+                u64::MAX => Some(0.0),
+                k if k + 1 < self.n => Some((k + 1) as f64 * self.ts),
+                _ => None,
+            };
+            let ss = self.ss_n[i] as f64;
+            let rms = |sq: f64, small: f64| {
+                if sq.is_finite() {
+                    Some((sq / ss).sqrt())
+                } else {
+                    Some((small / ss).sqrt() / SS_SCALE)
+                }
+            };
+            let chatter = std::mem::take(&mut chatter[i]);
+            let peak = if diverged {
+                None
+            } else {
+                spectral_peak(&chatter, rate, self.chatter_min_freq)
+                    .filter(|p| p.omega.is_finite() && p.amplitude.is_finite())
+            };
+            let chatter_freq = gate("chatter_freq", peak.map(|p| p.omega));
+            let chatter_amp = gate("chatter_amp", peak.map(|p| p.amplitude));
+            Metrics {
+                samples: self.n,
+                samples_simulated: self.simulated[i],
+                steady_samples: self.ss_n[i],
+                energy: self.ts * self.sum_abs_u_sm[i],
+                energy_total: self.ts * self.sum_abs_u[i],
+                on_fraction: self.on[i] as f64 / self.simulated[i] as f64,
+                commutations: self.commutations[i],
+                settling_time: gate("settling_time", settling_time),
+                ss_rms: gate("ss_rms", rms(self.ss_sq[i], self.ss_sq_small[i])),
+                ss_max: gate("ss_max", Some(self.ss_max[i])),
+                ss_rms_measured: gate(
+                    "ss_rms_measured",
+                    rms(self.ss_sq_m[i], self.ss_sq_m_small[i]),
+                ),
+                ss_max_measured: gate("ss_max_measured", Some(self.ss_max_m[i])),
+                final_error: gate("final_error", Some(self.final_error[i])),
+                diverged_at: self.diverged[i].map(|k| k as f64 * self.ts),
+                chatter_freq,
+                chatter_amp,
+                chatter_at_edge: chatter_amp.is_some() && peak.is_some_and(|p| p.at_edge),
+                sigma_m_updates: self.updates[i],
+                invalid_samples: self.invalid[i],
+                x_min: self.x_min[i],
+                x_max: self.x_max[i],
+                speed_max: self.speed_max[i],
+                u_max: self.u_max[i],
+                energy_series: std::mem::take(&mut series[i]),
+            }
+        })
     }
 }
 
