@@ -259,3 +259,16 @@ def test_the_readmes_user_plant_block_runs_as_its_comment_says(capsys):
     exec(compile(code, "README.md (your plant)", "exec"), ns)
     assert ns["report"]["custom_plant"] == "flexure-stage"
     assert capsys.readouterr().out.strip() == str(["holds"] * 5)
+
+
+def test_a_python_controller_on_a_python_plant():
+    # both sides in Python: the law's own parameters, the plant's feedforward
+    def law(e, w):
+        return -0.8 * max(-1.0, min(1.0, (w + 40.0 * e) / 0.05))
+
+    r = smcbench.run(smcbench.Scenario.default(), controller=("sat", law), plant=stage(), trace=False)
+    assert r.metrics["controller"] == "sat" and r.metrics["custom"] is True
+    assert r.metrics["custom_plant"] == "flexure"
+    assert r.metrics["settling_time"] is not None
+    c = smcbench.compare(short(), controllers=["tsm", ("sat", law)], plant=stage(), robustness=False)
+    assert c["custom_plant"] == "flexure" and set(c["runs"]) == {"tsm", "sat"}
