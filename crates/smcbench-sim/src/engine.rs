@@ -252,16 +252,14 @@ impl<C: Controller + Clone> Engine<C> {
 
 /// A user plant's nominal model must be usable by the design formulas.
 fn check_nominal(n: &Nominal) -> Result<(), ScenarioError> {
-    use crate::plants::check;
-    check("plant.nominal.mass", n.mass, "(0, inf)", n.mass > 0.0)?;
-    check("plant.nominal.gain", n.gain, "(0, inf)", n.gain > 0.0)?;
-    check("plant.nominal.lag", n.lag, "[0, inf)", n.lag >= 0.0)?;
-    check(
-        "plant.nominal.feedforward",
-        n.feedforward,
-        "any finite number",
-        true,
-    )
+    match n.problem() {
+        None => Ok(()),
+        Some((field, v, allowed)) => Err(ScenarioError::invalid(
+            &format!("plant.nominal.{field}"),
+            crate::scenario::compact(v),
+            allowed,
+        )),
+    }
 }
 
 impl<C: Controller + Clone> Engine<C> {

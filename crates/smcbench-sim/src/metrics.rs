@@ -402,6 +402,14 @@ fn keep<const L: usize>(live: &[bool; L], old: &mut [f64; L], new: [f64; L]) {
     }
 }
 
+/// `field[i] = f(i, field[i])` on the live lanes: every lane computed, the stopped ones
+/// left as they were (no branch per lane).
+#[inline(always)]
+fn update<const L: usize>(live: &[bool; L], field: &mut [f64; L], f: impl Fn(usize, f64) -> f64) {
+    let new = std::array::from_fn(|i| f(i, field[i]));
+    keep(live, field, new);
+}
+
 /// Streaming accumulator of [`Metrics`] for L runs of one scenario side by side (structure
 /// of arrays): each lane computes, operation for operation, what a single run's
 /// [`Accumulator`] computes, with no branch on the data (the batched engine's hot loop).
@@ -524,15 +532,8 @@ impl<const L: usize> LaneAccumulator<L> {
             self.updates[i] += lv(i) & s.updated[i] as u64;
             self.invalid[i] += lv(i) & (!s.valid[i]) as u64;
         }
-        let mut new = [0.0; L];
-        for i in 0..L {
-            new[i] = self.sum_abs_u_sm[i] + s.u_sm[i].abs();
-        }
-        keep(live, &mut self.sum_abs_u_sm, new);
-        for i in 0..L {
-            new[i] = self.sum_abs_u[i] + s.u[i].abs();
-        }
-        keep(live, &mut self.sum_abs_u, new);
+        update(live, &mut self.sum_abs_u_sm, |i, a| a + s.u_sm[i].abs());
+        update(live, &mut self.sum_abs_u, |i, a| a + s.u[i].abs());
         keep(live, &mut self.last_u_sm, s.u_sm);
         for i in 0..L {
             if live[i] && !(s.x[i].is_finite() && s.xdot[i].is_finite()) {
@@ -552,32 +553,18 @@ impl<const L: usize> LaneAccumulator<L> {
                 em[i] = s.x_meas[i] - self.reference;
                 self.ss_n[i] += lv(i);
             }
-            for i in 0..L {
-                new[i] = self.ss_sq[i] + e[i] * e[i];
-            }
-            keep(live, &mut self.ss_sq, new);
+            update(live, &mut self.ss_sq, |i, a| a + e[i] * e[i]);
             // the same sum scaled by 2⁻¹⁰⁰⁰ (exact: a power of two), used when the plain one
             // overflows (errors above ~1e154 m)
-            for i in 0..L {
-                new[i] = self.ss_sq_small[i] + (e[i] * SS_SCALE) * (e[i] * SS_SCALE);
-            }
-            keep(live, &mut self.ss_sq_small, new);
-            for i in 0..L {
-                new[i] = nan_max(self.ss_max[i], e[i].abs());
-            }
-            keep(live, &mut self.ss_max, new);
-            for i in 0..L {
-                new[i] = self.ss_sq_m[i] + em[i] * em[i];
-            }
-            keep(live, &mut self.ss_sq_m, new);
-            for i in 0..L {
-                new[i] = self.ss_sq_m_small[i] + (em[i] * SS_SCALE) * (em[i] * SS_SCALE);
-            }
-            keep(live, &mut self.ss_sq_m_small, new);
-            for i in 0..L {
-                new[i] = nan_max(self.ss_max_m[i], em[i].abs());
-            }
-            keep(live, &mut self.ss_max_m, new);
+            update(live, &mut self.ss_sq_small, |i, a| {
+                a + (e[i] * SS_SCALE) * (e[i] * SS_SCALE)
+            });
+            update(live, &mut self.ss_max, |i, a| nan_max(a, e[i].abs()));
+            update(live, &mut self.ss_sq_m, |i, a| a + em[i] * em[i]);
+            update(live, &mut self.ss_sq_m_small, |i, a| {
+                a + (em[i] * SS_SCALE) * (em[i] * SS_SCALE)
+            });
+            update(live, &mut self.ss_max_m, |i, a| nan_max(a, em[i].abs()));
         }
         if k >= self.k_chatter {
             for i in 0..L {
@@ -587,22 +574,10 @@ impl<const L: usize> LaneAccumulator<L> {
             }
         }
         keep(live, &mut self.final_error, e);
-        for i in 0..L {
-            new[i] = self.x_min[i].min(s.x[i]);
-        }
-        keep(live, &mut self.x_min, new);
-        for i in 0..L {
-            new[i] = self.x_max[i].max(s.x[i]);
-        }
-        keep(live, &mut self.x_max, new);
-        for i in 0..L {
-            new[i] = self.speed_max[i].max(s.xdot[i].abs());
-        }
-        keep(live, &mut self.speed_max, new);
-        for i in 0..L {
-            new[i] = self.u_max[i].max(s.u[i].abs());
-        }
-        keep(live, &mut self.u_max, new);
+        update(live, &mut self.x_min, |i, a| a.min(s.x[i]));
+        update(live, &mut self.x_max, |i, a| a.max(s.x[i]));
+        update(live, &mut self.speed_max, |i, a| a.max(s.xdot[i].abs()));
+        update(live, &mut self.u_max, |i, a| a.max(s.u[i].abs()));
         // every live lane has pushed every sample so far: one countdown serves them all
         self.until_store -= 1;
         if self.until_store == 0 || k + 1 == self.n {

@@ -80,25 +80,13 @@ pub(crate) fn plant_of(obj: &Bound<'_, PyAny>, failure: &Failure) -> PyResult<Py
         lag: number("lag")?,
         feedforward: number("feedforward")?,
     };
-    let ranged = |field: &str, v: f64, allowed: &str, ok: bool| {
-        if v.is_finite() && ok {
-            Ok(())
-        } else {
-            Err(bad(
-                field,
-                format!("{v} is out of range: allowed {allowed}"),
-            ))
-        }
-    };
-    ranged("mass", nominal.mass, "(0, inf)", nominal.mass > 0.0)?;
-    ranged("gain", nominal.gain, "(0, inf)", nominal.gain > 0.0)?;
-    ranged("lag", nominal.lag, "[0, inf)", nominal.lag >= 0.0)?;
-    ranged(
-        "feedforward",
-        nominal.feedforward,
-        "any finite number",
-        true,
-    )?;
+    // the library's rule, in Python's words
+    if let Some((field, v, allowed)) = nominal.problem() {
+        return Err(bad(
+            field,
+            format!("{v} is out of range: allowed {allowed}"),
+        ));
+    }
     let name: String = obj
         .getattr("name")?
         .extract()

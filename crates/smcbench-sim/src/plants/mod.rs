@@ -270,6 +270,21 @@ impl Nominal {
     pub fn input_gain(&self) -> f64 {
         self.gain / self.mass
     }
+
+    /// The first field the design formulas cannot use, as (field, value, allowed range):
+    /// m > 0, K > 0, μ ≥ 0, every one finite; `None` for a usable model. The one rule, which
+    /// the engine (`plant.nominal.<field>`) and the Python binding (`Plant <field>`) word.
+    pub fn problem(&self) -> Option<(&'static str, f64, &'static str)> {
+        [
+            ("mass", self.mass, "(0, inf)", self.mass > 0.0),
+            ("gain", self.gain, "(0, inf)", self.gain > 0.0),
+            ("lag", self.lag, "[0, inf)", self.lag >= 0.0),
+            ("feedforward", self.feedforward, "any finite number", true),
+        ]
+        .into_iter()
+        .find(|(_, v, _, ok)| !(v.is_finite() && *ok))
+        .map(|(field, v, allowed, _)| (field, v, allowed))
+    }
 }
 
 /// The largest state dimension of an ODE plant.
