@@ -40,11 +40,8 @@ impl ValueEnum for ControllerArg {
 pub struct PeriodSearch(pub Vec<f64>);
 
 fn parse_period_search(spec: &str) -> Result<PeriodSearch, String> {
-    let bad = || {
-        format!(
-            "--cogging-period-search {spec}: expected MIN:MAX:N with 0 < MIN < MAX [m] and 2 <= N <= 100"
-        )
-    };
+    // clap names the flag and the value: the message is the reason alone
+    let bad = || "expected MIN:MAX:N with 0 < MIN < MAX [m] and 2 <= N <= 100".to_string();
     let [lo, hi, n] = spec.split(':').collect::<Vec<_>>()[..] else {
         return Err(bad());
     };
@@ -57,8 +54,9 @@ fn parse_period_search(spec: &str) -> Result<PeriodSearch, String> {
 }
 
 fn parse_shard(s: &str) -> Result<Shard, String> {
+    // clap names the flag and the value: the message is the reason alone
     s.parse::<Shard>()
-        .map_err(|e| crate::error::CliError::from(e).to_string())
+        .map_err(|_| smcbench_analysis::sweep::SHARD_SPEC.to_string())
 }
 
 /// A `--param` spec as the library's grid axis (clap names the flag and the value: the

@@ -27,5 +27,5 @@ pub use grid::{
 pub use store::{
     claim_sweep_dir, finalize, merge, merge_into, read_results, run_sweep, run_sweep_in,
     sweep_output, CellAgg, Manifest, MergeReport, PlantRecord, ResultRow, Shard, SweepOptions,
-    SweepReport, SWEEP_FILES,
+    SweepReport, SHARD_SPEC, SWEEP_FILES,
 };

@@ -80,3 +80,44 @@ fn an_out_that_is_a_file_is_not_a_directory() {
     assert!(e.contains("f: is a regular file, not a directory"), "{e}");
     assert!(!e.contains("File exists"), "{e}");
 }
+
+/// A flag's bad value is refused naming the flag once: clap names the flag and the value,
+/// so every value parser gives the reason alone (the class of `--shard 0/2` and
+/// `--cogging-period-search 1`, which named theirs twice).
+#[test]
+fn a_flags_bad_value_names_the_flag_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = ["sweep", "--param", "controller.beta1=0.8"];
+    let identify = ["identify", "f.csv", "--mass", "1"];
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["sweep", "--param", "x"], "--param"),
+        ([&sweep[..], &["--shard", "0/2"]].concat(), "--shard"),
+        ([&sweep[..], &["--shard", "x"]].concat(), "--shard"),
+        (
+            vec!["pil", "--firmware", "f.elf", "--deadline", "0"],
+            "--deadline",
+        ),
+        (
+            vec!["pil", "--firmware", "f.elf", "--clock-mhz=-5"],
+            "--clock-mhz",
+        ),
+        (vec!["bench", "--reference-ms=-1"], "--reference-ms"),
+        (vec!["replay", "f.csv", "--columns", "t"], "--columns"),
+        (vec!["replay", "f.csv", "--scale", "t"], "--scale"),
+        (
+            [&identify[..], &["--cogging-period-search", "1"]].concat(),
+            "--cogging-period-search",
+        ),
+        ([&identify[..], &["--fix", "bogus"]].concat(), "--fix"),
+        (
+            [&identify[..], &["--delay-search", "99"]].concat(),
+            "--delay-search",
+        ),
+    ];
+    for (args, flag) in cases {
+        let o = run_in(dir.path(), &args);
+        assert_bad_input(&o, &[flag]);
+        let err = stderr(&o);
+        assert_eq!(err.matches(flag).count(), 1, "{args:?}: {err}");
+    }
+}

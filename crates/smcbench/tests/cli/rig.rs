@@ -512,7 +512,10 @@ fn bad_identify_input_is_a_one_line_exit_2() {
                 "x",
             ],
         ),
-        &["--cogging-period-search 0.01:0.005:3: expected MIN:MAX:N"],
+        &[
+            "invalid value '0.01:0.005:3' for '--cogging-period-search <MIN:MAX:N>'",
+            "expected MIN:MAX:N",
+        ],
     );
     // bad identify input
     assert_bad_input(

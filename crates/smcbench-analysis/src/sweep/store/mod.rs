@@ -30,4 +30,4 @@ pub use results::{read_results, ResultRow};
 pub use run::{
     claim_sweep_dir, run_sweep, run_sweep_in, sweep_output, SweepOptions, SweepReport, SWEEP_FILES,
 };
-pub use shard::Shard;
+pub use shard::{Shard, SHARD_SPEC};

@@ -7,6 +7,9 @@ use serde::{Deserialize, Serialize};
 use crate::arg::Arg;
 use crate::error::{Error, Result};
 
+/// What a shard's text must be, the reason of every refusal of one.
+pub const SHARD_SPEC: &str = "expected I/N with 1 <= I <= N";
+
 /// The I-th of N disjoint parts of a sweep (1 ≤ I ≤ N): the runs with id mod N = I − 1.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(into = "(u64, u64)", try_from = "(u64, u64)")]
@@ -21,7 +24,7 @@ impl Shard {
         if index == 0 || count == 0 || index > count {
             return Err(Error::argument(crate::message![
                 (Arg::Shard, format!("{index}/{count}")),
-                ": expected I/N with 1 <= I <= N",
+                format!(": {SHARD_SPEC}"),
             ]));
         }
         Ok(Self { index, count })
@@ -54,12 +57,7 @@ impl TryFrom<(u64, u64)> for Shard {
 impl FromStr for Shard {
     type Err = Error;
     fn from_str(s: &str) -> Result<Self> {
-        let bad = || {
-            Error::argument(crate::message![
-                (Arg::Shard, s),
-                ": expected I/N with 1 <= I <= N"
-            ])
-        };
+        let bad = || Error::argument(crate::message![(Arg::Shard, s), format!(": {SHARD_SPEC}")]);
         let (i, n) = s.split_once('/').ok_or_else(bad)?;
         let (i, n): (u64, u64) = (
             i.trim().parse().map_err(|_| bad())?,
