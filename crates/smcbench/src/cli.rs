@@ -663,9 +663,10 @@ mod tests {
         ] {
             let e = parse(bad).unwrap_err();
             assert_eq!(e.kind(), clap::error::ErrorKind::ValueValidation, "{bad}");
+            // clap names the flag and the value once, the parser gives the reason
             assert!(
                 e.to_string().contains(&format!(
-                    "--cogging-period-search {bad}: expected MIN:MAX:N with 0 < MIN < MAX [m] and 2 <= N <= 100"
+                    "invalid value '{bad}' for '--cogging-period-search <MIN:MAX:N>': expected MIN:MAX:N with 0 < MIN < MAX [m] and 2 <= N <= 100"
                 )),
                 "{e}"
             );
