@@ -109,6 +109,10 @@ class Plant:
     trace's ``force`` column (default K·u). ``name``: for reports (``custom_plant`` in the
     summary; such a summary cannot be reloaded as a scenario).
 
+    What ``f`` adds to the nominal model is unknown to the library, so the summaries'
+    ``disturbance_bound``, ``disturbance_components`` and ``disturbance_exceeds_*`` are None
+    (a bound of the scenario's ``[disturbance]`` alone would understate |d|).
+
     Each call of ``f`` holds the GIL: expect about 4·substeps calls of a few µs per control
     sample (a 10 000-sample run takes a fraction of a second).
     """

@@ -57,12 +57,12 @@ class _RunSummaryKeys(TypedDict):
     chatter_freq_hz: Optional[float]
     chatter_amp: Optional[float]
     chatter_at_edge: bool
-    disturbance_bound: float
+    disturbance_bound: Optional[float]
     disturbance_design_bound: float
     authority: float
-    disturbance_exceeds_authority: bool
-    disturbance_exceeds_design_bound: bool
-    disturbance_components: DisturbanceComponents
+    disturbance_exceeds_authority: Optional[bool]
+    disturbance_exceeds_design_bound: Optional[bool]
+    disturbance_components: Optional[DisturbanceComponents]
     sigma_m_updates: int
     invalid_samples: int
     speed_max: float

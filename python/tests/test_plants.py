@@ -117,6 +117,10 @@ def test_a_python_plant_runs_the_benchmark_with_its_findings():
     for name in ("tsm", "es-sosmc"):
         assert c["runs"][name]["custom_plant"] == "flexure"
         assert c["runs"][name]["settling_time"] is not None
+        # what f adds to the nominal model is unknown: no bound, no flag, not a number
+        for k in ("disturbance_bound", "disturbance_components", "disturbance_exceeds_authority",
+                  "disturbance_exceeds_design_bound"):
+            assert c["runs"][name][k] is None, k
     # it cannot be rerun: the scenario inside is not the plant that ran
     with pytest.raises(ValueError, match=r"user plant 'flexure'.*cannot be rerun"):
         smcbench.Scenario.from_dict(c)

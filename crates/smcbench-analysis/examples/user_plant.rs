@@ -15,6 +15,7 @@ use std::time::Instant;
 
 use smcbench_analysis::compare::{compare_on, CompareOptions};
 use smcbench_analysis::CustomPlant;
+use smcbench_sim::disturbance::DisturbanceBound;
 use smcbench_sim::plants::{Nominal, PlantModel};
 use smcbench_sim::{ControllerKind, Engine, ValidScenario};
 
@@ -66,6 +67,28 @@ impl PlantModel for FlexureStage {
     fn force(&self, y: &[f64], _u: f64) -> f64 {
         y[2]
     }
+
+    /// What the stage adds to its nominal model (a free mass): the springs' force less the
+    /// feedforward's, at worst at an end of the stroke (the springs are monotonic). Without
+    /// this the summary's `disturbance_bound` is null: the scenario's friction alone would
+    /// understate |d|.
+    fn disturbance_bound(
+        &self,
+        x_min: f64,
+        x_max: f64,
+        _v_max: f64,
+        _u_max: f64,
+    ) -> Option<DisturbanceBound> {
+        let held = self.spring(self.target);
+        let springs = (self.spring(x_min) - held)
+            .abs()
+            .max((self.spring(x_max) - held).abs());
+        Some(DisturbanceBound {
+            gravity_residual: springs,
+            total: springs,
+            ..DisturbanceBound::ZERO
+        })
+    }
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -106,6 +129,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let rms = r.ss_rms.map_or("—".to_string(), |e| format!("{e:.3e}"));
         println!("{name:<10} {settling:>12} {:>12.4} {rms:>12}", r.energy);
     }
+    let es = &s.runs["es-sosmc"];
+    let bound = es
+        .disturbance_bound
+        .expect("the stage states its own bound");
+    println!(
+        "worst-case |d| over ES-SOSMC's run (friction, cogging and the springs): {bound:.3} N \
+         against D = {} N and K·U = {:.3} N",
+        es.disturbance_design_bound, es.authority
+    );
     println!("findings (first seed; share of the 8 seeds that hold):");
     for f in &s.findings {
         println!(

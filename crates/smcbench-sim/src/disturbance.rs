@@ -192,7 +192,9 @@ pub struct DisturbanceBound {
     pub random: f64,
     /// Gain ripple K·κ·max|sin|·max|u| \[N\].
     pub gain_ripple: f64,
-    /// The gravity residual |K·u_gr − G| left by the compensation \[N\].
+    /// The static load the feedforward leaves \[N\]: the voice coil's gravity residual
+    /// |K·u_gr − G|; another plant's over the run's states (an arm's gravity, a user plant's
+    /// springs).
     pub gravity_residual: f64,
     /// The sum \[N\]: a bound of |d| (as a force) over the run.
     pub total: f64,
@@ -213,18 +215,19 @@ impl DisturbanceBound {
 
     /// The bound over x ∈ [x_min, x_max], |ẋ| ≤ v_max, |u| ≤ u_max, for the scenario's
     /// plant: the voice coil's components, or a built-in plant's own with the scenario's
-    /// load (`disturbance.constant`, `disturbance.random`) added.
+    /// `[disturbance]` added (every built-in plant states its own, so this always exists).
     pub fn over(s: &Scenario, x_min: f64, x_max: f64, v_max: f64, u_max: f64) -> Self {
-        match crate::plants::Model::of(s) {
-            Ok(model) => Self::of_model(s, &model, x_min, x_max, v_max, u_max),
-            // not a valid scenario: its own components only
-            Err(_) => Self::voice_coil(s, x_min, x_max, v_max, u_max),
-        }
+        let built = crate::plants::Model::of(s).ok();
+        built
+            .and_then(|model| Self::of_model(s, &model, x_min, x_max, v_max, u_max))
+            // not a valid scenario: the voice coil's components
+            .unwrap_or_else(|| Self::voice_coil(s, x_min, x_max, v_max, u_max))
     }
 
     /// [`DisturbanceBound::over`] for the plant `model` run on scenario `s`: an ODE plant's
     /// own components (see [`crate::plants::PlantModel::disturbance_bound`]) added to the
-    /// scenario's `[disturbance]` acting on it.
+    /// scenario's `[disturbance]` acting on it; `None` when the plant states none (a user
+    /// plant that does not: what it adds to its nominal model is unknown).
     pub fn of_model(
         s: &Scenario,
         model: &crate::plants::Model,
@@ -232,16 +235,16 @@ impl DisturbanceBound {
         x_max: f64,
         v_max: f64,
         u_max: f64,
-    ) -> Self {
+    ) -> Option<Self> {
         let ode = match model {
             crate::plants::Model::VoiceCoil(_) => {
-                return Self::voice_coil(s, x_min, x_max, v_max, u_max)
+                return Some(Self::voice_coil(s, x_min, x_max, v_max, u_max))
             }
             crate::plants::Model::Ode(o) => o,
         };
+        let own = ode.model().disturbance_bound(x_min, x_max, v_max, u_max)?;
         let gain = ode.model().nominal().gain;
         let mut b = Self::components(s, gain, x_min, x_max, v_max, u_max);
-        let own = ode.model().disturbance_bound(x_min, x_max, v_max, u_max);
         b.coulomb += own.coulomb;
         b.viscous += own.viscous;
         b.cogging += own.cogging;
@@ -256,7 +259,8 @@ impl DisturbanceBound {
             + b.random
             + b.gain_ripple
             + b.gravity_residual;
-        b
+        // a bound that came out non-finite (the plant's own) bounds nothing
+        Some(b).filter(|b| b.total.is_finite())
     }
 
     fn voice_coil(s: &Scenario, x_min: f64, x_max: f64, v_max: f64, u_max: f64) -> Self {

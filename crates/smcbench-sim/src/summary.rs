@@ -56,17 +56,20 @@ pub struct RunSummary {
     #[serde(default)]
     pub chatter_at_edge: bool,
     /// Worst-case |d| over the run's state range \[N\] (computed; see `disturbance_components`).
-    pub disturbance_bound: f64,
+    /// `None` (null) on a user plant that states no bound of its own disturbance
+    /// ([`crate::plants::PlantModel::disturbance_bound`]).
+    pub disturbance_bound: Option<f64>,
     /// The design bound D of the scenario \[N\].
     pub disturbance_design_bound: f64,
     /// The control authority K·U \[N\].
     pub authority: f64,
     /// `true` when the computed bound exceeds K·U: the paper's condition U > D is violated.
-    pub disturbance_exceeds_authority: bool,
-    /// `true` when the computed bound exceeds the design bound D.
-    pub disturbance_exceeds_design_bound: bool,
-    /// Each component's worst case \[N\].
-    pub disturbance_components: DisturbanceBound,
+    /// `None` where the bound is.
+    pub disturbance_exceeds_authority: Option<bool>,
+    /// `true` when the computed bound exceeds the design bound D. `None` where the bound is.
+    pub disturbance_exceeds_design_bound: Option<bool>,
+    /// Each component's worst case \[N\]. `None` where the bound is.
+    pub disturbance_components: Option<DisturbanceBound>,
     /// Number of σ_M updates.
     pub sigma_m_updates: u64,
     /// Number of rejected samples.
@@ -107,7 +110,7 @@ impl RunSummary {
         m: &Metrics,
     ) -> Self {
         let bound = DisturbanceBound::over(s, m.x_min, m.x_max, m.speed_max, m.u_max);
-        Self::with_bound(s, name, kind, seed, m, bound, s.nominal().gain, None)
+        Self::with_bound(s, name, kind, seed, m, Some(bound), s.nominal().gain, None)
     }
 
     /// [`RunSummary::named`] with the disturbance bound, the plant's nominal gain and the
@@ -119,7 +122,7 @@ impl RunSummary {
         kind: Option<ControllerKind>,
         seed: u64,
         m: &Metrics,
-        bound: DisturbanceBound,
+        bound: Option<DisturbanceBound>,
         gain: f64,
         custom_plant: Option<String>,
     ) -> Self {
@@ -150,11 +153,11 @@ impl RunSummary {
             chatter_freq_hz: m.chatter_freq.map(|w| w / (2.0 * std::f64::consts::PI)),
             chatter_amp: m.chatter_amp,
             chatter_at_edge: m.chatter_at_edge,
-            disturbance_bound: bound.total,
+            disturbance_bound: bound.map(|b| b.total),
             disturbance_design_bound: s.disturbance.bound,
             authority,
-            disturbance_exceeds_authority: bound.total > authority,
-            disturbance_exceeds_design_bound: bound.total > s.disturbance.bound,
+            disturbance_exceeds_authority: bound.map(|b| b.total > authority),
+            disturbance_exceeds_design_bound: bound.map(|b| b.total > s.disturbance.bound),
             disturbance_components: bound,
             sigma_m_updates: m.sigma_m_updates,
             invalid_samples: m.invalid_samples,
@@ -220,6 +223,9 @@ pub enum Exists {
     IfSpectralPeak,
     /// A run that diverged (the time it did).
     IfDiverged,
+    /// A plant that states a bound of the disturbance it adds to its nominal model (every
+    /// built-in plant; a user plant may not), on any run, diverged or not.
+    IfPlantBound,
 }
 
 /// Why a metric (or a finding's input) has no value.
@@ -242,11 +248,13 @@ pub enum Undefined {
     Inadmissible,
     /// No harmonic-balance prediction for this loop (no actuator lag, or out of its range).
     NoPrediction,
+    /// The plant (a user's) states no bound of the disturbance it adds to its nominal model.
+    NoPlantBound,
 }
 
 impl Undefined {
     /// Every reason.
-    pub const ALL: [Undefined; 8] = [
+    pub const ALL: [Undefined; 9] = [
         Undefined::Diverged,
         Undefined::NotSettled,
         Undefined::NoSteadyWindow,
@@ -255,6 +263,7 @@ impl Undefined {
         Undefined::NotDiverged,
         Undefined::Inadmissible,
         Undefined::NoPrediction,
+        Undefined::NoPlantBound,
     ];
 
     /// The text that tables show in place of the number.
@@ -268,6 +277,7 @@ impl Undefined {
             Undefined::NotDiverged => "never",
             Undefined::Inadmissible => "n/a (inadmissible)",
             Undefined::NoPrediction => "n/a (no prediction)",
+            Undefined::NoPlantBound => "n/a (plant states none)",
         }
     }
 
@@ -288,6 +298,9 @@ impl Undefined {
             Undefined::NoPrediction => {
                 "no harmonic-balance prediction (plant.lag = 0, or an input outside its range)"
             }
+            Undefined::NoPlantBound => {
+                "the plant states no bound of the disturbance it adds to its nominal model (its disturbance_bound)"
+            }
         }
     }
 }
@@ -298,7 +311,11 @@ impl Exists {
     /// undefined for the rule's own reason.
     pub fn check(self, f: Facts, v: Option<f64>) -> Result<f64, Undefined> {
         use Undefined::*;
-        let stopped = f.diverged && self != Exists::IfDiverged && self != Exists::Always;
+        let stopped = f.diverged
+            && !matches!(
+                self,
+                Exists::IfDiverged | Exists::Always | Exists::IfPlantBound
+            );
         if stopped {
             return Err(Diverged);
         }
@@ -311,6 +328,7 @@ impl Exists {
             Exists::IfSettled => NotSettled,
             Exists::IfSpectralPeak => NoSpectralPeak,
             Exists::IfDiverged => NotDiverged,
+            Exists::IfPlantBound => NoPlantBound,
         };
         v.filter(|x| x.is_finite()).ok_or(missing)
     }
@@ -390,7 +408,7 @@ pub const METRICS: [MetricDef; 16] = [
     metric!(final_error, "m", "x - x_r at the end", stat = true, table = true, count = false, map = None, exists = IfNotDiverged, |r| r.final_error),
     metric!(chatter_freq, "rad/s", "dominant steady-state frequency of x", stat = true, table = true, count = false, map = None, exists = IfSpectralPeak, |r| r.chatter_freq),
     metric!(chatter_amp, "m", "its amplitude", stat = true, table = true, count = false, map = None, exists = IfSpectralPeak, |r| r.chatter_amp),
-    metric!(disturbance_bound, "N", "worst-case |d| over the run's states", stat = false, table = true, count = false, map = None, exists = Always, |r| Some(r.disturbance_bound)),
+    metric!(disturbance_bound, "N", "worst-case |d| over the run's states", stat = false, table = true, count = false, map = None, exists = IfPlantBound, |r| r.disturbance_bound),
     metric!(sigma_m_updates, "-", "detected extrema of sigma", stat = true, table = true, count = true, map = None, exists = Always, |r| Some(r.sigma_m_updates as f64)),
     metric!(invalid_samples, "-", "samples rejected as non-finite", stat = false, table = false, count = true, map = None, exists = Always, |r| Some(r.invalid_samples as f64)),
     metric!(diverged_at, "s", "time the state went non-finite (empty: never)", stat = false, table = false, count = false, map = None, exists = IfDiverged, |r| r.diverged_at),

@@ -3,8 +3,10 @@
 
 use std::sync::Arc;
 
+use smcbench_sim::disturbance::DisturbanceBound;
 use smcbench_sim::plants::{Nominal, PlantKind, PlantModel};
 use smcbench_sim::{ControllerKind, Engine, Scenario, ValidScenario};
+use smcbench_sim::{MetricDef, Undefined};
 
 fn scenario(toml: &str, sets: &[&str]) -> Result<ValidScenario, String> {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
@@ -154,6 +156,7 @@ fn the_trace_force_is_the_actuators_output() {
 }
 
 /// m ẍ = K u + d, with a blow-up past |x| > 1 to test divergence.
+/// It states nothing of its own disturbance (the trait's default).
 struct Toy {
     blow_up: bool,
 }
@@ -182,12 +185,37 @@ impl PlantModel for Toy {
     }
 }
 
+/// The toy, stating `.1` of its own disturbance.
+struct Stated(Toy, DisturbanceBound);
+
+impl PlantModel for Stated {
+    fn name(&self) -> &str {
+        "stated"
+    }
+    fn dim(&self) -> usize {
+        self.0.dim()
+    }
+    fn derivative(&self, t: f64, y: &[f64], u: f64, d: f64, dy: &mut [f64]) {
+        self.0.derivative(t, y, u, d, dy)
+    }
+    fn nominal(&self) -> Nominal {
+        self.0.nominal()
+    }
+    fn disturbance_bound(&self, _: f64, _: f64, _: f64, _: f64) -> Option<DisturbanceBound> {
+        Some(self.1)
+    }
+}
+
+fn toy(blow_up: bool) -> Toy {
+    Toy { blow_up }
+}
+
 #[test]
 fn a_user_plant_runs_in_the_engine_and_its_summary_cannot_be_rerun() {
     let v = ValidScenario::paper_default();
     let e = Engine::new(&v, ControllerKind::EsSosmc)
         .unwrap()
-        .with_plant(Arc::new(Toy { blow_up: false }))
+        .with_plant(Arc::new(toy(false)))
         .unwrap();
     assert_eq!(e.plant_name(), "toy");
     let s = e.summarize(1, &mut ());
@@ -208,12 +236,86 @@ fn a_user_plant_runs_in_the_engine_and_its_summary_cannot_be_rerun() {
     assert!(!serde_json::to_string(&vc).unwrap().contains("custom_plant"));
 }
 
+/// Undefined is null: a user plant that states nothing of what it adds to its nominal model
+/// has no disturbance bound (the scenario's components alone would understate |d|), and no
+/// flag compares it with D or K·U; one that states its part has the sum.
+#[test]
+fn a_user_plants_disturbance_bound_exists_only_when_the_plant_states_its_own() {
+    let v = ValidScenario::paper_default();
+    let on = |p: Arc<dyn PlantModel>| {
+        Engine::new(&v, ControllerKind::EsSosmc)
+            .unwrap()
+            .with_plant(p)
+            .unwrap()
+            .summarize(1, &mut ())
+    };
+    let unknown = on(Arc::new(toy(false)));
+    assert_eq!(unknown.disturbance_bound, None);
+    assert_eq!(unknown.disturbance_components, None);
+    assert_eq!(unknown.disturbance_exceeds_authority, None);
+    assert_eq!(unknown.disturbance_exceeds_design_bound, None);
+    let metric = MetricDef::find("disturbance_bound").unwrap();
+    assert_eq!(metric.value(&unknown), Err(Undefined::NoPlantBound));
+    let json: serde_json::Value = serde_json::to_value(&unknown).unwrap();
+    for k in [
+        "disturbance_bound",
+        "disturbance_components",
+        "disturbance_exceeds_authority",
+        "disturbance_exceeds_design_bound",
+    ] {
+        assert!(json[k].is_null(), "{k}: {}", json[k]);
+    }
+
+    // stated: none of its own (the plant is its nominal model) -> the scenario's part
+    let nominal = on(Arc::new(Stated(toy(false), DisturbanceBound::ZERO)));
+    let b = nominal.disturbance_components.unwrap();
+    assert!(b.coulomb > 0.0 && b.cogging > 0.0, "{b:?}");
+    assert_eq!(b.gravity_residual, 0.0);
+    assert_eq!(nominal.disturbance_bound, Some(b.total));
+    assert_eq!(metric.value(&nominal), Ok(b.total));
+    assert_eq!(
+        nominal.disturbance_exceeds_design_bound,
+        Some(b.total > v.disturbance.bound)
+    );
+    // stated: a viscous part of its own, added to the scenario's
+    let own = on(Arc::new(Stated(
+        toy(false),
+        DisturbanceBound {
+            viscous: 5.0,
+            total: 5.0,
+            ..DisturbanceBound::ZERO
+        },
+    )));
+    let o = own.disturbance_components.unwrap();
+    assert_eq!(o.viscous, b.viscous + 5.0);
+    assert_eq!(own.disturbance_bound, Some(b.total + 5.0));
+    assert_eq!(own.disturbance_exceeds_authority, Some(true));
+    // a bound that is not finite bounds nothing
+    let inf = on(Arc::new(Stated(
+        toy(false),
+        DisturbanceBound {
+            cogging: f64::INFINITY,
+            total: f64::INFINITY,
+            ..DisturbanceBound::ZERO
+        },
+    )));
+    assert_eq!(inf.disturbance_bound, None);
+    // the built-in plants state theirs
+    for kind in ["dc-motor", "pendulum"] {
+        let s = scenario("", &[&format!("plant.kind={kind}")]).unwrap();
+        let r = Engine::new(&s, ControllerKind::EsSosmc)
+            .unwrap()
+            .summarize(1, &mut ());
+        assert!(r.disturbance_bound.is_some_and(|b| b > 0.0), "{kind}");
+    }
+}
+
 #[test]
 fn a_user_plant_that_turns_non_finite_stops_the_run_as_diverged_at_that_time() {
     let v = ValidScenario::paper_default();
     let e = Engine::new(&v, ControllerKind::Tsm)
         .unwrap()
-        .with_plant(Arc::new(Toy { blow_up: true }))
+        .with_plant(Arc::new(toy(true)))
         .unwrap();
     let mut t = Vec::new();
     let m = e.run(1, &mut t);

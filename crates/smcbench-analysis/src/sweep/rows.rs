@@ -19,7 +19,7 @@
 
 use std::collections::HashMap;
 
-use smcbench_sim::{ControllerKind, ValidScenario, METRICS};
+use smcbench_sim::{ControllerKind, Exists, ValidScenario, METRICS};
 
 use super::grid::{Row, SweepDef};
 use crate::contender::Contender;
@@ -37,7 +37,8 @@ pub(crate) enum Upper {
     Samples,
 }
 
-/// What a metric's value can be, derived from how the run computes it.
+/// What a metric's value can be, derived from how the run computes it. When it exists is
+/// the registry's rule ([`smcbench_sim::Exists`] in [`METRICS`]), read from there.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Rule {
     /// The metric's name.
@@ -46,60 +47,69 @@ pub(crate) struct Rule {
     pub non_negative: bool,
     /// The upper end.
     pub upper: Upper,
-    /// Defined on every completed run (not diverged, no error): its summary always gives it.
-    pub always: bool,
-    /// Undefined on a diverged run (it describes the settled motion).
-    pub settled_motion: bool,
-    /// Defined by the part of a diverged run before it diverged, and so averaged over
-    /// diverged runs too (only `diverged_at`: the other means are over completed runs).
-    pub of_diverged: bool,
 }
 
-const fn r(
-    name: &'static str,
-    non_negative: bool,
-    upper: Upper,
-    always: bool,
-    settled_motion: bool,
-) -> Rule {
+const fn r(name: &'static str, non_negative: bool, upper: Upper) -> Rule {
     Rule {
         name,
         non_negative,
         upper,
-        always,
-        settled_motion,
-        of_diverged: false,
     }
 }
 
-/// The rule of every metric of the registry (a test checks that each has one).
+/// The range of every metric of the registry (a test checks that each has one).
 #[rustfmt::skip]
 const RULES: [Rule; 16] = [
-    r("energy", true, Upper::Any, true, false),
-    r("energy_total", true, Upper::Any, true, false),
-    r("on_fraction", true, Upper::One, true, false),
-    r("commutations", true, Upper::Samples, true, false),
-    r("settling_time", true, Upper::Duration, false, true),
-    r("ss_rms", true, Upper::Any, false, true),
-    r("ss_max", true, Upper::Any, false, true),
-    r("ss_rms_measured", true, Upper::Any, false, true),
-    r("ss_max_measured", true, Upper::Any, false, true),
-    r("final_error", false, Upper::Any, false, true),
-    r("chatter_freq", true, Upper::Any, false, true),
-    r("chatter_amp", true, Upper::Any, false, true),
-    r("disturbance_bound", true, Upper::Any, true, false),
-    r("sigma_m_updates", true, Upper::Samples, true, false),
-    r("invalid_samples", true, Upper::Samples, true, false),
-    Rule { name: "diverged_at", non_negative: true, upper: Upper::Duration, always: false, settled_motion: false, of_diverged: true },
+    r("energy", true, Upper::Any),
+    r("energy_total", true, Upper::Any),
+    r("on_fraction", true, Upper::One),
+    r("commutations", true, Upper::Samples),
+    r("settling_time", true, Upper::Duration),
+    r("ss_rms", true, Upper::Any),
+    r("ss_max", true, Upper::Any),
+    r("ss_rms_measured", true, Upper::Any),
+    r("ss_max_measured", true, Upper::Any),
+    r("final_error", false, Upper::Any),
+    r("chatter_freq", true, Upper::Any),
+    r("chatter_amp", true, Upper::Any),
+    r("disturbance_bound", true, Upper::Any),
+    r("sigma_m_updates", true, Upper::Samples),
+    r("invalid_samples", true, Upper::Samples),
+    r("diverged_at", true, Upper::Duration),
 ];
 
-/// The rule for a metric not listed (a finite number, optional): a metric added to the
-/// registry is never read unchecked.
-const FALLBACK: Rule = r("", false, Upper::Any, false, false);
+/// The rule for a metric not listed (a finite number): a metric added to the registry is
+/// never read unchecked.
+const FALLBACK: Rule = r("", false, Upper::Any);
 
-/// The rule of metric `name`.
+/// The range of metric `name`.
 pub(crate) fn rule(name: &str) -> &'static Rule {
     RULES.iter().find(|r| r.name == name).unwrap_or(&FALLBACK)
+}
+
+/// Whether a metric with rule `e` is defined on every completed run (not diverged, no
+/// error) of a cell with facts `f`: its summary always gives it.
+pub(crate) fn always(e: Exists, f: &CellFacts) -> bool {
+    match e {
+        Exists::Always => true,
+        Exists::IfPlantBound => f.plant_bound,
+        _ => false,
+    }
+}
+
+/// Whether a metric with rule `e` describes the settled motion: a diverged run has none.
+pub(crate) fn settled_motion(e: Exists) -> bool {
+    matches!(
+        e,
+        Exists::IfSettled | Exists::IfSteadyWindow | Exists::IfNotDiverged | Exists::IfSpectralPeak
+    )
+}
+
+/// Whether a metric with rule `e` is defined by the part of a diverged run before it
+/// diverged, and so averaged over diverged runs too (only `diverged_at`: the other means
+/// are over completed runs).
+pub(crate) fn of_diverged(e: Exists) -> bool {
+    e == Exists::IfDiverged
 }
 
 /// The position of `diverged_at` in the registry, when it is a metric.
@@ -128,6 +138,9 @@ pub(crate) struct CellFacts {
     pub duration: f64,
     /// N.
     pub samples: u64,
+    /// The plant states a bound of its own disturbance, so `disturbance_bound` is required:
+    /// every built-in plant does; a user plant may or may not.
+    pub plant_bound: bool,
 }
 
 /// Whether the parameters of `s` are admissible for `kind` (eq. (14)–(16) with D/(K·U) for
@@ -153,7 +166,9 @@ pub(crate) fn admissible_for(
 
 impl CellFacts {
     /// The facts of a valid cell scenario `s` run by `name` (`kind`: its built-in kind, `None`
-    /// for a custom controller), and whether its controller failed to build.
+    /// for a custom controller), and whether its controller failed to build. `gain`: a
+    /// user plant's nominal gain, `None` on the cell's own plant (a user plant may state no
+    /// bound of its own disturbance: its rows may leave `disturbance_bound` empty).
     pub(crate) fn valid(
         s: &ValidScenario,
         name: &str,
@@ -168,6 +183,7 @@ impl CellFacts {
             may_fail,
             duration: s.duration,
             samples: s.samples(),
+            plant_bound: gain.is_none(),
         }
     }
 
@@ -180,6 +196,7 @@ impl CellFacts {
             may_fail: true,
             duration: 0.0,
             samples: 0,
+            plant_bound: false,
         }
     }
 
@@ -397,7 +414,7 @@ pub(crate) fn check_row(facts: &CellFacts, row: &Row) -> Result<(), Bad> {
     for (k, v) in METRICS.iter().zip(&row.metrics) {
         let rule = rule(k.name);
         let Some(x) = *v else {
-            if rule.always && !has_error && !diverged {
+            if always(k.exists, facts) && !has_error && !diverged {
                 return Err(bad(
                     k.name,
                     format!(
@@ -455,7 +472,7 @@ pub(crate) fn check_row(facts: &CellFacts, row: &Row) -> Result<(), Bad> {
                 format!("{} = `{x}` is not a whole number", k.name),
             ));
         }
-        if diverged && rule.settled_motion {
+        if diverged && settled_motion(k.exists) {
             return Err(bad(
                 k.name,
                 format!(

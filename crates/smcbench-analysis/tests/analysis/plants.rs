@@ -97,6 +97,28 @@ fn a_sweep_on_a_user_plant_records_it_and_a_resume_needs_the_same_plant() {
     assert_eq!(r.ran, 4);
     let p = r.manifest.custom_plant.as_ref().unwrap();
     assert_eq!((p.name.as_str(), p.nominal.gain), ("sprung", 3.28));
+    // the plant states no bound of its own disturbance: the column is empty (undefined) on
+    // every row, the rows read back, and the cells' mean is undefined, not the scenario's part
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = header
+        .iter()
+        .position(|h| *h == "disturbance_bound")
+        .unwrap();
+    let e_col = header.iter().position(|h| *h == "energy").unwrap();
+    for line in lines {
+        let f: Vec<&str> = line.split(',').collect();
+        assert_eq!(f[col], "", "{line}");
+        assert!(!f[e_col].is_empty(), "{line}");
+    }
+    let m = smcbench_sim::METRICS
+        .iter()
+        .position(|k| k.name == "disturbance_bound")
+        .unwrap();
+    for c in &r.cells {
+        assert!(c.moments[m].stats().is_none(), "cell {}", c.cell);
+    }
     // a resume with the same plant finds every run done
     let again = run_sweep(
         &def,

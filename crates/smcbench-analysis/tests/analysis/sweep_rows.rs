@@ -232,6 +232,12 @@ fn cases(text: &str) -> Vec<Case> {
             "invalid_samples",
         ),
         (
+            "empty disturbance bound on a plant that states it (every built-in one)",
+            ok,
+            vec![("disturbance_bound", "".into())],
+            "disturbance_bound",
+        ),
+        (
             "disturbance bound inf",
             ok,
             vec![("disturbance_bound", "inf".into())],

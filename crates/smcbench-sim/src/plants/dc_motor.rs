@@ -135,15 +135,15 @@ impl PlantModel for DcMotorSection {
         _x_max: f64,
         v_max: f64,
         _u_max: f64,
-    ) -> DisturbanceBound {
+    ) -> Option<DisturbanceBound> {
         let viscous = self.torque_constant * self.back_emf / self.resistance * v_max;
         let gravity_residual = (self.torque_constant / self.resistance * self.feedforward).abs();
-        DisturbanceBound {
+        Some(DisturbanceBound {
             viscous,
             gravity_residual,
             total: viscous + gravity_residual,
             ..DisturbanceBound::ZERO
-        }
+        })
     }
 
     fn check(&self) -> Result<(), ScenarioError> {

@@ -351,15 +351,18 @@ pub trait PlantModel: Send + Sync {
     /// A bound, by component, of the disturbance the plant itself adds to its nominal model
     /// (|·| as a force) over x ∈ [x_min, x_max], |ẋ| ≤ v_max, |u| ≤ u_max: a DC motor's
     /// back-EMF, a pendulum's gravity. The scenario's `[disturbance]` is added to it for the
-    /// summary's `disturbance_bound`. Default: none of its own.
+    /// summary's `disturbance_bound`. `Some(DisturbanceBound::ZERO)` states that the plant is
+    /// its nominal model. Default `None`: not stated, so the summary's `disturbance_bound`,
+    /// its components and the `disturbance_exceeds_*` flags are undefined (null): the
+    /// scenario's components alone would understate |d| by what the plant adds unseen.
     fn disturbance_bound(
         &self,
         _x_min: f64,
         _x_max: f64,
         _v_max: f64,
         _u_max: f64,
-    ) -> DisturbanceBound {
-        DisturbanceBound::ZERO
+    ) -> Option<DisturbanceBound> {
+        None
     }
     /// Checks the plant's parameters (the built-in plants check their section).
     fn check(&self) -> Result<(), ScenarioError> {

@@ -127,16 +127,16 @@ impl PlantModel for PendulumSection {
         x_max: f64,
         _v_max: f64,
         _u_max: f64,
-    ) -> DisturbanceBound {
+    ) -> Option<DisturbanceBound> {
         let (lo, hi) = sin_range(x_min, x_max);
         let ff = self.gain * self.feedforward;
         let w = self.weight_torque();
         let gravity_residual = (w * lo - ff).abs().max((w * hi - ff).abs());
-        DisturbanceBound {
+        Some(DisturbanceBound {
             gravity_residual,
             total: gravity_residual,
             ..DisturbanceBound::ZERO
-        }
+        })
     }
 
     fn check(&self) -> Result<(), ScenarioError> {

@@ -53,12 +53,15 @@ pub fn render_summary(r: &RunSummary, width: usize) -> String {
         "\ndesign bound D = {} N, authority K*U = {} N{}{}\n",
         num(r.disturbance_design_bound),
         num(r.authority),
-        if r.disturbance_exceeds_design_bound {
-            "; WARNING: the computed bound exceeds D"
-        } else {
-            ""
+        match r.disturbance_exceeds_design_bound {
+            Some(true) => "; WARNING: the computed bound exceeds D",
+            Some(false) => "",
+            None => {
+                "; the plant states no bound of its own disturbance, so whether |d| stays \
+                 below D and K*U is not evaluated"
+            }
         },
-        if r.disturbance_exceeds_authority {
+        if r.disturbance_exceeds_authority == Some(true) {
             "; WARNING: the computed bound exceeds K*U (U > D violated)"
         } else {
             ""

@@ -12,7 +12,7 @@ use crate::error::{Error, Result};
 use crate::output::write_atomic;
 use crate::stats::Moments;
 use crate::sweep::grid::Row;
-use crate::sweep::rows::{is_diverged, rule};
+use crate::sweep::rows::{is_diverged, of_diverged};
 use crate::sweep::Manifest;
 
 /// One cell aggregated over its seeds (in seed order).
@@ -65,7 +65,7 @@ impl CellAgg {
         let diverged = is_diverged(row);
         self.diverged += diverged as u64;
         for ((k, mo), v) in METRICS.iter().zip(&mut self.moments).zip(&row.metrics) {
-            if diverged && !rule(k.name).of_diverged {
+            if diverged && !of_diverged(k.exists) {
                 continue;
             }
             if let Some(v) = *v {
