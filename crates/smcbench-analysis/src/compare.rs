@@ -20,7 +20,7 @@ use std::collections::BTreeMap;
 
 use rayon::prelude::*;
 use serde::Serialize;
-use smcbench_sim::batch::LANES;
+use smcbench_sim::batch::group_size;
 use smcbench_sim::{ControllerKind, Metrics, RunSummary, Sample, Scenario, ValidScenario, METRICS};
 
 use crate::contender::{check_contenders, Contender, CustomPlant, Runner};
@@ -174,7 +174,7 @@ fn run_seeds(
     // Ctrl-C) stops the runs not yet started; its payload is resumed once the workers return
     let aborted = std::sync::atomic::AtomicBool::new(false);
     let payload = std::sync::Mutex::new(None);
-    // groups of LANES seeds run in the batched engine (SIMD lanes, bit for bit the single
+    // groups of up to LANES seeds run in the batched engine (SIMD lanes, bit for bit the single
     // runs); the first seed of a comparison that keeps traces runs alone with its observer
     let groups: Vec<(usize, &[u64])> = {
         let mut g = Vec::new();
@@ -183,8 +183,9 @@ fn run_seeds(
             g.push((0, &seeds[..1]));
             i = 1;
         }
+        let width = group_size(seeds.len(), rayon::current_num_threads());
         while i < seeds.len() {
-            let j = (i + LANES).min(seeds.len());
+            let j = (i + width).min(seeds.len());
             g.push((i, &seeds[i..j]));
             i = j;
         }

@@ -22,8 +22,21 @@ use crate::metrics::{Inputs, LaneAccumulator, Metrics};
 use crate::plant::Plant;
 use crate::sensor::{RandomForce, Sensor};
 
-/// Runs per batch: 8 `f64` lanes fill one AVX-512 register.
-pub const LANES: usize = 8;
+/// Runs per batch: two AVX-512 registers of 8 `f64` lanes (four AVX2 ones). Two vectors per
+/// batch beat one by about 5 % on an AVX-512 machine: the scalar per-lane work of one half
+/// overlaps the other's latency.
+pub const LANES: usize = 16;
+
+/// Runs per group for `runs` runs spread over `threads` workers: [`LANES`] when every worker
+/// gets a full group, else half of it (one AVX-512 vector), so that a small batch still keeps
+/// every thread busy.
+pub fn group_size(runs: usize, threads: usize) -> usize {
+    if runs >= LANES * threads.max(1) {
+        LANES
+    } else {
+        LANES / 2
+    }
+}
 
 /// The instruction set the batched plant step dispatches to on this machine, e.g.
 /// `"x86-64-v4 (AVX-512)"`.
@@ -77,7 +90,8 @@ impl<const L: usize> WithSimd for StepOp<'_, L> {
 impl<C: Controller + Clone> Engine<C> {
     /// The metrics of one run per seed, in the order of `seeds`: element i is bit for bit
     /// `self.run(seeds[i], &mut ())`. The runs go through the batched engine in groups of
-    /// [`LANES`] (a last group of 2–4 in 4 lanes, a single one alone); no trace is kept.
+    /// [`LANES`] (a last group of 5–8 in 8 lanes, of 2–4 in 4, a single one alone); no trace
+    /// is kept.
     /// Sequential: parallelize over groups of seeds (e.g. `par_chunks(LANES)`).
     ///
     /// A custom controller ([`Engine::custom`]) runs one seed after the other instead
@@ -95,6 +109,7 @@ impl<C: Controller + Clone> Engine<C> {
         let mut out = Vec::with_capacity(seeds.len());
         for chunk in seeds.chunks(LANES) {
             match chunk.len() {
+                9.. => self.run_lanes::<16>(plant, arch, chunk, &mut out),
                 5.. => self.run_lanes::<8>(plant, arch, chunk, &mut out),
                 2.. => self.run_lanes::<4>(plant, arch, chunk, &mut out),
                 _ => out.extend(chunk.iter().map(|&s| self.run(s, &mut ()))),

@@ -1,6 +1,6 @@
 //! The batched engine computes every run bit for bit as a single run does: every controller
 //! kind, every σ_M detector, both precisions, a diverging scenario, many seeds, batches of
-//! 8, 4 and 1 lanes with uneven fill.
+//! 16, 8, 4 and 1 lanes with uneven fill.
 
 use smcbench_sim::batch::LANES;
 use smcbench_sim::scenario::{DetectorName, Precision};
@@ -15,7 +15,7 @@ fn check(s: &Scenario, kind: ControllerKind, seeds: &[u64]) {
     let v = s.validate().unwrap();
     let e = Engine::new(&v, kind).unwrap();
     let single: Vec<String> = seeds.iter().map(|&q| bits(&e.run(q, &mut ()))).collect();
-    // the whole list (groups of 8, then the rest in 4 lanes or alone) and uneven slices
+    // the whole list (groups of 16, then the rest in 8 or 4 lanes or alone) and uneven slices
     for cut in [seeds.len(), 7, 3, 1] {
         let mut got = Vec::new();
         for chunk in seeds.chunks(cut) {
@@ -61,7 +61,7 @@ fn sixty_four_seeds_of_the_paper_scenario() {
     for kind in [ControllerKind::EsSosmc, ControllerKind::Tsm] {
         check(&s, kind, &seeds);
     }
-    assert_eq!(LANES, 8);
+    assert_eq!(LANES, 16);
 }
 
 #[test]

@@ -278,7 +278,7 @@ fn bench_json_reports_the_figures() {
     }
     assert!(v["run_ms"]["es-sosmc"].as_f64().unwrap() > 0.0);
     assert!(v["runs_per_s_1"].as_f64().unwrap() > 0.0);
-    assert_eq!(v["lanes"].as_u64(), Some(8));
+    assert_eq!(v["lanes"].as_u64(), Some(16));
     assert!(v["single_runs_per_s_1"].as_f64().unwrap() > 0.0);
     // the accuracy at the default setting is the validated 1e-9 m (see smcbench-sim)
     assert!(v["accuracy_m"].as_f64().unwrap() < 1e-9);
