@@ -11,6 +11,8 @@ use std::cell::RefCell;
 thread_local! {
     /// The twiddle table of the last length (runs of one scenario share it).
     static TWIDDLES: RefCell<(usize, Vec<(f64, f64)>)> = const { RefCell::new((0, Vec::new())) };
+    /// The same for [`real_fft`]'s split step (the full length).
+    static SPLIT: RefCell<(usize, Vec<(f64, f64)>)> = const { RefCell::new((0, Vec::new())) };
 }
 
 /// exp(−2πik/len) for k < len/2.
@@ -61,6 +63,45 @@ pub fn fft_forward(buf: &mut [(f64, f64)]) {
             size *= 2;
         }
     });
+}
+
+/// The DFT bins X_j, j < len/2, of the real sequence `x` zero-padded to `len` (a power of
+/// two ≥ 4, at least `x.len()`; otherwise `None`), at half the cost of the complex transform:
+/// the even and odd samples as one complex sequence z_k = x_2k + i·x_2k+1 of length len/2,
+/// its FFT Z, and the split X_j = E_j + e^{−2πij/len}·O_j with E_j = (Z_j + Z̄_{len/2−j})/2,
+/// O_j = (Z_j − Z̄_{len/2−j})/(2i). Every step is one IEEE operation, as in [`fft_forward`].
+pub fn real_fft(x: &[f64], len: usize) -> Option<Vec<(f64, f64)>> {
+    if len < 4 || !len.is_power_of_two() || x.len() > len {
+        return None;
+    }
+    let m = len / 2;
+    let mut z = vec![(0.0, 0.0); m];
+    for (zk, pair) in z.iter_mut().zip(x.chunks(2)) {
+        *zk = (pair[0], pair.get(1).copied().unwrap_or(0.0));
+    }
+    fft_forward(&mut z);
+    let out = SPLIT.with(|t| {
+        let mut t = t.borrow_mut();
+        if t.0 != len {
+            *t = (len, twiddles(len));
+        }
+        let w = &t.1;
+        (0..m)
+            .map(|j| {
+                let (ar, ai) = z[j];
+                // Z̄_{m−j} (Z_m = Z_0)
+                let (br, bi) = z[(m - j) % m];
+                let (br, bi) = (br, -bi);
+                let (er, ei) = (0.5 * (ar + br), 0.5 * (ai + bi));
+                // (Z_j − Z̄_{m−j})/(2i) = (d_i − i·d_r)/2
+                let (dr, di) = (ar - br, ai - bi);
+                let (or, oi) = (0.5 * di, -0.5 * dr);
+                let (wr, wi) = w[j];
+                (er + (wr * or - wi * oi), ei + (wr * oi + wi * or))
+            })
+            .collect()
+    });
+    Some(out)
 }
 
 /// Welch amplitude spectral density of `x` at `rate`: (Hz, unit/√Hz), Hann segments of
@@ -141,6 +182,33 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn the_real_fft_equals_the_complex_one_on_the_same_padded_sequence() {
+        for (n, len) in [(3usize, 4usize), (4, 4), (5, 8), (100, 256), (4000, 8192)] {
+            let x: Vec<f64> = (0..n)
+                .map(|k| (0.37 * k as f64).sin() + 1e-3 * k as f64 - 0.2)
+                .collect();
+            let mut full = vec![(0.0, 0.0); len];
+            for (b, &v) in full.iter_mut().zip(&x) {
+                b.0 = v;
+            }
+            fft_forward(&mut full);
+            let half = real_fft(&x, len).unwrap();
+            assert_eq!(half.len(), len / 2);
+            let scale: f64 = x.iter().map(|v| v.abs()).sum();
+            for (j, (a, b)) in half.iter().zip(&full).enumerate() {
+                assert!(
+                    (a.0 - b.0).abs() <= 1e-13 * scale && (a.1 - b.1).abs() <= 1e-13 * scale,
+                    "n {n} len {len} bin {j}: {a:?} vs {b:?}"
+                );
+            }
+        }
+        // lengths it cannot take
+        assert!(real_fft(&[1.0; 5], 4).is_none());
+        assert!(real_fft(&[1.0; 3], 6).is_none());
+        assert!(real_fft(&[1.0], 2).is_none());
     }
 
     #[test]

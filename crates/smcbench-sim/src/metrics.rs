@@ -22,7 +22,7 @@
 //!   says when it has a value; [`Accumulator::finish`] applies the same rules, so an empty
 //!   steady-state window gives null steady-state metrics, never 0.
 
-use crate::fft::fft_forward;
+use crate::fft::real_fft;
 
 thread_local! {
     /// The Hann window of the last length (the runs of one scenario share it).
@@ -66,7 +66,7 @@ pub fn spectral_peak(xs: &[f64], rate: f64, min_freq: f64) -> Option<SpectralPea
     }
     let slope = sxy / sxx;
     let len = (2 * n).next_power_of_two();
-    let mut buf = vec![(0.0, 0.0); len];
+    let mut buf = vec![0.0; n];
     let wsum = HANN.with(|h| {
         let mut h = h.borrow_mut();
         if h.0 != n {
@@ -79,11 +79,12 @@ pub fn spectral_peak(xs: &[f64], rate: f64, min_freq: f64) -> Option<SpectralPea
         let mut wsum = 0.0;
         for (k, (&x, &w)) in xs.iter().zip(&h.1).enumerate() {
             wsum += w;
-            buf[k].0 = w * (x - xbar - slope * (k as f64 - kbar));
+            buf[k] = w * (x - xbar - slope * (k as f64 - kbar));
         }
         wsum
     });
-    fft_forward(&mut buf);
+    // the real sequence zero-padded to len (2n ≤ len, a power of two ≥ 32)
+    let buf = real_fft(&buf, len)?;
     // squared magnitudes for the search (no square root per bin), magnitudes at the peak
     let pow: Vec<f64> = buf[..len / 2]
         .iter()
