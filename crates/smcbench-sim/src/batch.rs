@@ -68,6 +68,9 @@ pub fn simd_width() -> usize {
 
 struct StepOp<'a, const L: usize> {
     plant: &'a Plant,
+    acc: &'a mut LaneAccumulator<L>,
+    k: u64,
+    sample: &'a Inputs<L>,
     x: &'a mut [f64; L],
     xdot: &'a mut [f64; L],
     v: &'a mut [f64; L],
@@ -82,6 +85,7 @@ impl<const L: usize> WithSimd for StepOp<'_, L> {
         // `Arch::dispatch` calls this inside a function compiled with the level's target
         // features; inlined there, the element loops of the step become its vector
         // instructions
+        self.acc.push(self.k, self.sample);
         self.plant
             .step_lanes(self.x, self.xdot, self.v, self.u, self.fr)
     }
@@ -238,9 +242,11 @@ impl<C: Controller + Clone> Engine<C> {
             sample.x = x;
             sample.xdot = xdot;
             sample.u = u;
-            acc.push(k, &sample);
             arch.dispatch(StepOp {
                 plant,
+                acc: &mut acc,
+                k,
+                sample: &sample,
                 x: &mut x,
                 xdot: &mut xdot,
                 v: &mut v,
