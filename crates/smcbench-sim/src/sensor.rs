@@ -18,7 +18,16 @@ pub struct Sensor {
     quantization: f64,
     delay: VecDeque<f64>,
     rng: Rng,
+    /// The next draws of the noise stream, drawn a block at a time (a tight loop the
+    /// Gaussian sampler's branches predict well) and taken in order: the same sequence as
+    /// one draw per sample.
+    noise: [f64; NOISE_BLOCK],
+    /// Draws of `noise` already taken (`NOISE_BLOCK`: none left).
+    taken: usize,
 }
+
+/// Noise draws per block.
+const NOISE_BLOCK: usize = 32;
 
 impl Sensor {
     /// The sensor of a validated scenario for a run with `seed`.
@@ -29,6 +38,8 @@ impl Sensor {
             quantization: s.sensor.quantization,
             delay: std::iter::repeat_n(s.plant.x0, n).collect(),
             rng: stream(seed, Stream::SensorNoise),
+            noise: [0.0; NOISE_BLOCK],
+            taken: NOISE_BLOCK,
         }
     }
 
@@ -43,7 +54,14 @@ impl Sensor {
         };
         let mut m = x;
         if self.noise_std > 0.0 {
-            let n: f64 = self.rng.sample(StandardNormal);
+            if self.taken == NOISE_BLOCK {
+                for z in self.noise.iter_mut() {
+                    *z = self.rng.sample(StandardNormal);
+                }
+                self.taken = 0;
+            }
+            let n = self.noise[self.taken];
+            self.taken += 1;
             m += self.noise_std * n;
         }
         if self.quantization > 0.0 {
@@ -119,6 +137,22 @@ mod tests {
             (std - 4.58e-5).abs() < 5.0 * 4.58e-5 / (2.0 * n as f64).sqrt(),
             "std {std}"
         );
+    }
+
+    /// The block-drawn noise is the stream's draws in order, one per sample, across blocks.
+    #[test]
+    fn the_noise_is_the_streams_draws_one_per_sample() {
+        let s = Scenario::paper_default();
+        let mut sensor = Sensor::new(&s, 11);
+        let mut rng = stream(11, Stream::SensorNoise);
+        for k in 0..5 * NOISE_BLOCK + 3 {
+            let z: f64 = rng.sample(StandardNormal);
+            assert_eq!(
+                sensor.measure(0.01),
+                0.01 + s.sensor.noise_std * z,
+                "sample {k}"
+            );
+        }
     }
 
     #[test]
