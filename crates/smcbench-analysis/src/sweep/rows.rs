@@ -119,7 +119,12 @@ fn diverged_index() -> Option<usize> {
 
 /// Whether `row` is of a diverged run (it has a `diverged_at`).
 pub(crate) fn is_diverged(row: &Row) -> bool {
-    diverged_index().is_some_and(|i| row.metrics.get(i).copied().flatten().is_some())
+    diverged_in(&row.metrics)
+}
+
+/// Whether a run's `metrics` (registry order) are of a diverged run (a `diverged_at`).
+pub(crate) fn diverged_in(metrics: &[Option<f64>]) -> bool {
+    diverged_index().is_some_and(|i| metrics.get(i).copied().flatten().is_some())
 }
 
 /// What a cell's rows must say, computed from the cell's parameters.

@@ -12,7 +12,7 @@ use crate::error::{Error, Result};
 use crate::output::write_atomic;
 use crate::stats::Moments;
 use crate::sweep::grid::Row;
-use crate::sweep::rows::{is_diverged, of_diverged};
+use crate::sweep::rows::{diverged_in, of_diverged};
 use crate::sweep::Manifest;
 
 /// One cell aggregated over its seeds (in seed order).
@@ -57,14 +57,20 @@ impl CellAgg {
     /// (only its `diverged_at` enters the moments: numbers of a truncated run are not
     /// averaged with completed ones), a completed one in every metric it defines.
     pub fn add(&mut self, row: &Row) {
+        self.add_run(!row.error.is_empty(), &row.metrics);
+    }
+
+    /// [`CellAgg::add`] of a run that failed (`failed`) or gave `metrics` (registry order,
+    /// `None` where undefined).
+    fn add_run(&mut self, failed: bool, metrics: &[Option<f64>]) {
         self.runs += 1;
-        if !row.error.is_empty() {
+        if failed {
             self.errors += 1;
             return;
         }
-        let diverged = is_diverged(row);
+        let diverged = diverged_in(metrics);
         self.diverged += diverged as u64;
-        for ((k, mo), v) in METRICS.iter().zip(&mut self.moments).zip(&row.metrics) {
+        for ((k, mo), v) in METRICS.iter().zip(&mut self.moments).zip(metrics) {
             if diverged && !of_diverged(k.exists) {
                 continue;
             }
@@ -78,11 +84,54 @@ impl CellAgg {
     }
 }
 
+/// The runs of one chunk of cells as the aggregation holds them: per run its id, whether it
+/// failed and where its metrics start in one flat array (no row with its strings is kept:
+/// ≈ 280 bytes a run, not the ≈ 530 of a parsed row), and each cell's controller and
+/// admissibility once (every row of a cell has the same, as the reader checked).
+#[derive(Default)]
+struct Chunk {
+    runs: Vec<(u64, bool, usize)>,
+    metrics: Vec<Option<f64>>,
+    heads: std::collections::HashMap<u64, (String, bool)>,
+}
+
+impl Chunk {
+    fn push(&mut self, id: u64, cell: u64, row: &Row) {
+        self.runs
+            .push((id, !row.error.is_empty(), self.metrics.len()));
+        self.metrics.extend_from_slice(&row.metrics);
+        self.heads
+            .entry(cell)
+            .or_insert_with(|| (row.controller.clone(), row.admissible));
+    }
+
+    /// The chunk's cells, each aggregated in seed order.
+    fn cells(mut self, seeds: u64) -> Vec<CellAgg> {
+        self.runs.sort_unstable_by_key(|r| r.0);
+        let n = METRICS.len();
+        let mut cells: Vec<CellAgg> = Vec::new();
+        for &(id, failed, at) in &self.runs {
+            let cell = id / seeds;
+            if cells.last().is_none_or(|c| c.cell != cell) {
+                let (controller, admissible) = self.heads.remove(&cell).unwrap_or_default();
+                cells.push(CellAgg::new(cell, controller, admissible));
+            }
+            let metrics = &self.metrics[at..at + n];
+            cells
+                .last_mut()
+                .expect("pushed above")
+                .add_run(failed, metrics);
+        }
+        cells
+    }
+}
+
 /// The largest number of rows held at once while aggregating (cells are aggregated in
 /// chunks of whole cells, each chunk in seed order, so cells.csv does not depend on the
 /// order in which rows were written, and memory does not grow with the number of runs).
-/// 2¹⁷ rows of about 450 bytes each: ≈ 60 MB at most (2²⁰ held a 10⁶-run sweep whole, at
-/// 390 MB resident), at the price of one read of `results.csv` per chunk.
+/// 2¹⁷ runs of about 280 bytes each ([`Chunk`]): ≈ 37 MB at most (2²⁰ parsed rows held a
+/// 10⁶-run sweep whole, at 390 MB resident), at the price of one read of `results.csv` per
+/// chunk.
 pub(super) const AGG_ROWS: u64 = 1 << 17;
 
 /// The largest number of cells returned by [`finalize`] (for figures); `cells.csv` has all.
@@ -120,28 +169,20 @@ pub fn finalize(dir: &Path, m: &Manifest) -> Result<Vec<CellAgg>> {
     let mut c0 = 0;
     while c0 < m.cells {
         let c1 = (c0 + chunk).min(m.cells);
-        let mut rows: Vec<(u64, Row)> = Vec::new();
+        let mut chunk_runs = Chunk::default();
         read_rows(
             &rpath,
             m,
             |r, _| {
                 let cell = r.id / def.seeds;
                 if cell >= c0 && cell < c1 {
-                    rows.push((r.id, r.row.clone()));
+                    chunk_runs.push(r.id, cell, &r.row);
                 }
                 Ok(())
             },
             false,
         )?;
-        rows.sort_by_key(|r| r.0);
-        let mut cells: Vec<CellAgg> = Vec::new();
-        for (id, row) in rows {
-            let cell = id / def.seeds;
-            if cells.last().is_none_or(|c| c.cell != cell) {
-                cells.push(CellAgg::new(cell, row.controller.clone(), row.admissible));
-            }
-            cells.last_mut().expect("pushed above").add(&row);
-        }
+        let cells = chunk_runs.cells(def.seeds);
         for c in cells {
             let idx = def.indices(c.cell);
             let mut f = vec![c.cell.to_string()];
