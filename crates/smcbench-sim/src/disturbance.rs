@@ -227,7 +227,9 @@ impl DisturbanceBound {
     /// [`DisturbanceBound::over`] for the plant `model` run on scenario `s`: an ODE plant's
     /// own components (see [`crate::plants::PlantModel::disturbance_bound`]) added to the
     /// scenario's `[disturbance]` acting on it; `None` when the plant states none (a user
-    /// plant that does not: what it adds to its nominal model is unknown).
+    /// plant that does not: what it adds to its nominal model is unknown). A total that
+    /// overflows (a bound over a diverging run's speeds) stays infinite: the summary's
+    /// `disturbance_bound` is then undefined as not finite, and it exceeds D and K·U.
     pub fn of_model(
         s: &Scenario,
         model: &crate::plants::Model,
@@ -259,8 +261,7 @@ impl DisturbanceBound {
             + b.random
             + b.gain_ripple
             + b.gravity_residual;
-        // a bound that came out non-finite (the plant's own) bounds nothing
-        Some(b).filter(|b| b.total.is_finite())
+        Some(b)
     }
 
     fn voice_coil(s: &Scenario, x_min: f64, x_max: f64, v_max: f64, u_max: f64) -> Self {

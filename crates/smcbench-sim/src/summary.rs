@@ -330,7 +330,12 @@ impl Exists {
             Exists::IfDiverged => NotDiverged,
             Exists::IfPlantBound => NoPlantBound,
         };
-        v.filter(|x| x.is_finite()).ok_or(missing)
+        match v {
+            Some(x) if x.is_finite() => Ok(x),
+            // a value that exists but overflowed (e.g. a bound over a huge speed)
+            Some(_) => Err(NotFinite),
+            None => Err(missing),
+        }
     }
 }
 

@@ -290,7 +290,6 @@ fn a_user_plants_disturbance_bound_exists_only_when_the_plant_states_its_own() {
     assert_eq!(o.viscous, b.viscous + 5.0);
     assert_eq!(own.disturbance_bound, Some(b.total + 5.0));
     assert_eq!(own.disturbance_exceeds_authority, Some(true));
-    // a bound that is not finite bounds nothing
     let inf = on(Arc::new(Stated(
         toy(false),
         DisturbanceBound {
@@ -299,7 +298,9 @@ fn a_user_plants_disturbance_bound_exists_only_when_the_plant_states_its_own() {
             ..DisturbanceBound::ZERO
         },
     )));
-    assert_eq!(inf.disturbance_bound, None);
+    // a stated bound that is not finite: not finite, not "states none"
+    assert_eq!(metric.value(&inf), Err(Undefined::NotFinite));
+    assert_eq!(inf.disturbance_exceeds_design_bound, Some(true));
     // the built-in plants state theirs
     for kind in ["dc-motor", "pendulum"] {
         let s = scenario("", &[&format!("plant.kind={kind}")]).unwrap();

@@ -87,12 +87,13 @@ impl CellAgg {
 /// The runs of one chunk of cells as the aggregation holds them: per run its id, whether it
 /// failed and where its metrics start in one flat array (no row with its strings is kept:
 /// ≈ 280 bytes a run, not the ≈ 530 of a parsed row), and each cell's controller and
-/// admissibility once (every row of a cell has the same, as the reader checked).
+/// admissibility once, from its run of the lowest id (its first seed, as the rows sorted by
+/// id give it: a failed row may name no controller, so the rows of a cell need not agree).
 #[derive(Default)]
 struct Chunk {
     runs: Vec<(u64, bool, usize)>,
     metrics: Vec<Option<f64>>,
-    heads: std::collections::HashMap<u64, (String, bool)>,
+    heads: std::collections::HashMap<u64, (u64, String, bool)>,
 }
 
 impl Chunk {
@@ -100,9 +101,13 @@ impl Chunk {
         self.runs
             .push((id, !row.error.is_empty(), self.metrics.len()));
         self.metrics.extend_from_slice(&row.metrics);
-        self.heads
+        let head = self
+            .heads
             .entry(cell)
-            .or_insert_with(|| (row.controller.clone(), row.admissible));
+            .or_insert((u64::MAX, String::new(), false));
+        if id < head.0 {
+            *head = (id, row.controller.clone(), row.admissible);
+        }
     }
 
     /// The chunk's cells, each aggregated in seed order.
@@ -113,7 +118,7 @@ impl Chunk {
         for &(id, failed, at) in &self.runs {
             let cell = id / seeds;
             if cells.last().is_none_or(|c| c.cell != cell) {
-                let (controller, admissible) = self.heads.remove(&cell).unwrap_or_default();
+                let (_, controller, admissible) = self.heads.remove(&cell).unwrap_or_default();
                 cells.push(CellAgg::new(cell, controller, admissible));
             }
             let metrics = &self.metrics[at..at + n];
