@@ -1,10 +1,10 @@
 //! The batched engine: L runs of one engine (different seeds) advance in lock-step, the plant
 //! states as structure of arrays in SIMD lanes.
 //!
-//! Per sample, each lane's sensor (its own noise stream), controller, metrics accumulator and
-//! random force run as in a single run (scalar, on that lane's data); then one call integrates
-//! the L plants over the period with [`Plant::step_lanes`], the work that dominates a run.
-//! That call is dispatched at run time to the widest instruction set the processor has
+//! Per sample, each lane's sensor (its own noise stream), controller and random force run as
+//! in a single run (scalar, on that lane's data); then one call adds the sample of all L lanes
+//! to their metrics ([`LaneAccumulator::push`]) and integrates the L plants over the period
+//! with [`Plant::step_lanes`]. That call is dispatched at run time to the widest instruction set the processor has
 //! (AVX-512: 8 lanes of `f64` per instruction; AVX2, SSE2, NEON, or the portable code
 //! elsewhere, e.g. on `wasm32`), through `pulp`, which keeps this crate free of `unsafe`.
 //!
@@ -255,5 +255,20 @@ impl<C: Controller + Clone> Engine<C> {
             });
         }
         out.extend(acc.finish(rate).into_iter().take(lanes.len()));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_group_is_full_only_when_every_thread_gets_one() {
+        assert_eq!(group_size(32, 2), LANES);
+        assert_eq!(group_size(16, 1), LANES);
+        // 16 seeds on 2 threads: two groups of 8, one per thread
+        assert_eq!(group_size(16, 2), LANES / 2);
+        assert_eq!(group_size(3, 4), LANES / 2);
+        assert_eq!(group_size(100, 0), LANES);
     }
 }

@@ -215,13 +215,14 @@ impl DisturbanceBound {
 
     /// The bound over x ∈ [x_min, x_max], |ẋ| ≤ v_max, |u| ≤ u_max, for the scenario's
     /// plant: the voice coil's components, or a built-in plant's own with the scenario's
-    /// `[disturbance]` added (every built-in plant states its own, so this always exists).
-    pub fn over(s: &Scenario, x_min: f64, x_max: f64, v_max: f64, u_max: f64) -> Self {
-        let built = crate::plants::Model::of(s).ok();
-        built
-            .and_then(|model| Self::of_model(s, &model, x_min, x_max, v_max, u_max))
-            // not a valid scenario: the voice coil's components
-            .unwrap_or_else(|| Self::voice_coil(s, x_min, x_max, v_max, u_max))
+    /// `[disturbance]` added ([`DisturbanceBound::of_model`]; every built-in plant states its
+    /// own, so this is `Some` for every valid scenario). A scenario whose plant cannot be
+    /// built gets the voice coil's components.
+    pub fn over(s: &Scenario, x_min: f64, x_max: f64, v_max: f64, u_max: f64) -> Option<Self> {
+        match crate::plants::Model::of(s) {
+            Ok(model) => Self::of_model(s, &model, x_min, x_max, v_max, u_max),
+            Err(_) => Some(Self::voice_coil(s, x_min, x_max, v_max, u_max)),
+        }
     }
 
     /// [`DisturbanceBound::over`] for the plant `model` run on scenario `s`: an ODE plant's
@@ -341,7 +342,7 @@ mod tests {
     #[test]
     fn bound_of_the_default_components() {
         let s = Scenario::paper_default();
-        let b = DisturbanceBound::over(&s, 0.0, 0.015, 0.3, 2.41);
+        let b = DisturbanceBound::over(&s, 0.0, 0.015, 0.3, 2.41).unwrap();
         assert!((b.coulomb - 0.25 * (300.0f64).tanh()).abs() < 1e-15);
         assert!((b.viscous - 0.3).abs() < 1e-15);
         assert_eq!(b.cogging, 0.2);

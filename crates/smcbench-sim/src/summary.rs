@@ -110,7 +110,7 @@ impl RunSummary {
         m: &Metrics,
     ) -> Self {
         let bound = DisturbanceBound::over(s, m.x_min, m.x_max, m.speed_max, m.u_max);
-        Self::with_bound(s, name, kind, seed, m, Some(bound), s.nominal().gain, None)
+        Self::with_bound(s, name, kind, seed, m, bound, s.nominal().gain, None)
     }
 
     /// [`RunSummary::named`] with the disturbance bound, the plant's nominal gain and the
@@ -481,6 +481,41 @@ mod existence_tests {
         Engine::new(&s.validate().unwrap(), kind)
             .unwrap()
             .summarize(1, &mut ())
+    }
+
+    /// For every rule: a value that exists is itself, a missing one is undefined for the
+    /// rule's own reason, and one that exists but is not finite (an overflow) is `NotFinite`,
+    /// never the rule's reason (an overflowed disturbance bound is not "plant states none").
+    #[test]
+    fn a_missing_value_has_its_rules_reason_a_non_finite_one_is_not_finite() {
+        let f = Facts {
+            diverged: false,
+            steady_samples: 10,
+        };
+        let rules = [
+            (Exists::Always, NotFinite),
+            (Exists::IfSettled, NotSettled),
+            (Exists::IfSteadyWindow, NotFinite),
+            (Exists::IfNotDiverged, NotFinite),
+            (Exists::IfSpectralPeak, NoSpectralPeak),
+            (Exists::IfDiverged, NotDiverged),
+            (Exists::IfPlantBound, NoPlantBound),
+        ];
+        for (rule, missing) in rules {
+            assert_eq!(rule.check(f, Some(1.5)), Ok(1.5), "{rule:?}");
+            assert_eq!(rule.check(f, None), Err(missing), "{rule:?}");
+            for v in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+                assert_eq!(rule.check(f, Some(v)), Err(NotFinite), "{rule:?} {v}");
+            }
+        }
+        // a diverged run: the plant's bound and the always-defined sums still exist
+        let d = Facts {
+            diverged: true,
+            ..f
+        };
+        assert_eq!(Exists::IfPlantBound.check(d, Some(2.0)), Ok(2.0));
+        assert_eq!(Exists::Always.check(d, Some(2.0)), Ok(2.0));
+        assert_eq!(Exists::IfSettled.check(d, Some(2.0)), Err(Diverged));
     }
 
     #[test]
