@@ -22,6 +22,7 @@
 //! state is always finite.
 
 use crate::error::{check, Param, ParamError};
+use crate::lanes::{Lanes, Pack};
 use crate::real::{cast, Real};
 
 /// Which extremum detector, with its parameters.
@@ -75,6 +76,26 @@ impl<F: Real> DetectorKind<F> {
         }
     }
 
+    /// The same detector for L runs side by side (every parameter in every lane).
+    pub fn lanes<const L: usize>(self) -> DetectorKind<Pack<F, L>> {
+        let p = |x: F| Pack::splat(x);
+        match self {
+            Self::Sample => DetectorKind::Sample,
+            Self::Hysteresis { epsilon } => DetectorKind::Hysteresis {
+                epsilon: p(epsilon),
+            },
+            Self::Stall { window, band } => DetectorKind::Stall {
+                window,
+                band: p(band),
+            },
+            Self::Adaptive { gain, window, band } => DetectorKind::Adaptive {
+                gain: p(gain),
+                window,
+                band: p(band),
+            },
+        }
+    }
+
     /// Validates the parameters (ε finite and ≥ 0).
     pub fn validate(self) -> Result<Self, ParamError> {
         let window = |w: u32| {
@@ -113,18 +134,18 @@ impl<F: Real> DetectorKind<F> {
 
 /// What the detector reports after one sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Detection<F = f64> {
+pub struct Detection<F: Lanes = f64> {
     /// σ_M after this sample.
     pub sigma_m: F,
     /// `true` when an extremum was detected at this sample (not at initialization).
-    pub updated: bool,
+    pub updated: F::Mask,
 }
 
 /// The running detector.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Detector<F = f64> {
+pub struct Detector<F: Lanes = f64> {
     kind: DetectorKind<F>,
-    started: bool,
+    started: F::Mask,
     sigma_m: F,
     prev: F,
     /// Sample: last non-zero difference. Hysteresis: direction +1 rising, −1 falling, 0 unknown.
@@ -133,10 +154,10 @@ pub struct Detector<F = f64> {
     peak: F,
     /// Stall rule: anchor value and samples spent within ±band of it.
     anchor: F,
-    still: u32,
+    still: F::Count,
     /// Adaptive: EWMA of Δσ²/2 and the number of differences seen.
     noise_var: F,
-    diffs: u32,
+    diffs: F::Count,
 }
 
 /// Differences the adaptive detector sees before it confirms an extremum.
@@ -149,22 +170,6 @@ impl<F: Real> Detector<F> {
     /// A detector of `kind`, validated.
     pub fn new(kind: DetectorKind<F>) -> Result<Self, ParamError> {
         Ok(Self::fresh(kind.validate()?))
-    }
-
-    /// The state before the first sample.
-    fn fresh(kind: DetectorKind<F>) -> Self {
-        Self {
-            kind,
-            started: false,
-            sigma_m: F::ZERO,
-            prev: F::ZERO,
-            trend: F::ZERO,
-            peak: F::ZERO,
-            anchor: F::ZERO,
-            still: 0,
-            noise_var: F::ZERO,
-            diffs: 0,
-        }
     }
 
     /// The detector's kind.
@@ -180,46 +185,86 @@ impl<F: Real> Detector<F> {
     /// Feeds σ\[k\] (finite) and returns σ_M and whether it was updated at this sample.
     #[inline(always)]
     pub fn update(&mut self, sigma: F) -> Detection<F> {
-        if !self.started {
-            self.started = true;
-            self.sigma_m = sigma;
-            self.prev = sigma;
-            self.peak = sigma;
-            self.anchor = sigma;
-            self.trend = F::ZERO;
-            return Detection {
-                sigma_m: sigma,
-                updated: false,
-            };
+        self.step(sigma, true)
+    }
+
+    /// The same detector for L runs side by side, each in this detector's state.
+    pub fn lanes<const L: usize>(&self) -> Detector<Pack<F, L>> {
+        let p = |x: F| Pack::splat(x);
+        Detector {
+            kind: self.kind.lanes(),
+            started: Pack::<F, L>::mask(self.started),
+            sigma_m: p(self.sigma_m),
+            prev: p(self.prev),
+            trend: p(self.trend),
+            peak: p(self.peak),
+            anchor: p(self.anchor),
+            still: Pack::<F, L>::count(self.still),
+            noise_var: p(self.noise_var),
+            diffs: Pack::<F, L>::count(self.diffs),
         }
+    }
+}
+
+impl<F: Lanes> Detector<F> {
+    /// The state before the first sample.
+    fn fresh(kind: DetectorKind<F>) -> Self {
+        Self {
+            kind,
+            started: F::mask(false),
+            sigma_m: F::ZERO,
+            prev: F::ZERO,
+            trend: F::ZERO,
+            peak: F::ZERO,
+            anchor: F::ZERO,
+            still: F::count(0),
+            noise_var: F::ZERO,
+            diffs: F::count(0),
+        }
+    }
+
+    /// Back to the state before the first sample.
+    pub fn reset(&mut self) {
+        *self = Self::fresh(self.kind);
+    }
+    /// Feeds σ\[k\] (finite where `active`) in the lanes where `active` holds; the other
+    /// lanes keep their state. Returns σ_M and where it was updated at this sample.
+    #[inline(always)]
+    pub fn step(&mut self, sigma: F, active: F::Mask) -> Detection<F> {
+        let first = active & !self.started;
+        let on = active & self.started;
         let updated = match self.kind {
-            DetectorKind::Sample => self.sample(sigma),
-            DetectorKind::Hysteresis { epsilon } => self.hysteresis(sigma, epsilon),
+            DetectorKind::Sample => self.sample(sigma, on),
+            DetectorKind::Hysteresis { epsilon } => self.hysteresis(sigma, epsilon, on),
             DetectorKind::Stall { window, band } => {
-                let hit = self.sample(sigma);
-                self.stall(sigma, hit, window, band)
+                let hit = self.sample(sigma, on);
+                self.stall(sigma, hit, window, band, on)
             }
             DetectorKind::Adaptive { gain, window, band } => {
                 let d = sigma - self.prev;
                 // running mean while warming up, then the EWMA
-                self.diffs = self.diffs.saturating_add(1);
-                let alpha = (F::ONE / F::of_u32(self.diffs)).max(F::of(NOISE_ALPHA));
-                let v = self.noise_var + alpha * (F::of(0.5) * d * d - self.noise_var);
+                self.diffs = F::select_count(on, F::count_inc(self.diffs), self.diffs);
+                let alpha = (F::ONE / F::of_count(self.diffs)).max(F::splat(Real::of(NOISE_ALPHA)));
+                let v = self.noise_var + alpha * (F::splat(Real::of(0.5)) * d * d - self.noise_var);
                 // keep the estimate finite even if a difference overflows
-                if v.is_finite() {
-                    self.noise_var = v;
-                }
+                self.noise_var = F::select(on & v.is_finite(), v, self.noise_var);
                 // no confirmation before the estimate has seen NOISE_WARMUP differences
-                let eps = if self.diffs < NOISE_WARMUP {
-                    F::INFINITY
-                } else {
-                    gain * self.noise_var.sqrt()
-                };
-                let hit = self.hysteresis(sigma, eps);
-                self.stall(sigma, hit, window, band)
+                let eps = F::select(
+                    F::count_lt(self.diffs, NOISE_WARMUP),
+                    F::INFINITY,
+                    gain * self.noise_var.sqrt(),
+                );
+                let hit = self.hysteresis(sigma, eps, on);
+                self.stall(sigma, hit, window, band, on)
             }
         };
-        self.prev = sigma;
+        // the first sample: σ(0) is the first extremum, the start of every rule
+        self.started = self.started | active;
+        self.sigma_m = F::select(first, sigma, self.sigma_m);
+        self.peak = F::select(first, sigma, self.peak);
+        self.anchor = F::select(first, sigma, self.anchor);
+        self.trend = F::select(first, F::ZERO, self.trend);
+        self.prev = F::select(active, sigma, self.prev);
         Detection {
             sigma_m: self.sigma_m,
             updated,
@@ -227,70 +272,57 @@ impl<F: Real> Detector<F> {
     }
 
     #[inline(always)]
-    fn sample(&mut self, sigma: F) -> bool {
+    fn sample(&mut self, sigma: F, on: F::Mask) -> F::Mask {
         let ds = sigma - self.prev;
-        let hit = ds * self.trend < F::ZERO;
-        if hit {
-            self.sigma_m = self.prev;
-        }
-        if ds != F::ZERO {
-            self.trend = ds;
-        }
+        let hit = on & (ds * self.trend).is_lt(F::ZERO);
+        self.sigma_m = F::select(hit, self.prev, self.sigma_m);
+        self.trend = F::select(on & ds.is_ne(F::ZERO), ds, self.trend);
         hit
     }
 
     /// The stall rule after the base detector (`hit`): σ within ±band of the anchor for
     /// `window` samples without an extremum is an extremum at the current σ.
     #[inline(always)]
-    fn stall(&mut self, sigma: F, hit: bool, window: u32, band: F) -> bool {
-        if hit || (sigma - self.anchor).abs() > band {
-            self.anchor = sigma;
-            self.still = 0;
-            return hit;
-        }
-        self.still += 1;
-        if self.still < window {
-            return false;
-        }
-        self.sigma_m = sigma;
-        self.anchor = sigma;
-        self.still = 0;
+    fn stall(&mut self, sigma: F, hit: F::Mask, window: u32, band: F, on: F::Mask) -> F::Mask {
+        let moved = on & (hit | (sigma - self.anchor).abs().is_gt(band));
+        let stays = on & !moved;
+        let still = F::count_inc(self.still);
+        let fire = stays & !F::count_lt(still, window);
+        let restart = moved | fire;
+        self.anchor = F::select(restart, sigma, self.anchor);
+        self.still = F::select_count(
+            restart,
+            F::count(0),
+            F::select_count(stays, still, self.still),
+        );
+        self.sigma_m = F::select(fire, sigma, self.sigma_m);
         // the base detector starts afresh from the stall point
-        self.trend = F::ZERO;
-        self.peak = sigma;
-        true
+        self.trend = F::select(fire, F::ZERO, self.trend);
+        self.peak = F::select(fire, sigma, self.peak);
+        hit | fire
     }
 
     #[inline(always)]
-    fn hysteresis(&mut self, sigma: F, epsilon: F) -> bool {
-        if self.trend == F::ZERO {
-            // Direction not known yet: the start point is the last extremum; the first move
-            // (by any amount) sets the direction, as the first non-zero difference does for
-            // `Sample`.
-            if sigma != self.peak {
-                self.trend = if sigma > self.peak { F::ONE } else { -F::ONE };
-                self.peak = sigma;
-            }
-            return false;
-        }
+    fn hysteresis(&mut self, sigma: F, epsilon: F, on: F::Mask) -> F::Mask {
+        // Direction not known yet: the start point is the last extremum; the first move
+        // (by any amount) sets the direction, as the first non-zero difference does for
+        // `Sample`.
+        let unknown = on & self.trend.is_eq(F::ZERO);
+        let known = on & !self.trend.is_eq(F::ZERO);
+        let starts = unknown & sigma.is_ne(self.peak);
+        let direction = F::select(sigma.is_gt(self.peak), F::ONE, -F::ONE);
         // Retreat measured against the running peak in the current direction.
         let advance = (sigma - self.peak) * self.trend;
-        if advance > F::ZERO {
-            self.peak = sigma;
-            false
-        } else if -advance > epsilon {
-            self.sigma_m = self.peak;
-            self.trend = -self.trend;
-            self.peak = sigma;
-            true
-        } else {
-            false
-        }
-    }
-
-    /// Back to the state before the first sample.
-    pub fn reset(&mut self) {
-        *self = Self::fresh(self.kind);
+        let advances = known & advance.is_gt(F::ZERO);
+        let confirmed = known & !advance.is_gt(F::ZERO) & (-advance).is_gt(epsilon);
+        self.sigma_m = F::select(confirmed, self.peak, self.sigma_m);
+        self.trend = F::select(
+            starts,
+            direction,
+            F::select(confirmed, -self.trend, self.trend),
+        );
+        self.peak = F::select(starts | advances | confirmed, sigma, self.peak);
+        confirmed
     }
 }
 

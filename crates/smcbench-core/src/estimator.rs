@@ -14,6 +14,7 @@
 //! is exactly one: (I − e^{AT})⁻¹Γ = (1, 0).
 
 use crate::error::{check, check_relative, Param, ParamError};
+use crate::lanes::{Lanes, Pack};
 use crate::real::{cast, Real};
 
 /// Parameters of the velocity estimator.
@@ -47,14 +48,14 @@ impl<F: Real> EstimatorParams<F> {
 
 /// The running estimator: difference + exact-ZOH critically damped low-pass.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct VelocityEstimator<F = f64> {
+pub struct VelocityEstimator<F: Lanes = f64> {
     rate: F,
     cutoff: F,
     phi: [[F; 2]; 2],
     gamma: [F; 2],
     z: [F; 2],
     prev: F,
-    started: bool,
+    started: F::Mask,
 }
 
 impl<F: Real> VelocityEstimator<F> {
@@ -98,25 +99,23 @@ impl<F: Real> VelocityEstimator<F> {
     /// the state untouched.
     #[inline(always)]
     pub fn update(&mut self, x: F) -> Option<F> {
-        if !x.is_finite() {
-            return None;
-        }
-        let y = if self.started {
-            self.rate * (x - self.prev)
-        } else {
-            F::ZERO
-        };
-        let w = self.phi[0][0] * self.z[0] + self.phi[0][1] * self.z[1] + self.gamma[0] * y;
-        let wd = self.phi[1][0] * self.z[0] + self.phi[1][1] * self.z[1] + self.gamma[1] * y;
-        if !(w.is_finite() && wd.is_finite()) {
-            return None;
-        }
-        self.z = [w, wd];
-        self.prev = x;
-        self.started = true;
-        Some(w)
+        let (w, ok) = self.step(x);
+        ok.then_some(w)
     }
 
+    /// The same estimator for L runs side by side, each in this estimator's state.
+    pub fn lanes<const L: usize>(&self) -> VelocityEstimator<Pack<F, L>> {
+        let p = |x: F| Pack::splat(x);
+        VelocityEstimator {
+            rate: p(self.rate),
+            cutoff: p(self.cutoff),
+            phi: self.phi.map(|r| r.map(p)),
+            gamma: self.gamma.map(p),
+            z: self.z.map(p),
+            prev: p(self.prev),
+            started: Pack::<F, L>::mask(self.started),
+        }
+    }
     /// The parameters the estimator was built from.
     pub fn params(&self) -> EstimatorParams<F> {
         EstimatorParams {
@@ -130,13 +129,6 @@ impl<F: Real> VelocityEstimator<F> {
         self.z[0]
     }
 
-    /// Back to the initial state (filter at rest, no previous sample).
-    pub fn reset(&mut self) {
-        self.z = [F::ZERO; 2];
-        self.prev = F::ZERO;
-        self.started = false;
-    }
-
     /// The discrete transition matrix e^{AT} (row-major).
     pub fn transition(&self) -> [[F; 2]; 2] {
         self.phi
@@ -145,6 +137,29 @@ impl<F: Real> VelocityEstimator<F> {
     /// The discrete input vector Γ.
     pub fn input_vector(&self) -> [F; 2] {
         self.gamma
+    }
+}
+
+impl<F: Lanes> VelocityEstimator<F> {
+    /// Back to the initial state (filter at rest, no previous sample).
+    pub fn reset(&mut self) {
+        self.z = [F::ZERO; 2];
+        self.prev = F::ZERO;
+        self.started = F::mask(false);
+    }
+
+    /// One sample x_k per lane: (w_k, accepted). A lane whose input is non-finite, or whose
+    /// difference overflows, is rejected and keeps its state (its w is then meaningless).
+    #[inline(always)]
+    pub fn step(&mut self, x: F) -> (F, F::Mask) {
+        let y = F::select(self.started, self.rate * (x - self.prev), F::ZERO);
+        let w = self.phi[0][0] * self.z[0] + self.phi[0][1] * self.z[1] + self.gamma[0] * y;
+        let wd = self.phi[1][0] * self.z[0] + self.phi[1][1] * self.z[1] + self.gamma[1] * y;
+        let ok = x.is_finite() & w.is_finite() & wd.is_finite();
+        self.z = [F::select(ok, w, self.z[0]), F::select(ok, wd, self.z[1])];
+        self.prev = F::select(ok, x, self.prev);
+        self.started = self.started | ok;
+        (w, ok)
     }
 }
 

@@ -50,6 +50,7 @@ pub mod controller;
 pub mod detector;
 pub mod error;
 pub mod estimator;
+pub mod lanes;
 pub mod math;
 pub mod paper;
 pub mod real;
@@ -58,6 +59,7 @@ pub mod surface;
 pub use admissible::{admissible, Inadmissible};
 pub use controller::{Branch, Controller};
 pub use error::{Compact, Param, ParamError, Reason};
+pub use lanes::{Lanes, Mask, Pack};
 pub use math::sign;
 pub use real::Real;
 

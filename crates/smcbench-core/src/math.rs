@@ -1,6 +1,6 @@
 //! Float primitives used everywhere in the controllers.
 
-use crate::real::Real;
+use crate::lanes::Lanes;
 
 /// The signum with `sign(0) = 0`, as sliding-mode theory needs it.
 ///
@@ -17,16 +17,15 @@ use crate::real::Real;
 /// assert_eq!(sign(f64::INFINITY), 1.0);
 /// ```
 ///
-/// Generic over the float type: `sign(x: f32) -> f32` as well.
+/// Generic over the float type (`sign(x: f32) -> f32` as well) and lane by lane over a
+/// [`Pack`](crate::Pack) of runs.
 #[inline(always)]
-pub fn sign<F: Real>(x: F) -> F {
-    if x > F::ZERO {
-        F::ONE
-    } else if x < F::ZERO {
-        -F::ONE
-    } else {
-        F::ZERO
-    }
+pub fn sign<F: Lanes>(x: F) -> F {
+    F::select(
+        x.is_gt(F::ZERO),
+        F::ONE,
+        F::select(x.is_lt(F::ZERO), -F::ONE, F::ZERO),
+    )
 }
 
 #[cfg(test)]

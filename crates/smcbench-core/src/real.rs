@@ -6,14 +6,15 @@
 //! `f32` ones under the same names, and the module paths (`smcbench_core::controller::EsSosmc<F>`)
 //! are the generic types for code that is generic itself.
 //!
-//! The `f64` instantiation executes exactly the operations the f64-only core did, in the same
-//! order (each method below is the f64 operation the code used before: `libm::fabs`,
-//! `libm::sqrt`, `libm::exp`, `f64::max`, `f64::clamp`), so every pinned f64 number is kept bit
-//! for bit. The `f32` instantiation runs the same operations in single precision (libm's `f32`
+//! The per-sample code is written against [`Lanes`], of which a float is the
+//! one-lane instance and a [`Pack`](crate::Pack) of runs the L-lane one. The `f64`
+//! instantiation executes exactly the operations the f64-only core did, in the same order
+//! (`libm::fabs`, `libm::sqrt`, `libm::exp`, `f64::max`, `f64::clamp`; a branch became a select
+//! of the same values), so every pinned f64 number is kept bit for bit. The `f32` instantiation runs the same operations in single precision (libm's `f32`
 //! routines), which a Cortex-M4F executes on its FPU.
 
-use core::fmt::Debug;
-use core::ops::{Add, Div, Mul, Neg, Sub};
+use crate::controller::Branch;
+use crate::lanes::Lanes;
 
 mod sealed {
     pub trait Sealed {}
@@ -23,28 +24,13 @@ mod sealed {
 
 /// A floating-point type the core runs in: `f64` (default) or `f32`.
 ///
-/// Sealed: only the two IEEE binary formats implement it.
+/// Sealed: only the two IEEE binary formats implement it. The arithmetic, comparisons and the
+/// functions the per-sample code uses (`abs`, `sqrt`, `max`, `clamp`, `is_finite`, the
+/// constants) come from [`Lanes`], of which a float is the one-lane instance; this trait adds
+/// what only a plain float has (conversions, ordering, `exp` for the coefficients).
 pub trait Real:
-    sealed::Sealed
-    + Copy
-    + Debug
-    + PartialEq
-    + PartialOrd
-    + Add<Output = Self>
-    + Sub<Output = Self>
-    + Mul<Output = Self>
-    + Div<Output = Self>
-    + Neg<Output = Self>
-    + 'static
+    sealed::Sealed + Lanes<Elem = Self, Mask = bool, Count = u32, Branch = Branch> + PartialOrd
 {
-    /// 0.
-    const ZERO: Self;
-    /// 1.
-    const ONE: Self;
-    /// Not a number.
-    const NAN: Self;
-    /// +∞.
-    const INFINITY: Self;
     /// π, correctly rounded.
     const PI: Self;
     /// The smallest positive normal number.
@@ -55,32 +41,8 @@ pub trait Real:
     fn to_f64(self) -> f64;
     /// Converts a count (exact for `f64`, rounded to nearest above 2²⁴ for `f32`).
     fn of_u32(n: u32) -> Self;
-    /// Neither NaN nor ±∞.
-    fn is_finite(self) -> bool;
-    /// |x| (libm `fabs`/`fabsf`).
-    fn abs(self) -> Self;
-    /// √x (libm `sqrt`/`sqrtf`).
-    fn sqrt(self) -> Self;
     /// eˣ (libm `exp`/`expf`).
     fn exp(self) -> Self;
-    /// The larger of two values; a NaN argument yields the other (IEEE maxNum, `f64::max`).
-    fn max(self, other: Self) -> Self;
-    /// `self` limited to `[lo, hi]`: for `lo ≤ hi` (the caller's invariant) exactly
-    /// `f64::clamp`, but without its panic path (a NaN `self` is returned as is).
-    fn clamp(self, lo: Self, hi: Self) -> Self;
-}
-
-/// `f64::clamp`/`f32::clamp`'s two comparisons without their `assert!(lo <= hi)`, so that no
-/// panic path is linked into a controller update (the C ABI promises one).
-#[inline(always)]
-fn clamp_no_panic<F: PartialOrd>(x: F, lo: F, hi: F) -> F {
-    if x < lo {
-        lo
-    } else if x > hi {
-        hi
-    } else {
-        x
-    }
 }
 
 /// Converts between the two float types through `f64` (exact widening, correctly rounded
@@ -91,10 +53,6 @@ pub fn cast<F: Real, G: Real>(x: F) -> G {
 }
 
 impl Real for f64 {
-    const ZERO: Self = 0.0;
-    const ONE: Self = 1.0;
-    const NAN: Self = f64::NAN;
-    const INFINITY: Self = f64::INFINITY;
     const PI: Self = core::f64::consts::PI;
     const MIN_POSITIVE: Self = f64::MIN_POSITIVE;
     #[inline(always)]
@@ -110,36 +68,12 @@ impl Real for f64 {
         n as f64
     }
     #[inline(always)]
-    fn is_finite(self) -> bool {
-        f64::is_finite(self)
-    }
-    #[inline(always)]
-    fn abs(self) -> Self {
-        libm::fabs(self)
-    }
-    #[inline(always)]
-    fn sqrt(self) -> Self {
-        libm::sqrt(self)
-    }
-    #[inline(always)]
     fn exp(self) -> Self {
         libm::exp(self)
-    }
-    #[inline(always)]
-    fn max(self, other: Self) -> Self {
-        f64::max(self, other)
-    }
-    #[inline(always)]
-    fn clamp(self, lo: Self, hi: Self) -> Self {
-        clamp_no_panic(self, lo, hi)
     }
 }
 
 impl Real for f32 {
-    const ZERO: Self = 0.0;
-    const ONE: Self = 1.0;
-    const NAN: Self = f32::NAN;
-    const INFINITY: Self = f32::INFINITY;
     const PI: Self = core::f32::consts::PI;
     const MIN_POSITIVE: Self = f32::MIN_POSITIVE;
     #[inline(always)]
@@ -155,34 +89,15 @@ impl Real for f32 {
         n as f32
     }
     #[inline(always)]
-    fn is_finite(self) -> bool {
-        f32::is_finite(self)
-    }
-    #[inline(always)]
-    fn abs(self) -> Self {
-        libm::fabsf(self)
-    }
-    #[inline(always)]
-    fn sqrt(self) -> Self {
-        libm::sqrtf(self)
-    }
-    #[inline(always)]
     fn exp(self) -> Self {
         libm::expf(self)
-    }
-    #[inline(always)]
-    fn max(self, other: Self) -> Self {
-        f32::max(self, other)
-    }
-    #[inline(always)]
-    fn clamp(self, lo: Self, hi: Self) -> Self {
-        clamp_no_panic(self, lo, hi)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::lanes::Lanes;
 
     #[test]
     fn f64_methods_are_the_operations_the_f64_core_used() {
@@ -196,16 +111,16 @@ mod tests {
             f64::NAN,
             f64::INFINITY,
         ] {
-            assert_eq!(Real::abs(x).to_bits(), libm::fabs(x).to_bits());
-            assert_eq!(Real::sqrt(x).to_bits(), libm::sqrt(x).to_bits());
+            assert_eq!(Lanes::abs(x).to_bits(), libm::fabs(x).to_bits());
+            assert_eq!(Lanes::sqrt(x).to_bits(), libm::sqrt(x).to_bits());
             assert_eq!(Real::exp(-x).to_bits(), libm::exp(-x).to_bits());
-            assert_eq!(Real::max(x, 0.5).to_bits(), f64::max(x, 0.5).to_bits());
+            assert_eq!(Lanes::max(x, 0.5).to_bits(), f64::max(x, 0.5).to_bits());
         }
         assert_eq!(<f64 as Real>::of(0.85), 0.85);
         assert_eq!(<f32 as Real>::of(0.85), 0.85f32);
         assert_eq!(<f32 as Real>::of_u32(16), 16.0);
-        assert!(!Real::is_finite(f32::NAN) && Real::is_finite(1.0f32));
-        assert_eq!(Real::clamp(3.0f32, -1.0, 1.0), 1.0);
+        assert!(!Lanes::is_finite(f32::NAN) && Lanes::is_finite(1.0f32));
+        assert_eq!(Lanes::clamp(3.0f32, -1.0, 1.0), 1.0);
     }
 
     #[test]
@@ -230,9 +145,9 @@ mod tests {
                 (0.0, -0.0),
                 (0.5, 0.8),
             ] {
-                assert_eq!(Real::clamp(x, lo, hi).to_bits(), x.clamp(lo, hi).to_bits());
+                assert_eq!(Lanes::clamp(x, lo, hi).to_bits(), x.clamp(lo, hi).to_bits());
                 let (x, lo, hi) = (x as f32, lo as f32, hi as f32);
-                assert_eq!(Real::clamp(x, lo, hi).to_bits(), x.clamp(lo, hi).to_bits());
+                assert_eq!(Lanes::clamp(x, lo, hi).to_bits(), x.clamp(lo, hi).to_bits());
             }
         }
     }

@@ -1,6 +1,7 @@
 //! Sliding surfaces σ(e, w) (docs/model.md §6).
 
 use crate::error::{check, Param, ParamError};
+use crate::lanes::{Lanes, Pack};
 use crate::real::{cast, Real};
 
 /// A sliding surface on the regulation error e \[m\] and the velocity estimate w \[m/s\].
@@ -66,6 +67,21 @@ impl<F: Real> Surface<F> {
         }
     }
 
+    /// The same surface for L runs side by side (every parameter in every lane).
+    pub fn lanes<const L: usize>(self) -> Surface<Pack<F, L>> {
+        match self {
+            Self::Terminal { delta } => Surface::Terminal {
+                delta: Pack::splat(delta),
+            },
+            Self::Position => Surface::Position,
+            Self::Linear { slope } => Surface::Linear {
+                slope: Pack::splat(slope),
+            },
+        }
+    }
+}
+
+impl<F: Lanes> Surface<F> {
     /// σ(e, w). Non-finite input gives a non-finite σ (the controllers check it).
     #[inline(always)]
     pub fn eval(&self, e: F, w: F) -> F {

@@ -15,7 +15,7 @@
 //! on.
 
 use pulp::{Arch, Simd, WithSimd};
-use smcbench_core::{Controller, Step};
+use smcbench_core::{controller, AnyController, ControlLoop, Controller, Pack};
 
 use crate::engine::Engine;
 use crate::metrics::{Inputs, LaneAccumulator, Metrics};
@@ -66,36 +66,87 @@ pub fn simd_width() -> usize {
     }
 }
 
-struct StepOp<'a, const L: usize> {
+/// What one lane-step of the controllers gives: u_sm, σ_M updated, valid, lane by lane.
+type Control<const L: usize> = ([f64; L], [bool; L], [bool; L]);
+
+/// The built-in controller's loop as a pack of L runs, in either precision: lane i's error in,
+/// lane i's u_sm, σ_M update and validity out.
+trait LaneLoop<const L: usize> {
+    fn step(&mut self, e: [f64; L]) -> Control<L>;
+}
+
+impl<const L: usize> LaneLoop<L>
+    for controller::ControlLoop<controller::AnyController<Pack<f64, L>>, Pack<f64, L>>
+{
+    #[inline(always)]
+    fn step(&mut self, e: [f64; L]) -> Control<L> {
+        let step = self.update(Pack(e));
+        (step.u_sm.0, step.sigma_m_updated.0, step.valid.0)
+    }
+}
+
+/// The single-precision loop: the measured error rounded to f32 once, the outputs widened
+/// exactly (as `run` does).
+impl<const L: usize> LaneLoop<L>
+    for controller::ControlLoop<controller::AnyController<Pack<f32, L>>, Pack<f32, L>>
+{
+    #[inline(always)]
+    fn step(&mut self, e: [f64; L]) -> Control<L> {
+        let step = self.update(Pack(e.map(|v| v as f32)));
+        (
+            step.u_sm.0.map(f64::from),
+            step.sigma_m_updated.0,
+            step.valid.0,
+        )
+    }
+}
+
+struct StepOp<'a, K, const L: usize> {
     plant: &'a Plant,
+    control: &'a mut K,
+    x_r: f64,
+    u_gr: f64,
     acc: &'a mut LaneAccumulator<L>,
     k: u64,
-    sample: &'a Inputs<L>,
+    sample: &'a mut Inputs<L>,
     x: &'a mut [f64; L],
     xdot: &'a mut [f64; L],
     v: &'a mut [f64; L],
-    u: &'a [f64; L],
+    u: &'a mut [f64; L],
     fr: &'a [f64; L],
 }
 
-impl<const L: usize> WithSimd for StepOp<'_, L> {
+impl<K: LaneLoop<L>, const L: usize> WithSimd for StepOp<'_, K, L> {
     type Output = ();
     #[inline(always)]
     fn with_simd<S: Simd>(self, _simd: S) {
         // `Arch::dispatch` calls this inside a function compiled with the level's target
-        // features; inlined there, the element loops of the step become its vector
-        // instructions
-        self.acc.push(self.k, self.sample);
+        // features; inlined there, the element loops of the controllers, the metrics and the
+        // plant become its vector instructions
+        let sample = self.sample;
+        let e = sample.x_meas.map(|m| m - self.x_r);
+        let (u_sm, updated, valid) = self.control.step(e);
+        for ((u, v), live) in self.u.iter_mut().zip(u_sm).zip(sample.live) {
+            // a stopped lane integrates a harmless state without input
+            *u = if live { v + self.u_gr } else { 0.0 };
+        }
+        sample.u_sm = u_sm;
+        sample.updated = updated;
+        sample.valid = valid;
+        sample.x = *self.x;
+        sample.xdot = *self.xdot;
+        sample.u = *self.u;
+        self.acc.push(self.k, sample);
         self.plant
             .step_lanes(self.x, self.xdot, self.v, self.u, self.fr)
     }
 }
 
-impl<C: Controller + Clone> Engine<C> {
+impl<C: Controller + Clone + 'static> Engine<C> {
     /// The metrics of one run per seed, in the order of `seeds`: element i is bit for bit
     /// `self.run(seeds[i], &mut ())`. The runs go through the batched engine in groups of
-    /// [`LANES`] (a last group of 5–8 in 8 lanes, of 2–4 in 4, a single one alone); no trace
-    /// is kept.
+    /// [`LANES`] (a last group of 9–16 in 16 lanes, of 5–8 in 8, of 2–4 in 4, a single one
+    /// alone); no trace is kept.
     /// Sequential: parallelize over groups of seeds (e.g. `par_chunks(LANES)`).
     ///
     /// A custom controller ([`Engine::custom`]) runs one seed after the other instead
@@ -106,68 +157,57 @@ impl<C: Controller + Clone> Engine<C> {
             // an ODE plant (a built-in second plant, a user plant): one run at a time
             return seeds.iter().map(|&s| self.run(s, &mut ())).collect();
         };
-        if self.builtin().is_none() {
+        // a built-in kind's loop (`C` is then `AnyController`)
+        let builtin =
+            (&self.control as &dyn std::any::Any).downcast_ref::<ControlLoop<AnyController>>();
+        let (Some(control), Some(_)) = (builtin, self.builtin()) else {
             return seeds.iter().map(|&s| self.run(s, &mut ())).collect();
-        }
+        };
         let arch = Arch::new();
         let mut out = Vec::with_capacity(seeds.len());
         for chunk in seeds.chunks(LANES) {
             match chunk.len() {
-                9.. => self.run_lanes::<16>(plant, arch, chunk, &mut out),
-                5.. => self.run_lanes::<8>(plant, arch, chunk, &mut out),
-                2.. => self.run_lanes::<4>(plant, arch, chunk, &mut out),
+                9.. => self.run_lanes::<16>(plant, control, arch, chunk, &mut out),
+                5.. => self.run_lanes::<8>(plant, control, arch, chunk, &mut out),
+                2.. => self.run_lanes::<4>(plant, control, arch, chunk, &mut out),
                 _ => out.extend(chunk.iter().map(|&s| self.run(s, &mut ()))),
             }
         }
         out
     }
 
-    /// Up to L runs in L lanes (unused lanes idle), in the precision of the controller.
+    /// Up to L runs in L lanes (unused lanes idle), in the precision of the controller: the
+    /// built-in controller's loop as a [`Pack`] of L runs.
     fn run_lanes<const L: usize>(
         &self,
         plant: &Plant,
+        control: &ControlLoop<AnyController>,
         arch: Arch,
         seeds: &[u64],
         out: &mut Vec<Metrics>,
     ) {
         match self.control32 {
-            // the measured error rounded to f32 once, the outputs widened exactly (as `run`)
-            Some(c32) => self.lanes_with::<L, _>(
-                plant,
-                arch,
-                seeds,
-                out,
-                || {
-                    let mut c = c32;
-                    c.reset();
-                    c
-                },
-                |c, e| c.update(e as f32).cast::<f64>(),
-            ),
-            None => self.lanes_with::<L, _>(
-                plant,
-                arch,
-                seeds,
-                out,
-                || {
-                    let mut c = self.control.clone();
-                    c.reset();
-                    c
-                },
-                |c, e| c.update(e),
-            ),
+            Some(c32) => {
+                let mut c = c32;
+                c.reset();
+                self.lanes_with::<L, _>(plant, arch, seeds, out, c.lanes::<L>())
+            }
+            None => {
+                let mut c = *control;
+                c.reset();
+                self.lanes_with::<L, _>(plant, arch, seeds, out, c.lanes::<L>())
+            }
         }
     }
 
     #[inline(always)]
-    fn lanes_with<const L: usize, K>(
+    fn lanes_with<const L: usize, K: LaneLoop<L>>(
         &self,
         plant: &Plant,
         arch: Arch,
         seeds: &[u64],
         out: &mut Vec<Metrics>,
-        fresh: impl Fn() -> K,
-        update: impl Fn(&mut K, f64) -> Step,
+        mut control: K,
     ) {
         let s = &self.scenario;
         let seeds = &seeds[..seeds.len().min(L)];
@@ -176,20 +216,11 @@ impl<C: Controller + Clone> Engine<C> {
         let x_r = s.reference;
         let u_gr = self.nominal().feedforward;
         let band = s.metrics.band * s.step_size();
-        // each lane's own scalar parts, side by side; the metrics of all lanes in one
-        // structure of arrays (their accumulation branch-free across the lanes)
-        struct Lane<K> {
-            control: K,
-            sensor: Sensor,
-            random: RandomForce,
-        }
-        let mut lanes: Vec<Lane<K>> = seeds
+        // each lane's own noise streams, side by side; the controllers of all lanes in one
+        // pack, the metrics of all lanes in one structure of arrays
+        let mut sensors: Vec<(Sensor, RandomForce)> = seeds
             .iter()
-            .map(|&q| Lane {
-                control: fresh(),
-                sensor: Sensor::new(s, q),
-                random: RandomForce::new(s, q),
-            })
+            .map(|&q| (Sensor::new(s, q), RandomForce::new(s, q)))
             .collect();
         let mut acc = LaneAccumulator::<L>::new(
             n,
@@ -205,56 +236,51 @@ impl<C: Controller + Clone> Engine<C> {
         let mut sample = Inputs {
             x: [0.0; L],
             xdot: [0.0; L],
-            x_meas: [0.0; L],
+            // an unused lane's controller sees the reference (a finite, harmless error)
+            x_meas: [x_r; L],
             u_sm: [0.0; L],
             u: [0.0; L],
             updated: [false; L],
             valid: [true; L],
             // the lanes beyond the seeds never run
-            live: std::array::from_fn(|i| i < lanes.len()),
+            live: std::array::from_fn(|i| i < sensors.len()),
         };
         for k in 0..n {
             let mut any = false;
-            for (i, lane) in lanes.iter_mut().enumerate() {
+            for (i, (sensor, random)) in sensors.iter_mut().enumerate() {
                 if !sample.live[i] {
                     continue;
                 }
                 if !(x[i].is_finite() && xdot[i].is_finite() && v[i].is_finite()) {
                     acc.diverge(i, k);
                     sample.live[i] = false;
-                    // an idle lane integrates a harmless state
-                    (x[i], xdot[i], v[i], u[i], fr[i]) = (y0.x, y0.xdot, y0.v, 0.0, 0.0);
+                    // a stopped lane integrates a harmless state
+                    (x[i], xdot[i], v[i], fr[i]) = (y0.x, y0.xdot, y0.v, 0.0);
                     continue;
                 }
                 any = true;
-                let x_meas = lane.sensor.measure(x[i]);
-                let step = update(&mut lane.control, x_meas - x_r);
-                u[i] = step.u_sm + u_gr;
-                sample.x_meas[i] = x_meas;
-                sample.u_sm[i] = step.u_sm;
-                sample.updated[i] = step.sigma_m_updated;
-                sample.valid[i] = step.valid;
-                fr[i] = lane.random.next_force();
+                sample.x_meas[i] = sensor.measure(x[i]);
+                fr[i] = random.next_force();
             }
             if !any {
                 break;
             }
-            sample.x = x;
-            sample.xdot = xdot;
-            sample.u = u;
             arch.dispatch(StepOp {
                 plant,
+                control: &mut control,
+                x_r,
+                u_gr,
                 acc: &mut acc,
                 k,
-                sample: &sample,
+                sample: &mut sample,
                 x: &mut x,
                 xdot: &mut xdot,
                 v: &mut v,
-                u: &u,
+                u: &mut u,
                 fr: &fr,
             });
         }
-        out.extend(acc.finish(rate).into_iter().take(lanes.len()));
+        out.extend(acc.finish(rate).into_iter().take(sensors.len()));
     }
 }
 

@@ -7,6 +7,7 @@
 use super::{check_amplitude, Branch, Controller, Extremum, Step};
 use crate::detector::DetectorKind;
 use crate::error::{check, check_relative, Param, ParamError};
+use crate::lanes::{Lanes, Pack};
 use crate::real::{cast, Real};
 use crate::surface::Surface;
 
@@ -54,7 +55,7 @@ impl<F: Real> EsSosmcParams<F> {
 
 /// The running ES-SOSMC controller.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct EsSosmc<F = f64> {
+pub struct EsSosmc<F: Lanes = f64> {
     u: F,
     beta1: F,
     beta2: F,
@@ -109,29 +110,34 @@ impl<F: Real> EsSosmc<F> {
     pub fn cast<G: Real>(&self) -> Result<EsSosmc<G>, ParamError> {
         EsSosmc::new(self.params().cast(), self.surface.cast().validate()?)
     }
+
+    /// The same controller for L runs side by side, each in this controller's state.
+    pub fn lanes<const L: usize>(&self) -> EsSosmc<Pack<F, L>> {
+        EsSosmc {
+            u: Pack::splat(self.u),
+            beta1: Pack::splat(self.beta1),
+            beta2: Pack::splat(self.beta2),
+            surface: self.surface.lanes(),
+            extremum: self.extremum.lanes(),
+        }
+    }
 }
 
-impl<F: Real> Controller<F> for EsSosmc<F> {
+impl<F: Lanes> Controller<F> for EsSosmc<F> {
     #[inline(always)]
     fn update(&mut self, e: F, w: F) -> Step<F> {
         let (u, b1, b2) = (self.u, self.beta1, self.beta2);
-        self.extremum
-            .step(&self.surface, u, e, w, |sigma, sigma_m| {
-                // sign(σ − β₁σ_M) = sign(σ − β₂σ_M) ≠ 0, as selects (no data-dependent
-                // branch: the relay's decision flips with the noise, which a branch
-                // predictor cannot follow); a NaN difference is neither > 0 nor < 0: off
-                let (a, b) = (sigma - b1 * sigma_m, sigma - b2 * sigma_m);
-                let above = (a > F::ZERO) & (b > F::ZERO);
-                let below = (a < F::ZERO) & (b < F::ZERO);
-                let v = if above { -u } else { F::ZERO };
-                let v = if below { u } else { v };
-                let branch = if above | below {
-                    Branch::On
-                } else {
-                    Branch::Off
-                };
-                (v, branch)
-            })
+        let t = self.extremum.track(&self.surface, e, w);
+        // sign(σ − β₁σ_M) = sign(σ − β₂σ_M) ≠ 0, as selects (no data-dependent branch: the
+        // relay's decision flips with the noise, which a branch predictor cannot follow); a
+        // NaN difference is neither > 0 nor < 0: off
+        let (a, b) = (t.sigma - b1 * t.sigma_m, t.sigma - b2 * t.sigma_m);
+        let above = a.is_gt(F::ZERO) & b.is_gt(F::ZERO);
+        let below = a.is_lt(F::ZERO) & b.is_lt(F::ZERO);
+        let v = F::select(above, -u, F::ZERO);
+        let v = F::select(below, u, v);
+        let branch = F::select_branch(above | below, F::branch(Branch::On), F::branch(Branch::Off));
+        t.step(u, e, w, v, branch)
     }
 
     fn reset(&mut self) {

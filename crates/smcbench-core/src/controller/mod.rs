@@ -20,6 +20,7 @@ pub use tsm::{Tsm, TsmParams};
 use crate::detector::{Detector, DetectorKind};
 use crate::error::{check, Param, ParamError};
 use crate::estimator::{EstimatorParams, VelocityEstimator};
+use crate::lanes::{Lanes, Pack};
 use crate::math::sign;
 use crate::real::Real;
 use crate::surface::Surface;
@@ -93,7 +94,7 @@ impl Branch {
 
 /// What one controller step did.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Step<F = f64> {
+pub struct Step<F: Lanes = f64> {
     /// The sliding-mode control u_sm \[V\]; always finite with |u_sm| ≤ U.
     pub u_sm: F,
     /// The error used, e \[m\].
@@ -105,14 +106,14 @@ pub struct Step<F = f64> {
     /// The last extreme value σ_M \[m\] (0 for controllers that do not use it).
     pub sigma_m: F,
     /// Which branch fired.
-    pub branch: Branch,
+    pub branch: F::Branch,
     /// `true` when an extremum of σ was detected at this sample.
-    pub sigma_m_updated: bool,
+    pub sigma_m_updated: F::Mask,
     /// `false` when the sample was rejected.
-    pub valid: bool,
+    pub valid: F::Mask,
 }
 
-impl<F: Real> Step<F> {
+impl<F: Lanes> Step<F> {
     /// The record of a rejected sample: u_sm = 0, σ_M kept.
     #[inline(always)]
     pub fn invalid(e: F, w: F, sigma_m: F) -> Self {
@@ -122,12 +123,29 @@ impl<F: Real> Step<F> {
             w,
             sigma: F::NAN,
             sigma_m,
-            branch: Branch::Invalid,
-            sigma_m_updated: false,
-            valid: false,
+            branch: F::branch(Branch::Invalid),
+            sigma_m_updated: F::mask(false),
+            valid: F::mask(false),
         }
     }
 
+    /// `self` in the lanes where `m` holds, `other` elsewhere.
+    #[inline(always)]
+    pub fn select(m: F::Mask, a: Self, b: Self) -> Self {
+        Self {
+            u_sm: F::select(m, a.u_sm, b.u_sm),
+            e: F::select(m, a.e, b.e),
+            w: F::select(m, a.w, b.w),
+            sigma: F::select(m, a.sigma, b.sigma),
+            sigma_m: F::select(m, a.sigma_m, b.sigma_m),
+            branch: F::select_branch(m, a.branch, b.branch),
+            sigma_m_updated: (m & a.sigma_m_updated) | (!m & b.sigma_m_updated),
+            valid: (m & a.valid) | (!m & b.valid),
+        }
+    }
+}
+
+impl<F: Real> Step<F> {
     /// The same record in another float type (each number converted through `f64`: exact
     /// widening `f32` → `f64`, correctly rounded narrowing).
     #[inline(always)]
@@ -149,7 +167,7 @@ impl<F: Real> Step<F> {
 ///
 /// `F` is the float the controller computes in (`f64` by default, so `impl Controller for X`
 /// is the f64 interface).
-pub trait Controller<F = f64> {
+pub trait Controller<F: Lanes = f64> {
     /// One control step from the error e \[m\] and the velocity estimate w \[m/s\].
     /// Never panics, never allocates; any input, finite or not, gives a finite |u_sm| ≤ U.
     fn update(&mut self, e: F, w: F) -> Step<F>;
@@ -166,31 +184,19 @@ pub(crate) fn check_amplitude<F: Real>(u: F) -> Result<F, ParamError> {
 
 /// σ from (e, w), or `None` when the inputs or σ are non-finite.
 #[inline(always)]
-pub(crate) fn sigma_of<F: Real>(surface: &Surface<F>, e: F, w: F) -> Option<F> {
+pub(crate) fn sigma_of<F: Lanes>(surface: &Surface<F>, e: F, w: F) -> (F, F::Mask) {
     let s = surface.eval(e, w);
-    if e.is_finite() && w.is_finite() && s.is_finite() {
-        Some(s)
-    } else {
-        None
-    }
+    (s, e.is_finite() & w.is_finite() & s.is_finite())
 }
 
 /// σ_M tracking and the initializing phase shared by SOSMC and ES-SOSMC.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Extremum<F = f64> {
+pub(crate) struct Extremum<F: Lanes = f64> {
     detector: Detector<F>,
     init_phase: bool,
-    in_init: bool,
+    in_init: F::Mask,
     sigma0: F,
-    started: bool,
-}
-
-/// What [`Extremum::update`] returns: σ_M, updated, and the init-phase output if active.
-pub(crate) struct ExtremumStep<F> {
-    pub sigma_m: F,
-    pub updated: bool,
-    /// `Some(sign(σ − σ(0)))` while the initializing phase is active.
-    pub init: Option<F>,
+    started: F::Mask,
 }
 
 impl<F: Real> Extremum<F> {
@@ -204,73 +210,83 @@ impl<F: Real> Extremum<F> {
         })
     }
 
-    /// One step of a σ_M-based law: σ from (e, w), σ_M, the initializing phase, then
-    /// `law(σ, σ_M) -> (u_sm, branch)`; a non-finite σ gives the invalid record.
+    pub(crate) fn lanes<const L: usize>(&self) -> Extremum<Pack<F, L>> {
+        Extremum {
+            detector: self.detector.lanes(),
+            init_phase: self.init_phase,
+            in_init: Pack::<F, L>::mask(self.in_init),
+            sigma0: Pack::splat(self.sigma0),
+            started: Pack::<F, L>::mask(self.started),
+        }
+    }
+}
+
+/// What [`Extremum::track`] found at one sample.
+pub(crate) struct Tracked<F: Lanes> {
+    /// σ.
+    pub sigma: F,
+    valid: F::Mask,
+    /// σ_M after this sample.
+    pub sigma_m: F,
+    updated: F::Mask,
+    /// The initializing phase is active, with its output's sign sign(σ − σ(0)).
+    init: F::Mask,
+    init_sign: F,
+}
+
+impl<F: Lanes> Tracked<F> {
+    /// The step record of the law's output `(v, branch)` at amplitude `u`: the initializing
+    /// phase's `−u·sign(σ − σ(0))` while it is active, the invalid record for a rejected
+    /// sample.
     #[inline(always)]
-    pub(crate) fn step(
-        &mut self,
-        surface: &Surface<F>,
-        u: F,
-        e: F,
-        w: F,
-        law: impl FnOnce(F, F) -> (F, Branch),
-    ) -> Step<F> {
-        let Some(sigma) = sigma_of(surface, e, w) else {
-            return Step::invalid(e, w, self.sigma_m());
-        };
-        let x = self.update(sigma);
-        let (u_sm, branch) = match x.init {
-            Some(s0) => (-u * s0, Branch::Init),
-            None => law(sigma, x.sigma_m),
-        };
-        Step {
-            u_sm,
+    pub(crate) fn step(self, u: F, e: F, w: F, v: F, branch: F::Branch) -> Step<F> {
+        let step = Step {
+            u_sm: F::select(self.init, -u * self.init_sign, v),
             e,
             w,
-            sigma,
-            sigma_m: x.sigma_m,
-            branch,
-            sigma_m_updated: x.updated,
-            valid: true,
-        }
+            sigma: self.sigma,
+            sigma_m: self.sigma_m,
+            branch: F::select_branch(self.init, F::branch(Branch::Init), branch),
+            sigma_m_updated: self.updated,
+            valid: F::mask(true),
+        };
+        Step::select(self.valid, step, Step::invalid(e, w, self.sigma_m))
     }
+}
 
-    #[inline(always)]
-    fn update(&mut self, sigma: F) -> ExtremumStep<F> {
-        if !self.started {
-            self.started = true;
-            self.sigma0 = sigma;
-        }
-        let d = self.detector.update(sigma);
-        if d.updated {
-            self.in_init = false;
-        }
-        ExtremumStep {
-            sigma_m: d.sigma_m,
-            updated: d.updated,
-            init: if self.in_init {
-                Some(sign(sigma - self.sigma0))
-            } else {
-                None
-            },
-        }
-    }
-
-    pub(crate) fn sigma_m(&self) -> F {
-        self.detector.sigma_m()
-    }
-
+impl<F: Lanes> Extremum<F> {
     pub(crate) fn reset(&mut self) {
         self.detector.reset();
-        self.in_init = self.init_phase;
+        self.in_init = F::mask(self.init_phase);
         self.sigma0 = F::ZERO;
-        self.started = false;
+        self.started = F::mask(false);
+    }
+
+    /// The first half of a σ_M-based law's step: σ from (e, w), σ_M, the initializing phase.
+    /// A non-finite σ leaves the state as it was. The law then gives its output from
+    /// [`Tracked::sigma`] and [`Tracked::sigma_m`] to [`Tracked::step`].
+    #[inline(always)]
+    pub(crate) fn track(&mut self, surface: &Surface<F>, e: F, w: F) -> Tracked<F> {
+        let (sigma, valid) = sigma_of(surface, e, w);
+        let first = valid & !self.started;
+        self.started = self.started | valid;
+        self.sigma0 = F::select(first, sigma, self.sigma0);
+        let d = self.detector.step(sigma, valid);
+        self.in_init = self.in_init & !d.updated;
+        Tracked {
+            sigma,
+            valid,
+            sigma_m: d.sigma_m,
+            updated: d.updated,
+            init: self.in_init,
+            init_sign: sign(sigma - self.sigma0),
+        }
     }
 }
 
 /// The closed set of controllers, statically dispatched.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum AnyController<F = f64> {
+pub enum AnyController<F: Lanes = f64> {
     /// Terminal SM control.
     Tsm(Tsm<F>),
     /// Sub-optimal SM control.
@@ -317,7 +333,22 @@ impl<F: Real> AnyController<F> {
     }
 }
 
-impl<F: Real> Controller<F> for AnyController<F> {
+impl<F: Real> AnyController<F> {
+    /// The same controller for L runs side by side, each in this controller's state.
+    pub fn lanes<const L: usize>(&self) -> AnyController<Pack<F, L>> {
+        match self {
+            Self::Tsm(c) => AnyController::Tsm(c.lanes()),
+            Self::Sosmc(c) => AnyController::Sosmc(c.lanes()),
+            Self::EsSosmc(c) => AnyController::EsSosmc(c.lanes()),
+            Self::Twisting(c) => AnyController::Twisting(c.lanes()),
+            Self::SuperTwisting(c) => AnyController::SuperTwisting(c.lanes()),
+            Self::Smc1(c) => AnyController::Smc1(c.lanes()),
+            Self::Pid(c) => AnyController::Pid(c.lanes()),
+        }
+    }
+}
+
+impl<F: Lanes> Controller<F> for AnyController<F> {
     #[inline(always)]
     fn update(&mut self, e: F, w: F) -> Step<F> {
         each!(self, c => c.update(e, w))
@@ -334,9 +365,27 @@ impl<F: Real> Controller<F> for AnyController<F> {
 
 /// Estimator + controller: feed the measured error, get the step.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ControlLoop<C, F = f64> {
+pub struct ControlLoop<C, F: Lanes = f64> {
     estimator: VelocityEstimator<F>,
     controller: C,
+}
+
+impl<F: Lanes, C: Controller<F>> ControlLoop<C, F> {
+    /// One sample of the measured error e_meas = x_meas − x_r \[m\].
+    ///
+    /// A non-finite measurement is rejected by the estimator; the controller then sees a NaN
+    /// velocity and returns its invalid record (u_sm = 0, σ_M kept).
+    #[inline(always)]
+    pub fn update(&mut self, e_meas: F) -> Step<F> {
+        let (w, ok) = self.estimator.step(e_meas);
+        self.controller.update(e_meas, F::select(ok, w, F::NAN))
+    }
+
+    /// Resets the estimator and the controller.
+    pub fn reset(&mut self) {
+        self.estimator.reset();
+        self.controller.reset();
+    }
 }
 
 impl<F: Real, C: Controller<F>> ControlLoop<C, F> {
@@ -346,22 +395,6 @@ impl<F: Real, C: Controller<F>> ControlLoop<C, F> {
             estimator: VelocityEstimator::new(estimator)?,
             controller,
         })
-    }
-
-    /// One sample of the measured error e_meas = x_meas − x_r \[m\].
-    ///
-    /// A non-finite measurement is rejected by the estimator; the controller then sees a NaN
-    /// velocity and returns its invalid record (u_sm = 0, σ_M kept).
-    #[inline(always)]
-    pub fn update(&mut self, e_meas: F) -> Step<F> {
-        let w = self.estimator.update(e_meas).unwrap_or(F::NAN);
-        self.controller.update(e_meas, w)
-    }
-
-    /// Resets the estimator and the controller.
-    pub fn reset(&mut self) {
-        self.estimator.reset();
-        self.controller.reset();
     }
 
     /// The controller.
@@ -376,6 +409,15 @@ impl<F: Real, C: Controller<F>> ControlLoop<C, F> {
 }
 
 impl<F: Real> ControlLoop<AnyController<F>, F> {
+    /// The same loop for L runs side by side, each in this loop's state: lane i of
+    /// `update` computes bit for bit what this loop computes on lane i's error.
+    pub fn lanes<const L: usize>(&self) -> ControlLoop<AnyController<Pack<F, L>>, Pack<F, L>> {
+        ControlLoop {
+            estimator: self.estimator.lanes(),
+            controller: self.controller.lanes(),
+        }
+    }
+
     /// The same loop, fresh, in another float type (`f64` → `f32` for a single-precision
     /// target): estimator and controller parameters rounded once and validated again.
     pub fn cast<G: Real>(&self) -> Result<ControlLoop<AnyController<G>, G>, ParamError> {

@@ -25,43 +25,49 @@
 
 use super::{check_amplitude, sigma_of, Branch, Controller, Step};
 use crate::error::{check, check_relative, Param, ParamError};
+use crate::lanes::{Lanes, Pack};
 use crate::math::sign;
 use crate::real::{cast, Real};
 use crate::surface::Surface;
 
 #[inline(always)]
-fn saturate<F: Real>(u: F, limit: F) -> (F, bool) {
-    if u > limit {
-        (limit, true)
-    } else if u < -limit {
-        (-limit, true)
-    } else {
-        (u, false)
-    }
+fn saturate<F: Lanes>(u: F, limit: F) -> (F, F::Mask) {
+    let (high, low) = (u.is_gt(limit), u.is_lt(-limit));
+    (
+        F::select(high, limit, F::select(low, -limit, u)),
+        high | low,
+    )
 }
 
 /// The step record of a continuous law: `state` (the integral) is reported as σ_M.
 #[inline(always)]
-fn continuous<F: Real>(u: F, sat: bool, e: F, w: F, sigma: F, state: F) -> Step<F> {
+fn continuous<F: Lanes>(u: F, sat: F::Mask, e: F, w: F, sigma: F, state: F) -> Step<F> {
     Step {
         u_sm: u,
         e,
         w,
         sigma,
         sigma_m: state,
-        branch: if sat {
-            Branch::Saturated
-        } else {
-            Branch::Continuous
-        },
-        sigma_m_updated: false,
-        valid: true,
+        branch: F::select_branch(
+            sat,
+            F::branch(Branch::Saturated),
+            F::branch(Branch::Continuous),
+        ),
+        sigma_m_updated: F::mask(false),
+        valid: F::mask(true),
     }
 }
 
 #[inline(always)]
-fn finite_inputs<F: Real>(e: F, w: F) -> bool {
-    e.is_finite() && w.is_finite()
+fn finite_inputs<F: Lanes>(e: F, w: F) -> F::Mask {
+    e.is_finite() & w.is_finite()
+}
+
+/// Every field of a parameter struct in every lane.
+macro_rules! splat {
+    ($t:ident { $($f:ident),* }, $src:expr) => {
+        $t { $($f: Pack::splat($src.$f)),* }
+    };
 }
 
 /// Twisting parameters.
@@ -89,7 +95,7 @@ impl<F: Real> TwistingParams<F> {
 
 /// Twisting controller.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Twisting<F = f64> {
+pub struct Twisting<F: Lanes = f64> {
     p: TwistingParams<F>,
 }
 
@@ -115,31 +121,35 @@ impl<F: Real> Twisting<F> {
             r2: cast(self.p.r2),
         })
     }
+
+    /// The same controller for L runs side by side.
+    pub fn lanes<const L: usize>(&self) -> Twisting<Pack<F, L>> {
+        Twisting {
+            p: splat!(TwistingParams { amplitude, r1, r2 }, self.p),
+        }
+    }
 }
 
-impl<F: Real> Controller<F> for Twisting<F> {
+impl<F: Lanes> Controller<F> for Twisting<F> {
     #[inline(always)]
     fn update(&mut self, e: F, w: F) -> Step<F> {
-        if !finite_inputs(e, w) {
-            return Step::invalid(e, w, F::ZERO);
-        }
         let (u, sat) = saturate(-self.p.r1 * sign(e) - self.p.r2 * sign(w), self.p.amplitude);
-        Step {
+        let relay = F::select_branch(
+            u.is_eq(F::ZERO),
+            F::branch(Branch::Off),
+            F::branch(Branch::On),
+        );
+        let step = Step {
             u_sm: u,
             e,
             w,
             sigma: e,
             sigma_m: F::ZERO,
-            branch: if sat {
-                Branch::Saturated
-            } else if u == F::ZERO {
-                Branch::Off
-            } else {
-                Branch::On
-            },
-            sigma_m_updated: false,
-            valid: true,
-        }
+            branch: F::select_branch(sat, F::branch(Branch::Saturated), relay),
+            sigma_m_updated: F::mask(false),
+            valid: F::mask(true),
+        };
+        Step::select(finite_inputs(e, w), step, Step::invalid(e, w, F::ZERO))
     }
     fn reset(&mut self) {}
     fn amplitude(&self) -> F {
@@ -180,7 +190,7 @@ impl<F: Real> SuperTwistingParams<F> {
 
 /// Super-twisting controller with its integral state.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SuperTwisting<F = f64> {
+pub struct SuperTwisting<F: Lanes = f64> {
     p: SuperTwistingParams<F>,
     surface: Surface<F>,
     ts: F,
@@ -219,22 +229,43 @@ impl<F: Real> SuperTwisting<F> {
             rate: cast(self.p.rate),
         })
     }
+
+    /// The same controller for L runs side by side, each in this controller's state.
+    pub fn lanes<const L: usize>(&self) -> SuperTwisting<Pack<F, L>> {
+        SuperTwisting {
+            p: splat!(
+                SuperTwistingParams {
+                    amplitude,
+                    k1,
+                    k2,
+                    slope,
+                    rate
+                },
+                self.p
+            ),
+            surface: self.surface.lanes(),
+            ts: Pack::splat(self.ts),
+            v: Pack::splat(self.v),
+        }
+    }
 }
 
-impl<F: Real> Controller<F> for SuperTwisting<F> {
+impl<F: Lanes> Controller<F> for SuperTwisting<F> {
     #[inline(always)]
     fn update(&mut self, e: F, w: F) -> Step<F> {
-        let Some(s) = sigma_of(&self.surface, e, w) else {
-            return Step::invalid(e, w, F::ZERO);
-        };
+        let (s, valid) = sigma_of(&self.surface, e, w);
         let raw = -self.p.k1 * s.abs().sqrt() * sign(s) + self.v;
         let (u, sat) = saturate(raw, self.p.amplitude);
         // conditional integration: not while saturated in the direction of integration
         let dv = -self.p.k2 * sign(s) * self.ts;
-        if !(sat && dv * raw > F::ZERO) {
-            self.v = (self.v + dv).clamp(-self.p.amplitude, self.p.amplitude);
-        }
-        continuous(u, sat, e, w, s, self.v)
+        let integrate = valid & !(sat & (dv * raw).is_gt(F::ZERO));
+        let next = (self.v + dv).clamp(-self.p.amplitude, self.p.amplitude);
+        self.v = F::select(integrate, next, self.v);
+        Step::select(
+            valid,
+            continuous(u, sat, e, w, s, self.v),
+            Step::invalid(e, w, F::ZERO),
+        )
     }
     fn reset(&mut self) {
         self.v = F::ZERO;
@@ -268,7 +299,7 @@ impl<F: Real> Smc1Params<F> {
 
 /// First-order SM on the linear surface σ = e + c·w.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Smc1<F = f64> {
+pub struct Smc1<F: Lanes = f64> {
     u: F,
     surface: Surface<F>,
 }
@@ -301,29 +332,36 @@ impl<F: Real> Smc1<F> {
             surface: self.surface.cast().validate()?,
         })
     }
+
+    /// The same controller for L runs side by side.
+    pub fn lanes<const L: usize>(&self) -> Smc1<Pack<F, L>> {
+        Smc1 {
+            u: Pack::splat(self.u),
+            surface: self.surface.lanes(),
+        }
+    }
 }
 
-impl<F: Real> Controller<F> for Smc1<F> {
+impl<F: Lanes> Controller<F> for Smc1<F> {
     #[inline(always)]
     fn update(&mut self, e: F, w: F) -> Step<F> {
-        let Some(s) = sigma_of(&self.surface, e, w) else {
-            return Step::invalid(e, w, F::ZERO);
-        };
+        let (s, valid) = sigma_of(&self.surface, e, w);
         let g = sign(s);
-        Step {
+        let step = Step {
             u_sm: -self.u * g,
             e,
             w,
             sigma: s,
             sigma_m: F::ZERO,
-            branch: if g == F::ZERO {
-                Branch::Off
-            } else {
-                Branch::On
-            },
-            sigma_m_updated: false,
-            valid: true,
-        }
+            branch: F::select_branch(
+                g.is_eq(F::ZERO),
+                F::branch(Branch::Off),
+                F::branch(Branch::On),
+            ),
+            sigma_m_updated: F::mask(false),
+            valid: F::mask(true),
+        };
+        Step::select(valid, step, Step::invalid(e, w, F::ZERO))
     }
     fn reset(&mut self) {}
     fn amplitude(&self) -> F {
@@ -367,7 +405,7 @@ impl<F: Real> PidParams<F> {
 
 /// Saturated PD/PID with a conditionally integrated, clamped integral.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Pid<F = f64> {
+pub struct Pid<F: Lanes = f64> {
     p: PidParams<F>,
     ts: F,
     integral: F,
@@ -403,30 +441,41 @@ impl<F: Real> Pid<F> {
             rate: cast(self.p.rate),
         })
     }
+
+    /// The same controller for L runs side by side, each in this controller's state.
+    pub fn lanes<const L: usize>(&self) -> Pid<Pack<F, L>> {
+        Pid {
+            p: splat!(
+                PidParams {
+                    amplitude,
+                    kp,
+                    kd,
+                    ki,
+                    rate
+                },
+                self.p
+            ),
+            ts: Pack::splat(self.ts),
+            integral: Pack::splat(self.integral),
+        }
+    }
 }
 
-impl<F: Real> Controller<F> for Pid<F> {
+impl<F: Lanes> Controller<F> for Pid<F> {
     #[inline(always)]
     fn update(&mut self, e: F, w: F) -> Step<F> {
-        if !finite_inputs(e, w) {
-            return Step::invalid(e, w, self.integral);
-        }
         let raw = -self.p.kp * e - self.p.kd * w - self.p.ki * self.integral;
-        if !raw.is_finite() {
-            return Step::invalid(e, w, self.integral);
-        }
+        let valid = finite_inputs(e, w) & raw.is_finite();
+        let invalid = Step::invalid(e, w, self.integral);
         let (u, sat) = saturate(raw, self.p.amplitude);
-        if self.p.ki > F::ZERO {
-            let next = self.integral + e * self.ts;
-            // anti-windup: integrate only when it does not push further into saturation,
-            // and keep the integral's contribution within ±U
-            let pushes = sat && (-self.p.ki * e * raw) > F::ZERO;
-            if !pushes && next.is_finite() {
-                let lim = self.p.amplitude / self.p.ki;
-                self.integral = next.clamp(-lim, lim);
-            }
-        }
-        continuous(u, sat, e, w, e, self.integral)
+        let next = self.integral + e * self.ts;
+        // anti-windup: integrate only when it does not push further into saturation,
+        // and keep the integral's contribution within ±U
+        let pushes = sat & (-self.p.ki * e * raw).is_gt(F::ZERO);
+        let integrate = valid & self.p.ki.is_gt(F::ZERO) & !pushes & next.is_finite();
+        let lim = self.p.amplitude / self.p.ki;
+        self.integral = F::select(integrate, next.clamp(-lim, lim), self.integral);
+        Step::select(valid, continuous(u, sat, e, w, e, self.integral), invalid)
     }
     fn reset(&mut self) {
         self.integral = F::ZERO;

@@ -9,6 +9,7 @@
 use super::{check_amplitude, Branch, Controller, Extremum, Step};
 use crate::detector::DetectorKind;
 use crate::error::{check, Param, ParamError};
+use crate::lanes::{Lanes, Pack};
 use crate::math::sign;
 use crate::real::{cast, Real};
 use crate::surface::Surface;
@@ -56,7 +57,7 @@ impl<F: Real> SosmcParams<F> {
 
 /// The running SOSMC controller.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Sosmc<F = f64> {
+pub struct Sosmc<F: Lanes = f64> {
     u: F,
     beta: F,
     gamma: F,
@@ -98,23 +99,32 @@ impl<F: Real> Sosmc<F> {
     pub fn cast<G: Real>(&self) -> Result<Sosmc<G>, ParamError> {
         Sosmc::new(self.params().cast(), self.surface.cast().validate()?)
     }
+
+    /// The same controller for L runs side by side, each in this controller's state.
+    pub fn lanes<const L: usize>(&self) -> Sosmc<Pack<F, L>> {
+        Sosmc {
+            u: Pack::splat(self.u),
+            beta: Pack::splat(self.beta),
+            gamma: Pack::splat(self.gamma),
+            surface: self.surface.lanes(),
+            extremum: self.extremum.lanes(),
+        }
+    }
 }
 
-impl<F: Real> Controller<F> for Sosmc<F> {
+impl<F: Lanes> Controller<F> for Sosmc<F> {
     #[inline(always)]
     fn update(&mut self, e: F, w: F) -> Step<F> {
         let (u, beta, gamma) = (self.u, self.beta, self.gamma);
-        self.extremum
-            .step(&self.surface, u, e, w, |sigma, sigma_m| {
-                let s = sign(sigma - beta * sigma_m);
-                if s == F::ZERO {
-                    (F::ZERO, Branch::Off)
-                } else if s * sign(sigma_m) >= F::ZERO {
-                    (-(u / gamma) * s, Branch::On)
-                } else {
-                    (-u * s, Branch::Modulated)
-                }
-            })
+        let t = self.extremum.track(&self.surface, e, w);
+        let s = sign(t.sigma - beta * t.sigma_m);
+        let off = s.is_eq(F::ZERO);
+        let on = (s * sign(t.sigma_m)).is_ge(F::ZERO);
+        let v = F::select(on, -(u / gamma) * s, -u * s);
+        let b = F::select_branch(on, F::branch(Branch::On), F::branch(Branch::Modulated));
+        let v = F::select(off, F::ZERO, v);
+        let b = F::select_branch(off, F::branch(Branch::Off), b);
+        t.step(u, e, w, v, b)
     }
 
     fn reset(&mut self) {

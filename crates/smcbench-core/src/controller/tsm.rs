@@ -2,6 +2,7 @@
 
 use super::{check_amplitude, sigma_of, Branch, Controller, Step};
 use crate::error::ParamError;
+use crate::lanes::{Lanes, Pack};
 use crate::math::sign;
 use crate::real::{cast, Real};
 use crate::surface::Surface;
@@ -57,29 +58,36 @@ impl<F: Real> Tsm<F> {
             self.surface.cast().validate()?,
         )
     }
+
+    /// The same controller for L runs side by side.
+    pub fn lanes<const L: usize>(&self) -> Tsm<Pack<F, L>> {
+        Tsm {
+            u: Pack::splat(self.u),
+            surface: self.surface.lanes(),
+        }
+    }
 }
 
-impl<F: Real> Controller<F> for Tsm<F> {
+impl<F: Lanes> Controller<F> for Tsm<F> {
     #[inline(always)]
     fn update(&mut self, e: F, w: F) -> Step<F> {
-        let Some(sigma) = sigma_of(&self.surface, e, w) else {
-            return Step::invalid(e, w, F::ZERO);
-        };
+        let (sigma, valid) = sigma_of(&self.surface, e, w);
         let s = sign(sigma);
-        Step {
+        let step = Step {
             u_sm: -self.u * s,
             e,
             w,
             sigma,
             sigma_m: F::ZERO,
-            branch: if s == F::ZERO {
-                Branch::Off
-            } else {
-                Branch::On
-            },
-            sigma_m_updated: false,
-            valid: true,
-        }
+            branch: F::select_branch(
+                s.is_eq(F::ZERO),
+                F::branch(Branch::Off),
+                F::branch(Branch::On),
+            ),
+            sigma_m_updated: F::mask(false),
+            valid: F::mask(true),
+        };
+        Step::select(valid, step, Step::invalid(e, w, F::ZERO))
     }
 
     fn reset(&mut self) {}
