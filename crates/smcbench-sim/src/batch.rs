@@ -20,7 +20,7 @@ use smcbench_core::{controller, AnyController, ControlLoop, Controller, Pack};
 use crate::engine::Engine;
 use crate::metrics::{Inputs, LaneAccumulator, Metrics};
 use crate::plant::Plant;
-use crate::sensor::{RandomForce, Sensor};
+use crate::sensor::{RandomForce, SensorLanes};
 
 /// Runs per batch: two AVX-512 registers of 8 `f64` lanes (four AVX2 ones). Two vectors per
 /// batch beat one by about 5 % on an AVX-512 machine: the scalar per-lane work of one half
@@ -103,6 +103,7 @@ impl<const L: usize> LaneLoop<L>
 
 struct StepOp<'a, K, const L: usize> {
     plant: &'a Plant,
+    sensors: &'a mut SensorLanes<L>,
     control: &'a mut K,
     x_r: f64,
     u_gr: f64,
@@ -124,6 +125,7 @@ impl<K: LaneLoop<L>, const L: usize> WithSimd for StepOp<'_, K, L> {
         // features; inlined there, the element loops of the controllers, the metrics and the
         // plant become its vector instructions
         let sample = self.sample;
+        sample.x_meas = self.sensors.measure(*self.x);
         let e = sample.x_meas.map(|m| m - self.x_r);
         let (u_sm, updated, valid) = self.control.step(e);
         for ((u, v), live) in self.u.iter_mut().zip(u_sm).zip(sample.live) {
@@ -216,12 +218,10 @@ impl<C: Controller + Clone + 'static> Engine<C> {
         let x_r = s.reference;
         let u_gr = self.nominal().feedforward;
         let band = s.metrics.band * s.step_size();
-        // each lane's own noise streams, side by side; the controllers of all lanes in one
-        // pack, the metrics of all lanes in one structure of arrays
-        let mut sensors: Vec<(Sensor, RandomForce)> = seeds
-            .iter()
-            .map(|&q| (Sensor::new(s, q), RandomForce::new(s, q)))
-            .collect();
+        // each lane's own noise streams, side by side: the sensors and the controllers of all
+        // lanes as lane vectors, the metrics of all lanes in one structure of arrays
+        let mut sensors = SensorLanes::<L>::new(s, seeds);
+        let mut random: Vec<RandomForce> = seeds.iter().map(|&q| RandomForce::new(s, q)).collect();
         let mut acc = LaneAccumulator::<L>::new(
             n,
             rate,
@@ -236,18 +236,17 @@ impl<C: Controller + Clone + 'static> Engine<C> {
         let mut sample = Inputs {
             x: [0.0; L],
             xdot: [0.0; L],
-            // an unused lane's controller sees the reference (a finite, harmless error)
-            x_meas: [x_r; L],
+            x_meas: [0.0; L],
             u_sm: [0.0; L],
             u: [0.0; L],
             updated: [false; L],
             valid: [true; L],
             // the lanes beyond the seeds never run
-            live: std::array::from_fn(|i| i < sensors.len()),
+            live: std::array::from_fn(|i| i < random.len()),
         };
         for k in 0..n {
             let mut any = false;
-            for (i, (sensor, random)) in sensors.iter_mut().enumerate() {
+            for (i, random) in random.iter_mut().enumerate() {
                 if !sample.live[i] {
                     continue;
                 }
@@ -259,7 +258,6 @@ impl<C: Controller + Clone + 'static> Engine<C> {
                     continue;
                 }
                 any = true;
-                sample.x_meas[i] = sensor.measure(x[i]);
                 fr[i] = random.next_force();
             }
             if !any {
@@ -267,6 +265,7 @@ impl<C: Controller + Clone + 'static> Engine<C> {
             }
             arch.dispatch(StepOp {
                 plant,
+                sensors: &mut sensors,
                 control: &mut control,
                 x_r,
                 u_gr,
@@ -280,7 +279,7 @@ impl<C: Controller + Clone + 'static> Engine<C> {
                 fr: &fr,
             });
         }
-        out.extend(acc.finish(rate).into_iter().take(sensors.len()));
+        out.extend(acc.finish(rate).into_iter().take(random.len()));
     }
 }
 

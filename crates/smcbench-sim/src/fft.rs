@@ -26,10 +26,26 @@ fn twiddles(len: usize) -> Vec<(f64, f64)> {
 }
 
 /// The forward DFT X_j = Σ_k x_k e^{−2πijk/len} of `(re, im)` pairs, in place. `buf.len()`
-/// must be a power of two (other lengths are left unchanged).
+/// must be a power of two (other lengths are left unchanged). The one-lane instance of
+/// [`fft_lanes`].
 pub fn fft_forward(buf: &mut [(f64, f64)]) {
-    let n = buf.len();
-    if n < 2 || !n.is_power_of_two() {
+    let mut re: Vec<[f64; 1]> = buf.iter().map(|c| [c.0]).collect();
+    let mut im: Vec<[f64; 1]> = buf.iter().map(|c| [c.1]).collect();
+    fft_lanes(&mut re, &mut im);
+    for ((c, r), i) in buf.iter_mut().zip(re).zip(im) {
+        *c = (r[0], i[0]);
+    }
+}
+
+/// The forward DFT of L complex sequences side by side, in place: `re[k][i] + i·im[k][i]` is
+/// sample k of sequence i. Lane i computes exactly the operations of the transform of sequence
+/// i alone (radix 2, decimation in time, one IEEE operation per step, no FMA), so the
+/// compiler may run the lanes as vector instructions without changing a bit. The length must
+/// be a power of two, the same for both (other lengths are left unchanged).
+#[inline(always)]
+pub fn fft_lanes<const L: usize>(re: &mut [[f64; L]], im: &mut [[f64; L]]) {
+    let n = re.len();
+    if n < 2 || !n.is_power_of_two() || im.len() != n {
         return;
     }
     // bit-reversal permutation
@@ -37,7 +53,8 @@ pub fn fft_forward(buf: &mut [(f64, f64)]) {
     for i in 0..n {
         let j = i.reverse_bits() >> (usize::BITS - bits);
         if j > i {
-            buf.swap(i, j);
+            re.swap(i, j);
+            im.swap(i, j);
         }
     }
     TWIDDLES.with(|t| {
@@ -51,13 +68,22 @@ pub fn fft_forward(buf: &mut [(f64, f64)]) {
             let half = size / 2;
             let step = n / size;
             for start in (0..n).step_by(size) {
-                for j in 0..half {
+                let (re_a, re_b) = re[start..start + size].split_at_mut(half);
+                let (im_a, im_b) = im[start..start + size].split_at_mut(half);
+                for (j, (((ar, ai), br), bi)) in re_a
+                    .iter_mut()
+                    .zip(im_a.iter_mut())
+                    .zip(re_b.iter_mut())
+                    .zip(im_b.iter_mut())
+                    .enumerate()
+                {
                     let (wr, wi) = tw[j * step];
-                    let (br, bi) = buf[start + j + half];
-                    let (tr, ti) = (wr * br - wi * bi, wr * bi + wi * br);
-                    let (ar, ai) = buf[start + j];
-                    buf[start + j] = (ar + tr, ai + ti);
-                    buf[start + j + half] = (ar - tr, ai - ti);
+                    for l in 0..L {
+                        let (tr, ti) = (wr * br[l] - wi * bi[l], wr * bi[l] + wi * br[l]);
+                        let (xr, xi) = (ar[l], ai[l]);
+                        (ar[l], ai[l]) = (xr + tr, xi + ti);
+                        (br[l], bi[l]) = (xr - tr, xi - ti);
+                    }
                 }
             }
             size *= 2;
@@ -69,39 +95,59 @@ pub fn fft_forward(buf: &mut [(f64, f64)]) {
 /// two ≥ 4, at least `x.len()`; otherwise `None`), at half the cost of the complex transform:
 /// the even and odd samples as one complex sequence z_k = x_2k + i·x_2k+1 of length len/2,
 /// its FFT Z, and the split X_j = E_j + e^{−2πij/len}·O_j with E_j = (Z_j + Z̄_{len/2−j})/2,
-/// O_j = (Z_j − Z̄_{len/2−j})/(2i). Every step is one IEEE operation, as in [`fft_forward`].
+/// O_j = (Z_j − Z̄_{len/2−j})/(2i). Every step is one IEEE operation, as in [`fft_forward`];
+/// the one-lane instance of [`real_fft_lanes`].
 pub fn real_fft(x: &[f64], len: usize) -> Option<Vec<(f64, f64)>> {
     if len < 4 || !len.is_power_of_two() || x.len() > len {
         return None;
     }
     let m = len / 2;
-    let mut z = vec![(0.0, 0.0); m];
-    for (zk, pair) in z.iter_mut().zip(x.chunks(2)) {
-        *zk = (pair[0], pair.get(1).copied().unwrap_or(0.0));
+    let (mut zr, mut zi) = (vec![[0.0]; m], vec![[0.0]; m]);
+    for ((r, i), pair) in zr.iter_mut().zip(zi.iter_mut()).zip(x.chunks(2)) {
+        (r[0], i[0]) = (pair[0], pair.get(1).copied().unwrap_or(0.0));
     }
-    fft_forward(&mut z);
-    let out = SPLIT.with(|t| {
+    let (mut xr, mut xi) = (vec![[0.0]; m], vec![[0.0]; m]);
+    real_fft_lanes(&mut zr, &mut zi, &mut xr, &mut xi);
+    Some(xr.into_iter().zip(xi).map(|(r, i)| (r[0], i[0])).collect())
+}
+
+/// [`real_fft`] of L real sequences side by side, each given as its pairs z_k = x_2k +
+/// i·x_2k+1 (`zr`, `zi`: len/2 rows, transformed in place): the bins X_j, j < len/2, into
+/// `xr`, `xi` (as many rows). Lane i computes exactly what [`real_fft`] computes on sequence i.
+#[inline(always)]
+pub fn real_fft_lanes<const L: usize>(
+    zr: &mut [[f64; L]],
+    zi: &mut [[f64; L]],
+    xr: &mut [[f64; L]],
+    xi: &mut [[f64; L]],
+) {
+    let m = zr.len();
+    if m < 2 || !m.is_power_of_two() || zi.len() != m || xr.len() != m || xi.len() != m {
+        return;
+    }
+    fft_lanes(zr, zi);
+    SPLIT.with(|t| {
         let mut t = t.borrow_mut();
-        if t.0 != len {
-            *t = (len, twiddles(len));
+        if t.0 != 2 * m {
+            *t = (2 * m, twiddles(2 * m));
         }
         let w = &t.1;
-        (0..m)
-            .map(|j| {
-                let (ar, ai) = z[j];
-                // Z̄_{m−j} (Z_m = Z_0)
-                let (br, bi) = z[(m - j) % m];
-                let (br, bi) = (br, -bi);
+        for j in 0..m {
+            let (wr, wi) = w[j];
+            // Z̄_{m−j} (Z_m = Z_0)
+            let c = (m - j) % m;
+            for l in 0..L {
+                let (ar, ai) = (zr[j][l], zi[j][l]);
+                let (br, bi) = (zr[c][l], -zi[c][l]);
                 let (er, ei) = (0.5 * (ar + br), 0.5 * (ai + bi));
                 // (Z_j − Z̄_{m−j})/(2i) = (d_i − i·d_r)/2
                 let (dr, di) = (ar - br, ai - bi);
                 let (or, oi) = (0.5 * di, -0.5 * dr);
-                let (wr, wi) = w[j];
-                (er + (wr * or - wi * oi), ei + (wr * oi + wi * or))
-            })
-            .collect()
+                xr[j][l] = er + (wr * or - wi * oi);
+                xi[j][l] = ei + (wr * oi + wi * or);
+            }
+        }
     });
-    Some(out)
 }
 
 /// Welch amplitude spectral density of `x` at `rate`: (Hz, unit/√Hz), Hann segments of
@@ -209,6 +255,49 @@ mod tests {
         assert!(real_fft(&[1.0; 5], 4).is_none());
         assert!(real_fft(&[1.0; 3], 6).is_none());
         assert!(real_fft(&[1.0], 2).is_none());
+    }
+
+    /// Lane i of the lane transforms is the transform of sequence i alone, bit for bit.
+    #[test]
+    fn every_lane_is_the_transform_of_its_sequence_alone() {
+        const L: usize = 5;
+        let n = 512;
+        let seq = |i: usize, k: usize| {
+            let t = k as f64;
+            ((0.37 + 0.1 * i as f64) * t).sin() * (1.0 + i as f64) + 1e-3 * t - 0.2
+        };
+        let (mut re, mut im): (Vec<[f64; L]>, Vec<[f64; L]>) = (0..n)
+            .map(|k| {
+                (
+                    std::array::from_fn(|i| seq(i, k)),
+                    std::array::from_fn(|i| seq(i + 7, k)),
+                )
+            })
+            .unzip();
+        let (mut zr, mut zi) = (re.clone(), im.clone());
+        fft_lanes(&mut re, &mut im);
+        let (mut xr, mut xi) = (vec![[0.0; L]; n], vec![[0.0; L]; n]);
+        real_fft_lanes(&mut zr, &mut zi, &mut xr, &mut xi);
+        for i in 0..L {
+            let mut alone: Vec<(f64, f64)> = (0..n).map(|k| (seq(i, k), seq(i + 7, k))).collect();
+            fft_forward(&mut alone);
+            let real: Vec<f64> = (0..2 * n)
+                .map(|k| {
+                    if k % 2 == 0 {
+                        seq(i, k / 2)
+                    } else {
+                        seq(i + 7, k / 2)
+                    }
+                })
+                .collect();
+            let half = real_fft(&real, 2 * n).unwrap();
+            for k in 0..n {
+                assert_eq!(re[k][i].to_bits(), alone[k].0.to_bits(), "lane {i} bin {k}");
+                assert_eq!(im[k][i].to_bits(), alone[k].1.to_bits(), "lane {i} bin {k}");
+                assert_eq!(xr[k][i].to_bits(), half[k].0.to_bits(), "lane {i} bin {k}");
+                assert_eq!(xi[k][i].to_bits(), half[k].1.to_bits(), "lane {i} bin {k}");
+            }
+        }
     }
 
     #[test]

@@ -22,11 +22,22 @@
 //!   says when it has a value; [`Accumulator::finish`] applies the same rules, so an empty
 //!   steady-state window gives null steady-state metrics, never 0.
 
-use crate::fft::real_fft;
+use pulp::{Arch, Simd, WithSimd};
+
+use crate::fft::real_fft_lanes;
+
+/// The work buffers of [`spectral_peaks`], kept per thread: the runs of a Monte Carlo study
+/// would otherwise allocate (and, at these sizes, map and unmap) them per group of runs.
+#[derive(Default)]
+struct Scratch {
+    /// The Hann window of the last length (the runs of one scenario share it).
+    hann: (usize, Vec<f64>),
+    /// The lanes' pairs, bins and squared magnitudes, rows of L.
+    rows: Vec<f64>,
+}
 
 thread_local! {
-    /// The Hann window of the last length (the runs of one scenario share it).
-    static HANN: std::cell::RefCell<(usize, Vec<f64>)> = const { std::cell::RefCell::new((0, Vec::new())) };
+    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::default());
 }
 
 /// The largest steady-state window analysed for chattering, in samples (2¹⁸: 26 s at 10 kHz).
@@ -49,26 +60,40 @@ pub struct SpectralPeak {
 
 /// The Hann-windowed spectral peak above `min_freq` \[Hz\] of the linearly detrended `xs`
 /// sampled at `rate` \[Hz\]. `None` for fewer than 16 samples or no bin in the search band.
+/// The one-lane instance of [`spectral_peaks`].
 pub fn spectral_peak(xs: &[f64], rate: f64, min_freq: f64) -> Option<SpectralPeak> {
-    let n = xs.len();
+    spectral_peaks::<1>([xs], rate, min_freq)[0]
+}
+
+/// [`spectral_peak`] of L signals of one length side by side: the transforms run as lane
+/// vectors (dispatched to the widest instruction set), and lane i's peak is bit for bit
+/// `spectral_peak(xs[i], ..)`. Signals of another length than the first are analysed alone.
+pub fn spectral_peaks<const L: usize>(
+    xs: [&[f64]; L],
+    rate: f64,
+    min_freq: f64,
+) -> [Option<SpectralPeak>; L] {
+    let n = xs[0].len();
+    if L > 1 && xs.iter().any(|x| x.len() != n) {
+        return xs.map(|x| spectral_peak(x, rate, min_freq));
+    }
     if n < 16 {
-        return None;
+        return [None; L];
     }
-    // least-squares line through (k, x_k)
     let nf = n as f64;
-    let kbar = (nf - 1.0) / 2.0;
-    let xbar = xs.iter().sum::<f64>() / nf;
-    let (mut sxy, mut sxx) = (0.0, 0.0);
-    for (k, &x) in xs.iter().enumerate() {
-        let dk = k as f64 - kbar;
-        sxy += dk * (x - xbar);
-        sxx += dk * dk;
-    }
-    let slope = sxy / sxx;
     let len = (2 * n).next_power_of_two();
-    let mut buf = vec![0.0; n];
-    let wsum = HANN.with(|h| {
-        let mut h = h.borrow_mut();
+    // two cycles per window (bin 2·len/n), and at least min_freq
+    let first = (2 * len)
+        .div_ceil(n)
+        .max((min_freq * len as f64 / rate).ceil() as usize)
+        .max(1);
+    if first + 1 >= len / 2 - 1 {
+        return [None; L];
+    }
+    let m = len / 2;
+    SCRATCH.with(|scratch| {
+        let scratch = &mut *scratch.borrow_mut();
+        let h = &mut scratch.hann;
         if h.0 != n {
             // libm, not the platform's cos: the same bits on every target (see crate::fft)
             let w: Vec<f64> = (0..n)
@@ -76,36 +101,44 @@ pub fn spectral_peak(xs: &[f64], rate: f64, min_freq: f64) -> Option<SpectralPea
                 .collect();
             *h = (n, w);
         }
-        let mut wsum = 0.0;
-        for (k, (&x, &w)) in xs.iter().zip(&h.1).enumerate() {
-            wsum += w;
-            buf[k] = w * (x - xbar - slope * (k as f64 - kbar));
-        }
-        wsum
-    });
-    // the real sequence zero-padded to len (2n ≤ len, a power of two ≥ 32)
-    let buf = real_fft(&buf, len)?;
-    // squared magnitudes for the search (no square root per bin), magnitudes at the peak
-    let pow: Vec<f64> = buf[..len / 2]
-        .iter()
-        .map(|c| c.0 * c.0 + c.1 * c.1)
-        .collect();
-    // two cycles per window (bin 2·len/n), and at least min_freq
-    let first = (2 * len)
-        .div_ceil(n)
-        .max((min_freq * len as f64 / rate).ceil() as usize)
-        .max(1);
-    if first + 1 >= len / 2 - 1 {
-        return None;
-    }
-    let (mut best, mut bi) = (-1.0, first);
-    for (i, &m) in pow.iter().enumerate().take(len / 2 - 1).skip(first) {
-        if m > best {
-            best = m;
-            bi = i;
-        }
-    }
-    let (a, b, c) = (pow[bi - 1].sqrt(), pow[bi].sqrt(), pow[bi + 1].sqrt());
+        let rows = &mut scratch.rows;
+        rows.clear();
+        rows.resize(5 * m * L, 0.0);
+        let (rows, _) = rows.as_chunks_mut::<L>();
+        let (zr, rest) = rows.split_at_mut(m);
+        let (zi, rest) = rest.split_at_mut(m);
+        let (xr, rest) = rest.split_at_mut(m);
+        let (xi, pow) = rest.split_at_mut(m);
+        let op = Transform {
+            xs,
+            hann: &h.1,
+            first,
+            zr,
+            zi,
+            xr,
+            xi,
+            pow,
+        };
+        let (best, wsum) = Arch::new().dispatch(op);
+        let pow = &rows[4 * m..];
+        std::array::from_fn(|i| {
+            let j = best[i];
+            let (a, b, c) = (pow[j - 1][i].sqrt(), pow[j][i].sqrt(), pow[j + 1][i].sqrt());
+            Some(interpolate((a, b, c), j, first, len, rate, wsum))
+        })
+    })
+}
+
+/// The peak's frequency and amplitude from the magnitudes (a, b, c) at bins best − 1, best,
+/// best + 1 (a parabola through them), for a `len`-point transform with window sum `wsum`.
+fn interpolate(
+    (a, b, c): (f64, f64, f64),
+    best: usize,
+    first: usize,
+    len: usize,
+    rate: f64,
+    wsum: f64,
+) -> SpectralPeak {
     let denom = a - 2.0 * b + c;
     let (delta, peak) = if denom < 0.0 && b >= a && b >= c {
         let d = (0.5 * (a - c) / denom).clamp(-0.5, 0.5);
@@ -113,12 +146,86 @@ pub fn spectral_peak(xs: &[f64], rate: f64, min_freq: f64) -> Option<SpectralPea
     } else {
         (0.0, b)
     };
-    let freq = (bi as f64 + delta) * rate / len as f64;
-    Some(SpectralPeak {
+    let freq = (best as f64 + delta) * rate / len as f64;
+    SpectralPeak {
         omega: 2.0 * std::f64::consts::PI * freq,
         amplitude: 2.0 * peak / wsum,
-        at_edge: bi == first,
-    })
+        at_edge: best == first,
+    }
+}
+
+/// The spectra of L lanes inside the dispatch: each signal detrended (its least-squares line
+/// through (k, x_k)) and Hann-windowed into the even/odd pairs of the real transform
+/// (zero-padded to len), the transforms, the squared magnitudes (no square root per bin), and
+/// each lane's largest one from bin `first` on. Every lane's operations are those of one
+/// signal alone, in the same order.
+struct Transform<'a, const L: usize> {
+    xs: [&'a [f64]; L],
+    hann: &'a [f64],
+    first: usize,
+    zr: &'a mut [[f64; L]],
+    zi: &'a mut [[f64; L]],
+    xr: &'a mut [[f64; L]],
+    xi: &'a mut [[f64; L]],
+    pow: &'a mut [[f64; L]],
+}
+
+impl<const L: usize> WithSimd for Transform<'_, L> {
+    /// Each lane's peak bin, and the window's sum.
+    type Output = ([usize; L], f64);
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // sample k of every lane l: the lanes are the vector
+    fn with_simd<S: Simd>(self, _simd: S) -> ([usize; L], f64) {
+        let xs = self.xs;
+        let n = xs[0].len();
+        let nf = n as f64;
+        let kbar = (nf - 1.0) / 2.0;
+        let xbar: [f64; L] = std::array::from_fn(|i| xs[i].iter().sum::<f64>() / nf);
+        let (mut sxy, mut sxx) = ([0.0; L], 0.0);
+        for k in 0..n {
+            let dk = k as f64 - kbar;
+            for l in 0..L {
+                sxy[l] += dk * (xs[l][k] - xbar[l]);
+            }
+            sxx += dk * dk;
+        }
+        let slope: [f64; L] = std::array::from_fn(|l| sxy[l] / sxx);
+        let mut wsum = 0.0;
+        for &w in self.hann {
+            wsum += w;
+        }
+        let windowed =
+            |k: usize, l: usize| self.hann[k] * (xs[l][k] - xbar[l] - slope[l] * (k as f64 - kbar));
+        for p in 0..n / 2 {
+            for l in 0..L {
+                self.zr[p][l] = windowed(2 * p, l);
+                self.zi[p][l] = windowed(2 * p + 1, l);
+            }
+        }
+        if n % 2 == 1 {
+            for l in 0..L {
+                self.zr[n / 2][l] = windowed(n - 1, l);
+            }
+        }
+        real_fft_lanes(self.zr, self.zi, self.xr, self.xi);
+        for ((p, r), i) in self.pow.iter_mut().zip(&*self.xr).zip(&*self.xi) {
+            for l in 0..L {
+                p[l] = r[l] * r[l] + i[l] * i[l];
+            }
+        }
+        // the first largest bin of each lane, in [first, len/2 − 1)
+        let (mut best, mut bi) = ([-1.0; L], [self.first; L]);
+        let end = self.pow.len() - 1;
+        for (j, p) in self.pow.iter().enumerate().take(end).skip(self.first) {
+            for l in 0..L {
+                if p[l] > best[l] {
+                    best[l] = p[l];
+                    bi[l] = j;
+                }
+            }
+        }
+        (bi, wsum)
+    }
 }
 
 /// The metrics of one run.
@@ -596,6 +703,28 @@ impl<const L: usize> LaneAccumulator<L> {
     pub fn finish(self, rate: f64) -> [Metrics; L] {
         let mut chatter = self.chatter;
         let mut series = self.series;
+        // the chattering spectra of all lanes at once; a lane that diverged has none, and one
+        // whose window has another length (a lane that never ran) is analysed alone
+        let full = (0..L)
+            .filter(|&i| self.diverged[i].is_none())
+            .max_by_key(|&i| chatter[i].len());
+        let peaks = full.map(|r| {
+            let xs: [&[f64]; L] = std::array::from_fn(|i| {
+                let same = self.diverged[i].is_none() && chatter[i].len() == chatter[r].len();
+                if same {
+                    &chatter[i][..]
+                } else {
+                    &chatter[r][..]
+                }
+            });
+            let mut peaks = spectral_peaks(xs, rate, self.chatter_min_freq);
+            for (i, p) in peaks.iter_mut().enumerate() {
+                if self.diverged[i].is_none() && chatter[i].len() != chatter[r].len() {
+                    *p = spectral_peak(&chatter[i], rate, self.chatter_min_freq);
+                }
+            }
+            peaks
+        });
         std::array::from_fn(|i| {
             let diverged = self.diverged[i].is_some();
             let facts = crate::Facts {
@@ -618,11 +747,12 @@ impl<const L: usize> LaneAccumulator<L> {
                     Some((small / ss).sqrt() / SS_SCALE)
                 }
             };
-            let chatter = std::mem::take(&mut chatter[i]);
+            chatter[i] = Vec::new();
             let peak = if diverged {
                 None
             } else {
-                spectral_peak(&chatter, rate, self.chatter_min_freq)
+                peaks
+                    .and_then(|p| p[i])
                     .filter(|p| p.omega.is_finite() && p.amplitude.is_finite())
             };
             let chatter_freq = gate("chatter_freq", peak.map(|p| p.omega));
@@ -663,6 +793,39 @@ impl<const L: usize> LaneAccumulator<L> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_peaks_of_many_signals_are_each_signals_peak() {
+        let signal = |i: usize, n: usize| -> Vec<f64> {
+            (0..n)
+                .map(|k| {
+                    let t = k as f64 / 1e4;
+                    1e-5 * (2.0 * std::f64::consts::PI * (300.0 + 40.0 * i as f64) * t).sin()
+                        + 1e-6 * ((k * (i + 3)) % 17) as f64
+                        + 2e-4 * t
+                })
+                .collect()
+        };
+        for n in [5001, 4000, 16, 15] {
+            let xs: Vec<Vec<f64>> = (0..6).map(|i| signal(i, n)).collect();
+            let many = spectral_peaks::<6>(std::array::from_fn(|i| &xs[i][..]), 1e4, 50.0);
+            for (i, x) in xs.iter().enumerate() {
+                assert_eq!(
+                    format!("{:?}", many[i]),
+                    format!("{:?}", spectral_peak(x, 1e4, 50.0)),
+                    "n {n} lane {i}"
+                );
+            }
+        }
+        // signals of different lengths: each analysed alone
+        let (a, b) = (signal(1, 3000), signal(2, 2500));
+        let two = spectral_peaks::<2>([&a, &b], 1e4, 50.0);
+        assert_eq!(
+            two,
+            [spectral_peak(&a, 1e4, 50.0), spectral_peak(&b, 1e4, 50.0)]
+        );
+        assert!(two[0].is_some() && two[1].is_some());
+    }
 
     #[test]
     fn spectral_peak_of_a_sinusoid_on_a_ramp() {

@@ -62,10 +62,99 @@ impl Sensor {
             }
             let n = self.noise[self.taken];
             self.taken += 1;
-            m += self.noise_std * n;
+            m = noisy(m, self.noise_std, n);
         }
         if self.quantization > 0.0 {
-            m = (m / self.quantization).round() * self.quantization;
+            m = quantized(m, self.quantization);
+        }
+        m
+    }
+}
+
+/// The reading with noise: x + σ_n·n.
+#[inline(always)]
+fn noisy(x: f64, noise_std: f64, n: f64) -> f64 {
+    x + noise_std * n
+}
+
+/// The reading rounded to the quantization step q > 0.
+#[inline(always)]
+fn quantized(x: f64, q: f64) -> f64 {
+    (x / q).round() * q
+}
+
+/// The sensors of L runs side by side: each lane's noise stream drawn a block at a time into
+/// a structure of arrays, the delay line a ring of lane vectors, so that a sample of all lanes
+/// is a few vector operations ([`SensorLanes::measure`]). Lane i reads bit for bit what
+/// [`Sensor::measure`] reads with lane i's seed.
+#[derive(Clone, Debug)]
+pub struct SensorLanes<const L: usize> {
+    noise_std: f64,
+    quantization: f64,
+    /// The delay line: `delay[head]` is the oldest position.
+    delay: Vec<[f64; L]>,
+    head: usize,
+    rngs: Vec<Rng>,
+    /// `noise[j][i]`: lane i's next draws, in order.
+    noise: Box<[[f64; L]; NOISE_BLOCK]>,
+    taken: usize,
+}
+
+impl<const L: usize> SensorLanes<L> {
+    /// The sensors of a validated scenario for the runs with `seeds` (at most L; the lanes
+    /// beyond them read with the last seed's stream, and their readings are not used).
+    pub fn new(s: &Scenario, seeds: &[u64]) -> Self {
+        let last = seeds.last().copied().unwrap_or(0);
+        Self {
+            noise_std: s.sensor.noise_std,
+            quantization: s.sensor.quantization,
+            delay: vec![[s.plant.x0; L]; s.sensor.delay as usize],
+            head: 0,
+            rngs: (0..L)
+                .map(|i| stream(seeds.get(i).copied().unwrap_or(last), Stream::SensorNoise))
+                .collect(),
+            noise: Box::new([[0.0; L]; NOISE_BLOCK]),
+            taken: NOISE_BLOCK,
+        }
+    }
+
+    /// Draws the next block of every lane's noise (the draws are scalar, the readings not).
+    #[inline(never)]
+    fn refill(&mut self) {
+        for (i, rng) in self.rngs.iter_mut().enumerate() {
+            for z in self.noise.iter_mut() {
+                z[i] = rng.sample(StandardNormal);
+            }
+        }
+        self.taken = 0;
+    }
+
+    /// The measurements of the true positions `x` \[m\] of every lane at this sample.
+    #[inline(always)]
+    pub fn measure(&mut self, x: [f64; L]) -> [f64; L] {
+        let mut m = x;
+        if let Some(oldest) = self.delay.get_mut(self.head) {
+            m = std::mem::replace(oldest, x);
+            self.head = if self.head + 1 == self.delay.len() {
+                0
+            } else {
+                self.head + 1
+            };
+        }
+        if self.noise_std > 0.0 {
+            if self.taken == NOISE_BLOCK {
+                self.refill();
+            }
+            let n = self.noise[self.taken % NOISE_BLOCK];
+            self.taken += 1;
+            for (m, n) in m.iter_mut().zip(n) {
+                *m = noisy(*m, self.noise_std, n);
+            }
+        }
+        if self.quantization > 0.0 {
+            for m in m.iter_mut() {
+                *m = quantized(*m, self.quantization);
+            }
         }
         m
     }
@@ -152,6 +241,34 @@ mod tests {
                 0.01 + s.sensor.noise_std * z,
                 "sample {k}"
             );
+        }
+    }
+
+    /// Lane i of the lane sensors reads what the single sensor with lane i's seed reads,
+    /// across noise blocks, with a delay line and quantization.
+    #[test]
+    fn the_lane_sensors_read_what_each_sensor_reads() {
+        for (delay, quantization, noise_std) in
+            [(0, 0.0, 4.58e-5), (3, 1e-6, 4.58e-5), (2, 1e-6, 0.0)]
+        {
+            let mut s = Scenario::paper_default();
+            s.sensor.delay = delay;
+            s.sensor.quantization = quantization;
+            s.sensor.noise_std = noise_std;
+            let seeds = [5, 9, 1 << 40];
+            let mut lanes = SensorLanes::<4>::new(&s, &seeds);
+            let mut alone: Vec<Sensor> = seeds.iter().map(|&q| Sensor::new(&s, q)).collect();
+            for k in 0..3 * NOISE_BLOCK + 5 {
+                let x = [1e-3 * k as f64, -2e-4 * k as f64, 0.01, 0.0];
+                let m = lanes.measure(x);
+                for (i, one) in alone.iter_mut().enumerate() {
+                    assert_eq!(
+                        m[i].to_bits(),
+                        one.measure(x[i]).to_bits(),
+                        "lane {i}, sample {k}"
+                    );
+                }
+            }
         }
     }
 
