@@ -87,10 +87,15 @@ pub fn spectral_peaks<const L: usize>(
         .div_ceil(n)
         .max((min_freq * len as f64 / rate).ceil() as usize)
         .max(1);
-    if first + 1 >= len / 2 - 1 {
+    if first.saturating_add(1) >= len / 2 - 1 {
         return [None; L];
     }
     let m = len / 2;
+    if L > 1 && m * L > SCRATCH_ROWS_MAX {
+        // long windows one lane at a time: the lanes' buffers would not fit in the cache,
+        // and would hold hundreds of MB per thread at the largest window
+        return xs.map(|x| spectral_peak(x, rate, min_freq));
+    }
     SCRATCH.with(|scratch| {
         let scratch = &mut *scratch.borrow_mut();
         let h = &mut scratch.hann;
@@ -121,13 +126,22 @@ pub fn spectral_peaks<const L: usize>(
         };
         let (best, wsum) = Arch::new().dispatch(op);
         let pow = &rows[4 * m..];
-        std::array::from_fn(|i| {
+        let peaks = std::array::from_fn(|i| {
             let j = best[i];
             let (a, b, c) = (pow[j - 1][i].sqrt(), pow[j][i].sqrt(), pow[j + 1][i].sqrt());
             Some(interpolate((a, b, c), j, first, len, rate, wsum))
-        })
+        });
+        if scratch.rows.len() > 5 * SCRATCH_ROWS_MAX {
+            // a long window's buffers are not kept
+            scratch.rows = Vec::new();
+        }
+        peaks
     })
 }
+
+/// The most rows × lanes the spectra of a batch take together (2¹⁷: 16 lanes of the default
+/// 0.5 s window, 5 MB of buffers in all).
+const SCRATCH_ROWS_MAX: usize = 1 << 17;
 
 /// The peak's frequency and amplitude from the magnitudes (a, b, c) at bins best − 1, best,
 /// best + 1 (a parabola through them), for a `len`-point transform with window sum `wsum`.
@@ -806,7 +820,8 @@ mod tests {
                 })
                 .collect()
         };
-        for n in [5001, 4000, 16, 15] {
+        // (40 000: lanes too long to batch, analysed one at a time)
+        for n in [5001, 4000, 16, 15, 40_000] {
             let xs: Vec<Vec<f64>> = (0..6).map(|i| signal(i, n)).collect();
             let many = spectral_peaks::<6>(std::array::from_fn(|i| &xs[i][..]), 1e4, 50.0);
             for (i, x) in xs.iter().enumerate() {
@@ -825,6 +840,8 @@ mod tests {
             [spectral_peak(&a, 1e4, 50.0), spectral_peak(&b, 1e4, 50.0)]
         );
         assert!(two[0].is_some() && two[1].is_some());
+        // a search band beyond every bin: none, not an overflow
+        assert_eq!(spectral_peak(&a, 1e4, 1e300), None);
     }
 
     #[test]
