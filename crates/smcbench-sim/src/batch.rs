@@ -1,12 +1,14 @@
-//! The batched engine: L runs of one engine (different seeds) advance in lock-step, the plant
+//! The batched engine: L runs of one engine (different seeds) advance in lock-step, their
 //! states as structure of arrays in SIMD lanes.
 //!
-//! Per sample, each lane's sensor (its own noise stream), controller and random force run as
-//! in a single run (scalar, on that lane's data); then one call adds the sample of all L lanes
-//! to their metrics ([`LaneAccumulator::push`]) and integrates the L plants over the period
-//! with [`Plant::step_lanes`]. That call is dispatched at run time to the widest instruction set the processor has
+//! Per sample, each lane's divergence check and random force run on that lane alone (scalar);
+//! then one call, dispatched at run time to the widest instruction set the processor has
 //! (AVX-512: 8 lanes of `f64` per instruction; AVX2, SSE2, NEON, or the portable code
-//! elsewhere, e.g. on `wasm32`), through `pulp`, which keeps this crate free of `unsafe`.
+//! elsewhere, e.g. on `wasm32`, through `pulp`, which keeps this crate free of `unsafe`), does
+//! the rest for all L lanes: the sensors ([`SensorLanes`]), the built-in control loop as one
+//! [`Pack`] of L runs (`smcbench_core::Lanes`), the metrics ([`LaneAccumulator::push`]) and
+//! the plants ([`Plant::step_lanes`]). The chattering spectra at the end are computed for all
+//! lanes together as well ([`crate::metrics::spectral_peaks`]).
 //!
 //! Every lane computes exactly the operations of [`Engine::run`] on its own data (see
 //! [`crate::lanes`] and [`crate::kernels`]), so a run's metrics are bit for bit the same
