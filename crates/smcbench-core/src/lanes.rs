@@ -15,6 +15,10 @@
 //! condition holds, the old one elsewhere" (`x = F::select(m, new, x)`), and each update takes
 //! the mask of lanes it applies to, so a rejected sample leaves its lane's state untouched as the
 //! early return of the scalar code did.
+//!
+//! The lane loops index their arrays (`out[i] = f(a[i], b[i])`): a zip over arrays taken by
+//! value compiles to a byte-by-byte loop for masks and branch codes, not to vector blends.
+#![allow(clippy::needless_range_loop)]
 
 use core::fmt::Debug;
 use core::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
@@ -253,8 +257,8 @@ impl<F: Real, const L: usize> Pack<F, L> {
     #[inline(always)]
     pub fn zip(self, o: Self, f: impl Fn(F, F) -> F) -> Self {
         let mut out = self.0;
-        for (v, w) in out.iter_mut().zip(o.0) {
-            *v = f(*v, w);
+        for i in 0..L {
+            out[i] = f(out[i], o.0[i]);
         }
         Self(out)
     }
@@ -262,8 +266,8 @@ impl<F: Real, const L: usize> Pack<F, L> {
     #[inline(always)]
     fn test(self, o: Self, f: impl Fn(F, F) -> bool) -> Mask<L> {
         let mut out = [false; L];
-        for ((m, a), b) in out.iter_mut().zip(self.0).zip(o.0) {
-            *m = f(a, b);
+        for i in 0..L {
+            out[i] = f(self.0[i], o.0[i]);
         }
         Mask(out)
     }
@@ -298,8 +302,8 @@ impl<const L: usize> Mask<L> {
     #[inline(always)]
     fn zip(self, o: Self, f: impl Fn(bool, bool) -> bool) -> Self {
         let mut out = self.0;
-        for (v, w) in out.iter_mut().zip(o.0) {
-            *v = f(*v, w);
+        for i in 0..L {
+            out[i] = f(out[i], o.0[i]);
         }
         Self(out)
     }
@@ -337,9 +341,9 @@ impl<const L: usize> Not for Mask<L> {
 #[inline(always)]
 fn pick<T: Copy, const L: usize>(m: Mask<L>, a: [T; L], b: [T; L]) -> [T; L] {
     let mut out = b;
-    for ((o, m), a) in out.iter_mut().zip(m.0).zip(a) {
+    for i in 0..L {
         // a select, not a conditional store: the compiler blends whole vectors
-        *o = if m { a } else { *o };
+        out[i] = if m.0[i] { a[i] } else { b[i] };
     }
     out
 }
@@ -361,8 +365,8 @@ impl<F: Real, const L: usize> Lanes for Pack<F, L> {
     #[inline(always)]
     fn is_finite(self) -> Mask<L> {
         let mut out = [false; L];
-        for (m, a) in out.iter_mut().zip(self.0) {
-            *m = Lanes::is_finite(a);
+        for i in 0..L {
+            out[i] = Lanes::is_finite(self.0[i]);
         }
         Mask(out)
     }
@@ -405,8 +409,8 @@ impl<F: Real, const L: usize> Lanes for Pack<F, L> {
     #[inline(always)]
     fn clamp(self, lo: Self, hi: Self) -> Self {
         let mut out = self.0;
-        for ((v, l), h) in out.iter_mut().zip(lo.0).zip(hi.0) {
-            *v = Lanes::clamp(*v, l, h);
+        for i in 0..L {
+            out[i] = Lanes::clamp(out[i], lo.0[i], hi.0[i]);
         }
         Pack(out)
     }

@@ -7,12 +7,34 @@
 //! `sin`/`cos`, which differ in the last bit between glibc and wasm32.)
 
 use std::cell::RefCell;
+use std::rc::Rc;
+use std::thread::LocalKey;
+
+/// A twiddle table and the transform length it is for.
+type Table = RefCell<Option<(usize, Rc<[(f64, f64)]>)>>;
 
 thread_local! {
     /// The twiddle table of the last length (runs of one scenario share it).
-    static TWIDDLES: RefCell<(usize, Vec<(f64, f64)>)> = const { RefCell::new((0, Vec::new())) };
+    static TWIDDLES: Table = const { RefCell::new(None) };
     /// The same for [`real_fft`]'s split step (the full length).
-    static SPLIT: RefCell<(usize, Vec<(f64, f64)>)> = const { RefCell::new((0, Vec::new())) };
+    static SPLIT: Table = const { RefCell::new(None) };
+}
+
+/// The twiddles of `len` from `cache`, computed when its length differs. The table is handed
+/// out (a reference count), not used inside `with`: the transform's loops then inline into the
+/// caller, and so compile for the instruction set the caller was dispatched to.
+fn table(cache: &'static LocalKey<Table>, len: usize) -> Rc<[(f64, f64)]> {
+    cache.with(|t| {
+        let mut t = t.borrow_mut();
+        match &*t {
+            Some((n, tw)) if *n == len => tw.clone(),
+            _ => {
+                let tw: Rc<[(f64, f64)]> = twiddles(len).into();
+                *t = Some((len, tw.clone()));
+                tw
+            }
+        }
+    })
 }
 
 /// exp(−2πik/len) for k < len/2.
@@ -57,38 +79,32 @@ pub fn fft_lanes<const L: usize>(re: &mut [[f64; L]], im: &mut [[f64; L]]) {
             im.swap(i, j);
         }
     }
-    TWIDDLES.with(|t| {
-        let mut t = t.borrow_mut();
-        if t.0 != n {
-            *t = (n, twiddles(n));
-        }
-        let tw = &t.1;
-        let mut size = 2;
-        while size <= n {
-            let half = size / 2;
-            let step = n / size;
-            for start in (0..n).step_by(size) {
-                let (re_a, re_b) = re[start..start + size].split_at_mut(half);
-                let (im_a, im_b) = im[start..start + size].split_at_mut(half);
-                for (j, (((ar, ai), br), bi)) in re_a
-                    .iter_mut()
-                    .zip(im_a.iter_mut())
-                    .zip(re_b.iter_mut())
-                    .zip(im_b.iter_mut())
-                    .enumerate()
-                {
-                    let (wr, wi) = tw[j * step];
-                    for l in 0..L {
-                        let (tr, ti) = (wr * br[l] - wi * bi[l], wr * bi[l] + wi * br[l]);
-                        let (xr, xi) = (ar[l], ai[l]);
-                        (ar[l], ai[l]) = (xr + tr, xi + ti);
-                        (br[l], bi[l]) = (xr - tr, xi - ti);
-                    }
+    let tw = table(&TWIDDLES, n);
+    let mut size = 2;
+    while size <= n {
+        let half = size / 2;
+        let step = n / size;
+        for start in (0..n).step_by(size) {
+            let (re_a, re_b) = re[start..start + size].split_at_mut(half);
+            let (im_a, im_b) = im[start..start + size].split_at_mut(half);
+            for (j, (((ar, ai), br), bi)) in re_a
+                .iter_mut()
+                .zip(im_a.iter_mut())
+                .zip(re_b.iter_mut())
+                .zip(im_b.iter_mut())
+                .enumerate()
+            {
+                let (wr, wi) = tw[j * step];
+                for l in 0..L {
+                    let (tr, ti) = (wr * br[l] - wi * bi[l], wr * bi[l] + wi * br[l]);
+                    let (xr, xi) = (ar[l], ai[l]);
+                    (ar[l], ai[l]) = (xr + tr, xi + ti);
+                    (br[l], bi[l]) = (xr - tr, xi - ti);
                 }
             }
-            size *= 2;
         }
-    });
+        size *= 2;
+    }
 }
 
 /// The DFT bins X_j, j < len/2, of the real sequence `x` zero-padded to `len` (a power of
@@ -126,28 +142,22 @@ pub fn real_fft_lanes<const L: usize>(
         return;
     }
     fft_lanes(zr, zi);
-    SPLIT.with(|t| {
-        let mut t = t.borrow_mut();
-        if t.0 != 2 * m {
-            *t = (2 * m, twiddles(2 * m));
+    let w = table(&SPLIT, 2 * m);
+    for j in 0..m {
+        let (wr, wi) = w[j];
+        // Z̄_{m−j} (Z_m = Z_0)
+        let c = (m - j) % m;
+        for l in 0..L {
+            let (ar, ai) = (zr[j][l], zi[j][l]);
+            let (br, bi) = (zr[c][l], -zi[c][l]);
+            let (er, ei) = (0.5 * (ar + br), 0.5 * (ai + bi));
+            // (Z_j − Z̄_{m−j})/(2i) = (d_i − i·d_r)/2
+            let (dr, di) = (ar - br, ai - bi);
+            let (or, oi) = (0.5 * di, -0.5 * dr);
+            xr[j][l] = er + (wr * or - wi * oi);
+            xi[j][l] = ei + (wr * oi + wi * or);
         }
-        let w = &t.1;
-        for j in 0..m {
-            let (wr, wi) = w[j];
-            // Z̄_{m−j} (Z_m = Z_0)
-            let c = (m - j) % m;
-            for l in 0..L {
-                let (ar, ai) = (zr[j][l], zi[j][l]);
-                let (br, bi) = (zr[c][l], -zi[c][l]);
-                let (er, ei) = (0.5 * (ar + br), 0.5 * (ai + bi));
-                // (Z_j − Z̄_{m−j})/(2i) = (d_i − i·d_r)/2
-                let (dr, di) = (ar - br, ai - bi);
-                let (or, oi) = (0.5 * di, -0.5 * dr);
-                xr[j][l] = er + (wr * or - wi * oi);
-                xi[j][l] = ei + (wr * oi + wi * or);
-            }
-        }
-    });
+    }
 }
 
 /// Welch amplitude spectral density of `x` at `rate`: (Hz, unit/√Hz), Hann segments of

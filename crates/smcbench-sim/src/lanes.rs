@@ -4,6 +4,7 @@
 //! bit for bit what a single run computes. The compiler turns the element loops into vector
 //! instructions of the widest instruction set enabled where the code is inlined
 //! ([`crate::batch`] dispatches at run time).
+#![allow(clippy::needless_range_loop)] // indexed lane loops vectorize; zips over arrays by value may not
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
@@ -32,8 +33,8 @@ impl<const L: usize> V<L> {
     #[inline(always)]
     pub fn zip(self, o: Self, f: impl Fn(f64, f64) -> f64) -> Self {
         let mut out = self.0;
-        for (v, w) in out.iter_mut().zip(o.0) {
-            *v = f(*v, w);
+        for i in 0..L {
+            out[i] = f(out[i], o.0[i]);
         }
         Self(out)
     }

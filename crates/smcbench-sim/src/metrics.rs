@@ -222,10 +222,10 @@ impl<const L: usize> WithSimd for Transform<'_, L> {
             }
         }
         real_fft_lanes(self.zr, self.zi, self.xr, self.xi);
-        for ((p, r), i) in self.pow.iter_mut().zip(&*self.xr).zip(&*self.xi) {
-            for l in 0..L {
-                p[l] = r[l] * r[l] + i[l] * i[l];
-            }
+        // as flat rows: contiguous vectors (nested row and lane loops compile to gathers)
+        let (xr, xi) = (self.xr.as_flattened(), self.xi.as_flattened());
+        for ((p, r), i) in self.pow.as_flattened_mut().iter_mut().zip(xr).zip(xi) {
+            *p = r * r + i * i;
         }
         // the first largest bin of each lane, in [first, len/2 − 1)
         let (mut best, mut bi) = ([-1.0; L], [self.first; L]);
