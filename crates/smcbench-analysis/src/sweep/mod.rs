@@ -25,7 +25,7 @@ pub use grid::{
     metric_columns, shard_items, Param, Row, SweepDef, MAX_ITEMS, MAX_SEEDS, MAX_VALUES,
 };
 pub use store::{
-    claim_sweep_dir, finalize, merge, merge_into, read_results, run_sweep, run_sweep_in,
-    sweep_output, CellAgg, Manifest, MergeReport, PlantRecord, ResultRow, Shard, SweepOptions,
-    SweepReport, SHARD_SPEC, SWEEP_FILES,
+    claim_sweep_dir, finalize, finalize_in_chunks, merge, merge_into, read_results, run_sweep,
+    run_sweep_in, sweep_output, CellAgg, Manifest, MergeReport, PlantRecord, ResultRow, Shard,
+    SweepOptions, SweepReport, SHARD_SPEC, SWEEP_FILES,
 };

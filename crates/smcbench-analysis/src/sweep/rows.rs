@@ -272,7 +272,25 @@ fn bad(column: &str, what: String) -> Bad {
 /// Whether `v` is a number exactly as [`Row::fields`] writes one (the shortest round-trip
 /// form of an `f64`).
 fn parse_number(v: &str) -> Option<f64> {
-    v.parse::<f64>().ok().filter(|x| format!("{x}") == v)
+    v.parse::<f64>().ok().filter(|x| writes_as(*x, v))
+}
+
+/// `format!("{x}") == v`, without allocating: the text is compared as it is written.
+fn writes_as(x: f64, v: &str) -> bool {
+    struct Compare<'a>(&'a [u8]);
+    impl std::fmt::Write for Compare<'_> {
+        fn write_str(&mut self, s: &str) -> std::fmt::Result {
+            match self.0.strip_prefix(s.as_bytes()) {
+                Some(rest) => {
+                    self.0 = rest;
+                    Ok(())
+                }
+                None => Err(std::fmt::Error),
+            }
+        }
+    }
+    let mut rest = Compare(v.as_bytes());
+    std::fmt::write(&mut rest, format_args!("{x}")).is_ok() && rest.0.is_empty()
 }
 
 /// `v` as a non-negative integer in its canonical form (no sign, no leading zero).
@@ -507,6 +525,57 @@ pub(crate) fn check_row(facts: &CellFacts, row: &Row) -> Result<(), Bad> {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn a_number_reads_back_only_as_it_is_written() {
+        // the definition: parsed, and written again as the same text
+        let reference = |v: &str| v.parse::<f64>().ok().filter(|x| format!("{x}") == v);
+        let same = |v: &str| {
+            assert_eq!(
+                parse_number(v).map(f64::to_bits),
+                reference(v).map(f64::to_bits),
+                "{v:?}"
+            )
+        };
+        let mut state = 0x9E37_79B9_7F4A_7C15_u64;
+        for k in 0..20_000 {
+            state = next(state);
+            let x = match k % 4 {
+                0 => f64::from_bits(state),
+                1 => (state >> 11) as f64 / (1u64 << 40) as f64,
+                2 => (state % 1000) as f64 * 0.001,
+                _ => -((state % 7) as f64) * 1e-5,
+            };
+            let v = format!("{x}");
+            same(&v);
+            assert!(parse_number(&v).is_some() || x.is_nan(), "{v}");
+            for other in [
+                format!("{v}0"),
+                format!("+{v}"),
+                format!(" {v}"),
+                format!("{x:e}"),
+                v[..v.len() - 1].to_string(),
+                format!("{}", x * (1.0 + f64::EPSILON)),
+            ] {
+                same(&other);
+            }
+        }
+        for v in [
+            "", "NaN", "inf", "-inf", "1.0", "01", "1e3", "0x1", ".5", "-0", "1_0",
+        ] {
+            same(v);
+        }
+        assert_eq!(parse_number("1.0"), None);
+        assert_eq!(parse_number("0.30585"), Some(0.30585));
+    }
+
+    /// SplitMix64's step: a fixed sequence of test inputs.
+    fn next(mut z: u64) -> u64 {
+        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
     use super::*;
 
     #[test]

@@ -8,7 +8,8 @@ use std::path::Path;
 use std::sync::OnceLock;
 
 use smcbench_analysis::sweep::{
-    finalize, merge, read_results, run_sweep, Manifest, Param, SweepDef, SweepOptions,
+    finalize, finalize_in_chunks, merge, read_results, run_sweep, Manifest, Param, SweepDef,
+    SweepOptions,
 };
 use smcbench_analysis::CustomController;
 use smcbench_core::{Branch, Controller};
@@ -135,7 +136,21 @@ fn cases(text: &str) -> Vec<Case> {
         if a == "true" { "false" } else { "true" }.to_string()
     };
     let beyond = format!("{}", T + 0.01);
+    let cell = fields(text, ok)[col(text, "cell")].clone();
     vec![
+        (
+            "cell past the grid",
+            ok,
+            vec![("cell", "99".into())],
+            "cell",
+        ),
+        ("cell not a number", ok, vec![("cell", "x".into())], "cell"),
+        (
+            "cell with a leading zero",
+            ok,
+            vec![("cell", format!("0{cell}"))],
+            "cell",
+        ),
         ("energy NaN", ok, vec![("energy", "NaN".into())], "energy"),
         ("energy inf", ok, vec![("energy", "inf".into())], "energy"),
         ("energy -inf", ok, vec![("energy", "-inf".into())], "energy"),
@@ -305,6 +320,11 @@ fn corrupted_rows_are_refused_by_finalize_resume_and_merge_naming_line_and_colum
         let dir = store(m, &bad);
         let e = finalize(dir.path(), m).unwrap_err().to_string();
         assert_names(&e, what, line, text, column);
+        // one cell per pass: each pass reads only its cell's rows in full
+        let e = finalize_in_chunks(dir.path(), m, 1)
+            .unwrap_err()
+            .to_string();
+        assert_names(&e, what, line, text, column);
         assert!(
             !dir.path().join("cells.csv").exists(),
             "{what}: no cells.csv"
@@ -328,6 +348,43 @@ fn corrupted_rows_are_refused_by_finalize_resume_and_merge_naming_line_and_colum
             bad,
             "{what}: resume leaves the file as it was"
         );
+    }
+}
+
+#[test]
+fn cells_csv_is_the_same_for_any_chunk_of_cells_and_every_row_is_counted_once() {
+    let (m, text) = good();
+    let dir = store(m, text);
+    finalize(dir.path(), m).unwrap();
+    let whole = std::fs::read(dir.path().join("cells.csv")).unwrap();
+    for rows in [1, 2, 3, 4, 7, 1 << 20] {
+        let dir = store(m, text);
+        finalize_in_chunks(dir.path(), m, rows).unwrap();
+        let got = std::fs::read(dir.path().join("cells.csv")).unwrap();
+        assert_eq!(got, whole, "{rows} rows per chunk");
+    }
+    let lines: Vec<&str> = text.lines().collect();
+    for rows in [1, 1 << 20] {
+        // a row repeated at the end (in the last chunk's pass) is refused as such
+        let twice = format!("{text}{}\n", lines[1]);
+        let dir = store(m, &twice);
+        let e = finalize_in_chunks(dir.path(), m, rows)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("appears twice"), "{rows}: {e}");
+        assert!(
+            e.contains(&format!("line {}", lines.len() + 1)),
+            "{rows}: {e}"
+        );
+        assert!(!dir.path().join("cells.csv").exists());
+        // a missing row is counted after the last pass
+        let short = lines[..lines.len() - 1].join("\n") + "\n";
+        let dir = store(m, &short);
+        let e = finalize_in_chunks(dir.path(), m, rows)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("1 of 8 runs are missing"), "{rows}: {e}");
+        assert!(!dir.path().join("cells.csv").exists());
     }
 }
 

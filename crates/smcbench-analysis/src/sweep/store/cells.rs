@@ -7,7 +7,7 @@ use std::path::Path;
 
 use smcbench_sim::METRICS;
 
-use super::results::{check_item, csv_line, read_rows, Bits};
+use super::results::{check_item, csv_line, read_rows_of, Bits};
 use crate::error::{Error, Result};
 use crate::output::write_atomic;
 use crate::stats::Moments;
@@ -136,7 +136,8 @@ impl Chunk {
 /// order in which rows were written, and memory does not grow with the number of runs).
 /// 2¹⁷ runs of about 280 bytes each ([`Chunk`]): ≈ 37 MB at most (2²⁰ parsed rows held a
 /// 10⁶-run sweep whole, at 390 MB resident), at the price of one read of `results.csv` per
-/// chunk.
+/// chunk; a pass parses and checks only its chunk's rows (the others are skipped by their
+/// cell number), so each row is parsed once in all.
 pub(super) const AGG_ROWS: u64 = 1 << 17;
 
 /// The largest number of cells returned by [`finalize`] (for figures); `cells.csv` has all.
@@ -146,18 +147,16 @@ pub(super) const CELLS_RETURNED: u64 = 1 << 16;
 /// `cells.csv`, and returns the aggregated cells (the first 65,536; all of them are in
 /// `cells.csv`).
 pub fn finalize(dir: &Path, m: &Manifest) -> Result<Vec<CellAgg>> {
+    finalize_in_chunks(dir, m, AGG_ROWS)
+}
+
+/// [`finalize`] holding at most about `rows` runs at once (at least one cell): the same
+/// `cells.csv` for every `rows`. For tests of the passes over `results.csv`; use `finalize`.
+#[doc(hidden)]
+pub fn finalize_in_chunks(dir: &Path, m: &Manifest, rows: u64) -> Result<Vec<CellAgg>> {
     let rpath = dir.join("results.csv");
     let def = &m.sweep;
     let mut seen = Bits::new(m.items_total);
-    read_rows(&rpath, m, |r, _| check_item(&rpath, m, &mut seen, r), false)?;
-    let missing = m.item_ids().filter(|&id| !seen.get(id)).count();
-    if missing > 0 {
-        return Err(Error::Failed(format!(
-            "{}: {missing} of {} runs are missing; resume the sweep to run them",
-            rpath.display(),
-            m.items
-        )));
-    }
     let mut header: Vec<String> = vec!["cell".into()];
     header.extend(def.params.iter().map(|p| p.key.clone()));
     header.extend(["controller", "admissible", "runs", "errors", "settled"].map(String::from));
@@ -169,16 +168,22 @@ pub fn finalize(dir: &Path, m: &Manifest) -> Result<Vec<CellAgg>> {
     // appended, so that the columns before it keep their places
     header.push("diverged".into());
     let mut out = csv_line(&header);
-    let chunk = (AGG_ROWS / def.seeds).max(1);
+    let chunk = (rows / def.seeds).max(1);
     let mut kept = Vec::new();
     let mut c0 = 0;
-    while c0 < m.cells {
+    loop {
         let c1 = (c0 + chunk).min(m.cells);
+        // the last pass also reads the rows of no chunk (a cell number past the grid), which
+        // are refused
+        let read = if c1 == m.cells { c0..u64::MAX } else { c0..c1 };
         let mut chunk_runs = Chunk::default();
-        read_rows(
+        read_rows_of(
             &rpath,
             m,
+            read,
             |r, _| {
+                // each row is checked (and counted) in the pass of its own chunk
+                check_item(&rpath, m, &mut seen, r)?;
                 let cell = r.id / def.seeds;
                 if cell >= c0 && cell < c1 {
                     chunk_runs.push(r.id, cell, &r.row);
@@ -212,6 +217,17 @@ pub fn finalize(dir: &Path, m: &Manifest) -> Result<Vec<CellAgg>> {
             }
         }
         c0 = c1;
+        if c0 >= m.cells {
+            break;
+        }
+    }
+    let missing = m.item_ids().filter(|&id| !seen.get(id)).count();
+    if missing > 0 {
+        return Err(Error::Failed(format!(
+            "{}: {missing} of {} runs are missing; resume the sweep to run them",
+            rpath.display(),
+            m.items
+        )));
     }
     write_atomic(&dir.join("cells.csv"), &out)?;
     Ok(kept)

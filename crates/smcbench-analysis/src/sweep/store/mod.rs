@@ -23,7 +23,7 @@ mod results;
 mod run;
 mod shard;
 
-pub use cells::{finalize, CellAgg};
+pub use cells::{finalize, finalize_in_chunks, CellAgg};
 pub use manifest::{Manifest, PlantRecord};
 pub use merge::{merge, merge_into, MergeReport};
 pub use results::{read_results, ResultRow};

@@ -41,20 +41,41 @@ pub(crate) fn csv_line(fields: &[String]) -> Vec<u8> {
 }
 
 /// The position of each named column in a header.
-pub(super) struct Columns(HashMap<String, usize>);
+pub(super) struct Columns {
+    at: HashMap<String, usize>,
+    names: Vec<String>,
+    /// The column after the last one asked for: a row's fields are mostly asked for in the
+    /// header's order, so this is usually the next one, found without hashing its name.
+    next: std::cell::Cell<usize>,
+}
 
 impl Columns {
     fn of(header: &[String]) -> Self {
-        Self(
-            header
+        Self {
+            at: header
                 .iter()
                 .enumerate()
                 .map(|(i, h)| (h.clone(), i))
                 .collect(),
-        )
+            names: header.to_vec(),
+            next: std::cell::Cell::new(0),
+        }
     }
+
+    /// The position of column `name`.
+    fn index(&self, name: &str) -> Option<usize> {
+        let guess = self.next.get();
+        let i = if self.names.get(guess).is_some_and(|n| n == name) {
+            guess
+        } else {
+            *self.at.get(name)?
+        };
+        self.next.set(i + 1);
+        Some(i)
+    }
+
     pub(super) fn get<'r>(&self, rec: &'r csv::StringRecord, name: &str) -> Option<&'r str> {
-        self.0.get(name).and_then(|&i| rec.get(i))
+        self.index(name).and_then(|i| rec.get(i))
     }
 }
 
@@ -118,7 +139,7 @@ pub(super) fn read_row(
 ) -> std::result::Result<(u64, Row), (Option<usize>, String)> {
     let def = &m.sweep;
     let field = |name: &str| cols.get(rec, name).unwrap_or("");
-    let at = |b: Bad| (b.column.and_then(|c| cols.0.get(&c).map(|i| i + 1)), b.what);
+    let at = |b: Bad| (b.column.and_then(|c| cols.index(&c).map(|i| i + 1)), b.what);
     let row = parse_row(def, m.cells, field).map_err(at)?;
     let gain = m.custom_plant.as_ref().map(|p| p.nominal.gain);
     let f = facts.get(def, row.cell, m.controller.as_deref(), gain);
@@ -136,6 +157,20 @@ pub(super) fn read_row(
 pub(super) fn read_rows(
     path: &Path,
     m: &Manifest,
+    each: impl FnMut(&ResultRow, &csv::StringRecord) -> Result<()>,
+    truncate: bool,
+) -> Result<()> {
+    read_rows_of(path, m, 0..u64::MAX, each, truncate)
+}
+
+/// [`read_rows`] of the rows whose `cell` field is a number in `cells`: a row with another
+/// cell number is skipped unread (one whose cell field is not a number is read, and so
+/// refused). The aggregation reads `results.csv` once per chunk of cells, and checks each
+/// row in full in the pass of its own chunk, not in every pass.
+pub(super) fn read_rows_of(
+    path: &Path,
+    m: &Manifest,
+    cells: std::ops::Range<u64>,
     mut each: impl FnMut(&ResultRow, &csv::StringRecord) -> Result<()>,
     truncate: bool,
 ) -> Result<()> {
@@ -175,9 +210,14 @@ pub(super) fn read_rows(
         ]));
     }
     let cols = Columns::of(&got);
+    let cell_at = cols.index("cell");
     let mut facts = FactsCache::default();
     let mut rec = csv::StringRecord::new();
     while rdr.read_record(&mut rec).map_err(csv_err)? {
+        let cell = cell_at.and_then(|i| rec.get(i)?.parse::<u64>().ok());
+        if cell.is_some_and(|c| !cells.contains(&c)) {
+            continue;
+        }
         let line = rec.position().map(|p| p.line()).unwrap_or(0);
         let (id, row) = read_row(m, &cols, &rec, &mut facts).map_err(|(col, what)| {
             let at = match col {
