@@ -122,6 +122,7 @@ struct StepOp<'a, K, const L: usize> {
 impl<K: LaneLoop<L>, const L: usize> WithSimd for StepOp<'_, K, L> {
     type Output = ();
     #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // lane loops index their arrays (see crate::lanes)
     fn with_simd<S: Simd>(self, _simd: S) {
         // `Arch::dispatch` calls this inside a function compiled with the level's target
         // features; inlined there, the element loops of the controllers, the metrics and the
@@ -130,9 +131,13 @@ impl<K: LaneLoop<L>, const L: usize> WithSimd for StepOp<'_, K, L> {
         sample.x_meas = self.sensors.measure(*self.x);
         let e = sample.x_meas.map(|m| m - self.x_r);
         let (u_sm, updated, valid) = self.control.step(e);
-        for ((u, v), live) in self.u.iter_mut().zip(u_sm).zip(sample.live) {
+        for i in 0..L {
             // a stopped lane integrates a harmless state without input
-            *u = if live { v + self.u_gr } else { 0.0 };
+            self.u[i] = if sample.live[i] {
+                u_sm[i] + self.u_gr
+            } else {
+                0.0
+            };
         }
         sample.u_sm = u_sm;
         sample.updated = updated;

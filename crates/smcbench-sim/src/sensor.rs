@@ -131,6 +131,7 @@ impl<const L: usize> SensorLanes<L> {
 
     /// The measurements of the true positions `x` \[m\] of every lane at this sample.
     #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // lane loops index their arrays (see crate::lanes)
     pub fn measure(&mut self, x: [f64; L]) -> [f64; L] {
         let mut m = x;
         if let Some(oldest) = self.delay.get_mut(self.head) {
@@ -147,8 +148,8 @@ impl<const L: usize> SensorLanes<L> {
             }
             let n = self.noise[self.taken % NOISE_BLOCK];
             self.taken += 1;
-            for (m, n) in m.iter_mut().zip(n) {
-                *m = noisy(*m, self.noise_std, n);
+            for i in 0..L {
+                m[i] = noisy(m[i], self.noise_std, n[i]);
             }
         }
         if self.quantization > 0.0 {

@@ -536,9 +536,9 @@ mod tests {
                 "{v:?}"
             )
         };
-        let mut state = 0x9E37_79B9_7F4A_7C15_u64;
-        for k in 0..20_000 {
-            state = next(state);
+        for k in 0..20_000_u64 {
+            // a fixed spread of test inputs (the streams' SplitMix64 mix)
+            let state = smcbench_sim::rng::mix(k);
             let x = match k % 4 {
                 0 => f64::from_bits(state),
                 1 => (state >> 11) as f64 / (1u64 << 40) as f64,
@@ -566,14 +566,6 @@ mod tests {
         }
         assert_eq!(parse_number("1.0"), None);
         assert_eq!(parse_number("0.30585"), Some(0.30585));
-    }
-
-    /// SplitMix64's step: a fixed sequence of test inputs.
-    fn next(mut z: u64) -> u64 {
-        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
     }
 
     use super::*;
