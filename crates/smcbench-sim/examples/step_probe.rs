@@ -36,7 +36,9 @@ fn main() {
     let mut trace = Vec::new();
     engine.run(1, &mut trace);
     let errors: Vec<f64> = trace.iter().map(|q| q.x_meas - s.reference).collect();
-    let mut ctl = kind.control_loop(s.parts()).expect("the default controller builds");
+    let mut ctl = kind
+        .control_loop(s.parts())
+        .expect("the default controller builds");
     let mut acc = 0.0;
     for _ in 0..passes {
         ctl.reset();
